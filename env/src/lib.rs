@@ -1,0 +1,2 @@
+//! hammer-env: the FR3 hammering simulator.
+pub mod gearbox;
