@@ -1,2 +1,13 @@
 //! hammer-env: the FR3 hammering simulator.
+//!
+//! A constant [`model::RobotModel`] (FR3 kinematics, inertials, limits), a rapier [`world::World`]
+//! with the hammer and the load cell, the FCI-like [`torque_interface`], the [`gearbox`] model and
+//! the strike that ties them together.
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod error;
 pub mod gearbox;
+pub mod model;
+
+pub use error::{Error, Result};

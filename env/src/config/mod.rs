@@ -1,0 +1,126 @@
+//! Configuration files: where they come from, how they are parsed, how errors are reported.
+//!
+//! Every file has an embedded default (the repository's `configs/` directory, compiled in), so
+//! the simulator runs with no files at all. A user directory given with [`ConfigSource::dir`]
+//! overrides the defaults file by file: a file present there replaces the embedded one whole.
+//!
+//! Errors name the file, the dotted key and what was expected:
+//! `configs/hammer.toml: head.mass: invalid type: string "heavy", expected f64 (line 12)`.
+
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+
+use crate::error::{Error, Result};
+
+/// Embedded copies of `configs/*.toml`.
+const EMBEDDED: &[(&str, &str)] = &[
+    ("fr3.toml", include_str!("../../../configs/fr3.toml")),
+    ("hammer.toml", include_str!("../../../configs/hammer.toml")),
+    ("loadcell.toml", include_str!("../../../configs/loadcell.toml")),
+    ("sim.toml", include_str!("../../../configs/sim.toml")),
+    ("strike.toml", include_str!("../../../configs/strike.toml")),
+];
+
+/// Where configuration files are read from.
+#[derive(Clone, Debug, Default)]
+pub struct ConfigSource {
+    dir: Option<PathBuf>,
+}
+
+impl ConfigSource {
+    /// The embedded defaults only.
+    pub fn embedded() -> Self {
+        Self { dir: None }
+    }
+
+    /// Files in `dir` override the embedded defaults of the same name.
+    pub fn dir(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: Some(dir.into()) }
+    }
+
+    /// The text of config file `name` and the label used in error messages.
+    pub fn read(&self, name: &str) -> Result<(PathBuf, String)> {
+        if let Some(dir) = &self.dir {
+            let path = dir.join(name);
+            if path.exists() {
+                let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+                return Ok((path, text));
+            }
+        }
+        embedded(name)
+    }
+
+    /// Reads and parses config file `name`.
+    pub fn load<T: DeserializeOwned>(&self, name: &str) -> Result<(PathBuf, T)> {
+        let (label, text) = self.read(name)?;
+        let value = parse(&label, &text)?;
+        Ok((label, value))
+    }
+}
+
+/// The embedded default of config file `name`.
+pub fn embedded(name: &str) -> Result<(PathBuf, String)> {
+    EMBEDDED
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(n, text)| (Path::new("<embedded>/configs").join(n), text.to_string()))
+        .ok_or_else(|| Error::config(name, "", "no such embedded config file"))
+}
+
+/// Parses TOML `text` (from file `label`) into `T`, reporting the key path of any error.
+pub fn parse<T: DeserializeOwned>(label: &Path, text: &str) -> Result<T> {
+    let de = toml::Deserializer::parse(text).map_err(|e| toml_error(label, "", text, &e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let key = e.path().to_string();
+        let key = if key == "." { String::new() } else { key };
+        toml_error(label, &key, text, e.inner())
+    })
+}
+
+fn toml_error(label: &Path, key: &str, text: &str, e: &toml::de::Error) -> Error {
+    let mut message = e.message().trim().to_string();
+    if let Some(span) = e.span() {
+        let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+        message = format!("{message} (line {line})");
+    }
+    Error::config(label, if key.is_empty() { "<root>" } else { key }, message)
+}
+
+/// Validation helpers: each returns a [`Error::Config`] naming `file` and `key`.
+pub(crate) struct Check<'a> {
+    pub file: &'a Path,
+}
+
+impl Check<'_> {
+    /// `value` must be finite and > 0.
+    pub fn positive(&self, key: &str, value: f64, unit: &str) -> Result<()> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::config(self.file, key, format!("expected a positive value in {unit}, found {value}")))
+        }
+    }
+
+    /// `value` must be finite and >= 0.
+    pub fn non_negative(&self, key: &str, value: f64, unit: &str) -> Result<()> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(Error::config(self.file, key, format!("expected a non-negative value in {unit}, found {value}")))
+        }
+    }
+
+    /// `value` must be finite.
+    pub fn finite(&self, key: &str, values: &[f64]) -> Result<()> {
+        match values.iter().find(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(v) => Err(Error::config(self.file, key, format!("expected finite numbers, found {v}"))),
+        }
+    }
+
+    /// A free-form failed condition.
+    pub fn fail(&self, key: &str, message: impl Into<String>) -> Error {
+        Error::config(self.file, key, message)
+    }
+}

@@ -1,0 +1,203 @@
+//! The constant FR3 model: kinematics, inertials and limits, and the rigid-body algorithms on it.
+//!
+//! Conventions (as `shared/fr3/`): SI units; world = link0 (base) frame; joint `i` rotates link
+//! `i` about its own +z axis; the pose of link `i` in link `i-1` is
+//! `Trans(origin_xyz) * Rot(origin_rpy) * Rot_z(q_i)`; the flange (link8) is link7 translated by
+//! 0.107 m along its z axis. The model never changes during an episode; per-episode state lives
+//! elsewhere.
+
+mod crba;
+mod fr3_file;
+mod inertial;
+mod kinematics;
+mod rnea;
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+
+pub use crba::mass_matrix;
+pub use inertial::Inertial;
+pub use kinematics::{FlangePose, Kinematics, flange_jacobian, forward_kinematics};
+pub use rnea::{coriolis, gravity, rnea};
+
+use crate::config::{Check, ConfigSource};
+use crate::error::{Error, Result};
+
+/// Number of arm joints.
+pub const DOF: usize = 7;
+
+/// Joint-space vector of the arm.
+pub type JointVec = nalgebra::SVector<f64, DOF>;
+/// Joint-space matrix of the arm (e.g. the mass matrix).
+pub type JointMat = nalgebra::SMatrix<f64, DOF, DOF>;
+/// The 6x7 world-aligned flange Jacobian, rows `[v; w]`.
+pub type Jacobian = nalgebra::SMatrix<f64, 6, DOF>;
+
+/// One revolute joint: where it sits and how far it may go.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// Name as in franka_description without the `fr3_` prefix (`joint1` ...).
+    pub name: String,
+    /// Pose of the child link frame in the parent link frame at q = 0.
+    pub origin: Isometry3<f64>,
+    /// Rotation axis in the child link frame (unit; +z for every FR3 joint).
+    pub axis: Vector3<f64>,
+    /// Lower position limit (rad).
+    pub q_min: f64,
+    /// Upper position limit (rad).
+    pub q_max: f64,
+    /// Velocity limit (rad/s).
+    pub qd_max: f64,
+    /// Torque limit (N m).
+    pub tau_max: f64,
+    /// Torque-rate limit (N m/s), libfranka `kMaxTorqueRate`.
+    pub tau_rate_max: f64,
+}
+
+/// The constant FR3 model (shared, immutable).
+#[derive(Clone, Debug)]
+pub struct RobotModel {
+    /// Joints 1..7.
+    pub joints: [Joint; DOF],
+    /// Inertials of links 1..7 (link frames); link7 may carry a rigid payload.
+    pub links: [Inertial; DOF],
+    /// Pose of the flange (link8) in the link7 frame.
+    pub flange: Isometry3<f64>,
+    /// Gravity in the world frame (m/s^2), (0, 0, -9.81).
+    pub gravity: Vector3<f64>,
+    /// FCI control period (s), 1 ms.
+    pub control_period: f64,
+}
+
+/// Standard gravity used by the reference data (m/s^2).
+pub const GRAVITY: f64 = 9.81;
+
+impl RobotModel {
+    /// The FR3 from the embedded `configs/fr3.toml`.
+    pub fn fr3() -> Self {
+        Self::load(&ConfigSource::embedded()).expect("the embedded configs/fr3.toml is valid")
+    }
+
+    /// Loads `fr3.toml` from `source` and validates it.
+    pub fn load(source: &ConfigSource) -> Result<Self> {
+        let (file, raw) = source.load::<fr3_file::Fr3File>("fr3.toml")?;
+        Self::from_file(&file, raw)
+    }
+
+    fn from_file(file: &Path, raw: fr3_file::Fr3File) -> Result<Self> {
+        let check = Check { file };
+        if raw.schema_version != 1 {
+            return Err(check.fail("schema_version", format!("expected 1, found {}", raw.schema_version)));
+        }
+        if raw.dof != DOF || raw.joint.len() != DOF {
+            return Err(check.fail(
+                "joint",
+                format!("expected {DOF} [[joint]] tables (dof = {DOF}), found {} (dof = {})", raw.joint.len(), raw.dof),
+            ));
+        }
+        let arm_links: Vec<_> = raw.link.iter().filter(|l| l.name != "link0").collect();
+        if arm_links.len() != DOF {
+            return Err(check.fail("link", format!("expected link1..link7, found {} arm links", arm_links.len())));
+        }
+        let _ = (&raw.robot, &raw.joint_names);
+        let mut joints = Vec::with_capacity(DOF);
+        for (i, j) in raw.joint.iter().enumerate() {
+            let key = |k: &str| format!("joint[{i}].{k}");
+            check.finite(&key("origin_xyz"), &j.origin_xyz)?;
+            check.finite(&key("origin_rpy"), &j.origin_rpy)?;
+            if j.kind != "revolute" {
+                return Err(check.fail(&key("type"), format!("expected \"revolute\", found {:?}", j.kind)));
+            }
+            let axis = Vector3::from(j.axis);
+            if !(axis.norm() - 1.0).abs().lt(&1e-9) {
+                return Err(check.fail(&key("axis"), format!("expected a unit vector, found {:?}", j.axis)));
+            }
+            if !(j.position_lower < j.position_upper) {
+                return Err(check.fail(
+                    &key("position_lower"),
+                    format!("expected position_lower < position_upper, found {} >= {}", j.position_lower, j.position_upper),
+                ));
+            }
+            check.positive(&key("velocity_max"), j.velocity_max, "rad/s")?;
+            check.positive(&key("torque_max"), j.torque_max, "N m")?;
+            check.positive(&key("torque_rate_max"), j.torque_rate_max, "N m/s")?;
+            joints.push(Joint {
+                name: j.name.clone(),
+                origin: isometry(j.origin_xyz, j.origin_rpy),
+                axis,
+                q_min: j.position_lower,
+                q_max: j.position_upper,
+                qd_max: j.velocity_max,
+                tau_max: j.torque_max,
+                tau_rate_max: j.torque_rate_max,
+            });
+        }
+        let mut links = Vec::with_capacity(DOF);
+        for (i, l) in raw.link.iter().enumerate().filter(|(_, l)| l.name != "link0") {
+            let key = format!("link[{i}]");
+            let inertia = Matrix3::new(
+                l.inertia.ixx,
+                l.inertia.ixy,
+                l.inertia.ixz,
+                l.inertia.ixy,
+                l.inertia.iyy,
+                l.inertia.iyz,
+                l.inertia.ixz,
+                l.inertia.iyz,
+                l.inertia.izz,
+            );
+            let inertial = Inertial { mass: l.mass, com: Vector3::from(l.com), inertia };
+            inertial.validate(file, &key)?;
+            links.push(inertial);
+        }
+        check.non_negative("flange.mass", raw.flange.mass, "kg")?;
+        check.positive("global_limits.control_period", raw.global_limits.control_period, "s")?;
+        Ok(Self {
+            joints: joints.try_into().map_err(|_| Error::config(file, "joint", "expected 7 joints"))?,
+            links: links.try_into().map_err(|_| Error::config(file, "link", "expected 7 links"))?,
+            flange: isometry(raw.flange.origin_xyz, raw.flange.origin_rpy),
+            gravity: Vector3::new(0.0, 0.0, -GRAVITY),
+            control_period: raw.global_limits.control_period,
+        })
+    }
+
+    /// A copy of this model with `payload` (given in the flange frame) rigidly added to link7.
+    pub fn with_payload(&self, payload: &Inertial) -> Self {
+        let mut m = self.clone();
+        let in_link7 = payload.transformed(&self.flange);
+        m.links[DOF - 1] = m.links[DOF - 1].combined(&in_link7);
+        m
+    }
+
+    /// Torque limits (N m).
+    pub fn tau_max(&self) -> JointVec {
+        JointVec::from_fn(|i, _| self.joints[i].tau_max)
+    }
+
+    /// Velocity limits (rad/s).
+    pub fn qd_max(&self) -> JointVec {
+        JointVec::from_fn(|i, _| self.joints[i].qd_max)
+    }
+
+    /// Checks that `q` is within the position limits; names the first joint outside.
+    pub fn check_position_limits(&self, q: &JointVec) -> Result<()> {
+        for (i, j) in self.joints.iter().enumerate() {
+            if q[i] < j.q_min || q[i] > j.q_max {
+                return Err(Error::Infeasible(format!(
+                    "{} at {:.4} rad is outside its limits [{:.4}, {:.4}]",
+                    j.name, q[i], j.q_min, j.q_max
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `Trans(xyz) * Rot(rpy)` with URDF fixed-axis roll-pitch-yaw, `Rz(yaw) Ry(pitch) Rx(roll)`.
+pub fn isometry(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}

@@ -1,0 +1,69 @@
+//! Recursive Newton-Euler algorithm (Luh, Walker and Paul 1980; Featherstone, *Rigid Body
+//! Dynamics Algorithms*, 2008, ch. 5): inverse dynamics `tau = M(q) qdd + C(q, qd) qd + g(q)`.
+//!
+//! Quantities are propagated in each link's own frame: angular velocity `w`, angular
+//! acceleration `dw`, linear acceleration `dv` of the frame origin (gravity entered as a base
+//! acceleration `-g`), then forces backward.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::kinematics::joint_transform;
+use super::{DOF, JointVec, RobotModel};
+
+/// Inverse dynamics at (`q`, `qd`, `qdd`) with gravity `g_world` (m/s^2, world frame).
+pub fn rnea_with_gravity(model: &RobotModel, q: &JointVec, qd: &JointVec, qdd: &JointVec, g_world: &Vector3<f64>) -> JointVec {
+    let mut rot = [Matrix3::identity(); DOF]; // R_{i-1 <- i}
+    let mut pos = [Vector3::zeros(); DOF]; // origin of frame i in frame i-1
+    let mut w = [Vector3::zeros(); DOF];
+    let mut dw = [Vector3::zeros(); DOF];
+    let mut f = [Vector3::zeros(); DOF];
+    let mut n = [Vector3::zeros(); DOF];
+    let (mut w_p, mut dw_p, mut dv_p) = (Vector3::zeros(), Vector3::zeros(), -g_world);
+    for i in 0..DOF {
+        let t = joint_transform(model, i, q[i]);
+        let r = *t.rotation.to_rotation_matrix().matrix();
+        let p = t.translation.vector;
+        let rt = r.transpose();
+        let z = model.joints[i].axis;
+        let wi = rt * w_p + z * qd[i];
+        let dwi = rt * dw_p + (rt * w_p).cross(&(z * qd[i])) + z * qdd[i];
+        let dvi = rt * (dv_p + dw_p.cross(&p) + w_p.cross(&w_p.cross(&p)));
+        let link = &model.links[i];
+        let c = link.com;
+        let dvc = dvi + dwi.cross(&c) + wi.cross(&wi.cross(&c));
+        f[i] = dvc * link.mass;
+        n[i] = link.inertia * dwi + wi.cross(&(link.inertia * wi));
+        rot[i] = r;
+        pos[i] = p;
+        w[i] = wi;
+        dw[i] = dwi;
+        (w_p, dw_p, dv_p) = (wi, dwi, dvi);
+    }
+    let mut tau = JointVec::zeros();
+    let (mut f_c, mut n_c) = (Vector3::zeros(), Vector3::zeros()); // from child i+1, in frame i+1
+    for i in (0..DOF).rev() {
+        let (r_c, p_c) = if i + 1 < DOF { (rot[i + 1], pos[i + 1]) } else { (Matrix3::identity(), Vector3::zeros()) };
+        let f_child = r_c * f_c;
+        let fi = f[i] + f_child;
+        let ni = n[i] + r_c * n_c + model.links[i].com.cross(&f[i]) + p_c.cross(&f_child);
+        tau[i] = ni.dot(&model.joints[i].axis);
+        (f_c, n_c) = (fi, ni);
+    }
+    let _ = (&w, &dw);
+    tau
+}
+
+/// Inverse dynamics `M(q) qdd + C(q, qd) qd + g(q)` (N m) with the model's gravity.
+pub fn rnea(model: &RobotModel, q: &JointVec, qd: &JointVec, qdd: &JointVec) -> JointVec {
+    rnea_with_gravity(model, q, qd, qdd, &model.gravity)
+}
+
+/// Gravity torque `g(q)` (N m): the torque that holds the arm static.
+pub fn gravity(model: &RobotModel, q: &JointVec) -> JointVec {
+    rnea(model, q, &JointVec::zeros(), &JointVec::zeros())
+}
+
+/// Coriolis and centrifugal vector `C(q, qd) qd` (N m), without gravity.
+pub fn coriolis(model: &RobotModel, q: &JointVec, qd: &JointVec) -> JointVec {
+    rnea_with_gravity(model, q, qd, &JointVec::zeros(), &Vector3::zeros())
+}
