@@ -11,3 +11,7 @@ pub mod gearbox;
 pub mod model;
 
 pub use error::{Error, Result};
+pub mod hammer;
+pub mod loadcell;
+pub mod sim_params;
+pub mod world;

@@ -1,0 +1,100 @@
+//! Simulation and torque-interface parameters (`configs/sim.toml`).
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::config::{Check, ConfigSource};
+use crate::error::Result;
+
+/// The control loop.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Control {
+    /// Control period (s); the FCI runs at 1 kHz.
+    pub period: f64,
+}
+
+/// The robot's torque interface (FCI / libfranka).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TorqueInterfaceParams {
+    /// libfranka's rate limiter (1000 N m/s) on the command (default: on).
+    pub rate_limiter: bool,
+    /// Clip the command to the joint torque limits (default: on).
+    pub torque_limits: bool,
+    /// The robot adds gravity compensation g(q) to the command (default: on).
+    pub gravity_compensation: bool,
+    /// Cut-off of libfranka's optional first-order low-pass on the command (Hz); 0 = off.
+    pub lowpass_cutoff_hz: f64,
+}
+
+/// Adaptive physics stepping: coarse away from contact, fine around it.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Stepping {
+    /// Step away from contact (s); must divide the control period.
+    pub coarse_dt: f64,
+    /// Step around contact (s); must divide the control period.
+    pub fine_dt: f64,
+    /// How far ahead (control ticks) an approaching head switches to fine steps.
+    pub lookahead: f64,
+    /// Added to the predicted travel when testing for an approaching contact (m).
+    pub gap_margin: f64,
+    /// Below this relative speed (m/s) contact and plate motion count as settled.
+    pub settle_speed: f64,
+    /// Ticks that stay fine after the last reason for fine steps.
+    pub hold_ticks: u32,
+}
+
+/// `configs/sim.toml`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimParams {
+    /// Control loop.
+    pub control: Control,
+    /// Torque interface.
+    pub torque_interface: TorqueInterfaceParams,
+    /// Adaptive stepping.
+    pub stepping: Stepping,
+}
+
+impl SimParams {
+    /// Loads and validates `sim.toml`.
+    pub fn load(source: &ConfigSource) -> Result<Self> {
+        let (file, p) = source.load::<Self>("sim.toml")?;
+        p.validate(&file)?;
+        Ok(p)
+    }
+
+    /// Validity: positive steps that divide the control period.
+    pub fn validate(&self, file: &Path) -> Result<()> {
+        let c = Check { file };
+        c.positive("control.period", self.control.period, "s")?;
+        for (key, dt) in [("stepping.coarse_dt", self.stepping.coarse_dt), ("stepping.fine_dt", self.stepping.fine_dt)] {
+            c.positive(key, dt, "s")?;
+            let n = self.control.period / dt;
+            if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
+                return Err(c.fail(key, format!("expected a step that divides the control period {} s, found {dt} s", self.control.period)));
+            }
+        }
+        if self.stepping.fine_dt > self.stepping.coarse_dt {
+            return Err(c.fail("stepping.fine_dt", format!("expected fine_dt <= coarse_dt = {}, found {}", self.stepping.coarse_dt, self.stepping.fine_dt)));
+        }
+        c.non_negative("stepping.lookahead", self.stepping.lookahead, "ticks")?;
+        c.non_negative("stepping.gap_margin", self.stepping.gap_margin, "m")?;
+        c.non_negative("stepping.settle_speed", self.stepping.settle_speed, "m/s")?;
+        c.non_negative("torque_interface.lowpass_cutoff_hz", self.torque_interface.lowpass_cutoff_hz, "Hz")?;
+        Ok(())
+    }
+
+    /// Coarse substeps per control tick.
+    pub fn coarse_substeps(&self) -> u32 {
+        (self.control.period / self.stepping.coarse_dt).round() as u32
+    }
+
+    /// Fine substeps per control tick.
+    pub fn fine_substeps(&self) -> u32 {
+        (self.control.period / self.stepping.fine_dt).round() as u32
+    }
+}

@@ -1,0 +1,388 @@
+//! The rapier world: the FR3 as a multibody (f64), the hammer, and the spring-mounted load cell.
+//!
+//! Choices (see `shared/research/rapier_facts.md`):
+//! - each joint is a revolute multibody joint whose free axis (rapier's joint-frame X) is mapped
+//!   onto the link's +z; rapier's default joint damping is removed; the arm has no colliders
+//!   except the hammer face, so there is no self-collision;
+//! - joint torques are applied as equal and opposite body torques on child and parent link,
+//!   which rapier maps through `J^T` onto exactly that joint (it has no generalized-force API);
+//! - the load cell is a plate on a prismatic joint along its normal. rapier's contact is rigid,
+//!   so the plate spring is what makes the impact finite. The spring is applied by rapier's
+//!   implicit (force-based) joint motor on coarse steps, where `omega dt > 1`, and as an
+//!   explicit force on fine steps (`omega dt << 1`), where implicit Euler would damp the
+//!   ringing plate numerically and bias the peak force low;
+//! - the compliant mount is a revolute joint about the flange z axis with rapier's implicit
+//!   force-based motor as the torsional spring-damper.
+
+mod convert;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+pub use convert::{iso, na};
+use convert::{mass_properties, pose, vec};
+
+use crate::error::{Error, Result};
+use crate::hammer::{HammerParams, MountKind};
+use crate::loadcell::LoadCellParams;
+use crate::model::{DOF, Inertial, JointVec, RobotModel};
+
+/// Rotation that maps rapier's joint-frame X axis onto +z.
+fn x_to_z() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2)
+}
+
+/// A revolute joint about +z of the child frame, placed at `origin` in the parent frame.
+fn revolute_z(origin: &Isometry3<f64>) -> GenericJoint {
+    let r = Isometry3::from_parts(Translation3::identity(), x_to_z());
+    GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+        .local_frame1(pose(&(origin * r)))
+        .local_frame2(pose(&r))
+        .contacts_enabled(false)
+        .build()
+}
+
+/// The head-plate contact state used by the adaptive stepping.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContactProbe {
+    /// Signed distance from the face crown to the plate surface along the plate normal (m).
+    pub gap: f64,
+    /// Closing speed of the crown toward the plate along the normal (m/s; > 0 approaching).
+    pub closing_speed: f64,
+    /// Speed of the plate along its normal (m/s).
+    pub plate_speed: f64,
+}
+
+/// The simulated world. Holds rapier's sets; the constant model lives in [`RobotModel`].
+pub struct World {
+    physics: PhysicsWorld,
+    /// Link bodies 0..7 (link0 = fixed base).
+    links: [RigidBodyHandle; DOF + 1],
+    /// The multibody link index of links 1..7 within the arm multibody.
+    link_ids: [usize; DOF],
+    arm: MultibodyIndex,
+    /// World joint axes, refreshed after every step.
+    axes: [Vector; DOF],
+    hammer: Option<HammerParts>,
+    cell: Option<CellParts>,
+    explicit_spring: bool,
+}
+
+struct HammerParts {
+    /// Body that carries the face collider (link7 when rigid).
+    body: RigidBodyHandle,
+    /// Multibody link id of the compliant mount's hammer body.
+    mount_link: Option<usize>,
+    /// Crown center and radius in the body frame.
+    crown: Vector3<f64>,
+    radius: f64,
+}
+
+struct CellParts {
+    params: LoadCellParams,
+    mb: MultibodyIndex,
+    link: usize,
+    body: RigidBodyHandle,
+    normal: Vector3<f64>,
+    surface: Isometry3<f64>,
+    /// Rest deflection under gravity along the normal (m), for the tare.
+    x_rest: f64,
+}
+
+impl World {
+    /// Builds the world: the arm of `model`, optionally the hammer and the load cell.
+    ///
+    /// The arm starts at q = 0 at rest; use [`World::set_arm_state`].
+    pub fn new(model: &RobotModel, hammer: Option<&HammerParams>, cell: Option<&LoadCellParams>) -> Result<Self> {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = vec(&model.gravity);
+        physics.integration_parameters.num_solver_iterations = 1;
+        let base = physics.insert_body(RigidBodyBuilder::fixed());
+        let mut links = [base; DOF + 1];
+        let mut handles = Vec::with_capacity(DOF);
+        let rigid_hammer = hammer.filter(|h| h.mount.kind == MountKind::Rigid);
+        for i in 0..DOF {
+            let mut inertial = model.links[i];
+            if i == DOF - 1 {
+                if let Some(h) = rigid_hammer {
+                    inertial = inertial.combined(&h.inertial().transformed(&model.flange));
+                }
+            }
+            let body = physics.insert_body(
+                RigidBodyBuilder::dynamic().additional_mass_properties(mass_properties(&inertial)).can_sleep(false),
+            );
+            links[i + 1] = body;
+            let h = physics
+                .insert_multibody_joint(links[i], body, revolute_z(&model.joints[i].origin))
+                .ok_or_else(|| Error::InvalidArgument { what: "world".into(), message: format!("rapier refused joint {}", i + 1) })?;
+            handles.push(h);
+        }
+        let mut hammer_parts = None;
+        if let Some(h) = hammer {
+            let crown_flange = h.crown_center();
+            let r = h.head.face_crown_radius;
+            let (body, crown, mount_link) = match h.mount.kind {
+                MountKind::Rigid => (links[DOF], model.flange.transform_point(&crown_flange.into()).coords, None),
+                MountKind::Compliant => {
+                    let body = physics.insert_body(
+                        RigidBodyBuilder::dynamic().additional_mass_properties(mass_properties(&h.inertial())).can_sleep(false),
+                    );
+                    let mut joint = revolute_z(&model.flange);
+                    joint.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                    joint.set_motor_position(JointAxis::AngX, 0.0, h.mount.stiffness, h.mount.damping);
+                    physics.insert_multibody_joint(links[DOF], body, joint);
+                    (body, crown_flange, Some(0))
+                }
+            };
+            physics.insert_collider(
+                ColliderBuilder::ball(r).translation(vec(&crown)).density(0.0).friction(0.0).restitution(0.0),
+                Some(body),
+            );
+            hammer_parts = Some(HammerParts { body, mount_link, crown, radius: r });
+        }
+        let mut cell_parts = None;
+        if let Some(c) = cell {
+            let surface = c.surface_pose();
+            let cell_base = physics.insert_body(RigidBodyBuilder::fixed().pose(pose(&surface)));
+            let plate_inertial = Inertial::solid_box(
+                c.plate.mass,
+                Vector3::from(c.plate.size),
+                Vector3::new(0.0, 0.0, -0.5 * c.plate.size[2]),
+            );
+            let plate = physics.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose(&surface))
+                    .additional_mass_properties(mass_properties(&plate_inertial))
+                    .can_sleep(false),
+            );
+            let r = pose(&Isometry3::from_parts(Translation3::identity(), x_to_z()));
+            let mut joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+                .local_frame1(r)
+                .local_frame2(r)
+                .contacts_enabled(false)
+                .build();
+            joint.set_motor_model(JointAxis::LinX, MotorModel::ForceBased);
+            physics.insert_multibody_joint(cell_base, plate, joint);
+            let half = Vector3::from(c.plate.size) * 0.5;
+            physics.insert_collider(
+                ColliderBuilder::cuboid(half.x, half.y, half.z)
+                    .translation(Vector::new(0.0, 0.0, -half.z))
+                    .density(0.0)
+                    .friction(0.0)
+                    .restitution(0.0),
+                Some(plate),
+            );
+            let normal = c.normal();
+            let x_rest = c.plate.mass * model.gravity.dot(&normal) / c.spring.stiffness;
+            let id = physics.multibody_joints.rigid_body_link(plate).copied().expect("plate is a multibody link");
+            cell_parts = Some(CellParts { params: *c, mb: id.multibody, link: id.id, body: plate, normal, surface, x_rest });
+        }
+        let first = *physics.multibody_joints.rigid_body_link(links[1]).expect("link1 is a multibody link");
+        let mut link_ids = [0; DOF];
+        for i in 0..DOF {
+            link_ids[i] = physics.multibody_joints.rigid_body_link(links[i + 1]).expect("arm link").id;
+        }
+        if let Some(hp) = hammer_parts.as_mut() {
+            if hp.mount_link.is_some() {
+                hp.mount_link = Some(physics.multibody_joints.rigid_body_link(hp.body).expect("hammer link").id);
+            }
+        }
+        let mut world = Self {
+            physics,
+            links,
+            link_ids,
+            arm: first.multibody,
+            axes: [Vector::ZERO; DOF],
+            hammer: hammer_parts,
+            cell: cell_parts,
+            explicit_spring: false,
+        };
+        let mut mbs = vec![world.arm];
+        mbs.extend(world.cell.as_ref().map(|c| c.mb));
+        for index in mbs {
+            let mb = world.physics.multibody_joints.get_multibody_mut(index).expect("multibody");
+            mb.damping_mut().fill(0.0);
+        }
+        world.set_arm_state(&JointVec::zeros(), &JointVec::zeros());
+        Ok(world)
+    }
+
+    fn arm_mb(&self) -> &Multibody {
+        self.physics.multibody_joints.get_multibody(self.arm).expect("arm multibody")
+    }
+
+    /// Joint positions (rad).
+    pub fn q(&self) -> JointVec {
+        let mb = self.arm_mb();
+        JointVec::from_fn(|i, _| mb.link(self.link_ids[i]).expect("link").joint.coords()[3])
+    }
+
+    /// Joint velocities (rad/s).
+    pub fn qd(&self) -> JointVec {
+        let mb = self.arm_mb();
+        let v = mb.generalized_velocity();
+        JointVec::from_fn(|i, _| v[mb.link(self.link_ids[i]).expect("link").assembly_id()])
+    }
+
+    /// Compliant-mount deflection (rad) and rate (rad/s); zero for a rigid mount.
+    pub fn mount_state(&self) -> (f64, f64) {
+        match self.hammer.as_ref().and_then(|h| h.mount_link) {
+            None => (0.0, 0.0),
+            Some(id) => {
+                let mb = self.arm_mb();
+                let link = mb.link(id).expect("mount link");
+                (link.joint.coords()[3], mb.generalized_velocity()[link.assembly_id()])
+            }
+        }
+    }
+
+    /// Sets the arm's joint positions and velocities, the mount at rest and undeflected, and the
+    /// plate at rest at its loaded equilibrium.
+    pub fn set_arm_state(&mut self, q: &JointVec, qd: &JointVec) {
+        let link_ids = self.link_ids;
+        let mount = self.hammer.as_ref().and_then(|h| h.mount_link);
+        let mbs = &mut self.physics.multibody_joints;
+        let mb = mbs.get_multibody_mut(self.arm).expect("arm multibody");
+        let n = mb.ndofs();
+        let mut disp = vec![0.0; n];
+        let mut vel = nalgebra::DVector::zeros(n);
+        for i in 0..DOF {
+            let link = mb.link(link_ids[i]).expect("link");
+            disp[link.assembly_id()] = q[i] - link.joint.coords()[3];
+            vel[link.assembly_id()] = qd[i];
+        }
+        if let Some(id) = mount {
+            let link = mb.link(id).expect("mount");
+            disp[link.assembly_id()] = -link.joint.coords()[3];
+        }
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut().copy_from(&vel);
+        mb.forward_kinematics(&self.physics.bodies, false);
+        mb.update_rigid_bodies(&mut self.physics.bodies, true);
+        if let Some(c) = &self.cell {
+            let mb = mbs.get_multibody_mut(c.mb).expect("plate multibody");
+            let link = mb.link(c.link).expect("plate link");
+            let d = c.x_rest - link.joint.coords()[0];
+            let a = link.assembly_id();
+            let mut disp = vec![0.0; mb.ndofs()];
+            disp[a] = d;
+            mb.apply_displacements(&disp);
+            mb.generalized_velocity_mut().fill(0.0);
+            mb.forward_kinematics(&self.physics.bodies, false);
+            mb.update_rigid_bodies(&mut self.physics.bodies, true);
+        }
+        self.refresh_axes();
+        // Sync collider poses with a zero-length step.
+        let saved = self.physics.integration_parameters.dt;
+        self.physics.integration_parameters.dt = 0.0;
+        self.physics.step();
+        self.physics.integration_parameters.dt = saved;
+        self.refresh_axes();
+    }
+
+    fn refresh_axes(&mut self) {
+        for i in 0..DOF {
+            let rb = &self.physics.bodies[self.links[i + 1]];
+            self.axes[i] = rb.position().rotation * Vector::Z;
+        }
+    }
+
+    /// Advances the world by `dt` (s) with joint torques `tau` (N m) held over the step.
+    pub fn step(&mut self, tau: &JointVec, dt: f64) {
+        for h in &self.links {
+            self.physics.bodies[*h].reset_torques(false);
+        }
+        for i in 0..DOF {
+            let t = self.axes[i] * tau[i];
+            self.physics.bodies[self.links[i + 1]].add_torque(t, false);
+            self.physics.bodies[self.links[i]].add_torque(-t, false);
+        }
+        self.apply_loadcell_spring(dt);
+        self.physics.integration_parameters.dt = dt;
+        self.physics.step();
+        self.refresh_axes();
+    }
+
+    /// Chooses the load-cell spring's integration for a step of `dt`: implicit (rapier's motor)
+    /// when `omega dt > 0.2`, explicit force otherwise.
+    fn apply_loadcell_spring(&mut self, dt: f64) {
+        let Some(c) = &self.cell else { return };
+        let explicit = c.params.omega() * dt < 0.2;
+        let (k, d) = (c.params.spring.stiffness, c.params.spring.damping);
+        let mb = self.physics.multibody_joints.get_multibody_mut(c.mb).expect("plate multibody");
+        if explicit != self.explicit_spring {
+            let link = mb.link_mut(c.link).expect("plate link");
+            if explicit {
+                link.joint.data.set_motor_position(JointAxis::LinX, 0.0, 0.0, 0.0);
+            } else {
+                link.joint.data.set_motor_position(JointAxis::LinX, 0.0, k, d);
+            }
+            self.explicit_spring = explicit;
+        }
+        let body = &mut self.physics.bodies[c.body];
+        body.reset_forces(false);
+        if explicit {
+            let link = mb.link(c.link).expect("plate link");
+            let x = link.joint.coords()[0];
+            let v = mb.generalized_velocity()[link.assembly_id()];
+            let f = -k * x - d * v;
+            body.add_force(vec(&(c.normal * f)), false);
+        }
+    }
+
+    /// Load-cell reading (N): the tared spring force, positive in compression.
+    pub fn loadcell_force(&self) -> f64 {
+        let Some(c) = &self.cell else { return 0.0 };
+        let mb = self.physics.multibody_joints.get_multibody(c.mb).expect("plate multibody");
+        let link = mb.link(c.link).expect("plate link");
+        let x = link.joint.coords()[0];
+        let v = mb.generalized_velocity()[link.assembly_id()];
+        -(c.params.spring.stiffness * (x - c.x_rest) + c.params.spring.damping * v)
+    }
+
+    /// Gap, closing speed and plate speed of the head against the load cell.
+    pub fn contact_probe(&self) -> Option<ContactProbe> {
+        let (h, c) = (self.hammer.as_ref()?, self.cell.as_ref()?);
+        let hb = &self.physics.bodies[h.body];
+        let pb = &self.physics.bodies[c.body];
+        let crown = hb.position().transform_point(vec(&h.crown));
+        let n = vec(&c.normal);
+        let surface = pb.position().translation;
+        let gap = (crown - surface).dot(n) - h.radius;
+        let v_head = hb.velocity_at_point(crown - n * h.radius);
+        let v_plate = pb.linvel();
+        Some(ContactProbe { gap, closing_speed: -(v_head - v_plate).dot(n), plate_speed: v_plate.dot(n) })
+    }
+
+    /// World pose of the face crown center (for rendering and checks).
+    pub fn crown_position(&self) -> Option<Vector3<f64>> {
+        let h = self.hammer.as_ref()?;
+        Some(na(self.physics.bodies[h.body].position().transform_point(vec(&h.crown))))
+    }
+
+    /// World poses of the link frames 1..7 (as rapier simulates them).
+    pub fn link_poses(&self) -> [Isometry3<f64>; DOF] {
+        std::array::from_fn(|i| iso(self.physics.bodies[self.links[i + 1]].position()))
+    }
+
+    /// World pose of the load cell's rest surface frame, if any.
+    pub fn loadcell_surface(&self) -> Option<Isometry3<f64>> {
+        self.cell.as_ref().map(|c| c.surface)
+    }
+
+    /// True if every state variable is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q().iter().chain(self.qd().iter()).all(|v| v.is_finite()) && self.loadcell_force().is_finite()
+    }
+}
+
+/// Joint accelerations (rad/s^2) of the bare arm (no hammer, no load cell) under joint torques
+/// `tau` (N m, gravity not compensated), computed by the rapier world: one step of `h` = 1e-7 s
+/// from (`q`, `qd`), `qdd = (qd(h) - qd) / h`. Compare with `M^-1 (tau - C qd - g)`.
+pub fn forward_dynamics(model: &RobotModel, q: &JointVec, qd: &JointVec, tau: &JointVec) -> Result<JointVec> {
+    let mut world = World::new(model, None, None)?;
+    world.set_arm_state(q, qd);
+    let h = 1e-7;
+    world.step(tau, h);
+    Ok((world.qd() - qd) / h)
+}
