@@ -15,3 +15,7 @@ pub mod hammer;
 pub mod loadcell;
 pub mod sim_params;
 pub mod world;
+pub mod sim;
+pub mod strike;
+pub mod torque_interface;
+pub mod trace;

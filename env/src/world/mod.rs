@@ -65,7 +65,8 @@ pub struct World {
     axes: [Vector; DOF],
     hammer: Option<HammerParts>,
     cell: Option<CellParts>,
-    explicit_spring: bool,
+    /// How the load-cell spring was applied on the last step (None before the first).
+    explicit_spring: Option<bool>,
 }
 
 struct HammerParts {
@@ -96,7 +97,13 @@ impl World {
     pub fn new(model: &RobotModel, hammer: Option<&HammerParams>, cell: Option<&LoadCellParams>) -> Result<Self> {
         let mut physics = PhysicsWorld::new();
         physics.gravity = vec(&model.gravity);
-        physics.integration_parameters.num_solver_iterations = 1;
+        let ip = &mut physics.integration_parameters;
+        ip.num_solver_iterations = 1;
+        // rapier's default contact softness (30 Hz, damping ratio 10) acts like a ~3000 N s/m
+        // damper in series with the load cell; make the head-plate contact rigid instead, like
+        // its joints (1 MHz, critically damped), so the load-cell spring alone sets the impact.
+        ip.contact_softness = SpringCoefficients::new(1.0e6, 1.0);
+        ip.static_contact_softness = SpringCoefficients::new(1.0e6, 1.0);
         let base = physics.insert_body(RigidBodyBuilder::fixed());
         let mut links = [base; DOF + 1];
         let mut handles = Vec::with_capacity(DOF);
@@ -195,7 +202,7 @@ impl World {
             axes: [Vector::ZERO; DOF],
             hammer: hammer_parts,
             cell: cell_parts,
-            explicit_spring: false,
+            explicit_spring: None,
         };
         let mut mbs = vec![world.arm];
         mbs.extend(world.cell.as_ref().map(|c| c.mb));
@@ -257,7 +264,7 @@ impl World {
         }
         mb.apply_displacements(&disp);
         mb.generalized_velocity_mut().copy_from(&vel);
-        mb.forward_kinematics(&self.physics.bodies, false);
+        mb.forward_kinematics(&self.physics.bodies, true);
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
         if let Some(c) = &self.cell {
             let mb = mbs.get_multibody_mut(c.mb).expect("plate multibody");
@@ -268,7 +275,7 @@ impl World {
             disp[a] = d;
             mb.apply_displacements(&disp);
             mb.generalized_velocity_mut().fill(0.0);
-            mb.forward_kinematics(&self.physics.bodies, false);
+            mb.forward_kinematics(&self.physics.bodies, true);
             mb.update_rigid_bodies(&mut self.physics.bodies, true);
         }
         self.refresh_axes();
@@ -310,14 +317,13 @@ impl World {
         let explicit = c.params.omega() * dt < 0.2;
         let (k, d) = (c.params.spring.stiffness, c.params.spring.damping);
         let mb = self.physics.multibody_joints.get_multibody_mut(c.mb).expect("plate multibody");
-        if explicit != self.explicit_spring {
+        if Some(explicit) != self.explicit_spring {
             let link = mb.link_mut(c.link).expect("plate link");
-            if explicit {
-                link.joint.data.set_motor_position(JointAxis::LinX, 0.0, 0.0, 0.0);
-            } else {
-                link.joint.data.set_motor_position(JointAxis::LinX, 0.0, k, d);
-            }
-            self.explicit_spring = explicit;
+            // A motor with zero gains would still be a hard velocity constraint: switch it off
+            // through its force bound instead.
+            link.joint.data.set_motor_position(JointAxis::LinX, 0.0, k, d);
+            link.joint.data.set_motor_max_force(JointAxis::LinX, if explicit { 0.0 } else { f64::INFINITY });
+            self.explicit_spring = Some(explicit);
         }
         let body = &mut self.physics.bodies[c.body];
         body.reset_forces(false);
@@ -368,6 +374,11 @@ impl World {
     /// World pose of the load cell's rest surface frame, if any.
     pub fn loadcell_surface(&self) -> Option<Isometry3<f64>> {
         self.cell.as_ref().map(|c| c.surface)
+    }
+
+    /// Degrees of freedom of the arm multibody (7, plus 1 with a compliant mount).
+    pub fn arm_ndofs(&self) -> usize {
+        self.arm_mb().ndofs()
     }
 
     /// True if every state variable is finite.

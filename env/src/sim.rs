@@ -1,0 +1,202 @@
+//! The simulator: the rapier world driven through the torque interface at 1 kHz, with adaptive
+//! physics substeps (coarse away from contact, fine around it).
+
+use std::sync::Arc;
+
+use crate::config::ConfigSource;
+use crate::error::{Error, Result};
+use crate::hammer::HammerParams;
+use crate::loadcell::LoadCellParams;
+use crate::model::{self, JointVec, RobotModel};
+use crate::sim_params::SimParams;
+use crate::torque_interface::{TorqueInterface, TorqueInterfaceState};
+use crate::world::World;
+
+/// Everything constant about a simulated setup.
+#[derive(Clone, Debug)]
+pub struct SimConfig {
+    /// The bare FR3.
+    pub robot: Arc<RobotModel>,
+    /// The hammer.
+    pub hammer: HammerParams,
+    /// The load cell.
+    pub loadcell: LoadCellParams,
+    /// Stepping and torque interface.
+    pub sim: SimParams,
+}
+
+impl SimConfig {
+    /// Loads every file from `source` (embedded defaults for missing files).
+    pub fn load(source: &ConfigSource) -> Result<Self> {
+        Ok(Self {
+            robot: Arc::new(RobotModel::load(source)?),
+            hammer: HammerParams::load(source)?,
+            loadcell: LoadCellParams::load(source)?,
+            sim: SimParams::load(source)?,
+        })
+    }
+
+    /// The embedded defaults.
+    pub fn embedded() -> Self {
+        Self::load(&ConfigSource::embedded()).expect("the embedded configs are valid")
+    }
+}
+
+/// What one control tick produced.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TickOutput {
+    /// Command after the torque interface (N m, without gravity).
+    pub tau_cmd: JointVec,
+    /// Measured link-side joint torque `tau_J` at the end of the tick (N m, with gravity).
+    pub tau_j: JointVec,
+    /// Gravity torque `g(q)` of the arm with its load at the tick's start (N m).
+    pub gravity: JointVec,
+    /// Largest load-cell reading within the tick (N).
+    pub force_peak: f64,
+    /// Load-cell reading at the end of the tick (N).
+    pub force_end: f64,
+    /// Load-cell impulse within the tick, of the positive reading (N s).
+    pub impulse: f64,
+    /// Whether the tick was stepped finely.
+    pub fine: bool,
+}
+
+/// Counters of physics work.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepCounts {
+    /// Coarse physics steps.
+    pub coarse: u64,
+    /// Fine physics steps.
+    pub fine: u64,
+    /// Control ticks stepped finely.
+    pub fine_ticks: u64,
+}
+
+/// The simulator state for one episode, plus the constant configuration it was built from.
+pub struct Sim {
+    cfg: SimConfig,
+    /// The arm with the hammer as its configured load (for gravity compensation).
+    loaded: RobotModel,
+    world: World,
+    iface: TorqueInterface,
+    iface_state: TorqueInterfaceState,
+    time: f64,
+    tick: u64,
+    fine_hold: u32,
+    counts: StepCounts,
+}
+
+impl Sim {
+    /// Builds the world for `cfg`; the arm starts at rest at q = 0.
+    pub fn new(cfg: SimConfig) -> Result<Self> {
+        let world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
+        let loaded = cfg.robot.with_payload(&cfg.hammer.inertial());
+        let iface = TorqueInterface::new(&cfg.robot, cfg.sim.torque_interface, cfg.sim.control.period);
+        Ok(Self { cfg, loaded, world, iface, iface_state: TorqueInterfaceState::default(), time: 0.0, tick: 0, fine_hold: 0, counts: StepCounts::default() })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// The arm model with the hammer as load (what the robot's gravity compensation uses).
+    pub fn loaded_model(&self) -> &RobotModel {
+        &self.loaded
+    }
+
+    /// The world (read-only).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Restarts at (`q`, `qd`) with the command history zeroed.
+    pub fn reset(&mut self, q: &JointVec, qd: &JointVec) -> Result<()> {
+        self.cfg.robot.check_position_limits(q)?;
+        self.world.set_arm_state(q, qd);
+        self.iface_state = TorqueInterfaceState::default();
+        self.time = 0.0;
+        self.tick = 0;
+        self.fine_hold = 0;
+        self.counts = StepCounts::default();
+        Ok(())
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Control ticks done.
+    pub fn ticks(&self) -> u64 {
+        self.tick
+    }
+
+    /// Physics work so far.
+    pub fn counts(&self) -> StepCounts {
+        self.counts
+    }
+
+    /// Joint positions (rad).
+    pub fn q(&self) -> JointVec {
+        self.world.q()
+    }
+
+    /// Joint velocities (rad/s).
+    pub fn qd(&self) -> JointVec {
+        self.world.qd()
+    }
+
+    /// Whether the next tick must be stepped finely: the head is predicted to reach the plate
+    /// within the lookahead, or head and plate are still in fast relative motion in contact.
+    fn wants_fine(&self) -> bool {
+        let Some(p) = self.world.contact_probe() else { return false };
+        let s = &self.cfg.sim.stepping;
+        let horizon = s.lookahead * self.cfg.sim.control.period;
+        let near = p.gap - p.closing_speed.max(0.0) * horizon < s.gap_margin;
+        let moving = p.closing_speed.abs() > s.settle_speed || p.plate_speed.abs() > s.settle_speed;
+        near && moving
+    }
+
+    /// One control tick: the user command `tau_d` (N m, without gravity) goes through the torque
+    /// interface, gravity compensation is added, and the world advances one control period.
+    pub fn tick(&mut self, tau_d: &JointVec) -> Result<TickOutput> {
+        let q = self.world.q();
+        let gravity = model::gravity(&self.loaded, &q);
+        let tau_cmd = self.iface.apply(&mut self.iface_state, tau_d);
+        let tau = if self.cfg.sim.torque_interface.gravity_compensation { tau_cmd + gravity } else { tau_cmd };
+        if self.wants_fine() {
+            self.fine_hold = self.cfg.sim.stepping.hold_ticks + 1;
+        }
+        let fine = self.fine_hold > 0;
+        self.fine_hold = self.fine_hold.saturating_sub(1);
+        let (n, dt) = if fine {
+            (self.cfg.sim.fine_substeps(), self.cfg.sim.stepping.fine_dt)
+        } else {
+            (self.cfg.sim.coarse_substeps(), self.cfg.sim.stepping.coarse_dt)
+        };
+        let mut out = TickOutput { tau_cmd, gravity, fine, ..Default::default() };
+        let mut f_prev = self.world.loadcell_force();
+        for _ in 0..n {
+            self.world.step(&tau, dt);
+            let f = self.world.loadcell_force();
+            out.force_peak = out.force_peak.max(f);
+            out.impulse += 0.5 * (f_prev.max(0.0) + f.max(0.0)) * dt;
+            f_prev = f;
+        }
+        if fine {
+            self.counts.fine += n as u64;
+            self.counts.fine_ticks += 1;
+        } else {
+            self.counts.coarse += n as u64;
+        }
+        self.tick += 1;
+        self.time = self.tick as f64 * self.cfg.sim.control.period;
+        out.force_end = f_prev;
+        out.tau_j = tau;
+        if !self.world.is_finite() {
+            return Err(Error::Diverged { time_s: self.time, detail: "non-finite joint state or load-cell force".into() });
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,249 @@
+//! The simple PD strike of `hammer simulate`: a joint-space plan through the impact posture,
+//! tracked by PD at 1 kHz through the torque interface, and the figures of the strike.
+//!
+//! The plan (as the MuJoCo reference strike, `shared/tools/mujoco_ref/strike_core.py`): rest at
+//! `q_impact`; a cubic backswing `[0, t1]`, `t1 = t_impact - t_const`, to
+//! `(q_impact - t_const qd_s, qd_s)`; constant joint velocity `qd_s` through `q_impact` at
+//! `t_impact`; then hold `q_impact`. `qd_s` is the least-squares joint velocity of the moving
+//! joints that gives the face velocity (Jacobian of the face center).
+
+use std::path::Path;
+
+use nalgebra::{DMatrix, DVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Check, ConfigSource};
+use crate::error::{Error, Result};
+use crate::hammer::HammerParams;
+use crate::model::{DOF, JointVec, Kinematics, RobotModel};
+use crate::sim::{Sim, StepCounts, TickOutput};
+
+/// `configs/strike.toml`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StrikeParams {
+    /// Impact posture (rad).
+    pub q_impact: [f64; DOF],
+    /// 1-based joints that move.
+    pub joints: Vec<usize>,
+    /// Face velocity at the impact (m/s, world).
+    pub face_velocity: [f64; 3],
+    /// Planned impact time (s).
+    pub t_impact: f64,
+    /// Duration of the constant-velocity phase (s).
+    pub t_const: f64,
+    /// End of the episode (s).
+    pub t_end: f64,
+}
+
+impl StrikeParams {
+    /// Loads and validates `strike.toml`.
+    pub fn load(source: &ConfigSource) -> Result<Self> {
+        let (file, p) = source.load::<Self>("strike.toml")?;
+        p.validate(&file)?;
+        Ok(p)
+    }
+
+    /// Validity of times and joint indices.
+    pub fn validate(&self, file: &Path) -> Result<()> {
+        let c = Check { file };
+        c.finite("q_impact", &self.q_impact)?;
+        c.finite("face_velocity", &self.face_velocity)?;
+        c.positive("t_const", self.t_const, "s")?;
+        if !(self.t_impact > self.t_const && self.t_end > self.t_impact) {
+            return Err(c.fail("t_impact", format!("expected t_const < t_impact < t_end, found {} / {} / {}", self.t_const, self.t_impact, self.t_end)));
+        }
+        if self.joints.is_empty() || self.joints.iter().any(|&j| j == 0 || j > DOF) {
+            return Err(c.fail("joints", format!("expected joint numbers in 1..=7, found {:?}", self.joints)));
+        }
+        Ok(())
+    }
+}
+
+/// The joint-space strike plan.
+#[derive(Clone, Debug)]
+pub struct StrikePlan {
+    /// Start and impact posture (rad).
+    pub q_impact: JointVec,
+    /// Strike joint velocity (rad/s).
+    pub qd_strike: JointVec,
+    t1: f64,
+    t_impact: f64,
+    a2: JointVec,
+    a3: JointVec,
+}
+
+impl StrikePlan {
+    /// Plans the strike for `robot` holding `hammer`.
+    pub fn new(robot: &RobotModel, hammer: &HammerParams, p: &StrikeParams) -> Result<Self> {
+        let q = JointVec::from_column_slice(&p.q_impact);
+        robot.check_position_limits(&q)?;
+        let k = Kinematics::new(robot, &q);
+        let face = k.flange.transform_point(&hammer.face_center().into()).coords;
+        let jac = k.point_jacobian(&face);
+        let cols: Vec<usize> = p.joints.iter().map(|j| j - 1).collect();
+        let a = DMatrix::from_fn(3, cols.len(), |r, c| jac[(r, cols[c])]);
+        let v = DVector::from_column_slice(&p.face_velocity);
+        let svd = a.clone().svd(true, true);
+        if svd.singular_values.iter().cloned().fold(f64::INFINITY, f64::min) < 1e-6 {
+            return Err(Error::Infeasible(format!("the face Jacobian of joints {:?} is singular at q_impact", p.joints)));
+        }
+        let x = svd.solve(&v, 1e-12).map_err(|e| Error::Infeasible(e.to_string()))?;
+        let residual = (&a * &x - &v).norm();
+        if residual > 1e-6 * v.norm().max(1e-9) {
+            return Err(Error::Infeasible(format!(
+                "joints {:?} cannot give the face velocity {:?} m/s (residual {residual:.3e} m/s)",
+                p.joints, p.face_velocity
+            )));
+        }
+        let mut qd = JointVec::zeros();
+        for (c, &j) in cols.iter().enumerate() {
+            qd[j] = x[c];
+            if qd[j].abs() > robot.joints[j].qd_max {
+                return Err(Error::Infeasible(format!("joint {} would need {:.3} rad/s, beyond its limit {}", j + 1, qd[j], robot.joints[j].qd_max)));
+            }
+        }
+        let t1 = p.t_impact - p.t_const;
+        let dq = -qd * p.t_const;
+        let a3 = (qd * t1 - dq * 2.0) / t1.powi(3);
+        let a2 = (dq * 3.0 - qd * t1) / t1.powi(2);
+        Ok(Self { q_impact: q, qd_strike: qd, t1, t_impact: p.t_impact, a2, a3 })
+    }
+
+    /// Desired position and velocity at time `t` (s).
+    pub fn eval(&self, t: f64) -> (JointVec, JointVec) {
+        if t <= self.t1 {
+            (self.q_impact + self.a2 * (t * t) + self.a3 * (t * t * t), self.a2 * (2.0 * t) + self.a3 * (3.0 * t * t))
+        } else if t <= self.t_impact + 1e-12 {
+            (self.q_impact + self.qd_strike * (t - self.t_impact), self.qd_strike)
+        } else {
+            (self.q_impact, JointVec::zeros())
+        }
+    }
+
+    /// Start of the constant-velocity phase (s).
+    pub fn strike_start(&self) -> f64 {
+        self.t1
+    }
+}
+
+/// PD gains of the paper's Table I (N m/rad, N m s/rad).
+pub fn table1_gains() -> (JointVec, JointVec) {
+    (
+        JointVec::from_column_slice(&[1000.0, 1000.0, 1500.0, 2500.0, 750.0, 700.0, 600.0]),
+        JointVec::from_column_slice(&[50.0, 50.0, 50.0, 60.0, 30.0, 25.0, 8.0]),
+    )
+}
+
+/// One row of the per-tick trace.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceRow {
+    /// Time at the tick's start (s).
+    pub t: f64,
+    /// Joint positions at the tick's start (rad).
+    pub q: JointVec,
+    /// Joint velocities at the tick's start (rad/s).
+    pub qd: JointVec,
+    /// What the tick produced.
+    pub out: TickOutput,
+}
+
+/// The figures of one strike.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct StrikeMetrics {
+    /// Largest load-cell reading (N).
+    #[serde(rename = "peak_force_N")]
+    pub peak_force_n: f64,
+    /// Impulse of the first load pulse: from the first reading above 0.5 N to the first return
+    /// below 0.5 N after it (N s).
+    #[serde(rename = "impulse_Ns")]
+    pub impulse_ns: f64,
+    /// Impulse of the positive reading over the whole episode (N s).
+    #[serde(rename = "impulse_total_Ns")]
+    pub impulse_total_ns: f64,
+    /// Per joint, the peak of `|tau_J - g(q)|` from the strike phase on (N m).
+    #[serde(rename = "peak_tau_Nm")]
+    pub peak_tau_nm: [f64; DOF],
+    /// Time of the first reading above 0.5 N (s), if any.
+    pub contact_time_s: Option<f64>,
+    /// Physics steps taken.
+    pub coarse_steps: u64,
+    /// Fine physics steps taken.
+    pub fine_steps: u64,
+}
+
+/// Threshold of the load pulse (N).
+pub const PULSE_THRESHOLD_N: f64 = 0.5;
+
+/// Accumulates [`StrikeMetrics`] tick by tick.
+#[derive(Clone, Debug, Default)]
+pub struct MetricsAccumulator {
+    m: StrikeMetrics,
+    pulse_open: bool,
+    pulse_done: bool,
+}
+
+impl MetricsAccumulator {
+    /// Adds one tick that started at `t`; `count_torque` selects the phases that count.
+    pub fn add(&mut self, t: f64, out: &TickOutput, count_torque: bool, period: f64) {
+        let m = &mut self.m;
+        m.peak_force_n = m.peak_force_n.max(out.force_peak);
+        m.impulse_total_ns += out.impulse;
+        if !self.pulse_done && out.force_peak > PULSE_THRESHOLD_N {
+            if !self.pulse_open {
+                m.contact_time_s = Some(t);
+            }
+            self.pulse_open = true;
+            m.impulse_ns += out.impulse;
+            if out.force_end < PULSE_THRESHOLD_N {
+                self.pulse_done = true;
+            }
+        } else if self.pulse_open {
+            self.pulse_done = true;
+        }
+        if count_torque {
+            for i in 0..DOF {
+                m.peak_tau_nm[i] = m.peak_tau_nm[i].max((out.tau_j[i] - out.gravity[i]).abs());
+            }
+        }
+        let _ = period;
+    }
+
+    /// The figures, with the step counts.
+    pub fn finish(mut self, counts: StepCounts) -> StrikeMetrics {
+        self.m.coarse_steps = counts.coarse;
+        self.m.fine_steps = counts.fine;
+        self.m
+    }
+}
+
+/// Runs the PD strike of `plan` on `sim` from rest; returns the figures and the per-tick trace.
+pub fn run_pd_strike(sim: &mut Sim, plan: &StrikePlan, t_end: f64, trace: Option<&mut Vec<TraceRow>>) -> Result<StrikeMetrics> {
+    let (kp, kd) = table1_gains();
+    sim.reset(&plan.q_impact, &JointVec::zeros())?;
+    let period = sim.config().sim.control.period;
+    let n = (t_end / period).round() as usize;
+    let mut acc = MetricsAccumulator::default();
+    let mut trace = trace;
+    if let Some(tr) = trace.as_deref_mut() {
+        tr.clear();
+        tr.reserve(n);
+    }
+    for k in 0..n {
+        let t = k as f64 * period;
+        let (q, qd) = (sim.q(), sim.qd());
+        let (q_des, qd_des) = plan.eval(t);
+        let tau_d = kp.component_mul(&(q_des - q)) + kd.component_mul(&(qd_des - qd));
+        let out = sim.tick(&tau_d)?;
+        acc.add(t, &out, t >= plan.strike_start(), period);
+        if let Some(tr) = trace.as_deref_mut() {
+            tr.push(TraceRow { t, q, qd, out });
+        }
+    }
+    Ok(acc.finish(sim.counts()))
+}
+
+/// World position of the hammer face center at `q` (nominal, undeflected mount).
+pub fn face_position(robot: &RobotModel, hammer: &HammerParams, q: &JointVec) -> Vector3<f64> {
+    Kinematics::new(robot, q).flange.transform_point(&hammer.face_center().into()).coords
+}
