@@ -59,8 +59,8 @@ impl Bounds {
             }
         }
         for (index, (&lower, &upper)) in self.lower.iter().zip(&self.upper).enumerate() {
-            // `!(a < b)` also rejects NaN.
-            if !(lower < upper) || lower == f64::INFINITY || upper == f64::NEG_INFINITY {
+            let ordered = lower.partial_cmp(&upper) == Some(std::cmp::Ordering::Less);
+            if !ordered || lower == f64::INFINITY || upper == f64::NEG_INFINITY {
                 return Err(Error::InvalidBounds {
                     index,
                     lower,

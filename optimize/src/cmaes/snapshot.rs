@@ -142,6 +142,12 @@ impl CmaEs {
     /// original would have. Optional `options` replace the stored ones (e.g. a
     /// larger `max_fevals` for `--resume`), and must keep the dimension.
     ///
+    /// A snapshot of a terminated optimizer continues if the stop no longer
+    /// holds: a global stop ([`Termination::Callback`], or `MaxFevals`/`TargetF`
+    /// under new options) is lifted and the last run goes on, bit-identically to
+    /// a run that never stopped; after a local stop, a restart follows if the
+    /// options now allow more `restarts`.
+    ///
     /// Errors: unknown format version, inconsistent lengths, invalid options.
     pub fn from_snapshot(snapshot: Snapshot, options: Option<&Options>) -> Result<Self, Error> {
         let s = snapshot;
@@ -195,7 +201,7 @@ impl CmaEs {
         run.eigen_evaluations = r.eigen_evaluations;
         run.history = r.history;
         run.best_f = r.best_f;
-        Ok(Self {
+        let mut es = Self {
             options,
             x0: s.x0,
             sigma0: s.sigma0,
@@ -209,7 +215,9 @@ impl CmaEs {
             pending: s.pending,
             runs: s.runs,
             termination: s.termination,
-        })
+        };
+        es.reconsider_termination();
+        Ok(es)
     }
 }
 

@@ -330,17 +330,15 @@ impl CmaEs {
 
     /// The stopping rules, global ones first. `range` spans this generation's f values.
     fn check(&self, range: f64) -> Option<Termination> {
+        if let Some(t) = self.global_stop() {
+            return Some(t);
+        }
         let o = &self.options;
         let run = &self.run;
         let p = &run.params;
-        if o.target_f.is_some_and(|t| self.best_f <= t) {
-            return Some(Termination::TargetF);
-        }
-        if o.max_fevals.is_some_and(|m| self.evaluations >= m) {
-            return Some(Termination::MaxFevals);
-        }
         let condition = run.condition();
-        if !(condition <= o.tol_condition) || !run.sigma.is_finite() {
+        // NaN (numerical breakdown) counts as exceeding.
+        if condition.is_nan() || condition > o.tol_condition || !run.sigma.is_finite() {
             return Some(Termination::ConditionCov);
         }
         let tol_x = o.tol_x;
@@ -372,6 +370,40 @@ impl CmaEs {
         None
     }
 
+    /// The global rules: target f and evaluation budget.
+    fn global_stop(&self) -> Option<Termination> {
+        let o = &self.options;
+        if o.target_f.is_some_and(|t| self.best_f <= t) {
+            return Some(Termination::TargetF);
+        }
+        if o.max_fevals.is_some_and(|m| self.evaluations >= m) {
+            return Some(Termination::MaxFevals);
+        }
+        None
+    }
+
+    /// After a resume, possibly with new options: a global stop that no longer
+    /// holds (a larger budget, a lower target, a callback stop) is lifted and the
+    /// run continues; a local stop is followed by a restart if `restarts` now allows.
+    pub(crate) fn reconsider_termination(&mut self) {
+        let Some(t) = self.termination else { return };
+        if !t.is_local() {
+            if self.global_stop().is_none() {
+                self.termination = None;
+                self.runs.pop(); // the current run goes on
+            }
+        } else if self.restarts < self.options.restarts {
+            self.termination = None;
+            self.restart();
+        }
+    }
+
+    fn restart(&mut self) {
+        self.restarts += 1;
+        let lambda = self.run.params.lambda * self.options.population_factor;
+        self.run = Run::new(&self.x0, self.sigma0, lambda, &self.options);
+    }
+
     fn record(&self, termination: Termination) -> RunRecord {
         RunRecord {
             population_size: self.run.params.lambda,
@@ -386,9 +418,7 @@ impl CmaEs {
     fn end_run(&mut self, reason: Termination) {
         self.runs.push(self.record(reason));
         if reason.is_local() && self.restarts < self.options.restarts {
-            self.restarts += 1;
-            let lambda = self.run.params.lambda * self.options.population_factor;
-            self.run = Run::new(&self.x0, self.sigma0, lambda, &self.options);
+            self.restart();
         } else {
             self.termination = Some(reason);
         }
