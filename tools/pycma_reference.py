@@ -105,7 +105,7 @@ def compute() -> dict:
         }
         print(
             f"{name:7s} successes {len(successes)}/{len(SEEDS)}  "
-            f"median evaluations {median}  ERT {ert:.0f}",
+            f"median evaluations {median}  ERT {ert}",
             file=sys.stderr,
         )
     return out
