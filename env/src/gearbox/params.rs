@@ -1,0 +1,244 @@
+//! Constant gear-transmission and torque-sensor parameters of one joint.
+
+use serde::{Deserialize, Serialize};
+
+/// Error of a gearbox configuration: which key is wrong and what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GearboxError {
+    /// A parameter is outside its admissible range.
+    #[error("gearbox parameter `{key}`: expected {expected}, found {found}")]
+    BadValue {
+        /// Dotted key, e.g. `joint7.stiffness` or `defaults.mu`.
+        key: String,
+        /// What the value must satisfy, in words.
+        expected: String,
+        /// The offending value as written.
+        found: String,
+    },
+    /// The `[[joint]]` list does not name each of the joints 1..=7 exactly once.
+    #[error("gearbox config: expected one [[joint]] entry for each index 1..=7, {0}")]
+    JointList(String),
+    /// The TOML text could not be parsed into the config structure.
+    #[error("gearbox config: {0}")]
+    Parse(String),
+}
+
+fn bad(key: &str, expected: &str, found: f64) -> GearboxError {
+    GearboxError::BadValue {
+        key: key.to_owned(),
+        expected: expected.to_owned(),
+        found: format!("{found}"),
+    }
+}
+
+/// Constant parameters of one joint's gear transmission and torque sensor
+/// (Kikuuwe's two-cart model, the paper's Fig. 1), all **output-referred**
+/// (torques in N m and angles in rad at the link side of the gear).
+///
+/// The mesh is a contact between an input cart (motor side) and an output cart
+/// at contact angles `theta_m` (to the command direction) and `theta_s` (to the
+/// sensor direction), with Coulomb coefficient `mu`. Only the two derived
+/// coefficients enter the dynamics:
+/// `alpha_i = mu cot(theta_s)` (input side) and `alpha_o = mu cot(theta_m)` (output side),
+/// giving the forward efficiency `(1 - alpha_i)/(1 + alpha_o)` and the backward efficiency
+/// `(1 - alpha_o)/(1 + alpha_i)`; the gear self-locks against back-driving iff `alpha_o >= 1`.
+/// The angles are effective parameters: a literal wedge with the real reduction ratio (about
+/// 100) would need `mu < 1/100` to be back-drivable (see the research note), so the reduction
+/// only enters through the reflected rotor inertia `inertia_motor`, and
+/// [`GearParams::gear_ratio`] is the mesh ratio of the effective wedge, for reference.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GearParams {
+    /// Motor-side (input-cart) inertia reflected to the output, `N^2 M` (kg m^2).
+    /// FR3: 0.6057 (A1-2), 0.4625 (A3-4), 0.2055 (A5-7), "provided by Franka".
+    pub inertia_motor: f64,
+    /// Output-side (output-cart) inertia between the mesh and the sensor spring, `m` (kg m^2).
+    pub inertia_output: f64,
+    /// Contact angle between the mesh surface and the command (input) direction, `theta_m` (deg),
+    /// in (0, 90]. Not the motor position `theta`.
+    pub contact_angle_m_deg: f64,
+    /// Contact angle between the mesh surface and the sensor (output) direction, `theta_s` (deg),
+    /// in (0, 90].
+    pub contact_angle_s_deg: f64,
+    /// Coulomb coefficient of the mesh contact, `mu` (dimensionless, >= 0). Zero: frictionless.
+    pub mu: f64,
+    /// Torque-sensor spring stiffness `k` (N m/rad), > 0.
+    pub stiffness: f64,
+    /// Torque-sensor spring damping `d` (N m s/rad), >= 0.
+    pub damping: f64,
+    /// Ablation: the gear is locked (motor side held fixed, `dtheta = 0`), only the sensor
+    /// spring is compliant (default: false).
+    #[serde(default)]
+    pub locked: bool,
+}
+
+impl Default for GearParams {
+    /// The nominal wrist joint (joints 5-7) of `configs/gearbox.toml`: FR3 reflected rotor
+    /// inertia, a back-drivable gear with 78 % efficiency both ways, `k = 1e4` N m/rad.
+    fn default() -> Self {
+        Self {
+            inertia_motor: 0.2055,
+            inertia_output: 0.005,
+            contact_angle_m_deg: 45.0,
+            contact_angle_s_deg: 45.0,
+            mu: 0.124,
+            stiffness: 1.0e4,
+            damping: 1.0,
+            locked: false,
+        }
+    }
+}
+
+impl GearParams {
+    /// Input-side friction coefficient `alpha_i = mu cot(theta_s)` (dimensionless).
+    pub fn alpha_i(&self) -> f64 {
+        self.mu / self.contact_angle_s_deg.to_radians().tan()
+    }
+
+    /// Output-side friction coefficient `alpha_o = mu cot(theta_m)` (dimensionless).
+    pub fn alpha_o(&self) -> f64 {
+        self.mu / self.contact_angle_m_deg.to_radians().tan()
+    }
+
+    /// Mesh ratio of the effective wedge, `N = sin(theta_s)/sin(theta_m)` (input travel per
+    /// output travel). For reference only: the dynamics are output-referred.
+    pub fn gear_ratio(&self) -> f64 {
+        self.contact_angle_s_deg.to_radians().sin() / self.contact_angle_m_deg.to_radians().sin()
+    }
+
+    /// Total output-referred inertia `M_eq = m + N^2 M` (kg m^2).
+    pub fn inertia_total(&self) -> f64 {
+        self.inertia_motor + self.inertia_output
+    }
+
+    /// Steady forward efficiency (motor drives the load), `(1 - alpha_i)/(1 + alpha_o)`.
+    pub fn efficiency_forward(&self) -> f64 {
+        (1.0 - self.alpha_i()) / (1.0 + self.alpha_o())
+    }
+
+    /// Steady backward efficiency (load back-drives the motor), `(1 - alpha_o)/(1 + alpha_i)`;
+    /// zero or negative means self-locking.
+    pub fn efficiency_backward(&self) -> f64 {
+        (1.0 - self.alpha_o()) / (1.0 + self.alpha_i())
+    }
+
+    /// Contact angles `(theta_m, theta_s)` in degrees that realise the given `alpha_i`,
+    /// `alpha_o` with coefficient `mu > 0` (`theta = atan(mu/alpha)`; 90 deg for alpha = 0).
+    pub fn contact_angles_for(alpha_i: f64, alpha_o: f64, mu: f64) -> (f64, f64) {
+        let angle = |alpha: f64| (mu / alpha).atan().to_degrees();
+        (angle(alpha_o), angle(alpha_i))
+    }
+
+    /// The `(alpha_i, alpha_o)` that give forward efficiency `eta_fwd` and backward efficiency
+    /// `eta_back` (solves the two closed forms; `eta_back = 0` is the self-locking limit, which
+    /// forces `eta_fwd <= 0.5`).
+    pub fn alphas_for_efficiencies(eta_fwd: f64, eta_back: f64) -> (f64, f64) {
+        // alpha_i + eta_f alpha_o = 1 - eta_f ; eta_b alpha_i + alpha_o = 1 - eta_b
+        let det = 1.0 - eta_fwd * eta_back;
+        let alpha_i = ((1.0 - eta_fwd) - eta_fwd * (1.0 - eta_back)) / det;
+        let alpha_o = ((1.0 - eta_back) - eta_back * (1.0 - eta_fwd)) / det;
+        (alpha_i, alpha_o)
+    }
+
+    /// This gear with its contact angles set so that it has the given `alpha_i`, `alpha_o`
+    /// (keeping `mu`, or using `mu = 0.1` if it is zero and an alpha is not).
+    pub fn with_alphas(mut self, alpha_i: f64, alpha_o: f64) -> Self {
+        if alpha_i == 0.0 && alpha_o == 0.0 {
+            self.mu = 0.0;
+            return self;
+        }
+        if self.mu <= 0.0 {
+            self.mu = 0.1;
+        }
+        let (m, s) = Self::contact_angles_for(alpha_i, alpha_o, self.mu);
+        self.contact_angle_m_deg = m;
+        self.contact_angle_s_deg = s;
+        self
+    }
+
+    /// Checks every value; `prefix` names the table in messages (e.g. `joint7`).
+    ///
+    /// Requires finite values, `inertia_motor > 0`, `inertia_output >= 0`, angles in (0, 90],
+    /// `mu >= 0`, `stiffness > 0`, `damping >= 0`, `alpha_i < 1` (the motor can drive the
+    /// load) and, for a self-locking gear, `(alpha_o - 1) m < (1 + alpha_i) N^2 M` (the step
+    /// inclusion has a unique solution for small steps; see [`crate::gearbox::solve_mesh`]).
+    pub fn validate_named(&self, prefix: &str) -> Result<(), GearboxError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        let fields = [
+            ("inertia_motor", self.inertia_motor),
+            ("inertia_output", self.inertia_output),
+            ("contact_angle_m_deg", self.contact_angle_m_deg),
+            ("contact_angle_s_deg", self.contact_angle_s_deg),
+            ("mu", self.mu),
+            ("stiffness", self.stiffness),
+            ("damping", self.damping),
+        ];
+        for (k, v) in fields {
+            if !v.is_finite() {
+                return Err(bad(&key(k), "a finite number", v));
+            }
+        }
+        if self.inertia_motor <= 0.0 {
+            return Err(bad(
+                &key("inertia_motor"),
+                "> 0 kg m^2 (reflected rotor inertia)",
+                self.inertia_motor,
+            ));
+        }
+        if self.inertia_output < 0.0 {
+            return Err(bad(
+                &key("inertia_output"),
+                ">= 0 kg m^2",
+                self.inertia_output,
+            ));
+        }
+        for (k, v) in [
+            ("contact_angle_m_deg", self.contact_angle_m_deg),
+            ("contact_angle_s_deg", self.contact_angle_s_deg),
+        ] {
+            if !(v > 0.0 && v <= 90.0) {
+                return Err(bad(&key(k), "an angle in (0, 90] deg", v));
+            }
+        }
+        if self.mu < 0.0 {
+            return Err(bad(&key("mu"), ">= 0", self.mu));
+        }
+        if self.stiffness <= 0.0 {
+            return Err(bad(&key("stiffness"), "> 0 N m/rad", self.stiffness));
+        }
+        if self.damping < 0.0 {
+            return Err(bad(&key("damping"), ">= 0 N m s/rad", self.damping));
+        }
+        let (ai, ao) = (self.alpha_i(), self.alpha_o());
+        if ai >= 1.0 {
+            return Err(bad(
+                &key("mu"),
+                "mu cot(contact_angle_s) = alpha_i < 1 (forward efficiency > 0)",
+                ai,
+            ));
+        }
+        if (ao - 1.0) * self.inertia_output >= (1.0 + ai) * self.inertia_motor {
+            return Err(bad(
+                &key("inertia_output"),
+                "(alpha_o - 1) inertia_output < (1 + alpha_i) inertia_motor (well-posed self-locking)",
+                self.inertia_output,
+            ));
+        }
+        Ok(())
+    }
+
+    /// [`GearParams::validate_named`] with the prefix `gear`.
+    pub fn validate(&self) -> Result<(), GearboxError> {
+        self.validate_named("gear")
+    }
+}
+
+/// The transmission of one joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transmission {
+    /// No gear dynamics: `tau_J = tau_m` exactly, `theta = q`, `dtheta = qd` (ablation).
+    Rigid,
+    /// Gear, friction and torque-sensor spring per [`GearParams`].
+    Geared(GearParams),
+}
