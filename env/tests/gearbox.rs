@@ -97,7 +97,11 @@ fn steady_efficiencies_match_the_closed_forms() {
         let (r, s) = steady_link_ratio(&g, 6.0, -0.5);
         assert!((s.dtheta + 0.5).abs() < 1e-9);
         let eta_b = (1.0 - ao) / (1.0 + ai);
-        assert!((1.0 / r - eta_b).abs() < 1e-8, "backward {} vs {eta_b}", 1.0 / r);
+        assert!(
+            (1.0 / r - eta_b).abs() < 1e-8,
+            "backward {} vs {eta_b}",
+            1.0 / r
+        );
         assert!((g.efficiency_forward() - eta_f).abs() < 1e-12);
         assert!((g.efficiency_backward() - eta_b).abs() < 1e-12);
         let (ai2, ao2) = GearParams::alphas_for_efficiencies(eta_f, eta_b);
@@ -109,7 +113,14 @@ fn steady_efficiencies_match_the_closed_forms() {
 fn motor_torque_sign_loads_the_sensor_positively() {
     // Link held fixed: a positive motor torque must give a positive tau_J that settles inside
     // the stick band [eta_f tau_m, tau_m / eta_b] (frictionless: tau_m).
-    for g in [GearParams { mu: 0.0, damping: 30.0, ..nominal() }, nominal()] {
+    for g in [
+        GearParams {
+            mu: 0.0,
+            damping: 30.0,
+            ..nominal()
+        },
+        nominal(),
+    ] {
         let mut s = g.initial_state(0.0, 0.0);
         let mut tau_j = 0.0;
         for k in 0..20_000 {
@@ -119,7 +130,10 @@ fn motor_torque_sign_loads_the_sensor_positively() {
             }
         }
         let (lo, hi) = (5.0 * g.efficiency_forward(), 5.0 / g.efficiency_backward());
-        assert!(tau_j >= lo - 1e-9 && tau_j <= hi + 1e-9, "{tau_j} in [{lo}, {hi}]");
+        assert!(
+            tau_j >= lo - 1e-9 && tau_j <= hi + 1e-9,
+            "{tau_j} in [{lo}, {hi}]"
+        );
         if g.mu == 0.0 {
             assert!((tau_j - 5.0).abs() < 1e-6);
         }
@@ -156,7 +170,10 @@ fn frictionless_energy_is_conserved_to_first_order_in_dt() {
     };
     let (l1, l2, l3) = (loss(4e-6), loss(2e-6), loss(1e-6));
     assert!(l1 < 0.1, "relative loss {l1}");
-    assert!((l2 / l1 - 0.5).abs() < 0.05 && (l3 / l2 - 0.5).abs() < 0.05, "{l1} {l2} {l3}");
+    assert!(
+        (l2 / l1 - 0.5).abs() < 0.05 && (l3 / l2 - 0.5).abs() < 0.05,
+        "{l1} {l2} {l3}"
+    );
 }
 
 #[test]
@@ -190,7 +207,10 @@ fn with_friction_energy_is_never_gained_beyond_the_input_work() {
                 "case {case}: gain {} > work {work}",
                 e1 - e0
             );
-            assert!(s.gear.tau_f * s.gear.dtheta >= -1e-9, "friction must dissipate");
+            assert!(
+                s.gear.tau_f * s.gear.dtheta >= -1e-9,
+                "friction must dissipate"
+            );
         }
     }
 }
@@ -212,7 +232,11 @@ fn brute_force_step(g: &GearParams, s: &GearState, tau_m: f64, q: f64, qd: f64, 
     }
     // r(v) = F_f required - bound sgn(v): decreasing in v; find its root on the right side.
     let r = |v: f64| needed(v) - bound(v) * v.signum();
-    let side = if r(f64::MIN_POSITIVE) > 0.0 { 1.0 } else { -1.0 };
+    let side = if r(f64::MIN_POSITIVE) > 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
     let (mut lo, mut hi) = (0.0_f64, side * 1e-6);
     while r(hi) * side > 0.0 {
         lo = hi;
@@ -220,7 +244,11 @@ fn brute_force_step(g: &GearParams, s: &GearState, tau_m: f64, q: f64, qd: f64, 
     }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if r(mid) * side > 0.0 { lo = mid } else { hi = mid }
+        if r(mid) * side > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     0.5 * (lo + hi)
 }
@@ -244,7 +272,11 @@ fn closed_form_step_agrees_with_brute_force_on_random_cases() {
         }
         let s0 = GearState {
             theta: rng.random_range(-0.01..0.01),
-            dtheta: if rng.random_bool(0.3) { 0.0 } else { rng.random_range(-2.0..2.0) },
+            dtheta: if rng.random_bool(0.3) {
+                0.0
+            } else {
+                rng.random_range(-2.0..2.0)
+            },
             ..GearState::default()
         };
         let (tau_m, q, qd) = (
@@ -288,7 +320,10 @@ fn solve_mesh_always_returns_a_solution_of_the_inclusion() {
             assert!(b.abs() <= l0.abs());
         } else {
             let res = a * v - b + bound * v.signum();
-            assert!(res.abs() <= 1e-9 * (1.0 + b.abs() + bound), "residual {res}");
+            assert!(
+                res.abs() <= 1e-9 * (1.0 + b.abs() + bound),
+                "residual {res}"
+            );
         }
     }
 }
@@ -305,7 +340,10 @@ fn no_chattering_and_release_at_the_band_edge_under_a_ramping_load() {
     };
     let dt = 1e-4;
     let n = 40_000;
-    let (lo, hi) = (10.0 * g.efficiency_forward(), 10.0 / g.efficiency_backward());
+    let (lo, hi) = (
+        10.0 * g.efficiency_forward(),
+        10.0 / g.efficiency_backward(),
+    );
     let mid = 0.5 * (lo + hi);
     for (target, edge) in [(hi + 3.0, hi), (lo - 3.0, lo)] {
         let mut s = BenchState {
@@ -331,13 +369,23 @@ fn no_chattering_and_release_at_the_band_edge_under_a_ramping_load() {
             (release - edge).abs() <= 50.0 * ramp_per_step,
             "released at {release}, predicted {edge}"
         );
-        assert!((s.gear.dtheta < 0.0) == (target > mid), "slides with the load");
+        assert!(
+            (s.gear.dtheta < 0.0) == (target > mid),
+            "slides with the load"
+        );
     }
 }
 
 #[test]
 fn initial_state_is_an_exact_equilibrium_for_every_gear() {
-    for g in [GearParams { mu: 0.0, ..nominal() }, nominal(), nominal().with_alphas(0.1, 1.2)] {
+    for g in [
+        GearParams {
+            mu: 0.0,
+            ..nominal()
+        },
+        nominal(),
+        nominal().with_alphas(0.1, 1.2),
+    ] {
         let mut s = g.initial_state(0.3, 4.0);
         for _ in 0..1000 {
             assert!((g.step(&mut s, 4.0, 0.3, 0.0, 1e-4) - 4.0).abs() < 1e-12);
@@ -407,7 +455,10 @@ fn default_config_parses_with_fr3_rotor_inertias() {
 #[test]
 fn config_errors_name_the_key() {
     let base = hammer_env::gearbox::DEFAULT_TOML;
-    let bad = base.replace("[[joint]]\nindex = 7\n", "[[joint]]\nindex = 7\nstiffness = -1.0\n");
+    let bad = base.replace(
+        "[[joint]]\nindex = 7\n",
+        "[[joint]]\nindex = 7\nstiffness = -1.0\n",
+    );
     assert_ne!(bad, base);
     let err = GearboxSet::from_toml_str(&bad).unwrap_err();
     assert!(err.to_string().contains("joint7.stiffness"), "{err}");
@@ -421,7 +472,12 @@ fn config_errors_name_the_key() {
     let err = GearboxSet::from_toml_str(&missing).unwrap_err();
     assert!(err.to_string().contains("joint 6 is missing"), "{err}");
     let dup = base.replace("index = 6", "index = 5");
-    assert!(GearboxSet::from_toml_str(&dup).unwrap_err().to_string().contains("twice"));
+    assert!(
+        GearboxSet::from_toml_str(&dup)
+            .unwrap_err()
+            .to_string()
+            .contains("twice")
+    );
     let forward_locked = base.replace("mu = 0.124", "mu = 1.5");
     let err = GearboxSet::from_toml_str(&forward_locked).unwrap_err();
     assert!(err.to_string().contains("defaults.mu"), "{err}");
@@ -429,7 +485,8 @@ fn config_errors_name_the_key() {
 
 #[test]
 fn step_all_matches_per_joint_steps_and_rigid_is_exact() {
-    let text = hammer_env::gearbox::DEFAULT_TOML.replace("index = 3\n", "index = 3\nrigid = true\n");
+    let text =
+        hammer_env::gearbox::DEFAULT_TOML.replace("index = 3\n", "index = 3\nrigid = true\n");
     let set = GearboxSet::from_toml_str(&text).unwrap();
     assert_eq!(*set.transmission(2), Transmission::Rigid);
     let q = [0.1, -0.2, 0.3, -1.5, 0.0, 1.6, 0.7];

@@ -27,8 +27,10 @@ pub enum Impact {
         /// Duration (s).
         duration: f64,
     },
-    /// The head, carried down at `approach_speed` by the (prescribed) wrist translation, hits
-    /// a compression-only load-cell spring at `T_h`; the pulse's pre-move changes the hit.
+    /// The head, carried down by the wrist (a translating mass, `approach_speed` at `T_h`),
+    /// hits a compression-only load-cell spring at `T_h`; the pulse's pre-move changes the hit.
+    /// The contact force decelerates the wrist (`wrist_mass ddx = -F`) and lifts the hammer
+    /// (torque `lever F`); the inertial coupling between the two is neglected.
     LoadCell {
         /// Load-cell stiffness (N/m).
         stiffness: f64,
@@ -36,6 +38,9 @@ pub enum Impact {
         lever: f64,
         /// Closing speed of the wrist toward the load cell (m/s).
         approach_speed: f64,
+        /// Effective translating mass of the wrist with the hammer (kg); the 1-DOF study used
+        /// about 4; `f64::INFINITY` prescribes the wrist's motion.
+        wrist_mass: f64,
     },
 }
 
@@ -139,7 +144,8 @@ pub struct Bench1Dof {
     pub max_delta_per_tick: f64,
     /// Control period (s), zero-order hold: 1e-3.
     pub control_dt: f64,
-    /// Physics step (s): 1e-5 (a divisor of `control_dt`).
+    /// Physics step (s): 2e-6 (a divisor of `control_dt`; peak `tau_J` within 1 % of the
+    /// half-step value with the 3e6 N/m load cell).
     pub dt: f64,
     /// Planned hit time `T_h` from the run's start (s); a multiple of `control_dt`.
     pub t_hit: f64,
@@ -163,7 +169,7 @@ impl Default for Bench1Dof {
             tau_max: 12.0,
             max_delta_per_tick: 1.0,
             control_dt: 1.0e-3,
-            dt: 1.0e-5,
+            dt: 2.0e-6,
             t_hit: 0.030,
             t_after: 0.030,
             gamma: 420.0,
@@ -230,8 +236,8 @@ pub struct BenchRun {
     pub peak_cmd: f64,
     /// Sent command in effect at the impact's onset (N m).
     pub cmd_at_contact: f64,
-    /// Time after onset during which the sent command exceeds the pulse-free shadow command by
-    /// more than 0.05 N m (s): the limiter's tail.
+    /// Time after the onset until the sent command first drops to zero or below (s): the
+    /// limiter's after-impact tail of the pulse (the full window if it never does).
     pub tail: f64,
     /// Angular impulse delivered by the impact (N m s).
     pub impulse: f64,
@@ -325,6 +331,13 @@ impl Bench1Dof {
             t_contact: f64::NAN,
         };
         let mut t_tail_end = f64::NAN;
+        // Load cell: wrist position relative to contact (m, + = into the cell) and speed (m/s).
+        let (mut x_w, mut u_w) = match self.impact {
+            Impact::LoadCell { approach_speed, .. } => {
+                (-approach_speed * self.t_hit, approach_speed)
+            }
+            Impact::ForcePulse { .. } => (0.0, 0.0),
+        };
         for tick in 0..ticks {
             let t_tick = tick as f64 * self.control_dt;
             let pd = -self.kp * s.p - self.kd * s.w;
@@ -338,24 +351,31 @@ impl Bench1Dof {
             };
             out.peak_cmd = out.peak_cmd.max(sent);
             let in_contact_phase = !out.t_contact.is_nan();
-            if in_contact_phase && t_tail_end.is_nan() && sent - shadow <= 0.05 {
+            if in_contact_phase && t_tail_end.is_nan() && sent <= 0.0 {
                 t_tail_end = t_tick;
             }
             for k in 0..sub {
                 let t0 = t_tick + k as f64 * dt;
-                let (fe0, fe1) = self.impact_affine(&s, t0, dt);
+                let (fe0, fe1) = self.impact_affine(&s, x_w, u_w, t0, dt);
                 if out.t_contact.is_nan() && (fe0 > 0.0 || fe1 > 0.0) {
                     out.t_contact = t0;
                     out.cmd_at_contact = sent;
                     out.hammer_speed_at_contact = s.w;
                     out.motor_speed_at_contact = s.gear.dtheta;
-                    if sent - shadow <= 0.05 {
+                    if sent <= 0.0 {
                         t_tail_end = t0;
                     }
                 }
                 let tau_j = step_implicit(gear, self.hammer_inertia, &mut s, sent, fe0, fe1, dt);
                 let tau_ext = fe0 - fe1 * s.w;
                 out.impulse += dt * tau_ext;
+                if let Impact::LoadCell {
+                    lever, wrist_mass, ..
+                } = self.impact
+                {
+                    u_w -= dt * tau_ext / lever / wrist_mass;
+                    x_w += dt * u_w;
+                }
                 if !out.t_contact.is_nan() {
                     out.peak_tau_j = out.peak_tau_j.max(tau_j.abs());
                 }
@@ -382,8 +402,9 @@ impl Bench1Dof {
         out
     }
 
-    /// The impact torque over the step starting at `t0`, as `fe0 - fe1 w_new` (N m).
-    fn impact_affine(&self, s: &BenchState, t0: f64, dt: f64) -> (f64, f64) {
+    /// The impact torque over the step starting at `t0`, as `fe0 - fe1 w_new` (N m), given the
+    /// wrist position `x_w` (m) and speed `u_w` (m/s) at the step's start.
+    fn impact_affine(&self, s: &BenchState, x_w: f64, u_w: f64, t0: f64, dt: f64) -> (f64, f64) {
         match self.impact {
             Impact::ForcePulse { impulse, duration } => {
                 let tm = t0 + 0.5 * dt - self.t_hit;
@@ -397,14 +418,19 @@ impl Bench1Dof {
             Impact::LoadCell {
                 stiffness,
                 lever,
-                approach_speed,
+                wrist_mass,
+                ..
             } => {
-                // Penetration at the step's end, implicit in the hammer's new velocity.
-                let pen0 = approach_speed * (t0 - self.t_hit) - lever * s.p;
-                let pen_pred = pen0 + dt * (approach_speed - lever * s.w);
+                // Penetration at the step's end, implicit in the new wrist and hammer velocities:
+                // F = k (pen0 + dt (u - lever w)), u = u_w - dt F / M  =>  F = kappa (...).
+                let pen0 = x_w - lever * s.p;
+                let pen_pred = pen0 + dt * (u_w - lever * s.w);
                 if pen_pred > 0.0 {
-                    let fe0 = lever * stiffness * (pen0 + dt * approach_speed);
-                    (fe0, lever * lever * stiffness * dt)
+                    let kappa = stiffness / (1.0 + stiffness * dt * dt / wrist_mass);
+                    (
+                        lever * kappa * (pen0 + dt * u_w),
+                        lever * lever * kappa * dt,
+                    )
                 } else {
                     (0.0, 0.0)
                 }
