@@ -43,7 +43,10 @@ pub fn solve_mesh(a: f64, b: f64, l0: f64, l1: f64) -> f64 {
                 continue;
             }
             let v = (b - sigma * l0) / den;
-            if v * s_v > 0.0 && (l0 + l1 * v) * s_l >= 0.0 && (best.is_nan() || v.abs() < best.abs()) {
+            if v * s_v > 0.0
+                && (l0 + l1 * v) * s_l >= 0.0
+                && (best.is_nan() || v.abs() < best.abs())
+            {
                 best = v;
             }
         }
