@@ -36,7 +36,14 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     let start = Instant::now();
     let m = strike::run_pd_strike(&mut sim, &plan, params.t_end, Some(&mut rows))?;
     let wall = start.elapsed().as_secs_f64();
-    println!("strike: {:.3} s simulated, {} coarse + {} fine physics steps, wall {:.1} ms", params.t_end, m.coarse_steps, m.fine_steps, wall * 1e3);
+    println!(
+        "strike: {:.3} s simulated, {} coarse + {} contact + {} fine physics steps, wall {:.1} ms",
+        params.t_end,
+        m.coarse_steps,
+        m.contact_steps,
+        m.fine_steps,
+        wall * 1e3
+    );
     println!("  peak load-cell force   {:10.2} N", m.peak_force_n);
     println!("  impulse, first pulse   {:10.4} N s", m.impulse_ns);
     println!("  impulse, whole strike  {:10.4} N s", m.impulse_total_ns);

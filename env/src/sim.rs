@@ -70,6 +70,16 @@ pub struct StepCounts {
     pub fine: u64,
     /// Control ticks stepped finely.
     pub fine_ticks: u64,
+    /// Physics steps of resting contact.
+    pub contact: u64,
+}
+
+/// The three step sizes of the adaptive stepping.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StepKind {
+    Coarse,
+    Contact,
+    Fine,
 }
 
 /// The simulator state for one episode, plus the constant configuration it was built from.
@@ -110,9 +120,14 @@ impl Sim {
         &self.world
     }
 
-    /// Restarts at (`q`, `qd`) with the command history zeroed.
+    /// Restarts at (`q`, `qd`) with the command history zeroed. The world is rebuilt, so that no
+    /// solver state (warm starts, contact manifolds) carries over: a reset simulator and a fresh
+    /// one give bit-identical episodes.
     pub fn reset(&mut self, q: &JointVec, qd: &JointVec) -> Result<()> {
         self.cfg.robot.check_position_limits(q)?;
+        crate::error::check_finite("q", q.as_slice())?;
+        crate::error::check_finite("qd", qd.as_slice())?;
+        self.world = World::new(&self.cfg.robot, Some(&self.cfg.hammer), Some(&self.cfg.loadcell))?;
         self.world.set_arm_state(q, qd);
         self.iface_state = TorqueInterfaceState::default();
         self.time = 0.0;
@@ -147,15 +162,20 @@ impl Sim {
         self.world.qd()
     }
 
-    /// Whether the next tick must be stepped finely: the head is predicted to reach the plate
-    /// within the lookahead, or head and plate are still in fast relative motion in contact.
-    fn wants_fine(&self) -> bool {
-        let Some(p) = self.world.contact_probe() else { return false };
+    /// The step the next tick needs: fine when the head is predicted to reach the plate within
+    /// the lookahead or head and plate are in fast relative motion; the contact step while the
+    /// head rests on (or hovers within the margin of) the plate; coarse otherwise.
+    fn choose_step(&self) -> StepKind {
+        let Some(p) = self.world.contact_probe() else { return StepKind::Coarse };
         let s = &self.cfg.sim.stepping;
         let horizon = s.lookahead * self.cfg.sim.control.period;
         let near = p.gap - p.closing_speed.max(0.0) * horizon < s.gap_margin;
         let moving = p.closing_speed.abs() > s.settle_speed || p.plate_speed.abs() > s.settle_speed;
-        near && moving
+        match (near, moving) {
+            (true, true) => StepKind::Fine,
+            (true, false) => StepKind::Contact,
+            _ => StepKind::Coarse,
+        }
     }
 
     /// One control tick: the user command `tau_d` (N m, without gravity) goes through the torque
@@ -165,16 +185,22 @@ impl Sim {
         let gravity = model::gravity(&self.loaded, &q);
         let tau_cmd = self.iface.apply(&mut self.iface_state, tau_d);
         let tau = if self.cfg.sim.torque_interface.gravity_compensation { tau_cmd + gravity } else { tau_cmd };
-        if self.wants_fine() {
+        let mut kind = self.choose_step();
+        if kind == StepKind::Fine {
             self.fine_hold = self.cfg.sim.stepping.hold_ticks + 1;
         }
-        let fine = self.fine_hold > 0;
+        if self.fine_hold > 0 {
+            kind = StepKind::Fine;
+        }
         self.fine_hold = self.fine_hold.saturating_sub(1);
-        let (n, dt) = if fine {
-            (self.cfg.sim.fine_substeps(), self.cfg.sim.stepping.fine_dt)
-        } else {
-            (self.cfg.sim.coarse_substeps(), self.cfg.sim.stepping.coarse_dt)
+        let fine = kind == StepKind::Fine;
+        let st = &self.cfg.sim.stepping;
+        let dt = match kind {
+            StepKind::Fine => st.fine_dt,
+            StepKind::Contact => st.contact_dt,
+            StepKind::Coarse => st.coarse_dt,
         };
+        let n = (self.cfg.sim.control.period / dt).round() as u32;
         let mut out = TickOutput { tau_cmd, gravity, fine, ..Default::default() };
         let mut f_prev = self.world.loadcell_force();
         for _ in 0..n {
@@ -184,11 +210,13 @@ impl Sim {
             out.impulse += 0.5 * (f_prev.max(0.0) + f.max(0.0)) * dt;
             f_prev = f;
         }
-        if fine {
-            self.counts.fine += n as u64;
-            self.counts.fine_ticks += 1;
-        } else {
-            self.counts.coarse += n as u64;
+        match kind {
+            StepKind::Fine => {
+                self.counts.fine += n as u64;
+                self.counts.fine_ticks += 1;
+            }
+            StepKind::Contact => self.counts.contact += n as u64,
+            StepKind::Coarse => self.counts.coarse += n as u64,
         }
         self.tick += 1;
         self.time = self.tick as f64 * self.cfg.sim.control.period;

@@ -35,8 +35,10 @@ pub struct TorqueInterfaceParams {
 pub struct Stepping {
     /// Step away from contact (s); must divide the control period.
     pub coarse_dt: f64,
-    /// Step around contact (s); must divide the control period.
+    /// Step around an impact (s); must divide the control period.
     pub fine_dt: f64,
+    /// Step while the head rests on the plate (s); must divide the control period.
+    pub contact_dt: f64,
     /// How far ahead (control ticks) an approaching head switches to fine steps.
     pub lookahead: f64,
     /// Added to the predicted travel when testing for an approaching contact (m).
@@ -71,7 +73,7 @@ impl SimParams {
     pub fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.positive("control.period", self.control.period, "s")?;
-        for (key, dt) in [("stepping.coarse_dt", self.stepping.coarse_dt), ("stepping.fine_dt", self.stepping.fine_dt)] {
+        for (key, dt) in [("stepping.coarse_dt", self.stepping.coarse_dt), ("stepping.fine_dt", self.stepping.fine_dt), ("stepping.contact_dt", self.stepping.contact_dt)] {
             c.positive(key, dt, "s")?;
             let n = self.control.period / dt;
             if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {

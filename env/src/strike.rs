@@ -34,6 +34,19 @@ pub struct StrikeParams {
     pub t_const: f64,
     /// End of the episode (s).
     pub t_end: f64,
+    /// After the impact: `"hold"` the impact posture (pressing on the cell) or `"retract"`
+    /// smoothly (cubic, from rest) to the start of the constant-velocity phase by `t_end`.
+    pub after_impact: AfterImpact,
+}
+
+/// What the simple strike does after the planned impact.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum AfterImpact {
+    /// Hold the impact posture.
+    Hold,
+    /// Return to the start of the constant-velocity phase.
+    Retract,
 }
 
 impl StrikeParams {
@@ -71,6 +84,8 @@ pub struct StrikePlan {
     t_impact: f64,
     a2: JointVec,
     a3: JointVec,
+    after: AfterImpact,
+    t_end: f64,
 }
 
 impl StrikePlan {
@@ -107,7 +122,7 @@ impl StrikePlan {
         let dq = -qd * p.t_const;
         let a3 = (qd * t1 - dq * 2.0) / t1.powi(3);
         let a2 = (dq * 3.0 - qd * t1) / t1.powi(2);
-        Ok(Self { q_impact: q, qd_strike: qd, t1, t_impact: p.t_impact, a2, a3 })
+        Ok(Self { q_impact: q, qd_strike: qd, t1, t_impact: p.t_impact, a2, a3, after: p.after_impact, t_end: p.t_end })
     }
 
     /// Desired position and velocity at time `t` (s).
@@ -116,8 +131,16 @@ impl StrikePlan {
             (self.q_impact + self.a2 * (t * t) + self.a3 * (t * t * t), self.a2 * (2.0 * t) + self.a3 * (3.0 * t * t))
         } else if t <= self.t_impact + 1e-12 {
             (self.q_impact + self.qd_strike * (t - self.t_impact), self.qd_strike)
-        } else {
+        } else if self.after == AfterImpact::Hold {
             (self.q_impact, JointVec::zeros())
+        } else {
+            // Cubic from (q_impact, 0) to (q_impact + dq, 0) over [t_impact, t_end].
+            let dq = -self.qd_strike * (self.t_impact - self.t1);
+            let duration = self.t_end - self.t_impact;
+            let s = ((t - self.t_impact) / duration).min(1.0);
+            let shape = 3.0 * s * s - 2.0 * s * s * s;
+            let rate = if s < 1.0 { (6.0 * s - 6.0 * s * s) / duration } else { 0.0 };
+            (self.q_impact + dq * shape, dq * rate)
         }
     }
 
@@ -170,6 +193,8 @@ pub struct StrikeMetrics {
     pub coarse_steps: u64,
     /// Fine physics steps taken.
     pub fine_steps: u64,
+    /// Resting-contact physics steps taken.
+    pub contact_steps: u64,
 }
 
 /// Threshold of the load pulse (N).
@@ -213,6 +238,7 @@ impl MetricsAccumulator {
     pub fn finish(mut self, counts: StepCounts) -> StrikeMetrics {
         self.m.coarse_steps = counts.coarse;
         self.m.fine_steps = counts.fine;
+        self.m.contact_steps = counts.contact;
         self.m
     }
 }

@@ -54,6 +54,7 @@ pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
         "contact_time_s": m.contact_time_s,
         "coarse_steps": m.coarse_steps,
         "fine_steps": m.fine_steps,
+        "contact_steps": m.contact_steps,
         "wall_s": wall_s,
     })
 }

@@ -311,10 +311,10 @@ impl World {
     }
 
     /// Chooses the load-cell spring's integration for a step of `dt`: implicit (rapier's motor)
-    /// when `omega dt > 0.2`, explicit force otherwise.
+    /// when `omega dt >= 1`, explicit (symplectic) force otherwise.
     fn apply_loadcell_spring(&mut self, dt: f64) {
         let Some(c) = &self.cell else { return };
-        let explicit = c.params.omega() * dt < 0.2;
+        let explicit = c.params.omega() * dt < 1.0;
         let (k, d) = (c.params.spring.stiffness, c.params.spring.damping);
         let mb = self.physics.multibody_joints.get_multibody_mut(c.mb).expect("plate multibody");
         if Some(explicit) != self.explicit_spring {

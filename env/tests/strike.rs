@@ -1,0 +1,93 @@
+//! The simple PD strike end to end: determinism, convergence in the fine step, the torque
+//! interface's limits in the trace, and the plan against the MuJoCo reference strike.
+
+use hammer_env::config::ConfigSource;
+use hammer_env::sim::{Sim, SimConfig};
+use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan, TraceRow};
+
+fn run(fine_dt: Option<f64>) -> (StrikeMetrics, Vec<TraceRow>) {
+    let mut cfg = SimConfig::embedded();
+    if let Some(dt) = fine_dt {
+        cfg.sim.stepping.fine_dt = dt;
+    }
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+    let mut sim = Sim::new(cfg).unwrap();
+    let mut rows = Vec::new();
+    let m = strike::run_pd_strike(&mut sim, &plan, p.t_end, Some(&mut rows)).unwrap();
+    (m, rows)
+}
+
+fn bits(rows: &[TraceRow]) -> Vec<u64> {
+    rows.iter()
+        .flat_map(|r| r.q.iter().chain(r.qd.iter()).chain(r.out.tau_j.iter()).copied().chain([r.out.force_peak, r.out.impulse]).map(f64::to_bits).collect::<Vec<_>>())
+        .collect()
+}
+
+#[test]
+fn identical_inputs_give_bit_identical_strikes() {
+    let (m1, r1) = run(None);
+    let (m2, r2) = run(None);
+    assert_eq!(bits(&r1), bits(&r2));
+    assert_eq!(m1.peak_force_n.to_bits(), m2.peak_force_n.to_bits());
+    // A fresh simulator and a reused one agree too.
+    let cfg = SimConfig::embedded();
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+    let mut sim = Sim::new(cfg).unwrap();
+    let mut r3 = Vec::new();
+    strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap();
+    strike::run_pd_strike(&mut sim, &plan, p.t_end, Some(&mut r3)).unwrap();
+    assert_eq!(bits(&r1), bits(&r3), "reset must restore the whole state");
+}
+
+#[test]
+fn peaks_converge_when_the_fine_step_is_halved() {
+    let dt = SimConfig::embedded().sim.stepping.fine_dt;
+    let (a, _) = run(Some(dt));
+    let (b, _) = run(Some(dt / 2.0));
+    assert!(a.peak_force_n > 500.0, "a real impact: {} N", a.peak_force_n);
+    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
+    assert!(rel(a.peak_force_n, b.peak_force_n) < 0.01, "peak force {} vs {}", a.peak_force_n, b.peak_force_n);
+    assert!(rel(a.impulse_ns, b.impulse_ns) < 0.01, "impulse {} vs {}", a.impulse_ns, b.impulse_ns);
+    for i in 0..7 {
+        assert!(rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.01, "joint {}: {} vs {} N m", i + 1, a.peak_tau_nm[i], b.peak_tau_nm[i]);
+    }
+}
+
+#[test]
+fn commands_respect_the_rate_limiter_and_the_torque_limits() {
+    let (_, rows) = run(None);
+    let limits = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0];
+    let mut last = [0.0; 7];
+    let mut clipped = false;
+    for r in &rows {
+        for i in 0..7 {
+            let t = r.out.tau_cmd[i];
+            assert!((t - last[i]).abs() <= 1.0 + 1e-12, "joint {} jumps {} N m at t = {}", i + 1, t - last[i], r.t);
+            assert!(t.abs() <= limits[i] + 1e-12, "joint {} at {} N m", i + 1, t);
+            clipped |= t.abs() >= limits[i] - 1e-9;
+            last[i] = t;
+        }
+    }
+    assert!(clipped, "the default strike drives joint 7 into its limit: the check must bind");
+}
+
+#[test]
+fn plan_matches_the_mujoco_reference_strike() {
+    // shared/tools/mujoco_ref/results.json: qd_strike (1.18269, 0.32007) rad/s on joints 2 and 4
+    // for a face velocity of (0, 0, -0.65) m/s; the face center at (0.65, -0.25, 0.27) m.
+    let cfg = SimConfig::embedded();
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+    assert!((plan.qd_strike[1] - 1.1826939278983308).abs() < 1e-9);
+    assert!((plan.qd_strike[3] - 0.32007201937082913).abs() < 1e-9);
+    let face = strike::face_position(&cfg.robot, &cfg.hammer, &plan.q_impact);
+    assert!((face - nalgebra::Vector3::new(0.65, -0.25, 0.27)).norm() < 1e-9, "{face:?}");
+    // Position and velocity are continuous at the phase switch.
+    let t1 = plan.strike_start();
+    let (qa, va) = plan.eval(t1 - 1e-9);
+    let (qb, vb) = plan.eval(t1 + 1e-9);
+    assert!((qa - qb).norm() < 1e-7 && (va - vb).norm() < 1e-6);
+    assert!(plan.eval(0.0).1.norm() < 1e-12, "starts at rest");
+}
