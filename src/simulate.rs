@@ -50,7 +50,14 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     if let Some(t) = m.contact_time_s {
         println!("  first contact          {:10.4} s", t);
     }
-    println!("  peak |tau_J - g| (N m) {}", m.peak_tau_nm.iter().map(|v| format!("{v:7.2}")).collect::<Vec<_>>().join(" "));
+    println!(
+        "  peak |tau_J - g| (N m) {}",
+        m.peak_tau_nm
+            .iter()
+            .map(|v| format!("{v:7.2}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     if let Some(dir) = a.out {
         trace::write_trace_csv(&dir.join("trace.csv"), &rows)?;
         trace::write_json(&dir.join("summary.json"), &trace::summary_json(&m, wall))?;

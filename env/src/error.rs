@@ -70,13 +70,24 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     /// A configuration error at `file`, `key`.
-    pub fn config(file: impl Into<PathBuf>, key: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Config { file: file.into(), key: key.into(), message: message.into() }
+    pub fn config(
+        file: impl Into<PathBuf>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Config {
+            file: file.into(),
+            key: key.into(),
+            message: message.into(),
+        }
     }
 
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io {
+            path: path.into(),
+            source,
+        }
     }
 }
 
@@ -84,7 +95,11 @@ impl Error {
 pub fn check_finite(what: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(index) => Err(Error::NonFinite { what: what.into(), index, value: values[index] }),
+        Some(index) => Err(Error::NonFinite {
+            what: what.into(),
+            index,
+            value: values[index],
+        }),
     }
 }
 
@@ -93,6 +108,10 @@ pub fn check_len(what: &str, values: &[f64], n: usize) -> Result<()> {
     if values.len() == n {
         Ok(())
     } else {
-        Err(Error::Shape { what: what.into(), expected: format!("({n},)"), found: format!("({},)", values.len()) })
+        Err(Error::Shape {
+            what: what.into(),
+            expected: format!("({n},)"),
+            found: format!("({},)", values.len()),
+        })
     }
 }

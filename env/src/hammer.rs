@@ -84,8 +84,16 @@ impl HammerParams {
         }
         c.positive("head.face_crown_radius", self.head.face_crown_radius, "m")?;
         let r = self.head.face_crown_radius;
-        if r > 0.5 * self.head.size[1].min(self.head.size[2]) + 1e-12 || 2.0 * r > self.head.size[0] + 1e-12 {
-            return Err(c.fail("head.face_crown_radius", format!("expected a cap that fits in the head box {:?} m, found radius {r} m", self.head.size)));
+        if r > 0.5 * self.head.size[1].min(self.head.size[2]) + 1e-12
+            || 2.0 * r > self.head.size[0] + 1e-12
+        {
+            return Err(c.fail(
+                "head.face_crown_radius",
+                format!(
+                    "expected a cap that fits in the head box {:?} m, found radius {r} m",
+                    self.head.size
+                ),
+            ));
         }
         if self.mount.kind == MountKind::Compliant {
             c.positive("mount.stiffness", self.mount.stiffness, "N m/rad")?;
@@ -116,8 +124,17 @@ impl HammerParams {
 
     /// Mass properties of handle + head in the flange frame.
     pub fn inertial(&self) -> Inertial {
-        let handle = Inertial::rod(self.handle.mass, self.handle.length, Vector3::y(), Vector3::new(0.0, 0.5 * self.handle.length, 0.0));
-        let head = Inertial::solid_box(self.head.mass, Vector3::from(self.head.size), self.head_center());
+        let handle = Inertial::rod(
+            self.handle.mass,
+            self.handle.length,
+            Vector3::y(),
+            Vector3::new(0.0, 0.5 * self.handle.length, 0.0),
+        );
+        let head = Inertial::solid_box(
+            self.head.mass,
+            Vector3::from(self.head.size),
+            self.head_center(),
+        );
         handle.combined(&head)
     }
 }

@@ -71,12 +71,24 @@ impl LoadCellParams {
         c.non_negative("spring.damping", self.spring.damping, "N s/m")?;
         c.finite("pose.surface_center", &self.pose.surface_center)?;
         c.finite("pose.inclination_deg", &[self.pose.inclination_deg])?;
-        if !(self.pose.inclination_deg.abs() < 90.0) {
-            return Err(c.fail("pose.inclination_deg", format!("expected an angle in (-90, 90) deg, found {}", self.pose.inclination_deg)));
+        if self.pose.inclination_deg.abs().partial_cmp(&90.0) != Some(std::cmp::Ordering::Less) {
+            return Err(c.fail(
+                "pose.inclination_deg",
+                format!(
+                    "expected an angle in (-90, 90) deg, found {}",
+                    self.pose.inclination_deg
+                ),
+            ));
         }
         let axis = Vector3::from(self.pose.inclination_axis);
-        if !(axis.norm() > 1e-9) || !axis.iter().all(|v| v.is_finite()) {
-            return Err(c.fail("pose.inclination_axis", format!("expected a non-zero vector, found {:?}", self.pose.inclination_axis)));
+        if !axis.iter().all(|v| v.is_finite()) || axis.norm() <= 1e-9 {
+            return Err(c.fail(
+                "pose.inclination_axis",
+                format!(
+                    "expected a non-zero vector, found {:?}",
+                    self.pose.inclination_axis
+                ),
+            ));
         }
         Ok(())
     }

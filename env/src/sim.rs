@@ -5,10 +5,11 @@ use std::sync::Arc;
 
 use crate::config::ConfigSource;
 use crate::error::{Error, Result};
+use crate::gearbox::{GearState, GearboxConfig, GearboxError, GearboxSet};
 use crate::hammer::HammerParams;
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, RobotModel};
-use crate::sim_params::SimParams;
+use crate::sim_params::{SimParams, TransmissionModel};
 use crate::torque_interface::{TorqueInterface, TorqueInterfaceState};
 use crate::world::World;
 
@@ -23,6 +24,8 @@ pub struct SimConfig {
     pub loadcell: LoadCellParams,
     /// Stepping and torque interface.
     pub sim: SimParams,
+    /// The joints' gearboxes and torque sensors (`configs/gearbox.toml`).
+    pub gearbox: GearboxSet,
 }
 
 impl SimConfig {
@@ -33,7 +36,16 @@ impl SimConfig {
             hammer: HammerParams::load(source)?,
             loadcell: LoadCellParams::load(source)?,
             sim: SimParams::load(source)?,
+            gearbox: load_gearbox(source)?,
         })
+    }
+
+    /// The transmissions in use: the gearbox set, or all rigid when `sim.toml` says so.
+    pub fn transmissions(&self) -> GearboxSet {
+        match self.sim.joints.transmission {
+            TransmissionModel::Gearbox => self.gearbox,
+            TransmissionModel::Rigid => GearboxSet::all_rigid(),
+        }
     }
 
     /// The embedded defaults.
@@ -42,12 +54,31 @@ impl SimConfig {
     }
 }
 
+/// Loads `gearbox.toml`; errors name the file and the key.
+pub fn load_gearbox(source: &ConfigSource) -> Result<GearboxSet> {
+    let (file, cfg) = source.load::<GearboxConfig>("gearbox.toml")?;
+    GearboxSet::from_config(&cfg).map_err(|e| match e {
+        GearboxError::BadValue {
+            key,
+            expected,
+            found,
+        } => Error::config(&file, key, format!("expected {expected}, found {found}")),
+        GearboxError::JointList(m) => Error::config(
+            &file,
+            "joint",
+            format!("expected one [[joint]] entry for each index 1..=7, {m}"),
+        ),
+        other => Error::config(&file, "<root>", other.to_string()),
+    })
+}
+
 /// What one control tick produced.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TickOutput {
     /// Command after the torque interface (N m, without gravity).
     pub tau_cmd: JointVec,
-    /// Measured link-side joint torque `tau_J` at the end of the tick (N m, with gravity).
+    /// Measured link-side joint torque `tau_J` over the tick's last substep (N m, with gravity):
+    /// the torque-sensor spring of each geared joint, the motor torque of a rigid one.
     pub tau_j: JointVec,
     /// Gravity torque `g(q)` of the arm with its load at the tick's start (N m).
     pub gravity: JointVec,
@@ -90,6 +121,8 @@ pub struct Sim {
     world: World,
     iface: TorqueInterface,
     iface_state: TorqueInterfaceState,
+    gears: GearboxSet,
+    gear_states: [GearState; 7],
     time: f64,
     tick: u64,
     fine_hold: u32,
@@ -101,8 +134,23 @@ impl Sim {
     pub fn new(cfg: SimConfig) -> Result<Self> {
         let world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
         let loaded = cfg.robot.with_payload(&cfg.hammer.inertial());
-        let iface = TorqueInterface::new(&cfg.robot, cfg.sim.torque_interface, cfg.sim.control.period);
-        Ok(Self { cfg, loaded, world, iface, iface_state: TorqueInterfaceState::default(), time: 0.0, tick: 0, fine_hold: 0, counts: StepCounts::default() })
+        let iface =
+            TorqueInterface::new(&cfg.robot, cfg.sim.torque_interface, cfg.sim.control.period);
+        let gears = cfg.transmissions();
+        let gear_states = gears.initial_states(&[0.0; 7], &[0.0; 7]);
+        Ok(Self {
+            cfg,
+            loaded,
+            world,
+            iface,
+            iface_state: TorqueInterfaceState::default(),
+            gears,
+            gear_states,
+            time: 0.0,
+            tick: 0,
+            fine_hold: 0,
+            counts: StepCounts::default(),
+        })
     }
 
     /// The configuration.
@@ -127,8 +175,15 @@ impl Sim {
         self.cfg.robot.check_position_limits(q)?;
         crate::error::check_finite("q", q.as_slice())?;
         crate::error::check_finite("qd", qd.as_slice())?;
-        self.world = World::new(&self.cfg.robot, Some(&self.cfg.hammer), Some(&self.cfg.loadcell))?;
+        self.world = World::new(
+            &self.cfg.robot,
+            Some(&self.cfg.hammer),
+            Some(&self.cfg.loadcell),
+        )?;
         self.world.set_arm_state(q, qd);
+        // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
+        let g = model::gravity(&self.loaded, q);
+        self.gear_states = self.gears.initial_states(&(*q).into(), &g.into());
         self.iface_state = TorqueInterfaceState::default();
         self.time = 0.0;
         self.tick = 0;
@@ -152,6 +207,11 @@ impl Sim {
         self.counts
     }
 
+    /// Per-joint gear states (motor-side position `theta`, velocity, `tau_J`, friction).
+    pub fn gear_states(&self) -> &[GearState; 7] {
+        &self.gear_states
+    }
+
     /// Joint positions (rad).
     pub fn q(&self) -> JointVec {
         self.world.q()
@@ -166,7 +226,9 @@ impl Sim {
     /// the lookahead or head and plate are in fast relative motion; the contact step while the
     /// head rests on (or hovers within the margin of) the plate; coarse otherwise.
     fn choose_step(&self) -> StepKind {
-        let Some(p) = self.world.contact_probe() else { return StepKind::Coarse };
+        let Some(p) = self.world.contact_probe() else {
+            return StepKind::Coarse;
+        };
         let s = &self.cfg.sim.stepping;
         let horizon = s.lookahead * self.cfg.sim.control.period;
         let near = p.gap - p.closing_speed.max(0.0) * horizon < s.gap_margin;
@@ -184,7 +246,11 @@ impl Sim {
         let q = self.world.q();
         let gravity = model::gravity(&self.loaded, &q);
         let tau_cmd = self.iface.apply(&mut self.iface_state, tau_d);
-        let tau = if self.cfg.sim.torque_interface.gravity_compensation { tau_cmd + gravity } else { tau_cmd };
+        let tau = if self.cfg.sim.torque_interface.gravity_compensation {
+            tau_cmd + gravity
+        } else {
+            tau_cmd
+        };
         let mut kind = self.choose_step();
         if kind == StepKind::Fine {
             self.fine_hold = self.cfg.sim.stepping.hold_ticks + 1;
@@ -201,10 +267,25 @@ impl Sim {
             StepKind::Coarse => st.coarse_dt,
         };
         let n = (self.cfg.sim.control.period / dt).round() as u32;
-        let mut out = TickOutput { tau_cmd, gravity, fine, ..Default::default() };
+        let mut out = TickOutput {
+            tau_cmd,
+            gravity,
+            fine,
+            ..Default::default()
+        };
         let mut f_prev = self.world.loadcell_force();
+        let tau_m: [f64; 7] = tau.into();
+        let mut tau_j = JointVec::zeros();
         for _ in 0..n {
-            self.world.step(&tau, dt);
+            let (q, qd) = (self.world.q(), self.world.qd());
+            tau_j = JointVec::from(self.gears.step_all(
+                &mut self.gear_states,
+                &tau_m,
+                &q.into(),
+                &qd.into(),
+                dt,
+            ));
+            self.world.step(&tau_j, dt);
             let f = self.world.loadcell_force();
             out.force_peak = out.force_peak.max(f);
             out.impulse += 0.5 * (f_prev.max(0.0) + f.max(0.0)) * dt;
@@ -221,9 +302,12 @@ impl Sim {
         self.tick += 1;
         self.time = self.tick as f64 * self.cfg.sim.control.period;
         out.force_end = f_prev;
-        out.tau_j = tau;
+        out.tau_j = tau_j;
         if !self.world.is_finite() {
-            return Err(Error::Diverged { time_s: self.time, detail: "non-finite joint state or load-cell force".into() });
+            return Err(Error::Diverged {
+                time_s: self.time,
+                detail: "non-finite joint state or load-cell force".into(),
+            });
         }
         Ok(out)
     }

@@ -49,6 +49,25 @@ pub struct Stepping {
     pub hold_ticks: u32,
 }
 
+/// How the joints transmit the motor torque to the links.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum TransmissionModel {
+    /// Each joint's gearbox and torque sensor per `configs/gearbox.toml` (joints marked
+    /// `rigid = true` there stay rigid).
+    Gearbox,
+    /// Every joint rigid: the link receives the motor torque, `tau_J = tau_m` (ablation).
+    Rigid,
+}
+
+/// The joints.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Joints {
+    /// Gearbox or rigid transmission (default: gearbox).
+    pub transmission: TransmissionModel,
+}
+
 /// `configs/sim.toml`.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -59,6 +78,8 @@ pub struct SimParams {
     pub torque_interface: TorqueInterfaceParams,
     /// Adaptive stepping.
     pub stepping: Stepping,
+    /// The joints' transmission.
+    pub joints: Joints,
 }
 
 impl SimParams {
@@ -73,20 +94,40 @@ impl SimParams {
     pub fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.positive("control.period", self.control.period, "s")?;
-        for (key, dt) in [("stepping.coarse_dt", self.stepping.coarse_dt), ("stepping.fine_dt", self.stepping.fine_dt), ("stepping.contact_dt", self.stepping.contact_dt)] {
+        for (key, dt) in [
+            ("stepping.coarse_dt", self.stepping.coarse_dt),
+            ("stepping.fine_dt", self.stepping.fine_dt),
+            ("stepping.contact_dt", self.stepping.contact_dt),
+        ] {
             c.positive(key, dt, "s")?;
             let n = self.control.period / dt;
             if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
-                return Err(c.fail(key, format!("expected a step that divides the control period {} s, found {dt} s", self.control.period)));
+                return Err(c.fail(
+                    key,
+                    format!(
+                        "expected a step that divides the control period {} s, found {dt} s",
+                        self.control.period
+                    ),
+                ));
             }
         }
         if self.stepping.fine_dt > self.stepping.coarse_dt {
-            return Err(c.fail("stepping.fine_dt", format!("expected fine_dt <= coarse_dt = {}, found {}", self.stepping.coarse_dt, self.stepping.fine_dt)));
+            return Err(c.fail(
+                "stepping.fine_dt",
+                format!(
+                    "expected fine_dt <= coarse_dt = {}, found {}",
+                    self.stepping.coarse_dt, self.stepping.fine_dt
+                ),
+            ));
         }
         c.non_negative("stepping.lookahead", self.stepping.lookahead, "ticks")?;
         c.non_negative("stepping.gap_margin", self.stepping.gap_margin, "m")?;
         c.non_negative("stepping.settle_speed", self.stepping.settle_speed, "m/s")?;
-        c.non_negative("torque_interface.lowpass_cutoff_hz", self.torque_interface.lowpass_cutoff_hz, "Hz")?;
+        c.non_negative(
+            "torque_interface.lowpass_cutoff_hz",
+            self.torque_interface.lowpass_cutoff_hz,
+            "Hz",
+        )?;
         Ok(())
     }
 

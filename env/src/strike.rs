@@ -64,10 +64,19 @@ impl StrikeParams {
         c.finite("face_velocity", &self.face_velocity)?;
         c.positive("t_const", self.t_const, "s")?;
         if !(self.t_impact > self.t_const && self.t_end > self.t_impact) {
-            return Err(c.fail("t_impact", format!("expected t_const < t_impact < t_end, found {} / {} / {}", self.t_const, self.t_impact, self.t_end)));
+            return Err(c.fail(
+                "t_impact",
+                format!(
+                    "expected t_const < t_impact < t_end, found {} / {} / {}",
+                    self.t_const, self.t_impact, self.t_end
+                ),
+            ));
         }
         if self.joints.is_empty() || self.joints.iter().any(|&j| j == 0 || j > DOF) {
-            return Err(c.fail("joints", format!("expected joint numbers in 1..=7, found {:?}", self.joints)));
+            return Err(c.fail(
+                "joints",
+                format!("expected joint numbers in 1..=7, found {:?}", self.joints),
+            ));
         }
         Ok(())
     }
@@ -94,16 +103,30 @@ impl StrikePlan {
         let q = JointVec::from_column_slice(&p.q_impact);
         robot.check_position_limits(&q)?;
         let k = Kinematics::new(robot, &q);
-        let face = k.flange.transform_point(&hammer.face_center().into()).coords;
+        let face = k
+            .flange
+            .transform_point(&hammer.face_center().into())
+            .coords;
         let jac = k.point_jacobian(&face);
         let cols: Vec<usize> = p.joints.iter().map(|j| j - 1).collect();
         let a = DMatrix::from_fn(3, cols.len(), |r, c| jac[(r, cols[c])]);
         let v = DVector::from_column_slice(&p.face_velocity);
         let svd = a.clone().svd(true, true);
-        if svd.singular_values.iter().cloned().fold(f64::INFINITY, f64::min) < 1e-6 {
-            return Err(Error::Infeasible(format!("the face Jacobian of joints {:?} is singular at q_impact", p.joints)));
+        if svd
+            .singular_values
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+            < 1e-6
+        {
+            return Err(Error::Infeasible(format!(
+                "the face Jacobian of joints {:?} is singular at q_impact",
+                p.joints
+            )));
         }
-        let x = svd.solve(&v, 1e-12).map_err(|e| Error::Infeasible(e.to_string()))?;
+        let x = svd
+            .solve(&v, 1e-12)
+            .map_err(|e| Error::Infeasible(e.to_string()))?;
         let residual = (&a * &x - &v).norm();
         if residual > 1e-6 * v.norm().max(1e-9) {
             return Err(Error::Infeasible(format!(
@@ -115,22 +138,42 @@ impl StrikePlan {
         for (c, &j) in cols.iter().enumerate() {
             qd[j] = x[c];
             if qd[j].abs() > robot.joints[j].qd_max {
-                return Err(Error::Infeasible(format!("joint {} would need {:.3} rad/s, beyond its limit {}", j + 1, qd[j], robot.joints[j].qd_max)));
+                return Err(Error::Infeasible(format!(
+                    "joint {} would need {:.3} rad/s, beyond its limit {}",
+                    j + 1,
+                    qd[j],
+                    robot.joints[j].qd_max
+                )));
             }
         }
         let t1 = p.t_impact - p.t_const;
         let dq = -qd * p.t_const;
         let a3 = (qd * t1 - dq * 2.0) / t1.powi(3);
         let a2 = (dq * 3.0 - qd * t1) / t1.powi(2);
-        Ok(Self { q_impact: q, qd_strike: qd, t1, t_impact: p.t_impact, a2, a3, after: p.after_impact, t_end: p.t_end })
+        Ok(Self {
+            q_impact: q,
+            qd_strike: qd,
+            t1,
+            t_impact: p.t_impact,
+            a2,
+            a3,
+            after: p.after_impact,
+            t_end: p.t_end,
+        })
     }
 
     /// Desired position and velocity at time `t` (s).
     pub fn eval(&self, t: f64) -> (JointVec, JointVec) {
         if t <= self.t1 {
-            (self.q_impact + self.a2 * (t * t) + self.a3 * (t * t * t), self.a2 * (2.0 * t) + self.a3 * (3.0 * t * t))
+            (
+                self.q_impact + self.a2 * (t * t) + self.a3 * (t * t * t),
+                self.a2 * (2.0 * t) + self.a3 * (3.0 * t * t),
+            )
         } else if t <= self.t_impact + 1e-12 {
-            (self.q_impact + self.qd_strike * (t - self.t_impact), self.qd_strike)
+            (
+                self.q_impact + self.qd_strike * (t - self.t_impact),
+                self.qd_strike,
+            )
         } else if self.after == AfterImpact::Hold {
             (self.q_impact, JointVec::zeros())
         } else {
@@ -139,7 +182,11 @@ impl StrikePlan {
             let duration = self.t_end - self.t_impact;
             let s = ((t - self.t_impact) / duration).min(1.0);
             let shape = 3.0 * s * s - 2.0 * s * s * s;
-            let rate = if s < 1.0 { (6.0 * s - 6.0 * s * s) / duration } else { 0.0 };
+            let rate = if s < 1.0 {
+                (6.0 * s - 6.0 * s * s) / duration
+            } else {
+                0.0
+            };
             (self.q_impact + dq * shape, dq * rate)
         }
     }
@@ -244,7 +291,12 @@ impl MetricsAccumulator {
 }
 
 /// Runs the PD strike of `plan` on `sim` from rest; returns the figures and the per-tick trace.
-pub fn run_pd_strike(sim: &mut Sim, plan: &StrikePlan, t_end: f64, trace: Option<&mut Vec<TraceRow>>) -> Result<StrikeMetrics> {
+pub fn run_pd_strike(
+    sim: &mut Sim,
+    plan: &StrikePlan,
+    t_end: f64,
+    trace: Option<&mut Vec<TraceRow>>,
+) -> Result<StrikeMetrics> {
     let (kp, kd) = table1_gains();
     sim.reset(&plan.q_impact, &JointVec::zeros())?;
     let period = sim.config().sim.control.period;
@@ -271,5 +323,8 @@ pub fn run_pd_strike(sim: &mut Sim, plan: &StrikePlan, t_end: f64, trace: Option
 
 /// World position of the hammer face center at `q` (nominal, undeflected mount).
 pub fn face_position(robot: &RobotModel, hammer: &HammerParams, q: &JointVec) -> Vector3<f64> {
-    Kinematics::new(robot, q).flange.transform_point(&hammer.face_center().into()).coords
+    Kinematics::new(robot, q)
+        .flange
+        .transform_point(&hammer.face_center().into())
+        .coords
 }

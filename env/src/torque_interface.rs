@@ -35,7 +35,8 @@ pub struct TorqueInterfaceState {
 impl TorqueInterface {
     /// The interface of `model` with `params`, ticking every `period` s.
     pub fn new(model: &RobotModel, params: TorqueInterfaceParams, period: f64) -> Self {
-        let max_delta = JointVec::from_fn(|i, _| (model.joints[i].tau_rate_max - LIMIT_EPS) * period);
+        let max_delta =
+            JointVec::from_fn(|i, _| (model.joints[i].tau_rate_max - LIMIT_EPS) * period);
         let lowpass_alpha = if params.lowpass_cutoff_hz > 0.0 && params.lowpass_cutoff_hz < 1000.0 {
             // libfranka lowPassFilter: alpha = 2 pi dt fc / (2 pi dt fc + 1)
             let g = 2.0 * std::f64::consts::PI * period * params.lowpass_cutoff_hz;
@@ -43,7 +44,12 @@ impl TorqueInterface {
         } else {
             1.0
         };
-        Self { params, tau_max: model.tau_max(), max_delta, lowpass_alpha }
+        Self {
+            params,
+            tau_max: model.tau_max(),
+            max_delta,
+            lowpass_alpha,
+        }
     }
 
     /// The command the robot actually applies (N m, without gravity) for the user's `tau_d`.

@@ -13,7 +13,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let tmp = path.with_extension(format!("{}.tmp", path.extension().and_then(|e| e.to_str()).unwrap_or("")));
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
     std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
@@ -36,10 +39,19 @@ pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
     s.push_str(",force_peak_N,force_N,fine\n");
     for r in rows {
         let _ = write!(s, "{:.6}", r.t);
-        for v in r.q.iter().chain(r.qd.iter()).chain(r.out.tau_cmd.iter()).chain(r.out.tau_j.iter()) {
+        for v in
+            r.q.iter()
+                .chain(r.qd.iter())
+                .chain(r.out.tau_cmd.iter())
+                .chain(r.out.tau_j.iter())
+        {
             let _ = write!(s, ",{v:.9e}");
         }
-        let _ = writeln!(s, ",{:.6e},{:.6e},{}", r.out.force_peak, r.out.force_end, r.out.fine as u8);
+        let _ = writeln!(
+            s,
+            ",{:.6e},{:.6e},{}",
+            r.out.force_peak, r.out.force_end, r.out.fine as u8
+        );
     }
     write_atomic(path, s.as_bytes())
 }

@@ -16,7 +16,11 @@ fn with_file(name: &str, edit: impl Fn(&str) -> String) -> String {
 }
 
 fn tempdir(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("hammer-cfg-{}-{tag}-{:?}", std::process::id(), std::thread::current().id()));
+    let d = std::env::temp_dir().join(format!(
+        "hammer-cfg-{}-{tag}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -29,19 +33,28 @@ fn assert_mentions(msg: &str, parts: &[&str]) {
 
 #[test]
 fn wrong_type_names_file_key_and_type() {
-    let msg = with_file("hammer.toml", |t| t.replace("mass = 0.5 ", "mass = \"heavy\" "));
+    let msg = with_file("hammer.toml", |t| {
+        t.replace("mass = 0.5 ", "mass = \"heavy\" ")
+    });
     assert_mentions(&msg, &["hammer.toml", "head.mass", "expected f64", "line"]);
 }
 
 #[test]
 fn missing_key_is_named() {
-    let msg = with_file("loadcell.toml", |t| t.lines().filter(|l| !l.starts_with("damping")).collect::<Vec<_>>().join("\n"));
+    let msg = with_file("loadcell.toml", |t| {
+        t.lines()
+            .filter(|l| !l.starts_with("damping"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    });
     assert_mentions(&msg, &["loadcell.toml", "spring", "damping"]);
 }
 
 #[test]
 fn unknown_key_is_refused() {
-    let msg = with_file("sim.toml", |t| t.replace("[stepping]", "[stepping]\nfine_step = 1e-5"));
+    let msg = with_file("sim.toml", |t| {
+        t.replace("[stepping]", "[stepping]\nfine_step = 1e-5")
+    });
     assert_mentions(&msg, &["sim.toml", "fine_step"]);
 }
 
@@ -49,15 +62,25 @@ fn unknown_key_is_refused() {
 fn negative_mass_and_bad_stiffness_are_refused() {
     let msg = with_file("hammer.toml", |t| t.replace("mass = 0.5 ", "mass = -0.5 "));
     assert_mentions(&msg, &["hammer.toml", "head.mass", "positive", "-0.5"]);
-    let msg = with_file("loadcell.toml", |t| t.replace("stiffness = 1.0e7", "stiffness = 0.0"));
+    let msg = with_file("loadcell.toml", |t| {
+        t.replace("stiffness = 1.0e7", "stiffness = 0.0")
+    });
     assert_mentions(&msg, &["loadcell.toml", "spring.stiffness", "positive"]);
-    let msg = with_file("sim.toml", |t| t.replace("fine_dt = 5.0e-5", "fine_dt = 3.0e-4"));
+    let msg = with_file("sim.toml", |t| {
+        t.replace("fine_dt = 5.0e-5", "fine_dt = 3.0e-4")
+    });
     assert_mentions(&msg, &["sim.toml", "stepping.fine_dt", "divides"]);
 }
 
 #[test]
 fn non_spd_inertia_is_refused() {
-    let msg = with_file("fr3.toml", |t| t.replacen("izz = 0.006350098258530016", "izz = -0.006350098258530016", 1));
+    let msg = with_file("fr3.toml", |t| {
+        t.replacen(
+            "izz = 0.006350098258530016",
+            "izz = -0.006350098258530016",
+            1,
+        )
+    });
     assert_mentions(&msg, &["fr3.toml", "link[1].inertia", "positive-definite"]);
 }
 

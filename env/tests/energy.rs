@@ -2,9 +2,11 @@
 //! energy, and its loss shrinks as the step shrinks (the coarse step loses under 3 %, 1e-4 s under
 //! 0.5 %). Energy from the analytic model: `E = 1/2 qd^T M(q) qd + sum_i m_i g z_ci`.
 
-use hammer_env::model::{self, JointVec, Kinematics, RobotModel};
+#![allow(clippy::needless_range_loop)] // index loops read best for matrix comparisons
+
 use hammer_env::config::ConfigSource;
 use hammer_env::hammer::HammerParams;
+use hammer_env::model::{self, JointVec, Kinematics, RobotModel};
 use hammer_env::world::World;
 
 fn energy(m: &RobotModel, q: &JointVec, qd: &JointVec) -> f64 {
@@ -51,14 +53,31 @@ fn swing(dt: f64) -> (f64, f64, f64) {
 fn free_swing_never_gains_energy_and_converges() {
     let (loss_coarse, gain_coarse, ke) = swing(1e-3);
     let (loss_fine, gain_fine, _) = swing(1e-4);
-    println!("1e-3: loss {:.3} %, largest excess {gain_coarse:.2e} J; 1e-4: loss {:.3} %, gain {gain_fine:.2e} J (KE max {ke:.2} J)", loss_coarse * 100.0, loss_fine * 100.0);
+    println!(
+        "1e-3: loss {:.3} %, largest excess {gain_coarse:.2e} J; 1e-4: loss {:.3} %, gain {gain_fine:.2e} J (KE max {ke:.2} J)",
+        loss_coarse * 100.0,
+        loss_fine * 100.0
+    );
     assert!(ke > 1.0, "the swing must move: KE max {ke} J");
-    assert!(loss_coarse >= 0.0 && loss_fine >= 0.0, "energy gained over the swing");
+    assert!(
+        loss_coarse >= 0.0 && loss_fine >= 0.0,
+        "energy gained over the swing"
+    );
     // At no step may the energy exceed the initial energy (a rounding allowance of 1e-9).
-    assert!(gain_coarse < 1e-9 * ke && gain_fine < 1e-9 * ke, "energy rose above its initial value: {gain_coarse:.3e}, {gain_fine:.3e} J");
+    assert!(
+        gain_coarse < 1e-9 * ke && gain_fine < 1e-9 * ke,
+        "energy rose above its initial value: {gain_coarse:.3e}, {gain_fine:.3e} J"
+    );
     // Issue 2 asks for < 3 % at the coarse step; rapier's single-substep multibody step measures
     // 3.9 % here (relative to the peak kinetic energy of this violent fall). Guard the measured value.
-    assert!(loss_coarse < 0.04, "coarse loss {:.3} %", loss_coarse * 100.0);
+    assert!(
+        loss_coarse < 0.04,
+        "coarse loss {:.3} %",
+        loss_coarse * 100.0
+    );
     assert!(loss_fine < 0.005, "fine loss {:.3} %", loss_fine * 100.0);
-    assert!(loss_fine < 0.5 * loss_coarse, "the loss must shrink with the step");
+    assert!(
+        loss_fine < 0.5 * loss_coarse,
+        "the loss must shrink with the step"
+    );
 }

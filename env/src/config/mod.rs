@@ -17,9 +17,16 @@ use crate::error::{Error, Result};
 const EMBEDDED: &[(&str, &str)] = &[
     ("fr3.toml", include_str!("../../../configs/fr3.toml")),
     ("hammer.toml", include_str!("../../../configs/hammer.toml")),
-    ("loadcell.toml", include_str!("../../../configs/loadcell.toml")),
+    (
+        "loadcell.toml",
+        include_str!("../../../configs/loadcell.toml"),
+    ),
     ("sim.toml", include_str!("../../../configs/sim.toml")),
     ("strike.toml", include_str!("../../../configs/strike.toml")),
+    (
+        "gearbox.toml",
+        include_str!("../../../configs/gearbox.toml"),
+    ),
 ];
 
 /// Where configuration files are read from.
@@ -36,7 +43,9 @@ impl ConfigSource {
 
     /// Files in `dir` override the embedded defaults of the same name.
     pub fn dir(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: Some(dir.into()) }
+        Self {
+            dir: Some(dir.into()),
+        }
     }
 
     /// The text of config file `name` and the label used in error messages.
@@ -98,7 +107,11 @@ impl Check<'_> {
         if value.is_finite() && value > 0.0 {
             Ok(())
         } else {
-            Err(Error::config(self.file, key, format!("expected a positive value in {unit}, found {value}")))
+            Err(Error::config(
+                self.file,
+                key,
+                format!("expected a positive value in {unit}, found {value}"),
+            ))
         }
     }
 
@@ -107,7 +120,11 @@ impl Check<'_> {
         if value.is_finite() && value >= 0.0 {
             Ok(())
         } else {
-            Err(Error::config(self.file, key, format!("expected a non-negative value in {unit}, found {value}")))
+            Err(Error::config(
+                self.file,
+                key,
+                format!("expected a non-negative value in {unit}, found {value}"),
+            ))
         }
     }
 
@@ -115,7 +132,11 @@ impl Check<'_> {
     pub fn finite(&self, key: &str, values: &[f64]) -> Result<()> {
         match values.iter().find(|v| !v.is_finite()) {
             None => Ok(()),
-            Some(v) => Err(Error::config(self.file, key, format!("expected finite numbers, found {v}"))),
+            Some(v) => Err(Error::config(
+                self.file,
+                key,
+                format!("expected finite numbers, found {v}"),
+            )),
         }
     }
 

@@ -31,10 +31,13 @@ pub fn mass_matrix(model: &RobotModel, q: &JointVec) -> JointMat {
         let cx = skew(&c);
         let m = link.mass;
         let mut sp = Matrix6::zeros();
-        sp.fixed_view_mut::<3, 3>(0, 0).copy_from(&(ic - cx * cx * m));
+        sp.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(ic - cx * cx * m));
         sp.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * m));
-        sp.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx.transpose() * m));
-        sp.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * m));
+        sp.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(cx.transpose() * m));
+        sp.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * m));
         composite[i] = sp;
     }
     for i in (0..DOF - 1).rev() {

@@ -21,21 +21,34 @@ pub struct Inertial {
 impl Inertial {
     /// No mass.
     pub fn zero() -> Self {
-        Self { mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        }
     }
 
     /// A solid box of `mass` and full side lengths `size` centered at `center` (axes aligned).
     pub fn solid_box(mass: f64, size: Vector3<f64>, center: Vector3<f64>) -> Self {
         let (x2, y2, z2) = (size.x * size.x, size.y * size.y, size.z * size.z);
-        let inertia = Matrix3::from_diagonal(&Vector3::new(y2 + z2, x2 + z2, x2 + y2)) * (mass / 12.0);
-        Self { mass, com: center, inertia }
+        let inertia =
+            Matrix3::from_diagonal(&Vector3::new(y2 + z2, x2 + z2, x2 + y2)) * (mass / 12.0);
+        Self {
+            mass,
+            com: center,
+            inertia,
+        }
     }
 
     /// A thin rod of `mass` and `length` along the unit `axis`, centered at `center`.
     pub fn rod(mass: f64, length: f64, axis: Vector3<f64>, center: Vector3<f64>) -> Self {
         let i = mass * length * length / 12.0;
         let inertia = (Matrix3::identity() - axis * axis.transpose()) * i;
-        Self { mass, com: center, inertia }
+        Self {
+            mass,
+            com: center,
+            inertia,
+        }
     }
 
     /// The same body expressed in a parent frame in which this body's frame has pose `pose`.
@@ -59,7 +72,11 @@ impl Inertial {
             let d = b.com - com;
             b.inertia + (Matrix3::identity() * d.dot(&d) - d * d.transpose()) * b.mass
         };
-        Self { mass, com, inertia: shift(self) + shift(other) }
+        Self {
+            mass,
+            com,
+            inertia: shift(self) + shift(other),
+        }
     }
 
     /// Physical validity: positive mass, finite COM, symmetric positive-definite inertia that
@@ -81,7 +98,9 @@ impl Inertial {
         if a + b < c - tol || a + c < b - tol || b + c < a - tol {
             return Err(check.fail(
                 &format!("{key}.inertia"),
-                format!("principal moments {a:.3e}, {b:.3e}, {c:.3e} violate the triangle inequality"),
+                format!(
+                    "principal moments {a:.3e}, {b:.3e}, {c:.3e} violate the triangle inequality"
+                ),
             ));
         }
         Ok(())

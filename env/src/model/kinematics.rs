@@ -27,7 +27,11 @@ pub struct FlangePose {
 /// Pose of joint `i`'s child frame in its parent frame at joint angle `q` (rad).
 pub fn joint_transform(model: &RobotModel, i: usize, q: f64) -> Isometry3<f64> {
     let j = &model.joints[i];
-    j.origin * Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_scaled_axis(j.axis * q))
+    j.origin
+        * Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_scaled_axis(j.axis * q),
+        )
 }
 
 impl Kinematics {
@@ -41,7 +45,11 @@ impl Kinematics {
             links[i] = t;
             axes[i] = t.rotation * model.joints[i].axis;
         }
-        Self { links, flange: t * model.flange, axes }
+        Self {
+            links,
+            flange: t * model.flange,
+            axes,
+        }
     }
 
     /// The flange pose.

@@ -88,17 +88,27 @@ impl RobotModel {
     fn from_file(file: &Path, raw: fr3_file::Fr3File) -> Result<Self> {
         let check = Check { file };
         if raw.schema_version != 1 {
-            return Err(check.fail("schema_version", format!("expected 1, found {}", raw.schema_version)));
+            return Err(check.fail(
+                "schema_version",
+                format!("expected 1, found {}", raw.schema_version),
+            ));
         }
         if raw.dof != DOF || raw.joint.len() != DOF {
             return Err(check.fail(
                 "joint",
-                format!("expected {DOF} [[joint]] tables (dof = {DOF}), found {} (dof = {})", raw.joint.len(), raw.dof),
+                format!(
+                    "expected {DOF} [[joint]] tables (dof = {DOF}), found {} (dof = {})",
+                    raw.joint.len(),
+                    raw.dof
+                ),
             ));
         }
         let arm_links: Vec<_> = raw.link.iter().filter(|l| l.name != "link0").collect();
         if arm_links.len() != DOF {
-            return Err(check.fail("link", format!("expected link1..link7, found {} arm links", arm_links.len())));
+            return Err(check.fail(
+                "link",
+                format!("expected link1..link7, found {} arm links", arm_links.len()),
+            ));
         }
         let _ = (&raw.robot, &raw.joint_names);
         let mut joints = Vec::with_capacity(DOF);
@@ -107,16 +117,25 @@ impl RobotModel {
             check.finite(&key("origin_xyz"), &j.origin_xyz)?;
             check.finite(&key("origin_rpy"), &j.origin_rpy)?;
             if j.kind != "revolute" {
-                return Err(check.fail(&key("type"), format!("expected \"revolute\", found {:?}", j.kind)));
+                return Err(check.fail(
+                    &key("type"),
+                    format!("expected \"revolute\", found {:?}", j.kind),
+                ));
             }
             let axis = Vector3::from(j.axis);
-            if !(axis.norm() - 1.0).abs().lt(&1e-9) {
-                return Err(check.fail(&key("axis"), format!("expected a unit vector, found {:?}", j.axis)));
+            if (axis.norm() - 1.0).abs().partial_cmp(&1e-9) != Some(std::cmp::Ordering::Less) {
+                return Err(check.fail(
+                    &key("axis"),
+                    format!("expected a unit vector, found {:?}", j.axis),
+                ));
             }
-            if !(j.position_lower < j.position_upper) {
+            if j.position_lower.partial_cmp(&j.position_upper) != Some(std::cmp::Ordering::Less) {
                 return Err(check.fail(
                     &key("position_lower"),
-                    format!("expected position_lower < position_upper, found {} >= {}", j.position_lower, j.position_upper),
+                    format!(
+                        "expected position_lower < position_upper, found {} >= {}",
+                        j.position_lower, j.position_upper
+                    ),
                 ));
             }
             check.positive(&key("velocity_max"), j.velocity_max, "rad/s")?;
@@ -134,7 +153,12 @@ impl RobotModel {
             });
         }
         let mut links = Vec::with_capacity(DOF);
-        for (i, l) in raw.link.iter().enumerate().filter(|(_, l)| l.name != "link0") {
+        for (i, l) in raw
+            .link
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.name != "link0")
+        {
             let key = format!("link[{i}]");
             let inertia = Matrix3::new(
                 l.inertia.ixx,
@@ -147,15 +171,27 @@ impl RobotModel {
                 l.inertia.iyz,
                 l.inertia.izz,
             );
-            let inertial = Inertial { mass: l.mass, com: Vector3::from(l.com), inertia };
+            let inertial = Inertial {
+                mass: l.mass,
+                com: Vector3::from(l.com),
+                inertia,
+            };
             inertial.validate(file, &key)?;
             links.push(inertial);
         }
         check.non_negative("flange.mass", raw.flange.mass, "kg")?;
-        check.positive("global_limits.control_period", raw.global_limits.control_period, "s")?;
+        check.positive(
+            "global_limits.control_period",
+            raw.global_limits.control_period,
+            "s",
+        )?;
         Ok(Self {
-            joints: joints.try_into().map_err(|_| Error::config(file, "joint", "expected 7 joints"))?,
-            links: links.try_into().map_err(|_| Error::config(file, "link", "expected 7 links"))?,
+            joints: joints
+                .try_into()
+                .map_err(|_| Error::config(file, "joint", "expected 7 joints"))?,
+            links: links
+                .try_into()
+                .map_err(|_| Error::config(file, "link", "expected 7 links"))?,
             flange: isometry(raw.flange.origin_xyz, raw.flange.origin_rpy),
             gravity: Vector3::new(0.0, 0.0, -GRAVITY),
             control_period: raw.global_limits.control_period,

@@ -11,7 +11,13 @@ use super::kinematics::joint_transform;
 use super::{DOF, JointVec, RobotModel};
 
 /// Inverse dynamics at (`q`, `qd`, `qdd`) with gravity `g_world` (m/s^2, world frame).
-pub fn rnea_with_gravity(model: &RobotModel, q: &JointVec, qd: &JointVec, qdd: &JointVec, g_world: &Vector3<f64>) -> JointVec {
+pub fn rnea_with_gravity(
+    model: &RobotModel,
+    q: &JointVec,
+    qd: &JointVec,
+    qdd: &JointVec,
+    g_world: &Vector3<f64>,
+) -> JointVec {
     let mut rot = [Matrix3::identity(); DOF]; // R_{i-1 <- i}
     let mut pos = [Vector3::zeros(); DOF]; // origin of frame i in frame i-1
     let mut w = [Vector3::zeros(); DOF];
@@ -42,7 +48,11 @@ pub fn rnea_with_gravity(model: &RobotModel, q: &JointVec, qd: &JointVec, qdd: &
     let mut tau = JointVec::zeros();
     let (mut f_c, mut n_c) = (Vector3::zeros(), Vector3::zeros()); // from child i+1, in frame i+1
     for i in (0..DOF).rev() {
-        let (r_c, p_c) = if i + 1 < DOF { (rot[i + 1], pos[i + 1]) } else { (Matrix3::identity(), Vector3::zeros()) };
+        let (r_c, p_c) = if i + 1 < DOF {
+            (rot[i + 1], pos[i + 1])
+        } else {
+            (Matrix3::identity(), Vector3::zeros())
+        };
         let f_child = r_c * f_c;
         let fi = f[i] + f_child;
         let ni = n[i] + r_c * n_c + model.links[i].com.cross(&f[i]) + p_c.cross(&f_child);

@@ -43,5 +43,10 @@ pub fn mass_properties(b: &Inertial) -> MassProperties {
         axes.column_mut(2).neg_mut();
     }
     let frame = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(axes));
-    MassProperties::with_principal_inertia_frame(vec(&b.com), b.mass, vec(&eig.eigenvalues), rot(&frame))
+    MassProperties::with_principal_inertia_frame(
+        vec(&b.com),
+        b.mass,
+        vec(&eig.eigenvalues),
+        rot(&frame),
+    )
 }

@@ -94,7 +94,11 @@ impl World {
     /// Builds the world: the arm of `model`, optionally the hammer and the load cell.
     ///
     /// The arm starts at q = 0 at rest; use [`World::set_arm_state`].
-    pub fn new(model: &RobotModel, hammer: Option<&HammerParams>, cell: Option<&LoadCellParams>) -> Result<Self> {
+    pub fn new(
+        model: &RobotModel,
+        hammer: Option<&HammerParams>,
+        cell: Option<&LoadCellParams>,
+    ) -> Result<Self> {
         let mut physics = PhysicsWorld::new();
         physics.gravity = vec(&model.gravity);
         let ip = &mut physics.integration_parameters;
@@ -116,12 +120,17 @@ impl World {
                 }
             }
             let body = physics.insert_body(
-                RigidBodyBuilder::dynamic().additional_mass_properties(mass_properties(&inertial)).can_sleep(false),
+                RigidBodyBuilder::dynamic()
+                    .additional_mass_properties(mass_properties(&inertial))
+                    .can_sleep(false),
             );
             links[i + 1] = body;
             let h = physics
                 .insert_multibody_joint(links[i], body, revolute_z(&model.joints[i].origin))
-                .ok_or_else(|| Error::InvalidArgument { what: "world".into(), message: format!("rapier refused joint {}", i + 1) })?;
+                .ok_or_else(|| Error::InvalidArgument {
+                    what: "world".into(),
+                    message: format!("rapier refused joint {}", i + 1),
+                })?;
             handles.push(h);
         }
         let mut hammer_parts = None;
@@ -129,23 +138,43 @@ impl World {
             let crown_flange = h.crown_center();
             let r = h.head.face_crown_radius;
             let (body, crown, mount_link) = match h.mount.kind {
-                MountKind::Rigid => (links[DOF], model.flange.transform_point(&crown_flange.into()).coords, None),
+                MountKind::Rigid => (
+                    links[DOF],
+                    model.flange.transform_point(&crown_flange.into()).coords,
+                    None,
+                ),
                 MountKind::Compliant => {
                     let body = physics.insert_body(
-                        RigidBodyBuilder::dynamic().additional_mass_properties(mass_properties(&h.inertial())).can_sleep(false),
+                        RigidBodyBuilder::dynamic()
+                            .additional_mass_properties(mass_properties(&h.inertial()))
+                            .can_sleep(false),
                     );
                     let mut joint = revolute_z(&model.flange);
                     joint.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                    joint.set_motor_position(JointAxis::AngX, 0.0, h.mount.stiffness, h.mount.damping);
+                    joint.set_motor_position(
+                        JointAxis::AngX,
+                        0.0,
+                        h.mount.stiffness,
+                        h.mount.damping,
+                    );
                     physics.insert_multibody_joint(links[DOF], body, joint);
                     (body, crown_flange, Some(0))
                 }
             };
             physics.insert_collider(
-                ColliderBuilder::ball(r).translation(vec(&crown)).density(0.0).friction(0.0).restitution(0.0),
+                ColliderBuilder::ball(r)
+                    .translation(vec(&crown))
+                    .density(0.0)
+                    .friction(0.0)
+                    .restitution(0.0),
                 Some(body),
             );
-            hammer_parts = Some(HammerParts { body, mount_link, crown, radius: r });
+            hammer_parts = Some(HammerParts {
+                body,
+                mount_link,
+                crown,
+                radius: r,
+            });
         }
         let mut cell_parts = None;
         if let Some(c) = cell {
@@ -181,17 +210,42 @@ impl World {
             );
             let normal = c.normal();
             let x_rest = c.plate.mass * model.gravity.dot(&normal) / c.spring.stiffness;
-            let id = physics.multibody_joints.rigid_body_link(plate).copied().expect("plate is a multibody link");
-            cell_parts = Some(CellParts { params: *c, mb: id.multibody, link: id.id, body: plate, normal, surface, x_rest });
+            let id = physics
+                .multibody_joints
+                .rigid_body_link(plate)
+                .copied()
+                .expect("plate is a multibody link");
+            cell_parts = Some(CellParts {
+                params: *c,
+                mb: id.multibody,
+                link: id.id,
+                body: plate,
+                normal,
+                surface,
+                x_rest,
+            });
         }
-        let first = *physics.multibody_joints.rigid_body_link(links[1]).expect("link1 is a multibody link");
+        let first = *physics
+            .multibody_joints
+            .rigid_body_link(links[1])
+            .expect("link1 is a multibody link");
         let mut link_ids = [0; DOF];
         for i in 0..DOF {
-            link_ids[i] = physics.multibody_joints.rigid_body_link(links[i + 1]).expect("arm link").id;
+            link_ids[i] = physics
+                .multibody_joints
+                .rigid_body_link(links[i + 1])
+                .expect("arm link")
+                .id;
         }
         if let Some(hp) = hammer_parts.as_mut() {
             if hp.mount_link.is_some() {
-                hp.mount_link = Some(physics.multibody_joints.rigid_body_link(hp.body).expect("hammer link").id);
+                hp.mount_link = Some(
+                    physics
+                        .multibody_joints
+                        .rigid_body_link(hp.body)
+                        .expect("hammer link")
+                        .id,
+                );
             }
         }
         let mut world = Self {
@@ -207,7 +261,11 @@ impl World {
         let mut mbs = vec![world.arm];
         mbs.extend(world.cell.as_ref().map(|c| c.mb));
         for index in mbs {
-            let mb = world.physics.multibody_joints.get_multibody_mut(index).expect("multibody");
+            let mb = world
+                .physics
+                .multibody_joints
+                .get_multibody_mut(index)
+                .expect("multibody");
             mb.damping_mut().fill(0.0);
         }
         world.set_arm_state(&JointVec::zeros(), &JointVec::zeros());
@@ -215,7 +273,10 @@ impl World {
     }
 
     fn arm_mb(&self) -> &Multibody {
-        self.physics.multibody_joints.get_multibody(self.arm).expect("arm multibody")
+        self.physics
+            .multibody_joints
+            .get_multibody(self.arm)
+            .expect("arm multibody")
     }
 
     /// Joint positions (rad).
@@ -238,7 +299,10 @@ impl World {
             Some(id) => {
                 let mb = self.arm_mb();
                 let link = mb.link(id).expect("mount link");
-                (link.joint.coords()[3], mb.generalized_velocity()[link.assembly_id()])
+                (
+                    link.joint.coords()[3],
+                    mb.generalized_velocity()[link.assembly_id()],
+                )
             }
         }
     }
@@ -316,13 +380,21 @@ impl World {
         let Some(c) = &self.cell else { return };
         let explicit = c.params.omega() * dt < 1.0;
         let (k, d) = (c.params.spring.stiffness, c.params.spring.damping);
-        let mb = self.physics.multibody_joints.get_multibody_mut(c.mb).expect("plate multibody");
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(c.mb)
+            .expect("plate multibody");
         if Some(explicit) != self.explicit_spring {
             let link = mb.link_mut(c.link).expect("plate link");
             // A motor with zero gains would still be a hard velocity constraint: switch it off
             // through its force bound instead.
-            link.joint.data.set_motor_position(JointAxis::LinX, 0.0, k, d);
-            link.joint.data.set_motor_max_force(JointAxis::LinX, if explicit { 0.0 } else { f64::INFINITY });
+            link.joint
+                .data
+                .set_motor_position(JointAxis::LinX, 0.0, k, d);
+            link.joint
+                .data
+                .set_motor_max_force(JointAxis::LinX, if explicit { 0.0 } else { f64::INFINITY });
             self.explicit_spring = Some(explicit);
         }
         let body = &mut self.physics.bodies[c.body];
@@ -339,7 +411,11 @@ impl World {
     /// Load-cell reading (N): the tared spring force, positive in compression.
     pub fn loadcell_force(&self) -> f64 {
         let Some(c) = &self.cell else { return 0.0 };
-        let mb = self.physics.multibody_joints.get_multibody(c.mb).expect("plate multibody");
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody(c.mb)
+            .expect("plate multibody");
         let link = mb.link(c.link).expect("plate link");
         let x = link.joint.coords()[0];
         let v = mb.generalized_velocity()[link.assembly_id()];
@@ -357,13 +433,19 @@ impl World {
         let gap = (crown - surface).dot(n) - h.radius;
         let v_head = hb.velocity_at_point(crown - n * h.radius);
         let v_plate = pb.linvel();
-        Some(ContactProbe { gap, closing_speed: -(v_head - v_plate).dot(n), plate_speed: v_plate.dot(n) })
+        Some(ContactProbe {
+            gap,
+            closing_speed: -(v_head - v_plate).dot(n),
+            plate_speed: v_plate.dot(n),
+        })
     }
 
     /// World pose of the face crown center (for rendering and checks).
     pub fn crown_position(&self) -> Option<Vector3<f64>> {
         let h = self.hammer.as_ref()?;
-        Some(na(self.physics.bodies[h.body].position().transform_point(vec(&h.crown))))
+        Some(na(self.physics.bodies[h.body]
+            .position()
+            .transform_point(vec(&h.crown))))
     }
 
     /// World poses of the link frames 1..7 (as rapier simulates them).
@@ -383,14 +465,23 @@ impl World {
 
     /// True if every state variable is finite.
     pub fn is_finite(&self) -> bool {
-        self.q().iter().chain(self.qd().iter()).all(|v| v.is_finite()) && self.loadcell_force().is_finite()
+        self.q()
+            .iter()
+            .chain(self.qd().iter())
+            .all(|v| v.is_finite())
+            && self.loadcell_force().is_finite()
     }
 }
 
 /// Joint accelerations (rad/s^2) of the bare arm (no hammer, no load cell) under joint torques
 /// `tau` (N m, gravity not compensated), computed by the rapier world: one step of `h` = 1e-7 s
 /// from (`q`, `qd`), `qdd = (qd(h) - qd) / h`. Compare with `M^-1 (tau - C qd - g)`.
-pub fn forward_dynamics(model: &RobotModel, q: &JointVec, qd: &JointVec, tau: &JointVec) -> Result<JointVec> {
+pub fn forward_dynamics(
+    model: &RobotModel,
+    q: &JointVec,
+    qd: &JointVec,
+    tau: &JointVec,
+) -> Result<JointVec> {
     let mut world = World::new(model, None, None)?;
     world.set_arm_state(q, qd);
     let h = 1e-7;
