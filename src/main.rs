@@ -1,5 +1,6 @@
 //! `hammer`: the hammer-gym command line.
 
+mod gearbox_demo;
 mod simulate;
 
 use std::process::ExitCode;
@@ -18,12 +19,15 @@ struct Cli {
 enum Command {
     /// Simulate one strike with the simple PD plan and print its figures.
     Simulate(simulate::Args),
+    /// The gearbox's 1-DOF pulse study: table (CSV, JSON) and figure (SVG).
+    GearboxDemo(gearbox_demo::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(a),
+        Command::GearboxDemo(a) => gearbox_demo::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -19,3 +19,4 @@ pub mod strike;
 pub mod torque_interface;
 pub mod trace;
 pub mod world;
+pub mod plot;
