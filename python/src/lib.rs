@@ -1,1 +1,30 @@
+//! `hammer_gym._core`: the compiled part of the `hammer_gym` Python package.
+//!
+//! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
+//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]) and the PD strike
+//! ([`simulate`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
+//! stubs are `python/hammer_gym/_core.pyi`.
+#![warn(missing_docs)]
 
+pub mod convert;
+pub mod errors;
+pub mod fr3;
+pub mod simulate;
+
+use pyo3::prelude::*;
+
+/// The extension module `hammer_gym._core`.
+#[pymodule(gil_used = false)]
+mod _core {
+    #[pymodule_export]
+    use crate::fr3::{coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian, mass_matrix};
+    #[pymodule_export]
+    use crate::simulate::simulate;
+    use pyo3::prelude::*;
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("DOF", hammer_env::model::DOF)?;
+        crate::errors::register(m)
+    }
+}

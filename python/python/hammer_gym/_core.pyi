@@ -1,0 +1,56 @@
+"""Stubs of the compiled module hammer_gym._core (hand-written; checked by mypy.stubtest)."""
+
+import os
+from typing import Final
+
+import numpy as np
+import numpy.typing as npt
+
+from hammer_gym._types import StrikeSummary
+
+_Array = npt.NDArray[np.float64]
+
+DOF: Final[int]
+"""Number of arm joints (7)."""
+
+class HammerError(Exception):
+    """Base class of the errors raised by the hammer-gym simulator."""
+
+class ConfigError(HammerError):
+    """A configuration file could not be parsed or holds an invalid value."""
+
+    file: str
+    """The file (``<embedded>/configs/NAME.toml`` for a built-in default)."""
+    key: str
+    """The dotted key path, e.g. ``head.mass``."""
+    detail: str
+    """What was expected and what was found."""
+
+class SimulationError(HammerError):
+    """The simulation diverged or the request is infeasible."""
+
+def forward_kinematics(q: npt.ArrayLike) -> tuple[_Array, _Array]:
+    """Flange (link8) pose in the world frame: (position (3,) in m, rotation (3, 3))."""
+
+def jacobian(q: npt.ArrayLike) -> _Array:
+    """World-aligned flange Jacobian (6, 7), rows [v; w]."""
+
+def gravity(q: npt.ArrayLike) -> _Array:
+    """Gravity torque g(q) (7,), N m."""
+
+def coriolis(q: npt.ArrayLike, qd: npt.ArrayLike) -> _Array:
+    """Coriolis and centrifugal torques C(q, qd) qd (7,), N m."""
+
+def mass_matrix(q: npt.ArrayLike) -> _Array:
+    """Joint-space mass matrix M(q) (7, 7), kg m^2."""
+
+def inverse_dynamics(q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike) -> _Array:
+    """Joint torques tau = M qdd + C qd + g (7,), N m."""
+
+def forward_dynamics(q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike) -> _Array:
+    """Joint accelerations qdd (7,), rad/s^2, computed by the rapier world."""
+
+def simulate(
+    config_dir: str | os.PathLike[str] | None = None, fine_dt: float | None = None
+) -> StrikeSummary:
+    """Run the simple PD strike and return its summary."""
