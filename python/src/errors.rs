@@ -76,11 +76,16 @@ pub fn to_pyerr(e: Error) -> PyErr {
                 }
             })
         }
-        Error::NonFinite { what, index, value } => {
-            PyValueError::new_err(format!("{what}: expected finite values, found {} at index {index}", py_float(value)))
+        Error::NonFinite { what, index, value } => PyValueError::new_err(format!(
+            "{what}: expected finite values, found {} at index {index}",
+            py_float(value)
+        )),
+        e @ (Error::Shape { .. } | Error::InvalidArgument { .. }) => {
+            PyValueError::new_err(e.to_string())
         }
-        e @ (Error::Shape { .. } | Error::InvalidArgument { .. }) => PyValueError::new_err(e.to_string()),
-        e @ (Error::Diverged { .. } | Error::Infeasible(_)) => SimulationError::new_err(e.to_string()),
+        e @ (Error::Diverged { .. } | Error::Infeasible(_)) => {
+            SimulationError::new_err(e.to_string())
+        }
         Error::Io { path, source } => {
             let file = path.display().to_string();
             match source.raw_os_error() {
@@ -111,7 +116,9 @@ impl From<Failure> for PyErr {
     fn from(f: Failure) -> Self {
         match f {
             Failure::Core(e) => to_pyerr(e),
-            Failure::Panic(msg) => HammerError::new_err(format!("internal error in the simulator (please report): {msg}")),
+            Failure::Panic(msg) => HammerError::new_err(format!(
+                "internal error in the simulator (please report): {msg}"
+            )),
         }
     }
 }
@@ -129,5 +136,27 @@ pub fn catch<T>(f: impl FnOnce() -> hammer_env::Result<T>) -> Result<T, Failure>
                 .unwrap_or_else(|| "unknown panic".into());
             Err(Failure::Panic(msg))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_values_print_as_python_does() {
+        assert_eq!(py_float(f64::NAN), "nan");
+        assert_eq!(py_float(f64::INFINITY), "inf");
+        assert_eq!(py_float(f64::NEG_INFINITY), "-inf");
+        assert_eq!(py_float(1.5), "1.5");
+    }
+
+    #[test]
+    fn catch_turns_a_panic_into_a_failure() {
+        let r: Result<(), Failure> = catch(|| panic!("boom"));
+        assert!(matches!(r, Err(Failure::Panic(m)) if m == "boom"));
+        let r = catch(|| Err::<(), _>(Error::Infeasible("x".into())));
+        assert!(matches!(r, Err(Failure::Core(Error::Infeasible(_)))));
+        assert!(matches!(catch(|| Ok(3)), Ok(3)));
     }
 }

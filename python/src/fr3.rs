@@ -23,6 +23,9 @@ pub fn fr3() -> PyResult<&'static RobotModel> {
         .map_err(|e| HammerError::new_err(format!("the embedded FR3 model is invalid: {e}")))
 }
 
+/// A flange pose as returned to Python: position (3,) and rotation (3, 3).
+type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Pose of the flange (link8) in the world (base) frame.
 ///
 /// Args:
@@ -37,14 +40,14 @@ pub fn fr3() -> PyResult<&'static RobotModel> {
 ///     ValueError: q is not 7 finite numbers.
 #[pyfunction]
 #[pyo3(signature = (q))]
-pub fn forward_kinematics<'py>(
-    py: Python<'py>,
-    q: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+pub fn forward_kinematics<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Pose<'py>> {
     let q = joint_vec("q", q)?;
     let m = fr3()?;
     let pose = catch(|| Ok(model::forward_kinematics(m, &q)))?;
-    Ok((vector(py, pose.position.as_slice()), matrix(py, 3, 3, |i, j| pose.rotation[(i, j)])))
+    Ok((
+        vector(py, pose.position.as_slice()),
+        matrix(py, 3, 3, |i, j| pose.rotation[(i, j)]),
+    ))
 }
 
 /// Geometric Jacobian of the flange origin, world-aligned.
@@ -61,7 +64,10 @@ pub fn forward_kinematics<'py>(
 ///     ValueError: q is not 7 finite numbers.
 #[pyfunction]
 #[pyo3(signature = (q))]
-pub fn jacobian<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn jacobian<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let q = joint_vec("q", q)?;
     let m = fr3()?;
     let j = catch(|| Ok(model::flange_jacobian(m, &q)))?;
@@ -124,7 +130,10 @@ pub fn coriolis<'py>(
 ///     ValueError: q is not 7 finite numbers.
 #[pyfunction]
 #[pyo3(signature = (q))]
-pub fn mass_matrix<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn mass_matrix<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let q = joint_vec("q", q)?;
     let m = fr3()?;
     let mm = catch(|| Ok(model::mass_matrix(m, &q)))?;
@@ -151,7 +160,11 @@ pub fn inverse_dynamics<'py>(
     qd: &Bound<'py, PyAny>,
     qdd: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (q, qd, qdd) = (joint_vec("q", q)?, joint_vec("qd", qd)?, joint_vec("qdd", qdd)?);
+    let (q, qd, qdd) = (
+        joint_vec("q", q)?,
+        joint_vec("qd", qd)?,
+        joint_vec("qdd", qdd)?,
+    );
     let m = fr3()?;
     let tau = catch(|| Ok(model::rnea(m, &q, &qd, &qdd)))?;
     Ok(vector(py, tau.as_slice()))
@@ -182,9 +195,15 @@ pub fn forward_dynamics<'py>(
     qd: &Bound<'py, PyAny>,
     tau: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (q, qd, tau) = (joint_vec("q", q)?, joint_vec("qd", qd)?, joint_vec("tau", tau)?);
+    let (q, qd, tau) = (
+        joint_vec("q", q)?,
+        joint_vec("qd", qd)?,
+        joint_vec("tau", tau)?,
+    );
     let m = fr3()?;
-    let qdd = py.detach(|| catch(|| world::forward_dynamics(m, &q, &qd, &tau))).map_err(PyErr::from)?;
+    let qdd = py
+        .detach(|| catch(|| world::forward_dynamics(m, &q, &qd, &tau)))
+        .map_err(PyErr::from)?;
     if let Some(i) = qdd.iter().position(|v| !v.is_finite()) {
         return Err(SimulationError::new_err(format!(
             "forward_dynamics: the rapier step gave a non-finite acceleration (qdd[{i}] = {}); \
@@ -194,4 +213,3 @@ pub fn forward_dynamics<'py>(
     }
     Ok(vector(py, qdd.as_slice()))
 }
-

@@ -17,7 +17,10 @@ use pyo3::prelude::*;
 #[pymodule(gil_used = false)]
 mod _core {
     #[pymodule_export]
-    use crate::fr3::{coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian, mass_matrix};
+    use crate::fr3::{
+        coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian,
+        mass_matrix,
+    };
     #[pymodule_export]
     use crate::simulate::simulate;
     use pyo3::prelude::*;

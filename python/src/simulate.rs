@@ -18,11 +18,16 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
     let mut cfg = SimConfig::load(source)?;
     if let Some(dt) = fine_dt {
         cfg.sim.stepping.fine_dt = dt;
-        cfg.sim.validate(Path::new("fine_dt")).map_err(|e| match e {
-            // A bad argument, not a bad file: reported as ValueError by `simulate`.
-            Error::Config { message, .. } => Error::InvalidArgument { what: "fine_dt".into(), message },
-            other => other,
-        })?;
+        cfg.sim
+            .validate(Path::new("fine_dt"))
+            .map_err(|e| match e {
+                // A bad argument, not a bad file: reported as ValueError by `simulate`.
+                Error::Config { message, .. } => Error::InvalidArgument {
+                    what: "fine_dt".into(),
+                    message,
+                },
+                other => other,
+            })?;
     }
     let params = StrikeParams::load(source)?;
     let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &params)?;
@@ -59,20 +64,31 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
 ///     SimulationError: the strike is infeasible or the simulation diverged.
 #[pyfunction]
 #[pyo3(signature = (config_dir = None, fine_dt = None))]
-pub fn simulate<'py>(py: Python<'py>, config_dir: Option<PathBuf>, fine_dt: Option<f64>) -> PyResult<Bound<'py, PyDict>> {
+pub fn simulate<'py>(
+    py: Python<'py>,
+    config_dir: Option<PathBuf>,
+    fine_dt: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let source = match config_dir {
         None => ConfigSource::embedded(),
         Some(dir) if dir.is_dir() => ConfigSource::dir(dir),
         Some(dir) => {
-            return Err(PyFileNotFoundError::new_err(format!("config_dir: no such directory: {}", dir.display())));
+            return Err(PyFileNotFoundError::new_err(format!(
+                "config_dir: no such directory: {}",
+                dir.display()
+            )));
         }
     };
     if let Some(dt) = fine_dt {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(PyValueError::new_err(format!("fine_dt: expected a positive step in s, found {dt}")));
+            return Err(PyValueError::new_err(format!(
+                "fine_dt: expected a positive step in s, found {dt}"
+            )));
         }
     }
-    let (m, wall_s) = py.detach(|| catch(|| run(&source, fine_dt))).map_err(PyErr::from)?;
+    let (m, wall_s) = py
+        .detach(|| catch(|| run(&source, fine_dt)))
+        .map_err(PyErr::from)?;
     let d = PyDict::new(py);
     d.set_item("peak_force_N", m.peak_force_n)?;
     d.set_item("impulse_Ns", m.impulse_ns)?;

@@ -1,14 +1,29 @@
 """Stubs of the compiled module hammer_gym._core (hand-written; checked by mypy.stubtest)."""
 
 import os
-from typing import Final
+from typing import Final, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
 from hammer_gym._types import StrikeSummary
 
-_Array = npt.NDArray[np.float64]
+__all__ = [
+    "DOF",
+    "ConfigError",
+    "HammerError",
+    "SimulationError",
+    "coriolis",
+    "forward_dynamics",
+    "forward_kinematics",
+    "gravity",
+    "inverse_dynamics",
+    "jacobian",
+    "mass_matrix",
+    "simulate",
+]
+
+_Array: TypeAlias = npt.NDArray[np.float64]
 
 DOF: Final[int]
 """Number of arm joints (7)."""

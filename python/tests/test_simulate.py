@@ -1,0 +1,132 @@
+"""hammer_gym.simulate(): the PD strike of `hammer simulate`."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+import hammer_gym
+from hammer_gym import ConfigError, HammerError, SimulationError
+
+KEYS = {
+    "peak_force_N",
+    "impulse_Ns",
+    "impulse_total_Ns",
+    "peak_tau_Nm",
+    "contact_time_s",
+    "coarse_steps",
+    "fine_steps",
+    "wall_s",
+}
+
+
+@pytest.fixture(scope="module")
+def summary() -> hammer_gym.StrikeSummary:
+    return hammer_gym.simulate()
+
+
+def test_summary_keys_and_types(summary: hammer_gym.StrikeSummary) -> None:
+    assert set(summary) == KEYS
+    assert isinstance(summary["peak_tau_Nm"], list)
+    assert len(summary["peak_tau_Nm"]) == 7
+    assert isinstance(summary["coarse_steps"], int)
+    assert isinstance(summary["fine_steps"], int)
+
+
+def test_figures_are_finite_and_the_hammer_hits(summary: hammer_gym.StrikeSummary) -> None:
+    floats = [
+        summary["peak_force_N"],
+        summary["impulse_Ns"],
+        summary["impulse_total_Ns"],
+        summary["wall_s"],
+        *summary["peak_tau_Nm"],
+    ]
+    assert all(math.isfinite(v) for v in floats)
+    assert summary["peak_force_N"] > 0.0
+    assert summary["impulse_Ns"] > 0.0
+    assert summary["impulse_total_Ns"] >= summary["impulse_Ns"]
+    assert summary["contact_time_s"] is not None
+    assert summary["contact_time_s"] > 0.0
+    assert summary["coarse_steps"] > 0
+    assert summary["fine_steps"] > 0
+    assert summary["wall_s"] > 0.0
+
+
+def test_deterministic(summary: hammer_gym.StrikeSummary) -> None:
+    again = hammer_gym.simulate()
+    a = {k: v for k, v in summary.items() if k != "wall_s"}
+    b = {k: v for k, v in again.items() if k != "wall_s"}
+    assert a == b
+
+
+def test_empty_config_dir_is_the_embedded_default(
+    tmp_path: Path, summary: hammer_gym.StrikeSummary
+) -> None:
+    got = hammer_gym.simulate(str(tmp_path))
+    assert {k: v for k, v in got.items() if k != "wall_s"} == {
+        k: v for k, v in summary.items() if k != "wall_s"
+    }
+
+
+def test_fine_dt_override_changes_the_step_count(summary: hammer_gym.StrikeSummary) -> None:
+    got = hammer_gym.simulate(fine_dt=1e-4)
+    assert got["peak_force_N"] > 0.0
+    assert got["fine_steps"] < summary["fine_steps"]
+
+
+@pytest.mark.parametrize("dt", [0.0, -1e-5, math.nan, math.inf], ids=str)
+def test_bad_fine_dt_is_a_value_error(dt: float) -> None:
+    with pytest.raises(ValueError, match=r"^fine_dt: expected a positive step"):
+        hammer_gym.simulate(fine_dt=dt)
+
+
+def test_fine_dt_must_divide_the_period() -> None:
+    with pytest.raises(ValueError, match=r"fine_dt.*divides the control period"):
+        hammer_gym.simulate(fine_dt=3e-4)
+
+
+def test_broken_hammer_toml_names_file_and_key(tmp_path: Path) -> None:
+    text = (tmp_path / "hammer.toml").write_text(
+        "[handle]\nmass = 0.05\nlength = 0.25\n\n[head]\n"
+        'mass = "heavy"\nsize = [0.06, 0.04, 0.04]\nface_crown_radius = 0.02\n'
+    )
+    assert text > 0
+    with pytest.raises(ConfigError) as info:
+        hammer_gym.simulate(tmp_path)
+    err = info.value
+    assert isinstance(err, HammerError)
+    message = str(err)
+    assert str(tmp_path / "hammer.toml") in message
+    assert "head.mass" in message
+    assert "heavy" in message
+    assert err.file == str(tmp_path / "hammer.toml")
+    assert err.key == "head.mass"
+    assert "f64" in err.detail or "float" in err.detail
+
+
+def test_toml_syntax_error_is_a_config_error(tmp_path: Path) -> None:
+    (tmp_path / "sim.toml").write_text("[control\nperiod = 0.001\n")
+    with pytest.raises(ConfigError, match=r"sim\.toml"):
+        hammer_gym.simulate(str(tmp_path))
+
+
+def test_invalid_value_is_a_config_error(tmp_path: Path) -> None:
+    embedded = Path(__file__).resolve().parents[2] / "configs" / "sim.toml"
+    text = embedded.read_text().replace("period = 0.001", "period = -0.001", 1)
+    (tmp_path / "sim.toml").write_text(text)
+    with pytest.raises(ConfigError) as info:
+        hammer_gym.simulate(str(tmp_path))
+    assert info.value.key == "control.period"
+
+
+def test_missing_config_dir_is_file_not_found(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="config_dir"):
+        hammer_gym.simulate(str(tmp_path / "nope"))
+
+
+def test_exception_tree() -> None:
+    assert issubclass(HammerError, Exception)
+    assert issubclass(ConfigError, HammerError)
+    assert issubclass(SimulationError, HammerError)
+    assert not issubclass(HammerError, ValueError)
+    assert ConfigError.__module__ == "hammer_gym"
