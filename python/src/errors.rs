@@ -80,8 +80,10 @@ pub fn to_pyerr(e: Error) -> PyErr {
             "{what}: expected finite values, found {} at index {index}",
             py_float(value)
         )),
-        e @ (Error::Shape { .. } | Error::InvalidArgument { .. }) => {
-            PyValueError::new_err(e.to_string())
+        e @ Error::Shape { .. } => PyValueError::new_err(e.to_string()),
+        // `what: message`, the same form as the shape errors (the Display adds "invalid argument").
+        Error::InvalidArgument { what, message } => {
+            PyValueError::new_err(format!("{what}: {message}"))
         }
         e @ (Error::Diverged { .. } | Error::Infeasible(_)) => {
             SimulationError::new_err(e.to_string())

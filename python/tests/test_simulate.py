@@ -81,7 +81,7 @@ def test_bad_fine_dt_is_a_value_error(dt: float) -> None:
 
 
 def test_fine_dt_must_divide_the_period() -> None:
-    with pytest.raises(ValueError, match=r"fine_dt.*divides the control period"):
+    with pytest.raises(ValueError, match=r"^fine_dt: expected a step that divides the control"):
         hammer_gym.simulate(fine_dt=3e-4)
 
 
@@ -117,6 +117,16 @@ def test_invalid_value_is_a_config_error(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as info:
         hammer_gym.simulate(str(tmp_path))
     assert info.value.key == "control.period"
+
+
+def test_infeasible_strike_is_a_simulation_error(tmp_path: Path) -> None:
+    embedded = Path(__file__).resolve().parents[2] / "configs" / "strike.toml"
+    text = embedded.read_text()
+    assert "face_velocity = [0.0, 0.0, -0.65]" in text
+    text = text.replace("face_velocity = [0.0, 0.0, -0.65]", "face_velocity = [0.0, 0.0, -100.0]")
+    (tmp_path / "strike.toml").write_text(text)
+    with pytest.raises(SimulationError, match="infeasible"):
+        hammer_gym.simulate(tmp_path)
 
 
 def test_missing_config_dir_is_file_not_found(tmp_path: Path) -> None:
