@@ -22,7 +22,7 @@ echo "== rust: tests"
 cargo test --workspace --release
 
 echo "== python: build the extension (maturin, release) and run pytest"
-.venv/bin/maturin develop --release --quiet -m python/pyproject.toml
-.venv/bin/ruff check python tools
-.venv/bin/ruff format --check python tools
+.venv/bin/maturin develop --release --quiet -m python/Cargo.toml
+.venv/bin/ruff check --config python/pyproject.toml python tools
+.venv/bin/ruff format --check --config python/pyproject.toml python tools
 .venv/bin/python -m pytest -q python/tests
