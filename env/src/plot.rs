@@ -42,7 +42,9 @@ pub struct Figure {
     pub columns: usize,
 }
 
-const PALETTE: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
+const PALETTE: [&str; 8] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+];
 const PW: f64 = 420.0;
 const PH: f64 = 260.0;
 const ML: f64 = 62.0;
@@ -54,7 +56,15 @@ fn nice_step(span: f64) -> f64 {
     let raw = span / 5.0;
     let mag = 10f64.powf(raw.log10().floor());
     let n = raw / mag;
-    mag * if n < 1.5 { 1.0 } else if n < 3.5 { 2.0 } else if n < 7.5 { 5.0 } else { 10.0 }
+    mag * if n < 1.5 {
+        1.0
+    } else if n < 3.5 {
+        2.0
+    } else if n < 7.5 {
+        5.0
+    } else {
+        10.0
+    }
 }
 
 fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -74,7 +84,9 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 impl Figure {
@@ -82,11 +94,22 @@ impl Figure {
     pub fn to_svg(&self) -> String {
         let cols = self.columns.max(1);
         let rows = self.panels.len().div_ceil(cols).max(1);
-        let (w, h) = (cols as f64 * (PW + ML + MR), rows as f64 * (PH + MT + MB) + 30.0);
+        let (w, h) = (
+            cols as f64 * (PW + ML + MR),
+            rows as f64 * (PH + MT + MB) + 30.0,
+        );
         let mut s = String::new();
-        let _ = writeln!(s, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="11">"#);
+        let _ = writeln!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="11">"#
+        );
         let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-        let _ = writeln!(s, r#"<text x="{}" y="18" text-anchor="middle" font-size="14">{}</text>"#, w / 2.0, esc(&self.title));
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="18" text-anchor="middle" font-size="14">{}</text>"#,
+            w / 2.0,
+            esc(&self.title)
+        );
         for (k, p) in self.panels.iter().enumerate() {
             let ox = (k % cols) as f64 * (PW + ML + MR) + ML;
             let oy = (k / cols) as f64 * (PH + MT + MB) + MT + 30.0;
@@ -103,36 +126,99 @@ impl Panel {
         let (y0, y1) = range(self.series.iter().flat_map(|r| r.y.iter().copied()));
         let px = |x: f64| ox + (x - x0) / (x1 - x0) * PW;
         let py = |y: f64| oy + PH - (y - y0) / (y1 - y0) * PH;
-        let _ = writeln!(s, r##"<rect x="{ox}" y="{oy}" width="{PW}" height="{PH}" fill="none" stroke="#444"/>"##);
-        let _ = writeln!(s, r#"<text x="{}" y="{}" text-anchor="middle" font-size="12">{}</text>"#, ox + PW / 2.0, oy - 8.0, esc(&self.title));
+        let _ = writeln!(
+            s,
+            r##"<rect x="{ox}" y="{oy}" width="{PW}" height="{PH}" fill="none" stroke="#444"/>"##
+        );
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="middle" font-size="12">{}</text>"#,
+            ox + PW / 2.0,
+            oy - 8.0,
+            esc(&self.title)
+        );
         for (lo, hi, vertical) in [(x0, x1, true), (y0, y1, false)] {
             let step = nice_step(hi - lo);
             let mut t = (lo / step).ceil() * step;
             while t <= hi + 1e-9 * step {
                 let label = format!("{}", (t / step).round() * step);
-                let label = if label.len() > 8 { format!("{t:.3e}") } else { label };
+                let label = if label.len() > 8 {
+                    format!("{t:.3e}")
+                } else {
+                    label
+                };
                 if vertical {
                     let x = px(t);
-                    let _ = writeln!(s, r##"<line x1="{x}" y1="{}" x2="{x}" y2="{}" stroke="#ddd"/><text x="{x}" y="{}" text-anchor="middle">{label}</text>"##, oy, oy + PH, oy + PH + 14.0);
+                    let _ = writeln!(
+                        s,
+                        r##"<line x1="{x}" y1="{}" x2="{x}" y2="{}" stroke="#ddd"/><text x="{x}" y="{}" text-anchor="middle">{label}</text>"##,
+                        oy,
+                        oy + PH,
+                        oy + PH + 14.0
+                    );
                 } else {
                     let y = py(t);
-                    let _ = writeln!(s, r##"<line x1="{ox}" y1="{y}" x2="{}" y2="{y}" stroke="#ddd"/><text x="{}" y="{}" text-anchor="end">{label}</text>"##, ox + PW, ox - 4.0, y + 4.0);
+                    let _ = writeln!(
+                        s,
+                        r##"<line x1="{ox}" y1="{y}" x2="{}" y2="{y}" stroke="#ddd"/><text x="{}" y="{}" text-anchor="end">{label}</text>"##,
+                        ox + PW,
+                        ox - 4.0,
+                        y + 4.0
+                    );
                 }
                 t += step;
             }
         }
-        let _ = writeln!(s, r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#, ox + PW / 2.0, oy + PH + 32.0, esc(&self.xlabel));
-        let _ = writeln!(s, r#"<text transform="translate({},{}) rotate(-90)" text-anchor="middle">{}</text>"#, ox - 46.0, oy + PH / 2.0, esc(&self.ylabel));
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
+            ox + PW / 2.0,
+            oy + PH + 32.0,
+            esc(&self.xlabel)
+        );
+        let _ = writeln!(
+            s,
+            r#"<text transform="translate({},{}) rotate(-90)" text-anchor="middle">{}</text>"#,
+            ox - 46.0,
+            oy + PH / 2.0,
+            esc(&self.ylabel)
+        );
         for (i, r) in self.series.iter().enumerate() {
             let color = PALETTE[r.color % PALETTE.len()];
             let mut d = String::new();
-            for (k, (x, y)) in r.x.iter().zip(&r.y).filter(|(x, y)| x.is_finite() && y.is_finite()).enumerate() {
-                let _ = write!(d, "{}{:.2},{:.2}", if k == 0 { "M" } else { " L" }, px(*x), py(*y));
+            for (k, (x, y)) in
+                r.x.iter()
+                    .zip(&r.y)
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .enumerate()
+            {
+                let _ = write!(
+                    d,
+                    "{}{:.2},{:.2}",
+                    if k == 0 { "M" } else { " L" },
+                    px(*x),
+                    py(*y)
+                );
             }
-            let dash = if r.dashed { r#" stroke-dasharray="5,3""# } else { "" };
-            let _ = writeln!(s, r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.3"{dash}/>"#);
+            let dash = if r.dashed {
+                r#" stroke-dasharray="5,3""#
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                s,
+                r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.3"{dash}/>"#
+            );
             let ly = oy + 12.0 + 13.0 * i as f64;
-            let _ = writeln!(s, r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="1.5"{dash}/><text x="{}" y="{}">{}</text>"#, ox + PW - 120.0, ox + PW - 100.0, ox + PW - 96.0, ly + 4.0, esc(&r.label));
+            let _ = writeln!(
+                s,
+                r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="1.5"{dash}/><text x="{}" y="{}">{}</text>"#,
+                ox + PW - 120.0,
+                ox + PW - 100.0,
+                ox + PW - 96.0,
+                ly + 4.0,
+                esc(&r.label)
+            );
         }
     }
 }
@@ -151,8 +237,20 @@ mod tests {
                 xlabel: "t (s)".into(),
                 ylabel: "F (N)".into(),
                 series: vec![
-                    Series { label: "x".into(), x: vec![0.0, 1.0], y: vec![0.0, 2.0], dashed: false, color: 0 },
-                    Series { label: "y".into(), x: vec![0.0, 1.0], y: vec![1.0, f64::NAN], dashed: true, color: 1 },
+                    Series {
+                        label: "x".into(),
+                        x: vec![0.0, 1.0],
+                        y: vec![0.0, 2.0],
+                        dashed: false,
+                        color: 0,
+                    },
+                    Series {
+                        label: "y".into(),
+                        x: vec![0.0, 1.0],
+                        y: vec![1.0, f64::NAN],
+                        dashed: true,
+                        color: 1,
+                    },
                 ],
             }],
         };
