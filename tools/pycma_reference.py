@@ -44,7 +44,7 @@ def import_cma():
     """Import pycma quietly, or exit 2 with the install line."""
     warnings.filterwarnings("ignore")  # matplotlib is not needed
     try:
-        import cma  # noqa: PLC0415
+        import cma
     except ImportError:
         sys.stderr.write("pycma is missing: pip install cma numpy\n")
         sys.exit(2)
