@@ -5,7 +5,9 @@ use std::sync::Arc;
 
 use crate::config::ConfigSource;
 use crate::error::{Error, Result};
-use crate::gearbox::{GearState, GearboxConfig, GearboxError, GearboxSet};
+use crate::gearbox::{
+    DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxError, GearboxSet,
+};
 use crate::hammer::HammerParams;
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, RobotModel};
@@ -82,6 +84,11 @@ pub struct TickOutput {
     pub tau_j: JointVec,
     /// Gravity torque `g(q)` of the arm with its load at the tick's start (N m).
     pub gravity: JointVec,
+    /// External-torque estimate `tau_ext_hat_filtered` at the tick's end (N m): `tau_J` minus
+    /// the model's expected `M(q) qdd + C(q, qd) qd + g(q)` (arm with its load; `qdd` the
+    /// backward difference over the tick), first-order low-pass filtered (libfranka's signal of
+    /// the same name; see [`ExtTorqueEstimator`]).
+    pub tau_ext: JointVec,
     /// Largest load-cell reading within the tick (N).
     pub force_peak: f64,
     /// Load-cell reading at the end of the tick (N).
@@ -123,6 +130,7 @@ pub struct Sim {
     iface_state: TorqueInterfaceState,
     gears: GearboxSet,
     gear_states: [GearState; 7],
+    estimators: [ExtTorqueEstimator; 7],
     time: f64,
     tick: u64,
     fine_hold: u32,
@@ -146,6 +154,7 @@ impl Sim {
             iface_state: TorqueInterfaceState::default(),
             gears,
             gear_states,
+            estimators: [ExtTorqueEstimator::new(DEFAULT_CUTOFF_HZ); 7],
             time: 0.0,
             tick: 0,
             fine_hold: 0,
@@ -184,6 +193,9 @@ impl Sim {
         // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
         let g = model::gravity(&self.loaded, q);
         self.gear_states = self.gears.initial_states(&(*q).into(), &g.into());
+        for e in &mut self.estimators {
+            e.reset(0.0);
+        }
         self.iface_state = TorqueInterfaceState::default();
         self.time = 0.0;
         self.tick = 0;
@@ -244,6 +256,7 @@ impl Sim {
     /// interface, gravity compensation is added, and the world advances one control period.
     pub fn tick(&mut self, tau_d: &JointVec) -> Result<TickOutput> {
         let q = self.world.q();
+        let qd_start = self.world.qd();
         let gravity = model::gravity(&self.loaded, &q);
         let tau_cmd = self.iface.apply(&mut self.iface_state, tau_d);
         let tau = if self.cfg.sim.torque_interface.gravity_compensation {
@@ -303,6 +316,12 @@ impl Sim {
         self.time = self.tick as f64 * self.cfg.sim.control.period;
         out.force_end = f_prev;
         out.tau_j = tau_j;
+        let period = self.cfg.sim.control.period;
+        let (q1, qd1) = (self.world.q(), self.world.qd());
+        let expected = model::rnea(&self.loaded, &q1, &qd1, &((qd1 - qd_start) / period));
+        for i in 0..7 {
+            out.tau_ext[i] = self.estimators[i].update(tau_j[i], expected[i], period);
+        }
         if !self.world.is_finite() {
             return Err(Error::Diverged {
                 time_s: self.time,

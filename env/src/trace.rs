@@ -28,10 +28,11 @@ pub fn write_json(path: &Path, value: &Value) -> Result<()> {
 }
 
 /// Per-tick trace: time, q, qd, tau_cmd (without gravity), tau_measured (tau_J, with gravity),
-/// load-cell force (peak within the tick and at its end), and whether the tick was fine.
+/// tau_ext_hat (filtered external-torque estimate), load-cell force (peak within the tick and at
+/// its end), and whether the tick was fine.
 pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
     let mut s = String::from("t_s");
-    for name in ["q", "qd", "tau_cmd", "tau_measured"] {
+    for name in ["q", "qd", "tau_cmd", "tau_measured", "tau_ext_hat"] {
         for i in 1..=7 {
             let _ = write!(s, ",{name}{i}");
         }
