@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::strike::{self, StrikeParams, StrikePlan};

@@ -8,6 +8,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::model::JointVec;
 use hammer_env::sim::{Sim, SimConfig};

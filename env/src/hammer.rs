@@ -5,7 +5,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::config::{Check, ConfigSource};
+use crate::config::{Check, ConfigFile};
 use crate::error::Result;
 use crate::model::Inertial;
 
@@ -65,16 +65,11 @@ pub struct HammerParams {
     pub mount: Mount,
 }
 
-impl HammerParams {
-    /// Loads and validates `hammer.toml`.
-    pub fn load(source: &ConfigSource) -> Result<Self> {
-        let (file, p) = source.load::<Self>("hammer.toml")?;
-        p.validate(&file)?;
-        Ok(p)
-    }
+impl ConfigFile for HammerParams {
+    const FILE: &'static str = "hammer.toml";
 
     /// Physical validity.
-    pub fn validate(&self, file: &Path) -> Result<()> {
+    fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.non_negative("handle.mass", self.handle.mass, "kg")?;
         c.positive("handle.length", self.handle.length, "m")?;
@@ -101,7 +96,9 @@ impl HammerParams {
         }
         Ok(())
     }
+}
 
+impl HammerParams {
     /// Head center in the flange frame (m).
     pub fn head_center(&self) -> Vector3<f64> {
         Vector3::new(0.0, self.handle.length, 0.0)

@@ -5,7 +5,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-use crate::config::{Check, ConfigSource};
+use crate::config::{Check, ConfigFile};
 use crate::error::Result;
 
 /// The plate.
@@ -52,16 +52,11 @@ pub struct LoadCellParams {
     pub pose: Pose,
 }
 
-impl LoadCellParams {
-    /// Loads and validates `loadcell.toml`.
-    pub fn load(source: &ConfigSource) -> Result<Self> {
-        let (file, p) = source.load::<Self>("loadcell.toml")?;
-        p.validate(&file)?;
-        Ok(p)
-    }
+impl ConfigFile for LoadCellParams {
+    const FILE: &'static str = "loadcell.toml";
 
     /// Physical validity.
-    pub fn validate(&self, file: &Path) -> Result<()> {
+    fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.positive("plate.mass", self.plate.mass, "kg")?;
         for (i, s) in self.plate.size.iter().enumerate() {
@@ -92,7 +87,9 @@ impl LoadCellParams {
         }
         Ok(())
     }
+}
 
+impl LoadCellParams {
     /// World pose of the plate's top-surface frame at rest (z = outward normal).
     pub fn surface_pose(&self) -> Isometry3<f64> {
         let axis = Unit::new_normalize(Vector3::from(self.pose.inclination_axis));

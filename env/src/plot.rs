@@ -141,7 +141,7 @@ impl Panel {
             let step = nice_step(hi - lo);
             let mut t = (lo / step).ceil() * step;
             while t <= hi + 1e-9 * step {
-                let label = format!("{}", (t / step).round() * step);
+                let label = format!("{}", (t / step).round() * step + 0.0);
                 let label = if label.len() > 8 {
                     format!("{t:.3e}")
                 } else {

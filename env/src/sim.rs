@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::config::ConfigSource;
+use crate::config::{ConfigFile, ConfigSource};
 use crate::error::{Error, Result};
 use crate::gearbox::{
     DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxError, GearboxSet,

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::config::{Check, ConfigSource};
+use crate::config::{Check, ConfigFile};
 use crate::error::Result;
 
 /// The control loop.
@@ -82,16 +82,11 @@ pub struct SimParams {
     pub joints: Joints,
 }
 
-impl SimParams {
-    /// Loads and validates `sim.toml`.
-    pub fn load(source: &ConfigSource) -> Result<Self> {
-        let (file, p) = source.load::<Self>("sim.toml")?;
-        p.validate(&file)?;
-        Ok(p)
-    }
+impl ConfigFile for SimParams {
+    const FILE: &'static str = "sim.toml";
 
     /// Validity: positive steps that divide the control period.
-    pub fn validate(&self, file: &Path) -> Result<()> {
+    fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.positive("control.period", self.control.period, "s")?;
         for (key, dt) in [
@@ -130,7 +125,9 @@ impl SimParams {
         )?;
         Ok(())
     }
+}
 
+impl SimParams {
     /// Coarse substeps per control tick.
     pub fn coarse_substeps(&self) -> u32 {
         (self.control.period / self.stepping.coarse_dt).round() as u32

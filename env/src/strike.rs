@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{Check, ConfigSource};
+use crate::config::{Check, ConfigFile};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
 use crate::model::{DOF, JointVec, Kinematics, RobotModel};
@@ -49,16 +49,11 @@ pub enum AfterImpact {
     Retract,
 }
 
-impl StrikeParams {
-    /// Loads and validates `strike.toml`.
-    pub fn load(source: &ConfigSource) -> Result<Self> {
-        let (file, p) = source.load::<Self>("strike.toml")?;
-        p.validate(&file)?;
-        Ok(p)
-    }
+impl ConfigFile for StrikeParams {
+    const FILE: &'static str = "strike.toml";
 
     /// Validity of times and joint indices.
-    pub fn validate(&self, file: &Path) -> Result<()> {
+    fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.finite("q_impact", &self.q_impact)?;
         c.finite("face_velocity", &self.face_velocity)?;
@@ -81,6 +76,8 @@ impl StrikeParams {
         Ok(())
     }
 }
+
+impl StrikeParams {}
 
 /// The joint-space strike plan.
 #[derive(Clone, Debug)]

@@ -4,6 +4,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read best for matrix comparisons
 
+use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::hammer::HammerParams;
 use hammer_env::model::{self, JointVec, Kinematics, RobotModel};

@@ -2,6 +2,7 @@
 //! FR3 inertias and the Table I gains; the springs carry gravity statically; the external-torque
 //! estimate stays near zero in free flight and reacts to the impact within a tick.
 
+use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::gearbox::{GearboxSet, Transmission};
 use hammer_env::model::{self, JointVec};

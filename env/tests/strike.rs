@@ -3,6 +3,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops read best for matrix comparisons
 
+use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::TransmissionModel;

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use hammer_env::Error;
+use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};

@@ -96,6 +96,22 @@ fn toml_error(label: &Path, key: &str, text: &str, e: &toml::de::Error) -> Error
     Error::config(label, if key.is_empty() { "<root>" } else { key }, message)
 }
 
+/// A parameter struct read from one config file and validated after parsing.
+pub trait ConfigFile: DeserializeOwned {
+    /// The file name in `configs/` (e.g. `hammer.toml`).
+    const FILE: &'static str;
+
+    /// Physical validity; errors name `file` and the key.
+    fn validate(&self, file: &Path) -> Result<()>;
+
+    /// Reads, parses and validates the file from `source`.
+    fn load(source: &ConfigSource) -> Result<Self> {
+        let (file, value) = source.load::<Self>(Self::FILE)?;
+        value.validate(&file)?;
+        Ok(value)
+    }
+}
+
 /// Validation helpers: each returns a [`Error::Config`] naming `file` and `key`.
 pub(crate) struct Check<'a> {
     pub file: &'a Path,
