@@ -8,12 +8,12 @@ use crate::error::{Error, Result};
 use crate::gearbox::{
     DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxError, GearboxSet,
 };
-use crate::hammer::HammerParams;
+use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
-use crate::model::{self, JointVec, RobotModel};
+use crate::model::{self, JointVec, Kinematics, RobotModel};
 use crate::sim_params::{SimParams, TransmissionModel};
 use crate::torque_interface::{TorqueInterface, TorqueInterfaceState};
-use crate::world::World;
+use crate::world::{ContactProbe, World};
 
 /// Everything constant about a simulated setup.
 #[derive(Clone, Debug)]
@@ -110,7 +110,34 @@ pub struct StepCounts {
     pub fine_ticks: u64,
     /// Physics steps of resting contact.
     pub contact: u64,
+    /// Free-flight steps of the analytic integrator (no rapier step).
+    pub flight: u64,
 }
+
+/// One classical Runge-Kutta step (RK4) of the arm's rigid-body dynamics
+/// `qdd = M(q)^-1 (tau - C(q, qd) qd - g(q))` with `tau` held over the step.
+fn rk4_step(
+    m: &RobotModel,
+    q: &JointVec,
+    qd: &JointVec,
+    tau: &JointVec,
+    dt: f64,
+) -> Option<(JointVec, JointVec)> {
+    let f = |q: &JointVec, qd: &JointVec| model::forward_dynamics(m, q, qd, tau);
+    let a1 = f(q, qd)?;
+    let (q2, v2) = (q + qd * (0.5 * dt), qd + a1 * (0.5 * dt));
+    let a2 = f(&q2, &v2)?;
+    let (q3, v3) = (q + v2 * (0.5 * dt), qd + a2 * (0.5 * dt));
+    let a3 = f(&q3, &v3)?;
+    let (q4, v4) = (q + v3 * dt, qd + a3 * dt);
+    let a4 = f(&q4, &v4)?;
+    let q_next = q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (dt / 6.0);
+    let qd_next = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (dt / 6.0);
+    Some((q_next, qd_next))
+}
+
+/// Below this load-cell reading (N) the plate counts as at rest for the free-flight path.
+const PLATE_QUIET_N: f64 = 0.01;
 
 /// The three step sizes of the adaptive stepping.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,6 +158,10 @@ pub struct Sim {
     gears: GearboxSet,
     gear_states: [GearState; 7],
     estimators: [ExtTorqueEstimator; 7],
+    /// The arm's (q, qd) while the free-flight path integrates it; `None` while rapier does.
+    flight: Option<(JointVec, JointVec)>,
+    /// Whether the free-flight path may be used (rigid mount, enabled in `sim.toml`).
+    flight_allowed: bool,
     time: f64,
     tick: u64,
     fine_hold: u32,
@@ -145,6 +176,8 @@ impl Sim {
         let iface =
             TorqueInterface::new(&cfg.robot, cfg.sim.torque_interface, cfg.sim.control.period);
         let gears = cfg.transmissions();
+        let flight_allowed =
+            cfg.sim.stepping.free_flight && cfg.hammer.mount.kind == MountKind::Rigid;
         let gear_states = gears.initial_states(&[0.0; 7], &[0.0; 7]);
         Ok(Self {
             cfg,
@@ -155,6 +188,8 @@ impl Sim {
             gears,
             gear_states,
             estimators: [ExtTorqueEstimator::new(DEFAULT_CUTOFF_HZ); 7],
+            flight: None,
+            flight_allowed,
             time: 0.0,
             tick: 0,
             fine_hold: 0,
@@ -190,6 +225,7 @@ impl Sim {
             Some(&self.cfg.loadcell),
         )?;
         self.world.set_arm_state(q, qd);
+        self.flight = None;
         // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
         let g = model::gravity(&self.loaded, q);
         self.gear_states = self.gears.initial_states(&(*q).into(), &g.into());
@@ -226,19 +262,43 @@ impl Sim {
 
     /// Joint positions (rad).
     pub fn q(&self) -> JointVec {
-        self.world.q()
+        self.flight.map_or_else(|| self.world.q(), |(q, _)| q)
     }
 
     /// Joint velocities (rad/s).
     pub fn qd(&self) -> JointVec {
-        self.world.qd()
+        self.flight.map_or_else(|| self.world.qd(), |(_, qd)| qd)
+    }
+
+    /// Whether the arm is currently integrated by the free-flight path (not by rapier).
+    pub fn in_flight(&self) -> bool {
+        self.flight.is_some()
+    }
+
+    /// The head-plate probe, from the rapier world or, in free flight, from the analytic
+    /// kinematics of the rigidly mounted hammer.
+    fn probe(&self) -> Option<ContactProbe> {
+        match self.flight {
+            None => self.world.contact_probe(),
+            Some((q, qd)) => {
+                let k = Kinematics::new(&self.loaded, &q);
+                let crown = k
+                    .flange
+                    .transform_point(&self.cfg.hammer.crown_center().into())
+                    .coords;
+                let lowest =
+                    crown - self.world.loadcell_normal()? * self.cfg.hammer.head.face_crown_radius;
+                let v = k.point_jacobian(&lowest).fixed_rows::<3>(0) * qd;
+                self.world.probe_point(&crown, &v)
+            }
+        }
     }
 
     /// The step the next tick needs: fine when the head is predicted to reach the plate within
     /// the lookahead or head and plate are in fast relative motion; the contact step while the
     /// head rests on (or hovers within the margin of) the plate; coarse otherwise.
     fn choose_step(&self) -> StepKind {
-        let Some(p) = self.world.contact_probe() else {
+        let Some(p) = self.probe() else {
             return StepKind::Coarse;
         };
         let s = &self.cfg.sim.stepping;
@@ -255,8 +315,8 @@ impl Sim {
     /// One control tick: the user command `tau_d` (N m, without gravity) goes through the torque
     /// interface, gravity compensation is added, and the world advances one control period.
     pub fn tick(&mut self, tau_d: &JointVec) -> Result<TickOutput> {
-        let q = self.world.q();
-        let qd_start = self.world.qd();
+        let q = self.q();
+        let qd_start = self.qd();
         let gravity = model::gravity(&self.loaded, &q);
         let tau_cmd = self.iface.apply(&mut self.iface_state, tau_d);
         let tau = if self.cfg.sim.torque_interface.gravity_compensation {
@@ -289,7 +349,36 @@ impl Sim {
         let mut f_prev = self.world.loadcell_force();
         let tau_m: [f64; 7] = tau.into();
         let mut tau_j = JointVec::zeros();
-        for _ in 0..n {
+        // Free flight: nothing near the plate, the plate at rest, a rigid mount. The arm's own
+        // dynamics need no rapier step then: the analytic model integrates it (RK4 on
+        // M(q) qdd = tau_J - C qd - g, the dynamics the world is tested to reproduce).
+        let plate_quiet = f_prev.abs() < PLATE_QUIET_N;
+        let flight_ok = kind == StepKind::Coarse && self.flight_allowed && plate_quiet;
+        if flight_ok && self.flight.is_none() {
+            self.flight = Some((self.world.q(), self.world.qd()));
+        } else if !flight_ok {
+            if let Some((q, qd)) = self.flight.take() {
+                self.world.set_arm_joints(&q, &qd);
+            }
+        }
+        if let Some((q, qd)) = self.flight.as_mut() {
+            for _ in 0..n {
+                tau_j = JointVec::from(self.gears.step_all(
+                    &mut self.gear_states,
+                    &tau_m,
+                    &(*q).into(),
+                    &(*qd).into(),
+                    dt,
+                ));
+                (*q, *qd) =
+                    rk4_step(&self.loaded, q, qd, &tau_j, dt).ok_or_else(|| Error::Diverged {
+                        time_s: self.time,
+                        detail: "the mass matrix lost positive definiteness".into(),
+                    })?;
+            }
+            self.counts.flight += n as u64;
+        }
+        for _ in 0..if self.flight.is_some() { 0 } else { n } {
             let (q, qd) = (self.world.q(), self.world.qd());
             tau_j = JointVec::from(self.gears.step_all(
                 &mut self.gear_states,
@@ -305,6 +394,7 @@ impl Sim {
             f_prev = f;
         }
         match kind {
+            _ if self.flight.is_some() => {}
             StepKind::Fine => {
                 self.counts.fine += n as u64;
                 self.counts.fine_ticks += 1;
@@ -317,12 +407,15 @@ impl Sim {
         out.force_end = f_prev;
         out.tau_j = tau_j;
         let period = self.cfg.sim.control.period;
-        let (q1, qd1) = (self.world.q(), self.world.qd());
+        let (q1, qd1) = (self.q(), self.qd());
         let expected = model::rnea(&self.loaded, &q1, &qd1, &((qd1 - qd_start) / period));
         for i in 0..7 {
             out.tau_ext[i] = self.estimators[i].update(tau_j[i], expected[i], period);
         }
-        if !self.world.is_finite() {
+        let flight_finite = self
+            .flight
+            .is_none_or(|(q, qd)| q.iter().chain(qd.iter()).all(|v| v.is_finite()));
+        if !flight_finite || !self.world.is_finite() {
             return Err(Error::Diverged {
                 time_s: self.time,
                 detail: "non-finite joint state or load-cell force".into(),

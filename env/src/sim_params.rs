@@ -47,6 +47,9 @@ pub struct Stepping {
     pub settle_speed: f64,
     /// Ticks that stay fine after the last reason for fine steps.
     pub hold_ticks: u32,
+    /// Integrate the arm with the analytic model on coarse ticks of free flight (rigid mount,
+    /// plate at rest) instead of stepping rapier (default: on).
+    pub free_flight: bool,
 }
 
 /// How the joints transmit the motor torque to the links.

@@ -45,8 +45,11 @@ pub struct StrikeParams {
 pub enum AfterImpact {
     /// Hold the impact posture.
     Hold,
-    /// Return to the start of the constant-velocity phase.
+    /// Return to the start of the constant-velocity phase by `t_end` (cubic, from rest).
     Retract,
+    /// Reverse the strike velocity at the impact, back up to the start of the
+    /// constant-velocity phase, then hold there (a hammer lifted straight after the blow).
+    Rebound,
 }
 
 impl ConfigFile for StrikeParams {
@@ -173,6 +176,17 @@ impl StrikePlan {
             )
         } else if self.after == AfterImpact::Hold {
             (self.q_impact, JointVec::zeros())
+        } else if self.after == AfterImpact::Rebound {
+            let back = (t - self.t_impact).min(self.t_impact - self.t1);
+            let moving = t - self.t_impact < self.t_impact - self.t1;
+            (
+                self.q_impact - self.qd_strike * back,
+                if moving {
+                    -self.qd_strike
+                } else {
+                    JointVec::zeros()
+                },
+            )
         } else {
             // Cubic from (q_impact, 0) to (q_impact + dq, 0) over [t_impact, t_end].
             let dq = -self.qd_strike * (self.t_impact - self.t1);

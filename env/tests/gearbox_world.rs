@@ -7,6 +7,14 @@ use hammer_env::config::ConfigSource;
 use hammer_env::gearbox::{GearboxSet, Transmission};
 use hammer_env::model::{self, JointVec};
 use hammer_env::sim::{Sim, SimConfig};
+use hammer_env::sim_params::TransmissionModel;
+
+/// The default configs with the gearbox switched on.
+fn geared() -> SimConfig {
+    let mut cfg = SimConfig::embedded();
+    cfg.sim.joints.transmission = TransmissionModel::Gearbox;
+    cfg
+}
 use hammer_env::strike::{self, StrikeParams, StrikePlan, TraceRow};
 
 fn plan(cfg: &SimConfig) -> (StrikePlan, f64) {
@@ -19,7 +27,7 @@ fn plan(cfg: &SimConfig) -> (StrikePlan, f64) {
 
 #[test]
 fn a_held_posture_settles_with_the_springs_carrying_gravity() {
-    let cfg = SimConfig::embedded();
+    let cfg = geared();
     let (plan, _) = plan(&cfg);
     let mut sim = Sim::new(cfg).unwrap();
     let q0 = plan.q_impact;
@@ -64,11 +72,11 @@ fn a_held_posture_settles_with_the_springs_carrying_gravity() {
 }
 
 /// Runs the default strike with only `geared` joints geared (the others rigid).
-fn strike_with(geared: &[usize]) -> Vec<TraceRow> {
-    let mut cfg = SimConfig::embedded();
+fn strike_with(joints: &[usize]) -> Vec<TraceRow> {
+    let mut cfg = geared();
     let nominal = cfg.gearbox;
     let t: [Transmission; 7] = std::array::from_fn(|i| {
-        if geared.contains(&i) {
+        if joints.contains(&i) {
             *nominal.transmission(i)
         } else {
             Transmission::Rigid

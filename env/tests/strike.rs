@@ -10,7 +10,7 @@ use hammer_env::sim_params::TransmissionModel;
 use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan, TraceRow};
 
 fn run(fine_dt: Option<f64>) -> (StrikeMetrics, Vec<TraceRow>) {
-    run_with(fine_dt, TransmissionModel::Gearbox)
+    run_with(fine_dt, SimConfig::embedded().sim.joints.transmission)
 }
 
 fn run_with(
@@ -61,8 +61,8 @@ fn identical_inputs_give_bit_identical_strikes() {
     assert_eq!(bits(&r1), bits(&r3), "reset must restore the whole state");
 }
 
-/// Rigid joints (the world of issue 2). The geared world's convergence is reported by
-/// `hammer simulate --fine-dt` (see the README): its sensor-spring coupling is first order.
+/// Rigid joints (the default world). The geared world is not converged in the step yet (see the
+/// README): its sensor-spring coupling is staggered.
 #[test]
 fn peaks_converge_when_the_fine_step_is_halved() {
     let dt = SimConfig::embedded().sim.stepping.fine_dt;
@@ -144,4 +144,48 @@ fn plan_matches_the_mujoco_reference_strike() {
     let (qb, vb) = plan.eval(t1 + 1e-9);
     assert!((qa - qb).norm() < 1e-7 && (va - vb).norm() < 1e-6);
     assert!(plan.eval(0.0).1.norm() < 1e-12, "starts at rest");
+}
+
+/// The free-flight path (the analytic model, RK4 at the 1 ms coarse step) against rapier stepping
+/// the whole approach at 0.2 ms: the same strike to within 1 %. (rapier at its own 1 ms coarse
+/// step is the less accurate of the two: it loses 3.9 % of the energy of a fast swing.)
+#[test]
+fn free_flight_path_matches_rapier_stepped_finely() {
+    let mut fast = SimConfig::embedded();
+    fast.sim.joints.transmission = TransmissionModel::Rigid;
+    let mut fine = fast.clone();
+    fine.sim.stepping.free_flight = false;
+    fine.sim.stepping.coarse_dt = 2e-4;
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let mut figures = Vec::new();
+    for cfg in [fast, fine] {
+        let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+        let mut sim = Sim::new(cfg).unwrap();
+        figures.push(strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap());
+        assert!(sim.counts().flight > 0 || figures.len() == 2);
+    }
+    let (a, b) = (&figures[0], &figures[1]);
+    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
+    assert!(
+        rel(a.peak_force_n, b.peak_force_n) < 0.01,
+        "{} vs {} N",
+        a.peak_force_n,
+        b.peak_force_n
+    );
+    assert!(
+        rel(a.impulse_ns, b.impulse_ns) < 0.01,
+        "{} vs {} N s",
+        a.impulse_ns,
+        b.impulse_ns
+    );
+    assert_eq!(a.contact_time_s, b.contact_time_s);
+    for i in 0..7 {
+        assert!(
+            rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.01,
+            "joint {}: {} vs {}",
+            i + 1,
+            a.peak_tau_nm[i],
+            b.peak_tau_nm[i]
+        );
+    }
 }

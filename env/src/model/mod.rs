@@ -7,6 +7,7 @@
 //! elsewhere.
 
 mod crba;
+mod forward_dynamics;
 mod fr3_file;
 mod inertial;
 mod kinematics;
@@ -17,6 +18,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 pub use crba::mass_matrix;
+pub use forward_dynamics::forward_dynamics;
 pub use inertial::Inertial;
 pub use kinematics::{FlangePose, Kinematics, flange_jacobian, forward_kinematics};
 pub use rnea::{coriolis, gravity, rnea};

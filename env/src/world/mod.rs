@@ -310,10 +310,33 @@ impl World {
     /// Sets the arm's joint positions and velocities, the mount at rest and undeflected, and the
     /// plate at rest at its loaded equilibrium.
     pub fn set_arm_state(&mut self, q: &JointVec, qd: &JointVec) {
+        if let Some(c) = &self.cell {
+            let mb = self
+                .physics
+                .multibody_joints
+                .get_multibody_mut(c.mb)
+                .expect("plate multibody");
+            let link = mb.link(c.link).expect("plate link");
+            let mut disp = vec![0.0; mb.ndofs()];
+            disp[link.assembly_id()] = c.x_rest - link.joint.coords()[0];
+            mb.apply_displacements(&disp);
+            mb.generalized_velocity_mut().fill(0.0);
+            mb.forward_kinematics(&self.physics.bodies, true);
+            mb.update_rigid_bodies(&mut self.physics.bodies, true);
+        }
+        self.set_arm_joints(q, qd);
+    }
+
+    /// Sets the arm's joint positions and velocities and the mount at rest and undeflected;
+    /// leaves the load cell as it is (the hand-over from the free-flight integrator).
+    pub fn set_arm_joints(&mut self, q: &JointVec, qd: &JointVec) {
         let link_ids = self.link_ids;
         let mount = self.hammer.as_ref().and_then(|h| h.mount_link);
-        let mbs = &mut self.physics.multibody_joints;
-        let mb = mbs.get_multibody_mut(self.arm).expect("arm multibody");
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
         let n = mb.ndofs();
         let mut disp = vec![0.0; n];
         let mut vel = nalgebra::DVector::zeros(n);
@@ -330,19 +353,6 @@ impl World {
         mb.generalized_velocity_mut().copy_from(&vel);
         mb.forward_kinematics(&self.physics.bodies, true);
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
-        if let Some(c) = &self.cell {
-            let mb = mbs.get_multibody_mut(c.mb).expect("plate multibody");
-            let link = mb.link(c.link).expect("plate link");
-            let d = c.x_rest - link.joint.coords()[0];
-            let a = link.assembly_id();
-            let mut disp = vec![0.0; mb.ndofs()];
-            disp[a] = d;
-            mb.apply_displacements(&disp);
-            mb.generalized_velocity_mut().fill(0.0);
-            mb.forward_kinematics(&self.physics.bodies, true);
-            mb.update_rigid_bodies(&mut self.physics.bodies, true);
-        }
-        self.refresh_axes();
         // Sync collider poses with a zero-length step.
         let saved = self.physics.integration_parameters.dt;
         self.physics.integration_parameters.dt = 0.0;
@@ -426,18 +436,32 @@ impl World {
     pub fn contact_probe(&self) -> Option<ContactProbe> {
         let (h, c) = (self.hammer.as_ref()?, self.cell.as_ref()?);
         let hb = &self.physics.bodies[h.body];
-        let pb = &self.physics.bodies[c.body];
         let crown = hb.position().transform_point(vec(&h.crown));
-        let n = vec(&c.normal);
-        let surface = pb.position().translation;
-        let gap = (crown - surface).dot(n) - h.radius;
-        let v_head = hb.velocity_at_point(crown - n * h.radius);
-        let v_plate = pb.linvel();
+        let contact_point = crown - vec(&c.normal) * h.radius;
+        self.probe_point(&na(crown), &na(hb.velocity_at_point(contact_point)))
+    }
+
+    /// The same for a face crown centered at `crown` (m, world) whose lowest point (toward the
+    /// plate) moves at `velocity` (m/s, world), against the plate as it is now.
+    pub fn probe_point(
+        &self,
+        crown: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+    ) -> Option<ContactProbe> {
+        let (h, c) = (self.hammer.as_ref()?, self.cell.as_ref()?);
+        let pb = &self.physics.bodies[c.body];
+        let gap = (crown - na(pb.position().translation)).dot(&c.normal) - h.radius;
+        let v_plate = na(pb.linvel());
         Some(ContactProbe {
             gap,
-            closing_speed: -(v_head - v_plate).dot(n),
-            plate_speed: v_plate.dot(n),
+            closing_speed: -(velocity - v_plate).dot(&c.normal),
+            plate_speed: v_plate.dot(&c.normal),
         })
+    }
+
+    /// Outward normal of the load cell (world), if any.
+    pub fn loadcell_normal(&self) -> Option<Vector3<f64>> {
+        self.cell.as_ref().map(|c| c.normal)
     }
 
     /// World pose of the face crown center (for rendering and checks).
