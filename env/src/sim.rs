@@ -5,9 +5,7 @@ use std::sync::Arc;
 
 use crate::config::{ConfigFile, ConfigSource};
 use crate::error::{Error, Result};
-use crate::gearbox::{
-    DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxError, GearboxSet,
-};
+use crate::gearbox::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxSet};
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, Kinematics, RobotModel};
@@ -60,17 +58,8 @@ impl SimConfig {
 pub fn load_gearbox(source: &ConfigSource) -> Result<GearboxSet> {
     let (file, cfg) = source.load::<GearboxConfig>("gearbox.toml")?;
     GearboxSet::from_config(&cfg).map_err(|e| match e {
-        GearboxError::BadValue {
-            key,
-            expected,
-            found,
-        } => Error::config(&file, key, format!("expected {expected}, found {found}")),
-        GearboxError::JointList(m) => Error::config(
-            &file,
-            "joint",
-            format!("expected one [[joint]] entry for each index 1..=7, {m}"),
-        ),
-        other => Error::config(&file, "<root>", other.to_string()),
+        Error::Config { key, message, .. } => Error::Config { file, key, message },
+        other => other,
     })
 }
 

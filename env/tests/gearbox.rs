@@ -3,8 +3,7 @@
 
 use hammer_env::gearbox::bench1dof::{BenchState, energy, step_implicit};
 use hammer_env::gearbox::{
-    ExtTorqueEstimator, GearParams, GearState, GearboxConfig, GearboxError, GearboxSet,
-    Transmission, solve_mesh,
+    ExtTorqueEstimator, GearParams, GearState, GearboxConfig, GearboxSet, Transmission, solve_mesh,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -462,11 +461,11 @@ fn config_errors_name_the_key() {
     assert_ne!(bad, base);
     let err = GearboxSet::from_toml_str(&bad).unwrap_err();
     assert!(err.to_string().contains("joint7.stiffness"), "{err}");
-    assert!(matches!(err, GearboxError::BadValue { .. }));
+    assert!(matches!(err, hammer_env::Error::Config { .. }));
     let unknown = base.replace("damping = 1.0", "damping = 1.0\nstifness = 3.0");
     assert!(matches!(
         GearboxSet::from_toml_str(&unknown),
-        Err(GearboxError::Parse(_))
+        Err(hammer_env::Error::Config { .. })
     ));
     let missing = base.replace("[[joint]]\nindex = 6\n", "");
     let err = GearboxSet::from_toml_str(&missing).unwrap_err();

@@ -2,8 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::params::{GearParams, GearboxError, Transmission};
+use super::params::{GEARBOX_FILE, GearParams, Transmission};
 use super::step::GearState;
+use crate::error::{Error, Result};
 
 /// Number of FR3 joints.
 pub const N_JOINTS: usize = 7;
@@ -70,30 +71,27 @@ pub struct GearboxConfig {
 
 impl GearboxConfig {
     /// Parses TOML text (does not validate: see [`GearboxConfig::validate`]).
-    pub fn from_toml_str(text: &str) -> Result<Self, GearboxError> {
-        toml::from_str(text).map_err(|e| GearboxError::Parse(e.to_string()))
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        crate::config::parse(std::path::Path::new(GEARBOX_FILE), text)
     }
 
     /// Checks that each joint 1..=7 appears once and that every joint's parameters are valid
     /// (messages name the key, e.g. `joint7.stiffness`).
-    pub fn validate(&self) -> Result<(), GearboxError> {
+    pub fn validate(&self) -> Result<()> {
         self.defaults.validate_named("defaults")?;
         self.per_joint().map(|_| ())
     }
 
     /// The seven transmissions in joint order, validated.
-    pub fn per_joint(&self) -> Result<[Transmission; N_JOINTS], GearboxError> {
+    pub fn per_joint(&self) -> Result<[Transmission; N_JOINTS]> {
         let mut out: [Option<Transmission>; N_JOINTS] = [None; N_JOINTS];
         for e in &self.joint {
             if !(1..=N_JOINTS).contains(&e.index) {
-                return Err(GearboxError::JointList(format!("found index {}", e.index)));
+                return Err(joint_list(format!("found index {}", e.index)));
             }
             let slot = &mut out[e.index - 1];
             if slot.is_some() {
-                return Err(GearboxError::JointList(format!(
-                    "found index {} twice",
-                    e.index
-                )));
+                return Err(joint_list(format!("found index {} twice", e.index)));
             }
             let p = e.params(&self.defaults);
             p.validate_named(&format!("joint{}", e.index))?;
@@ -105,8 +103,7 @@ impl GearboxConfig {
         }
         let mut res = [Transmission::Rigid; N_JOINTS];
         for (i, t) in out.iter().enumerate() {
-            res[i] =
-                t.ok_or_else(|| GearboxError::JointList(format!("joint {} is missing", i + 1)))?;
+            res[i] = t.ok_or_else(|| joint_list(format!("joint {} is missing", i + 1)))?;
         }
         Ok(res)
     }
@@ -128,7 +125,7 @@ pub struct GearboxSet {
 
 impl GearboxSet {
     /// From seven transmissions in joint order (validates each geared joint).
-    pub fn new(transmissions: [Transmission; N_JOINTS]) -> Result<Self, GearboxError> {
+    pub fn new(transmissions: [Transmission; N_JOINTS]) -> Result<Self> {
         let mut joints = [JointGear {
             transmission: Transmission::Rigid,
             alpha_i: 0.0,
@@ -152,13 +149,13 @@ impl GearboxSet {
     }
 
     /// From a parsed configuration.
-    pub fn from_config(cfg: &GearboxConfig) -> Result<Self, GearboxError> {
+    pub fn from_config(cfg: &GearboxConfig) -> Result<Self> {
         cfg.defaults.validate_named("defaults")?;
         Self::new(cfg.per_joint()?)
     }
 
     /// From TOML text in the format of `configs/gearbox.toml`.
-    pub fn from_toml_str(text: &str) -> Result<Self, GearboxError> {
+    pub fn from_toml_str(text: &str) -> Result<Self> {
         Self::from_config(&GearboxConfig::from_toml_str(text)?)
     }
 
@@ -235,4 +232,12 @@ impl GearboxSet {
         }
         tau_j
     }
+}
+
+fn joint_list(detail: String) -> Error {
+    Error::config(
+        GEARBOX_FILE,
+        "joint",
+        format!("expected one [[joint]] entry for each index 1..=7, {detail}"),
+    )
 }

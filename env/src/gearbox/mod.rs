@@ -57,5 +57,5 @@ mod step;
 
 pub use config::{DEFAULT_TOML, GearboxConfig, GearboxSet, JointEntry, N_JOINTS};
 pub use estimator::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator};
-pub use params::{GearParams, GearboxError, Transmission};
+pub use params::{GEARBOX_FILE, GearParams, Transmission};
 pub use step::{GearState, solve_mesh};

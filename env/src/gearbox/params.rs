@@ -1,35 +1,18 @@
 //! Constant gear-transmission and torque-sensor parameters of one joint.
 
+use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-/// Error of a gearbox configuration: which key is wrong and what was expected.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum GearboxError {
-    /// A parameter is outside its admissible range.
-    #[error("gearbox parameter `{key}`: expected {expected}, found {found}")]
-    BadValue {
-        /// Dotted key, e.g. `joint7.stiffness` or `defaults.mu`.
-        key: String,
-        /// What the value must satisfy, in words.
-        expected: String,
-        /// The offending value as written.
-        found: String,
-    },
-    /// The `[[joint]]` list does not name each of the joints 1..=7 exactly once.
-    #[error("gearbox config: expected one [[joint]] entry for each index 1..=7, {0}")]
-    JointList(String),
-    /// The TOML text could not be parsed into the config structure.
-    #[error("gearbox config: {0}")]
-    Parse(String),
-}
+/// Label of the gearbox config file in errors raised before the real path is known
+/// ([`crate::sim::load_gearbox`] replaces it with the file it read).
+pub const GEARBOX_FILE: &str = "gearbox.toml";
 
-fn bad(key: &str, expected: &str, found: f64) -> GearboxError {
-    GearboxError::BadValue {
-        key: key.to_owned(),
-        expected: expected.to_owned(),
-        found: format!("{found}"),
-    }
+fn bad(key: &str, expected: &str, found: f64) -> Error {
+    Error::config(
+        GEARBOX_FILE,
+        key,
+        format!("expected {expected}, found {found}"),
+    )
 }
 
 /// Constant parameters of one joint's gear transmission and torque sensor
@@ -163,7 +146,7 @@ impl GearParams {
     /// `mu >= 0`, `stiffness > 0`, `damping >= 0`, `alpha_i < 1` (the motor can drive the
     /// load) and, for a self-locking gear, `(alpha_o - 1) m < (1 + alpha_i) N^2 M` (the step
     /// inclusion has a unique solution for small steps; see [`crate::gearbox::solve_mesh`]).
-    pub fn validate_named(&self, prefix: &str) -> Result<(), GearboxError> {
+    pub fn validate_named(&self, prefix: &str) -> Result<()> {
         let key = |k: &str| format!("{prefix}.{k}");
         let fields = [
             ("inertia_motor", self.inertia_motor),
@@ -229,7 +212,7 @@ impl GearParams {
     }
 
     /// [`GearParams::validate_named`] with the prefix `gear`.
-    pub fn validate(&self) -> Result<(), GearboxError> {
+    pub fn validate(&self) -> Result<()> {
         self.validate_named("gear")
     }
 }
