@@ -84,6 +84,10 @@ pub struct TickOutput {
     pub force_end: f64,
     /// Load-cell impulse within the tick, of the positive reading (N s).
     pub impulse: f64,
+    /// The part of `impulse` that belongs to the first load pulse of the episode: from the first
+    /// reading above [`PULSE_THRESHOLD_N`] to the first reading below it after that, resolved
+    /// at the physics substeps (N s).
+    pub pulse_impulse: f64,
     /// Whether the tick was stepped finely.
     pub fine: bool,
 }
@@ -125,6 +129,17 @@ fn rk4_step(
     Some((q_next, qd_next))
 }
 
+/// Threshold of the first load pulse (N).
+pub const PULSE_THRESHOLD_N: f64 = 0.5;
+
+/// Where the episode is with respect to its first load pulse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pulse {
+    Before,
+    Open,
+    Done,
+}
+
 /// Below this load-cell reading (N) the plate counts as at rest for the free-flight path.
 const PLATE_QUIET_N: f64 = 0.01;
 
@@ -151,6 +166,7 @@ pub struct Sim {
     flight: Option<(JointVec, JointVec)>,
     /// Whether the free-flight path may be used (rigid mount, enabled in `sim.toml`).
     flight_allowed: bool,
+    pulse: Pulse,
     time: f64,
     tick: u64,
     fine_hold: u32,
@@ -179,6 +195,7 @@ impl Sim {
             estimators: [ExtTorqueEstimator::new(DEFAULT_CUTOFF_HZ); 7],
             flight: None,
             flight_allowed,
+            pulse: Pulse::Before,
             time: 0.0,
             tick: 0,
             fine_hold: 0,
@@ -215,6 +232,7 @@ impl Sim {
         )?;
         self.world.set_arm_state(q, qd);
         self.flight = None;
+        self.pulse = Pulse::Before;
         // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
         let g = model::gravity(&self.loaded, q);
         self.gear_states = self.gears.initial_states(&(*q).into(), &g.into());
@@ -379,7 +397,17 @@ impl Sim {
             self.world.step(&tau_j, dt);
             let f = self.world.loadcell_force();
             out.force_peak = out.force_peak.max(f);
-            out.impulse += 0.5 * (f_prev.max(0.0) + f.max(0.0)) * dt;
+            let di = 0.5 * (f_prev.max(0.0) + f.max(0.0)) * dt;
+            out.impulse += di;
+            if self.pulse == Pulse::Before && f > PULSE_THRESHOLD_N {
+                self.pulse = Pulse::Open;
+            }
+            if self.pulse == Pulse::Open {
+                out.pulse_impulse += di;
+                if f < PULSE_THRESHOLD_N {
+                    self.pulse = Pulse::Done;
+                }
+            }
             f_prev = f;
         }
         match kind {

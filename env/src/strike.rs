@@ -236,7 +236,7 @@ pub struct StrikeMetrics {
     #[serde(rename = "peak_force_N")]
     pub peak_force_n: f64,
     /// Impulse of the first load pulse: from the first reading above 0.5 N to the first return
-    /// below 0.5 N after it (N s).
+    /// below 0.5 N after it, at the physics substeps (N s).
     #[serde(rename = "impulse_Ns")]
     pub impulse_ns: f64,
     /// Impulse of the positive reading over the whole episode (N s).
@@ -253,43 +253,33 @@ pub struct StrikeMetrics {
     pub fine_steps: u64,
     /// Resting-contact physics steps taken.
     pub contact_steps: u64,
+    /// Free-flight ticks integrated by the analytic model (no rapier step).
+    pub flight_steps: u64,
 }
 
-/// Threshold of the load pulse (N).
-pub const PULSE_THRESHOLD_N: f64 = 0.5;
+pub use crate::sim::PULSE_THRESHOLD_N;
 
 /// Accumulates [`StrikeMetrics`] tick by tick.
 #[derive(Clone, Debug, Default)]
 pub struct MetricsAccumulator {
     m: StrikeMetrics,
-    pulse_open: bool,
-    pulse_done: bool,
 }
 
 impl MetricsAccumulator {
     /// Adds one tick that started at `t`; `count_torque` selects the phases that count.
-    pub fn add(&mut self, t: f64, out: &TickOutput, count_torque: bool, period: f64) {
+    pub fn add(&mut self, t: f64, out: &TickOutput, count_torque: bool) {
         let m = &mut self.m;
         m.peak_force_n = m.peak_force_n.max(out.force_peak);
         m.impulse_total_ns += out.impulse;
-        if !self.pulse_done && out.force_peak > PULSE_THRESHOLD_N {
-            if !self.pulse_open {
-                m.contact_time_s = Some(t);
-            }
-            self.pulse_open = true;
-            m.impulse_ns += out.impulse;
-            if out.force_end < PULSE_THRESHOLD_N {
-                self.pulse_done = true;
-            }
-        } else if self.pulse_open {
-            self.pulse_done = true;
+        m.impulse_ns += out.pulse_impulse;
+        if m.contact_time_s.is_none() && out.force_peak > PULSE_THRESHOLD_N {
+            m.contact_time_s = Some(t);
         }
         if count_torque {
             for i in 0..DOF {
                 m.peak_tau_nm[i] = m.peak_tau_nm[i].max((out.tau_j[i] - out.gravity[i]).abs());
             }
         }
-        let _ = period;
     }
 
     /// The figures, with the step counts.
@@ -297,6 +287,7 @@ impl MetricsAccumulator {
         self.m.coarse_steps = counts.coarse;
         self.m.fine_steps = counts.fine;
         self.m.contact_steps = counts.contact;
+        self.m.flight_steps = counts.flight;
         self.m
     }
 }
@@ -324,7 +315,7 @@ pub fn run_pd_strike(
         let (q_des, qd_des) = plan.eval(t);
         let tau_d = kp.component_mul(&(q_des - q)) + kd.component_mul(&(qd_des - qd));
         let out = sim.tick(&tau_d)?;
-        acc.add(t, &out, t >= plan.strike_start(), period);
+        acc.add(t, &out, t >= plan.strike_start());
         if let Some(tr) = trace.as_deref_mut() {
             tr.push(TraceRow { t, q, qd, out });
         }

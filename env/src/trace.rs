@@ -68,6 +68,7 @@ pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
         "coarse_steps": m.coarse_steps,
         "fine_steps": m.fine_steps,
         "contact_steps": m.contact_steps,
+        "flight_steps": m.flight_steps,
         "wall_s": wall_s,
     })
 }

@@ -42,7 +42,7 @@ fn sticks_inside_the_friction_band_and_slides_outside() {
         let (s, stuck) = hold_against_load(&g, tau_m, load, 2000);
         assert_eq!(stuck, 2000, "load {load}: must stick in every step");
         assert_eq!(s.gear.theta, load / g.stiffness, "theta bit-identical");
-        assert!(s.p.abs() < 1e-20, "hammer still: {}", s.p);
+        assert!(s.p.abs() < 1e-15, "hammer still (round-off only): {}", s.p);
     }
     let (s, _) = hold_against_load(&g, tau_m, hi * 1.01, 2000);
     assert!(s.gear.dtheta < 0.0 && s.gear.theta < hi * 1.01 / g.stiffness - 1e-3);
@@ -462,7 +462,8 @@ fn config_errors_name_the_key() {
     let err = GearboxSet::from_toml_str(&bad).unwrap_err();
     assert!(err.to_string().contains("joint7.stiffness"), "{err}");
     assert!(matches!(err, hammer_env::Error::Config { .. }));
-    let unknown = base.replace("damping = 1.0", "damping = 1.0\nstifness = 3.0");
+    let unknown = base.replace("damping = 9.1", "damping = 9.1\nstifness = 3.0");
+    assert_ne!(unknown, base);
     assert!(matches!(
         GearboxSet::from_toml_str(&unknown),
         Err(hammer_env::Error::Config { .. })

@@ -55,7 +55,8 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
 ///     dict with `peak_force_N` (largest load-cell reading, N), `impulse_Ns` (first load pulse,
 ///     N s), `impulse_total_Ns` (whole strike, N s), `peak_tau_Nm` (list of 7: per joint the
 ///     peak of |tau_J - g(q)| from the strike phase on, N m), `contact_time_s` (first reading
-///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps` (physics steps taken) and `wall_s`
+///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps`, `contact_steps` (rapier steps), `flight_steps`
+///     (free-flight steps of the analytic model) and `wall_s`
 ///     (wall-clock time of the strike, s).
 ///
 /// Raises:
@@ -98,6 +99,8 @@ pub fn simulate<'py>(
     d.set_item("contact_time_s", m.contact_time_s)?;
     d.set_item("coarse_steps", m.coarse_steps)?;
     d.set_item("fine_steps", m.fine_steps)?;
+    d.set_item("contact_steps", m.contact_steps)?;
+    d.set_item("flight_steps", m.flight_steps)?;
     d.set_item("wall_s", wall_s)?;
     Ok(d)
 }

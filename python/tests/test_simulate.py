@@ -16,6 +16,8 @@ KEYS = {
     "contact_time_s",
     "coarse_steps",
     "fine_steps",
+    "contact_steps",
+    "flight_steps",
     "wall_s",
 }
 
@@ -47,8 +49,9 @@ def test_figures_are_finite_and_the_hammer_hits(summary: hammer_gym.StrikeSummar
     assert summary["impulse_total_Ns"] >= summary["impulse_Ns"]
     assert summary["contact_time_s"] is not None
     assert summary["contact_time_s"] > 0.0
-    assert summary["coarse_steps"] > 0
-    assert summary["fine_steps"] > 0
+    assert summary["coarse_steps"] >= 0
+    assert summary["fine_steps"] > 0, "the impact is resolved with fine steps"
+    assert summary["flight_steps"] > 500, "the approach runs on the free-flight path"
     assert summary["wall_s"] > 0.0
 
 

@@ -67,7 +67,7 @@ impl Default for GearParams {
             contact_angle_s_deg: 45.0,
             mu: 0.124,
             stiffness: 1.0e4,
-            damping: 1.0,
+            damping: 9.1,
             locked: false,
         }
     }

@@ -16,6 +16,8 @@ class StrikeSummary(TypedDict):
         contact_time_s: time of the first reading above 0.5 N (s), or None without contact.
         coarse_steps: coarse physics steps taken.
         fine_steps: fine physics steps taken.
+        contact_steps: resting-contact physics steps taken.
+        flight_steps: free-flight steps of the analytic model (no rapier step).
         wall_s: wall-clock time of the strike (s); the only figure that varies between runs.
     """
 
@@ -26,4 +28,6 @@ class StrikeSummary(TypedDict):
     contact_time_s: float | None
     coarse_steps: int
     fine_steps: int
+    contact_steps: int
+    flight_steps: int
     wall_s: float
