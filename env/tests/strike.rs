@@ -97,6 +97,47 @@ fn peaks_converge_when_the_fine_step_is_halved() {
     }
 }
 
+/// Every step halved at once (free flight 1 ms to 0.5 ms, resting contact 250 us to 125 us,
+/// impact 50 us to 25 us): the default (geared) strike's figures move by under 1 %.
+#[test]
+fn peaks_converge_when_every_step_is_halved() {
+    let base = SimConfig::embedded();
+    let mut half = base.clone();
+    half.sim.stepping.coarse_dt /= 2.0;
+    half.sim.stepping.contact_dt /= 2.0;
+    half.sim.stepping.fine_dt /= 2.0;
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let mut figures = Vec::new();
+    for cfg in [base, half] {
+        let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+        let mut sim = Sim::new(cfg).unwrap();
+        figures.push(strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap());
+    }
+    let (a, b) = (&figures[0], &figures[1]);
+    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
+    assert!(
+        rel(a.peak_force_n, b.peak_force_n) < 0.01,
+        "{} vs {} N",
+        a.peak_force_n,
+        b.peak_force_n
+    );
+    assert!(
+        rel(a.impulse_ns, b.impulse_ns) < 0.01,
+        "{} vs {} N s",
+        a.impulse_ns,
+        b.impulse_ns
+    );
+    for i in 0..7 {
+        assert!(
+            rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.01,
+            "joint {}: {} vs {}",
+            i + 1,
+            a.peak_tau_nm[i],
+            b.peak_tau_nm[i]
+        );
+    }
+}
+
 #[test]
 fn commands_respect_the_rate_limiter_and_the_torque_limits() {
     let (_, rows) = run(None);
