@@ -1,5 +1,6 @@
 //! `hammer`: the hammer-gym command line.
 
+mod experiment;
 mod gearbox_demo;
 mod simulate;
 
@@ -19,6 +20,8 @@ struct Cli {
 enum Command {
     /// Simulate one strike with the simple PD plan and print its figures.
     Simulate(simulate::Args),
+    /// The paper's experiments (exp1, exp2, exp3): table, summary.json, traces, figure.
+    Experiment(experiment::Args),
     /// The gearbox's 1-DOF pulse study: table (CSV, JSON) and figure (SVG).
     GearboxDemo(gearbox_demo::Args),
 }
@@ -27,6 +30,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(a) => simulate::run(a),
+        Command::Experiment(a) => experiment::run(a),
         Command::GearboxDemo(a) => gearbox_demo::run(a),
     };
     match result {

@@ -6,12 +6,14 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod controller;
 pub mod error;
 pub mod gearbox;
 pub mod model;
 
 pub use error::{Error, Result};
 pub mod hammer;
+pub mod experiment;
 pub mod loadcell;
 pub mod plot;
 pub mod sim;

@@ -27,6 +27,22 @@ const EMBEDDED: &[(&str, &str)] = &[
         "gearbox.toml",
         include_str!("../../../configs/gearbox.toml"),
     ),
+    (
+        "controllers.toml",
+        include_str!("../../../configs/controllers.toml"),
+    ),
+    (
+        "experiments/exp1.toml",
+        include_str!("../../../configs/experiments/exp1.toml"),
+    ),
+    (
+        "experiments/exp2.toml",
+        include_str!("../../../configs/experiments/exp2.toml"),
+    ),
+    (
+        "experiments/exp3.toml",
+        include_str!("../../../configs/experiments/exp3.toml"),
+    ),
 ];
 
 /// Where configuration files are read from.

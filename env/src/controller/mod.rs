@@ -1,0 +1,14 @@
+//! The paper's controller (Ueda and Kikuuwe, Section III): backward-in-time planning from the
+//! impact state ([`plan`]), the three modes and their control laws ([`law`]).
+
+pub mod law;
+pub mod plan;
+
+pub use law::{
+    Controller, ControllerParams, ControllerState, M3Law, Mode, PresetToml, load_presets,
+    parse_presets,
+};
+pub use plan::{
+    IkOptions, Plan, TaskRow, Timing, face_jacobian, face_orientation, face_pose, solve_ik,
+    strike_velocity,
+};

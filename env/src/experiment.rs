@@ -1,0 +1,760 @@
+//! The paper's experiments (Section IV): a comparison of controller presets over seeded trials,
+//! with the metrics, `summary.json`, per-trial traces, the figures (Fig. 5-7) and the ablations.
+//!
+//! An experiment file (`configs/experiments/expN.toml`) fixes the timing, the target pose (the
+//! hammer face on the load cell), the strike velocity, the compared presets and the trial-to-trial
+//! variation. Trial `k` of every controller uses the seed `seed + k` (common random numbers: the
+//! same load-cell position error and sensor-noise sequence for each controller of a comparison).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::config::{Check, ConfigSource};
+use crate::controller::{
+    Controller, ControllerParams, ControllerState, IkOptions, Mode, Plan, TaskRow, Timing,
+    face_orientation, load_presets, solve_ik, strike_velocity,
+};
+use crate::error::{Error, Result};
+use crate::gearbox::{GearboxSet, Transmission};
+use crate::model::{DOF, JointVec};
+use crate::plot::{Figure, Panel, Series};
+use crate::sim::{Sim, SimConfig, TickOutput};
+use crate::strike::{MetricsAccumulator, StrikeMetrics};
+use crate::trace::{write_atomic, write_json};
+
+/// `[plan]` of an experiment file.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlanToml {
+    /// Defaults of the joints the IK holds, and its initial guess (rad).
+    pub q_default: [f64; DOF],
+    /// 1-based joints the IK solves for.
+    pub ik_joints: Vec<usize>,
+    /// 1-based joints moving in M2 (Eq. 7); the others are locked, joint 7 always.
+    pub strike_joints: Vec<usize>,
+    /// Desired hammer-tip velocity `v_t` at impact (world `[vx vy vz wx wy wz]`, m/s, rad/s).
+    pub v_t: [f64; 6],
+    /// Enforced rows of `v_t` (Eq. 7: all but `wy`).
+    pub task_rows: Vec<TaskRow>,
+    /// Handle direction on a horizontal plate (world), tilted with the plate.
+    pub handle: [f64; 3],
+}
+
+/// `[target]`: the load cell's planned top-surface pose; the face center goes there at `T_h`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TargetToml {
+    /// Planned center of the plate's top surface (m, world).
+    pub surface_center: [f64; 3],
+    /// Inclination of the plate (deg) about `inclination_axis`.
+    pub inclination_deg: f64,
+    /// World axis of the inclination.
+    pub inclination_axis: [f64; 3],
+    /// Face center offset from the surface along its normal at impact (m).
+    pub standoff: f64,
+}
+
+/// `[variation]`: seeded trial-to-trial variation.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Variation {
+    /// Standard deviation of the noise on the measured `q` (rad).
+    pub q_noise_rad: f64,
+    /// Standard deviation of the noise on the measured `qd` (rad/s).
+    pub qd_noise_rad_s: f64,
+    /// Standard deviation, per world axis, of the actual load-cell position against the planned
+    /// one (m).
+    pub target_error_m: f64,
+}
+
+/// An experiment file.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentToml {
+    /// One line for the table's header.
+    pub description: String,
+    /// Presets compared (names in `controllers.toml`); the first is the reference.
+    pub controllers: Vec<String>,
+    /// Trials per controller.
+    pub trials: usize,
+    /// Base seed.
+    pub seed: u64,
+    /// The planned times.
+    pub timing: Timing,
+    /// The planning inputs.
+    pub plan: PlanToml,
+    /// The target.
+    pub target: TargetToml,
+    /// The variation.
+    pub variation: Variation,
+}
+
+/// A change of the model for an ablation.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Variant {
+    /// Name in tables.
+    pub name: String,
+    /// All gears frictionless (`mu = 0`).
+    pub frictionless: bool,
+    /// Joint 7's gear locked (motor side fixed; only the sensor spring is compliant). Only joint
+    /// 7: locking every gear would freeze the strike.
+    pub lock_gear_7: bool,
+    /// The torque interface's rate limiter off.
+    pub rate_limiter_off: bool,
+    /// The pulse term set to zero from the M3 switch on.
+    pub pulse_cut_at_switch: bool,
+}
+
+impl Variant {
+    /// The model as configured.
+    pub fn nominal() -> Self {
+        Self {
+            name: "nominal".into(),
+            ..Default::default()
+        }
+    }
+
+    /// The ablations of `hammer experiment --ablate`, nominal first.
+    pub fn ablations() -> Vec<Self> {
+        vec![
+            Self::nominal(),
+            Self {
+                name: "frictionless gear".into(),
+                frictionless: true,
+                ..Default::default()
+            },
+            Self {
+                name: "joint-7 gear locked".into(),
+                lock_gear_7: true,
+                ..Default::default()
+            },
+            Self {
+                name: "rate limiter off".into(),
+                rate_limiter_off: true,
+                ..Default::default()
+            },
+            Self {
+                name: "pulse cut at contact".into(),
+                pulse_cut_at_switch: true,
+                ..Default::default()
+            },
+        ]
+    }
+}
+
+/// One row of a trial's trace.
+#[derive(Clone, Copy, Debug)]
+pub struct ExpRow {
+    /// Tick start (s).
+    pub t: f64,
+    /// Mode during the tick.
+    pub mode: Mode,
+    /// True joint positions at the tick start (rad).
+    pub q: JointVec,
+    /// True joint velocities at the tick start (rad/s).
+    pub qd: JointVec,
+    /// The controller's command before the torque interface (N m).
+    pub tau_d: JointVec,
+    /// What the tick produced.
+    pub out: TickOutput,
+}
+
+/// The result of one trial.
+#[derive(Clone, Debug)]
+pub struct TrialResult {
+    /// Figures; `peak_tau_nm` over M2 and M3 of `|tau_J - g(q)|`.
+    pub metrics: StrikeMetrics,
+    /// Peak `|tau_ext_hat|` per joint over M2 and M3 (N m).
+    pub peak_tau_ext_nm: [f64; DOF],
+    /// The M2 -> M3 switch time (s).
+    pub t_switch: Option<f64>,
+    /// The actual load-cell position error of this trial (m, world).
+    pub target_error: [f64; 3],
+    /// The trace (empty unless requested).
+    pub rows: Vec<ExpRow>,
+}
+
+/// A loaded experiment: constant setup, plan and presets.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// Its name (e.g. "exp2").
+    pub name: String,
+    /// Where it came from.
+    pub file: PathBuf,
+    /// The file's content.
+    pub spec: ExperimentToml,
+    /// The simulator setup with the load cell at the planned pose.
+    pub sim: SimConfig,
+    /// The plan (shared by the presets).
+    pub plan: Plan,
+    /// The compared presets, in the file's order.
+    pub presets: Vec<ControllerParams>,
+}
+
+impl Experiment {
+    /// Loads experiment `name` ("exp2": `experiments/exp2.toml` of `source`; or a path to a
+    /// `.toml` file) with the other configs from `source`, and plans it.
+    pub fn load(source: &ConfigSource, name: &str) -> Result<Self> {
+        let (file, text) = if name.ends_with(".toml") {
+            let p = PathBuf::from(name);
+            let t = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+            (p, t)
+        } else {
+            source.read(&format!("experiments/{name}.toml"))?
+        };
+        let spec: ExperimentToml = crate::config::parse(&file, &text)?;
+        let stem = Path::new(name)
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or(name)
+            .to_string();
+        let sim = SimConfig::load(source)?;
+        let presets = load_presets(source)?;
+        Self::build(stem, file, spec, sim, &presets)
+    }
+
+    /// Plans `spec` on `sim` (its load-cell pose replaced by the target) with presets from
+    /// `presets`.
+    pub fn build(
+        name: String,
+        file: PathBuf,
+        spec: ExperimentToml,
+        mut sim: SimConfig,
+        presets: &std::collections::BTreeMap<String, ControllerParams>,
+    ) -> Result<Self> {
+        let c = Check { file: &file };
+        if spec.trials == 0 {
+            return Err(c.fail("trials", "expected at least one trial"));
+        }
+        if spec.controllers.is_empty() {
+            return Err(c.fail("controllers", "expected at least one preset name"));
+        }
+        let mut chosen = Vec::new();
+        for (i, n) in spec.controllers.iter().enumerate() {
+            let p = presets.get(n).ok_or_else(|| {
+                c.fail(
+                    &format!("controllers[{i}]"),
+                    format!(
+                        "no preset {n:?} in controllers.toml (have {:?})",
+                        presets.keys().collect::<Vec<_>>()
+                    ),
+                )
+            })?;
+            chosen.push(p.clone());
+        }
+        spec.timing
+            .check()
+            .map_err(|m| c.fail("timing", m))?;
+        let v = &spec.variation;
+        c.non_negative("variation.q_noise_rad", v.q_noise_rad, "rad")?;
+        c.non_negative("variation.qd_noise_rad_s", v.qd_noise_rad_s, "rad/s")?;
+        c.non_negative("variation.target_error_m", v.target_error_m, "m")?;
+        c.finite("target.surface_center", &spec.target.surface_center)?;
+        c.finite("plan.v_t", &spec.plan.v_t)?;
+        if Vector3::from(spec.target.inclination_axis).norm() < 1e-9 {
+            return Err(c.fail("target.inclination_axis", "expected a non-zero axis"));
+        }
+        for (key, js) in [
+            ("plan.ik_joints", &spec.plan.ik_joints),
+            ("plan.strike_joints", &spec.plan.strike_joints),
+        ] {
+            if js.is_empty() || js.iter().any(|&j| j == 0 || j > DOF) {
+                return Err(c.fail(key, format!("expected joint numbers in 1..=7, found {js:?}")));
+            }
+        }
+        // The load cell of the simulation sits at the planned target.
+        let t = &spec.target;
+        sim.loadcell.pose.surface_center = t.surface_center;
+        sim.loadcell.pose.inclination_deg = t.inclination_deg;
+        sim.loadcell.pose.inclination_axis = t.inclination_axis;
+        let surface = sim.loadcell.surface_pose();
+        let normal = sim.loadcell.normal();
+        let p_target = surface.translation.vector + normal * t.standoff;
+        let rot = UnitQuaternion::from_axis_angle(
+            &Unit::new_normalize(Vector3::from(t.inclination_axis)),
+            t.inclination_deg.to_radians(),
+        );
+        let handle = rot * Vector3::from(spec.plan.handle);
+        let r_target = face_orientation(&normal, &handle)?;
+        let q_default = JointVec::from_column_slice(&spec.plan.q_default);
+        let ik = IkOptions {
+            joints: spec.plan.ik_joints.clone(),
+            ..Default::default()
+        };
+        let q_t = solve_ik(&sim.robot, &sim.hammer, &q_default, &p_target, &r_target, &ik)?;
+        let qd_t = strike_velocity(
+            &sim.robot,
+            &sim.hammer,
+            &q_t,
+            &spec.plan.v_t,
+            &spec.plan.task_rows,
+            &spec.plan.strike_joints,
+        )?;
+        let plan = Plan::new(spec.timing, q_t, qd_t)?;
+        sim.robot.check_position_limits(&plan.q_ini).map_err(|e| {
+            Error::Infeasible(format!("the initial posture q_ini leaves the limits: {e}"))
+        })?;
+        Ok(Self {
+            name,
+            file,
+            spec,
+            sim,
+            plan,
+            presets: chosen,
+        })
+    }
+
+    /// Runs trial `trial` of `params` under `variant` with base seed `seed`; keeps the trace if
+    /// `keep_trace`.
+    pub fn run_trial(
+        &self,
+        params: &ControllerParams,
+        trial: usize,
+        seed: u64,
+        variant: &Variant,
+        keep_trace: bool,
+    ) -> Result<TrialResult> {
+        let mut cfg = self.sim.clone();
+        let mut params = params.clone();
+        apply_variant(&mut cfg, &mut params, variant)?;
+        let var = self.spec.variation;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(trial as u64));
+        let unit = Normal::new(0.0, 1.0).expect("unit normal");
+        let mut err = [0.0; 3];
+        for e in &mut err {
+            *e = var.target_error_m * unit.sample(&mut rng);
+        }
+        for (c, e) in cfg.loadcell.pose.surface_center.iter_mut().zip(err) {
+            *c += e;
+        }
+        let ctrl = Controller::new(params, self.plan.clone(), &cfg.robot, &cfg.hammer);
+        let period = cfg.sim.control.period;
+        let mut sim = Sim::new(cfg)?;
+        sim.reset(&self.plan.q_ini, &JointVec::zeros())?;
+        let n = (self.plan.timing.t_l / period).round() as usize;
+        let mut rows = Vec::with_capacity(if keep_trace { n } else { 0 });
+        let mut st = ControllerState::default();
+        let mut acc = MetricsAccumulator::default();
+        let mut peak_ext = [0.0f64; DOF];
+        let mut tau_ext_7 = 0.0;
+        for k in 0..n {
+            let t = k as f64 * period;
+            let (q, qd) = (sim.q(), sim.qd());
+            let mut q_s = q;
+            let mut qd_s = qd;
+            for i in 0..DOF {
+                q_s[i] += var.q_noise_rad * unit.sample(&mut rng);
+                qd_s[i] += var.qd_noise_rad_s * unit.sample(&mut rng);
+            }
+            let tau_d = ctrl.command(&mut st, t, &q_s, &qd_s, tau_ext_7);
+            let out = sim.tick(&tau_d)?;
+            tau_ext_7 = out.tau_ext[6];
+            let counts = st.mode >= Mode::M2;
+            acc.add(t, &out, counts, period);
+            if counts {
+                for i in 0..DOF {
+                    peak_ext[i] = peak_ext[i].max(out.tau_ext[i].abs());
+                }
+            }
+            if keep_trace {
+                rows.push(ExpRow {
+                    t,
+                    mode: st.mode,
+                    q,
+                    qd,
+                    tau_d,
+                    out,
+                });
+            }
+        }
+        Ok(TrialResult {
+            metrics: acc.finish(sim.counts()),
+            peak_tau_ext_nm: peak_ext,
+            t_switch: st.t_switch,
+            target_error: err,
+            rows,
+        })
+    }
+
+    /// Runs every preset's trials under `variant`; `progress(done, total)` after each trial.
+    pub fn run(
+        &self,
+        seed: u64,
+        variant: &Variant,
+        keep_trace: bool,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Comparison> {
+        let total = self.presets.len() * self.spec.trials;
+        let mut done = 0;
+        let mut results = Vec::new();
+        for p in &self.presets {
+            let mut trials = Vec::new();
+            for k in 0..self.spec.trials {
+                trials.push(self.run_trial(p, k, seed, variant, keep_trace)?);
+                done += 1;
+                progress(done, total);
+            }
+            results.push((p.name.clone(), trials));
+        }
+        Ok(Comparison {
+            experiment: self.name.clone(),
+            variant: variant.clone(),
+            seed,
+            results,
+        })
+    }
+}
+
+/// Applies `v` to a copy of the setup and the preset.
+pub fn apply_variant(cfg: &mut SimConfig, params: &mut ControllerParams, v: &Variant) -> Result<()> {
+    if v.frictionless || v.lock_gear_7 {
+        let mut t: [Transmission; DOF] = std::array::from_fn(|i| *cfg.gearbox.transmission(i));
+        for (i, tr) in t.iter_mut().enumerate() {
+            if let Transmission::Geared(g) = tr {
+                if v.frictionless {
+                    g.mu = 0.0;
+                }
+                if v.lock_gear_7 && i == 6 {
+                    g.locked = true;
+                }
+            }
+        }
+        cfg.gearbox = GearboxSet::new(t).map_err(|e| Error::InvalidArgument {
+            what: "ablation".into(),
+            message: e.to_string(),
+        })?;
+    }
+    if v.rate_limiter_off {
+        cfg.sim.torque_interface.rate_limiter = false;
+    }
+    if v.pulse_cut_at_switch {
+        params.pulse_after_switch = false;
+    }
+    Ok(())
+}
+
+/// Mean and sample standard deviation (n - 1; 0 for one sample).
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 {
+        xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, var.sqrt())
+}
+
+/// Statistics of one preset over its trials.
+#[derive(Clone, Debug, Serialize)]
+pub struct PresetStats {
+    /// Mean peak `|tau_J - g|` per joint over M2 and M3 (N m).
+    pub tau_mean: [f64; DOF],
+    /// Its standard deviation (N m).
+    pub tau_std: [f64; DOF],
+    /// Mean and std of the peak load-cell force (N).
+    pub force: (f64, f64),
+    /// Mean and std of the first-pulse impulse (N s).
+    pub impulse: (f64, f64),
+    /// Mean peak `|tau_ext_hat|` per joint (N m).
+    pub tau_ext_mean: [f64; DOF],
+    /// Mean delay of the M3 switch after the first contact tick (ms), over the trials with both.
+    pub switch_delay_ms: Option<f64>,
+    /// Trials whose M3 switch fired.
+    pub switched: usize,
+}
+
+/// The trials of every preset of one run.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// Experiment name.
+    pub experiment: String,
+    /// The model variant.
+    pub variant: Variant,
+    /// The base seed.
+    pub seed: u64,
+    /// Per preset, in order: its name and trials.
+    pub results: Vec<(String, Vec<TrialResult>)>,
+}
+
+impl Comparison {
+    /// Per-preset statistics, in order.
+    pub fn stats(&self) -> Vec<(String, PresetStats)> {
+        self.results
+            .iter()
+            .map(|(name, trials)| {
+                let col = |f: &dyn Fn(&TrialResult) -> f64| -> Vec<f64> {
+                    trials.iter().map(f).collect()
+                };
+                let mut tau_mean = [0.0; DOF];
+                let mut tau_std = [0.0; DOF];
+                let mut tau_ext_mean = [0.0; DOF];
+                for i in 0..DOF {
+                    (tau_mean[i], tau_std[i]) = mean_std(&col(&|t| t.metrics.peak_tau_nm[i]));
+                    tau_ext_mean[i] = mean_std(&col(&|t| t.peak_tau_ext_nm[i])).0;
+                }
+                let delays: Vec<f64> = trials
+                    .iter()
+                    .filter_map(|t| Some((t.t_switch? - t.metrics.contact_time_s?) * 1e3))
+                    .collect();
+                (
+                    name.clone(),
+                    PresetStats {
+                        tau_mean,
+                        tau_std,
+                        force: mean_std(&col(&|t| t.metrics.peak_force_n)),
+                        impulse: mean_std(&col(&|t| t.metrics.impulse_ns)),
+                        tau_ext_mean,
+                        switch_delay_ms: (!delays.is_empty()).then(|| mean_std(&delays).0),
+                        switched: trials.iter().filter(|t| t.t_switch.is_some()).count(),
+                    },
+                )
+            })
+            .collect()
+    }
+
+    /// `summary.json` (DESIGN.md, "Interfaces", plus `seed`, `variant`, per preset
+    /// `peak_tau_ext_Nm` and `switch_delay_ms`).
+    pub fn summary_json(&self) -> Value {
+        let trials = self.results.first().map(|r| r.1.len()).unwrap_or(0);
+        let mut ctrls = serde_json::Map::new();
+        for (name, s) in self.stats() {
+            ctrls.insert(
+                name,
+                json!({
+                    "peak_tau_Nm": {"mean": s.tau_mean, "std": s.tau_std},
+                    "peak_force_N": {"mean": s.force.0, "std": s.force.1},
+                    "impulse_Ns": {"mean": s.impulse.0, "std": s.impulse.1},
+                    "peak_tau_ext_Nm": {"mean": s.tau_ext_mean},
+                    "switch_delay_ms": s.switch_delay_ms,
+                }),
+            );
+        }
+        json!({
+            "experiment": self.experiment,
+            "trials": trials,
+            "seed": self.seed,
+            "variant": self.variant.name,
+            "controllers": Value::Object(ctrls),
+        })
+    }
+
+    /// The human-readable table: joints 2, 4, 7, force and impulse (mean ± std), then the
+    /// relative change of each preset against the first.
+    pub fn table(&self) -> String {
+        let stats = self.stats();
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9}",
+            "ctrl", "|tau2-g| N m", "|tau4-g| N m", "|tau7-g| N m", "peak force N", "impulse N s",
+            "switch"
+        );
+        for (name, st) in &stats {
+            let pm = |m: f64, d: f64| format!("{m:.2} ± {d:.2}");
+            let _ = writeln!(
+                s,
+                "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9}",
+                name,
+                pm(st.tau_mean[1], st.tau_std[1]),
+                pm(st.tau_mean[3], st.tau_std[3]),
+                pm(st.tau_mean[6], st.tau_std[6]),
+                format!("{:.1} ± {:.1}", st.force.0, st.force.1),
+                format!("{:.4} ± {:.4}", st.impulse.0, st.impulse.1),
+                st.switch_delay_ms
+                    .map(|d| format!("+{d:.1} ms"))
+                    .unwrap_or_else(|| "none".into()),
+            );
+        }
+        if let Some((base, b)) = stats.first() {
+            for (name, st) in stats.iter().skip(1) {
+                let rel = |x: f64, r: f64| format!("{:+.1} %", 100.0 * (x - r) / r);
+                let _ = writeln!(
+                    s,
+                    "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17}",
+                    format!("{name}/{base}"),
+                    rel(st.tau_mean[1], b.tau_mean[1]),
+                    rel(st.tau_mean[3], b.tau_mean[3]),
+                    rel(st.tau_mean[6], b.tau_mean[6]),
+                    rel(st.force.0, b.force.0),
+                    rel(st.impulse.0, b.impulse.0),
+                );
+            }
+        }
+        s
+    }
+
+    /// Writes `summary.json`, `trace_<preset>_<k>.csv` and `figure.svg` into `dir`.
+    pub fn write(&self, dir: &Path, timing: &Timing) -> Result<()> {
+        write_json(&dir.join("summary.json"), &self.summary_json())?;
+        for (name, trials) in &self.results {
+            for (k, t) in trials.iter().enumerate() {
+                write_trace(&dir.join(format!("trace_{name}_{}.csv", k + 1)), &t.rows)?;
+            }
+        }
+        write_atomic(
+            &dir.join("figure.svg"),
+            self.figure(timing).to_svg().as_bytes(),
+        )
+    }
+
+    /// The figure of Fig. 5-7: per preset, joints 2, 4, 7 measured `tau_J - g` (solid) and the
+    /// command (dashed), the trials overlaid; then the load-cell force of every preset.
+    pub fn figure(&self, timing: &Timing) -> Figure {
+        let (t0, t1) = (timing.t_h - 0.05, timing.t_h + 0.15);
+        let mut panels = Vec::new();
+        for (name, trials) in &self.results {
+            for j in [1usize, 3, 6] {
+                let mut series = Vec::new();
+                for (k, tr) in trials.iter().enumerate() {
+                    let rows: Vec<&ExpRow> =
+                        tr.rows.iter().filter(|r| r.t >= t0 && r.t <= t1).collect();
+                    let x: Vec<f64> = rows.iter().map(|r| r.t).collect();
+                    series.push(Series {
+                        label: format!("trial {} measured", k + 1),
+                        x: x.clone(),
+                        y: rows
+                            .iter()
+                            .map(|r| r.out.tau_j[j] - r.out.gravity[j])
+                            .collect(),
+                        dashed: false,
+                        color: k,
+                    });
+                    series.push(Series {
+                        label: format!("trial {} command", k + 1),
+                        x,
+                        y: rows.iter().map(|r| r.out.tau_cmd[j]).collect(),
+                        dashed: true,
+                        color: k,
+                    });
+                }
+                panels.push(Panel {
+                    title: format!("{name}: joint {}", j + 1),
+                    xlabel: "t (s)".into(),
+                    ylabel: "tau_J - g (N m)".into(),
+                    series,
+                });
+            }
+        }
+        let (f0, f1) = (timing.t_h - 0.005, timing.t_h + 0.025);
+        let mut series = Vec::new();
+        for (c, (name, trials)) in self.results.iter().enumerate() {
+            for (k, tr) in trials.iter().enumerate() {
+                let rows: Vec<&ExpRow> = tr.rows.iter().filter(|r| r.t >= f0 && r.t <= f1).collect();
+                series.push(Series {
+                    label: if k == 0 { name.clone() } else { String::new() },
+                    x: rows.iter().map(|r| r.t).collect(),
+                    y: rows.iter().map(|r| r.out.force_peak).collect(),
+                    dashed: c % 2 == 1,
+                    color: c,
+                });
+            }
+        }
+        panels.push(Panel {
+            title: "load-cell force (peak per tick)".into(),
+            xlabel: "t (s)".into(),
+            ylabel: "F (N)".into(),
+            series,
+        });
+        Figure {
+            title: format!(
+                "{}: {} ({} trials overlaid)",
+                self.experiment,
+                self.results
+                    .iter()
+                    .map(|r| r.0.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" vs "),
+                self.results.first().map(|r| r.1.len()).unwrap_or(0)
+            ),
+            panels,
+            columns: 3,
+        }
+    }
+}
+
+/// Per-tick trace with the mode: t, mode (0 positioning, 1-3 = M1-M3), q, qd, tau_d (controller
+/// command), tau_cmd (after the torque interface), tau_J, g(q), tau_ext_hat, force.
+pub fn write_trace(path: &Path, rows: &[ExpRow]) -> Result<()> {
+    let mut s = String::from("t_s,mode");
+    for name in ["q", "qd", "tau_d", "tau_cmd", "tau_J", "gravity", "tau_ext_hat"] {
+        for i in 1..=DOF {
+            let _ = write!(s, ",{name}{i}");
+        }
+    }
+    s.push_str(",force_peak_N,force_N,fine\n");
+    for r in rows {
+        let _ = write!(s, "{:.6},{}", r.t, r.mode as u8);
+        for v in r
+            .q
+            .iter()
+            .chain(r.qd.iter())
+            .chain(r.tau_d.iter())
+            .chain(r.out.tau_cmd.iter())
+            .chain(r.out.tau_j.iter())
+            .chain(r.out.gravity.iter())
+            .chain(r.out.tau_ext.iter())
+        {
+            let _ = write!(s, ",{v:.9e}");
+        }
+        let _ = writeln!(
+            s,
+            ",{:.6e},{:.6e},{}",
+            r.out.force_peak, r.out.force_end, r.out.fine as u8
+        );
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+/// The ablation table: per variant, the reference and last preset's joint-7 and joint-4 peaks,
+/// the relative change (the effect's size) and the delivered force and impulse change.
+pub fn ablation_table(runs: &[Comparison]) -> (String, Value) {
+    let mut s = String::new();
+    let mut rows = Vec::new();
+    let _ = writeln!(
+        s,
+        "{:<22} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "variant", "ref tau7", "cmp tau7", "d tau7", "ref tau4", "cmp tau4", "d tau4", "d force",
+        "d impulse"
+    );
+    for run in runs {
+        let st = run.stats();
+        let (Some((rn, r)), Some((cn, c))) = (st.first(), st.last()) else {
+            continue;
+        };
+        let rel = |x: f64, y: f64| 100.0 * (x - y) / y;
+        let _ = writeln!(
+            s,
+            "{:<22} {:>10.2} {:>10.2} {:>8.1}% {:>10.2} {:>10.2} {:>8.1}% {:>8.1}% {:>8.1}%",
+            run.variant.name,
+            r.tau_mean[6],
+            c.tau_mean[6],
+            rel(c.tau_mean[6], r.tau_mean[6]),
+            r.tau_mean[3],
+            c.tau_mean[3],
+            rel(c.tau_mean[3], r.tau_mean[3]),
+            rel(c.force.0, r.force.0),
+            rel(c.impulse.0, r.impulse.0),
+        );
+        rows.push(json!({
+            "variant": run.variant.name,
+            "reference": rn, "compared": cn,
+            "peak_tau7_Nm": [r.tau_mean[6], c.tau_mean[6]],
+            "peak_tau4_Nm": [r.tau_mean[3], c.tau_mean[3]],
+            "peak_force_N": [r.force.0, c.force.0],
+            "impulse_Ns": [r.impulse.0, c.impulse.0],
+            "change_tau7_pct": rel(c.tau_mean[6], r.tau_mean[6]),
+            "change_tau4_pct": rel(c.tau_mean[3], r.tau_mean[3]),
+            "change_force_pct": rel(c.force.0, r.force.0),
+            "change_impulse_pct": rel(c.impulse.0, r.impulse.0),
+        }));
+    }
+    (s, json!({ "ablations": rows }))
+}

@@ -1,0 +1,100 @@
+//! `hammer experiment NAME`: the paper's comparisons (Exp 1-3) with table, summary.json, traces
+//! and figures; `--ablate` adds the ablation table.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use hammer_env::config::ConfigSource;
+use hammer_env::experiment::{Experiment, Variant, ablation_table};
+use hammer_env::trace;
+
+/// Options of `hammer experiment`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// exp1, exp2, exp3 (configs/experiments/NAME.toml), or a path to an experiment .toml.
+    name: String,
+    /// Directory of config files overriding the embedded defaults (file by file).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Output directory (default out/NAME).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Base seed, overriding the experiment file's.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Trials per controller, overriding the experiment file's.
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Also rerun the comparison with the gear frictionless, the joint-7 gear locked, the rate
+    /// limiter off and the pulse cut at contact, and tabulate each effect.
+    #[arg(long)]
+    ablate: bool,
+}
+
+fn progress(label: &str) -> impl FnMut(usize, usize) + '_ {
+    move |done, total| {
+        let width = 30;
+        let filled = done * width / total.max(1);
+        eprint!(
+            "\r{label:<24} [{}{}] {done}/{total}",
+            "#".repeat(filled),
+            ".".repeat(width - filled)
+        );
+        if done == total {
+            eprintln!();
+        }
+        let _ = std::io::stderr().flush();
+    }
+}
+
+pub fn run(a: Args) -> Result<(), hammer_env::Error> {
+    let source = a.config.map(ConfigSource::dir).unwrap_or_default();
+    let mut exp = Experiment::load(&source, &a.name)?;
+    if let Some(n) = a.trials {
+        if n == 0 {
+            return Err(hammer_env::Error::InvalidArgument {
+                what: "--trials".into(),
+                message: "expected at least 1".into(),
+            });
+        }
+        exp.spec.trials = n;
+    }
+    let seed = a.seed.unwrap_or(exp.spec.seed);
+    let dir = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+    let p = &exp.plan;
+    println!("{}: {}", exp.name, exp.spec.description);
+    println!(
+        "  q_t   = {:?} rad\n  qd_t  = {:?} rad/s\n  q_ini = {:?} rad",
+        p.q_t.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+        p.qd_t.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+        p.q_ini.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+    );
+    let nominal = Variant::nominal();
+    let cmp = exp.run(seed, &nominal, true, &mut progress(&exp.name))?;
+    println!(
+        "{} trials per controller, seed {seed}; peaks over M2 and M3, mean ± std:",
+        exp.spec.trials
+    );
+    print!("{}", cmp.table());
+    cmp.write(&dir, &exp.plan.timing)?;
+    println!(
+        "wrote {0}/summary.json, {0}/figure.svg and {1} traces",
+        dir.display(),
+        cmp.results.iter().map(|r| r.1.len()).sum::<usize>()
+    );
+    if a.ablate {
+        let mut runs = vec![cmp];
+        for v in Variant::ablations().into_iter().skip(1) {
+            let label = v.name.clone();
+            runs.push(exp.run(seed, &v, false, &mut progress(&label))?);
+        }
+        let (table, json) = ablation_table(&runs);
+        println!("ablations (ref = first controller, cmp = last; d = cmp vs ref):");
+        print!("{table}");
+        trace::write_json(&dir.join("ablation.json"), &json)?;
+        println!("wrote {}/ablation.json", dir.display());
+    }
+    Ok(())
+}
