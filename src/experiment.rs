@@ -67,9 +67,18 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     println!("{}: {}", exp.name, exp.spec.description);
     println!(
         "  q_t   = {:?} rad\n  qd_t  = {:?} rad/s\n  q_ini = {:?} rad",
-        p.q_t.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
-        p.qd_t.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
-        p.q_ini.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+        p.q_t
+            .iter()
+            .map(|v| (v * 1e4).round() / 1e4)
+            .collect::<Vec<_>>(),
+        p.qd_t
+            .iter()
+            .map(|v| (v * 1e4).round() / 1e4)
+            .collect::<Vec<_>>(),
+        p.q_ini
+            .iter()
+            .map(|v| (v * 1e4).round() / 1e4)
+            .collect::<Vec<_>>(),
     );
     let nominal = Variant::nominal();
     let cmp = exp.run(seed, &nominal, true, &mut progress(&exp.name))?;

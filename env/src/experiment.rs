@@ -175,11 +175,18 @@ pub struct TrialResult {
     pub peak_tau_ext_nm: [f64; DOF],
     /// The M2 -> M3 switch time (s).
     pub t_switch: Option<f64>,
+    /// Delivered impulse: the load-cell impulse over [`IMPULSE_WINDOW_S`] from the first contact
+    /// tick (N s). (The plate rings at about 1 kHz, so the strike module's "first pulse", which
+    /// ends at the first tick-end reading below 0.5 N, varies erratically between trials.)
+    pub impulse_ns: f64,
     /// The actual load-cell position error of this trial (m, world).
     pub target_error: [f64; 3],
     /// The trace (empty unless requested).
     pub rows: Vec<ExpRow>,
 }
+
+/// Window of the delivered impulse after the first contact tick (s).
+pub const IMPULSE_WINDOW_S: f64 = 0.005;
 
 /// A loaded experiment: constant setup, plan and presets.
 #[derive(Clone, Debug)]
@@ -249,9 +256,7 @@ impl Experiment {
             })?;
             chosen.push(p.clone());
         }
-        spec.timing
-            .check()
-            .map_err(|m| c.fail("timing", m))?;
+        spec.timing.check().map_err(|m| c.fail("timing", m))?;
         let v = &spec.variation;
         c.non_negative("variation.q_noise_rad", v.q_noise_rad, "rad")?;
         c.non_negative("variation.qd_noise_rad_s", v.qd_noise_rad_s, "rad/s")?;
@@ -266,7 +271,10 @@ impl Experiment {
             ("plan.strike_joints", &spec.plan.strike_joints),
         ] {
             if js.is_empty() || js.iter().any(|&j| j == 0 || j > DOF) {
-                return Err(c.fail(key, format!("expected joint numbers in 1..=7, found {js:?}")));
+                return Err(c.fail(
+                    key,
+                    format!("expected joint numbers in 1..=7, found {js:?}"),
+                ));
             }
         }
         // The load cell of the simulation sits at the planned target.
@@ -288,7 +296,14 @@ impl Experiment {
             joints: spec.plan.ik_joints.clone(),
             ..Default::default()
         };
-        let q_t = solve_ik(&sim.robot, &sim.hammer, &q_default, &p_target, &r_target, &ik)?;
+        let q_t = solve_ik(
+            &sim.robot,
+            &sim.hammer,
+            &q_default,
+            &p_target,
+            &r_target,
+            &ik,
+        )?;
         let qd_t = strike_velocity(
             &sim.robot,
             &sim.hammer,
@@ -344,6 +359,8 @@ impl Experiment {
         let mut acc = MetricsAccumulator::default();
         let mut peak_ext = [0.0f64; DOF];
         let mut tau_ext_7 = 0.0;
+        let mut impulse = 0.0;
+        let mut t_contact: Option<f64> = None;
         for k in 0..n {
             let t = k as f64 * period;
             let (q, qd) = (sim.q(), sim.qd());
@@ -358,9 +375,15 @@ impl Experiment {
             tau_ext_7 = out.tau_ext[6];
             let counts = st.mode >= Mode::M2;
             acc.add(t, &out, counts, period);
+            if t_contact.is_none() && out.force_peak > crate::strike::PULSE_THRESHOLD_N {
+                t_contact = Some(t);
+            }
+            if t_contact.is_some_and(|tc| t < tc + IMPULSE_WINDOW_S - 0.5 * period) {
+                impulse += out.impulse;
+            }
             if counts {
-                for i in 0..DOF {
-                    peak_ext[i] = peak_ext[i].max(out.tau_ext[i].abs());
+                for (p, e) in peak_ext.iter_mut().zip(out.tau_ext.iter()) {
+                    *p = p.max(e.abs());
                 }
             }
             if keep_trace {
@@ -378,6 +401,7 @@ impl Experiment {
             metrics: acc.finish(sim.counts()),
             peak_tau_ext_nm: peak_ext,
             t_switch: st.t_switch,
+            impulse_ns: impulse,
             target_error: err,
             rows,
         })
@@ -407,13 +431,18 @@ impl Experiment {
             experiment: self.name.clone(),
             variant: variant.clone(),
             seed,
+            t_h: self.plan.timing.t_h,
             results,
         })
     }
 }
 
 /// Applies `v` to a copy of the setup and the preset.
-pub fn apply_variant(cfg: &mut SimConfig, params: &mut ControllerParams, v: &Variant) -> Result<()> {
+pub fn apply_variant(
+    cfg: &mut SimConfig,
+    params: &mut ControllerParams,
+    v: &Variant,
+) -> Result<()> {
     if v.frictionless || v.lock_gear_7 {
         let mut t: [Transmission; DOF] = std::array::from_fn(|i| *cfg.gearbox.transmission(i));
         for (i, tr) in t.iter_mut().enumerate() {
@@ -461,8 +490,10 @@ pub struct PresetStats {
     pub tau_std: [f64; DOF],
     /// Mean and std of the peak load-cell force (N).
     pub force: (f64, f64),
-    /// Mean and std of the first-pulse impulse (N s).
+    /// Mean and std of the delivered impulse (N s, [`TrialResult::impulse_ns`]).
     pub impulse: (f64, f64),
+    /// Mean first-contact tick time after the planned impact `T_h` (ms; NaN if a trial missed).
+    pub contact_ms: f64,
     /// Mean peak `|tau_ext_hat|` per joint (N m).
     pub tau_ext_mean: [f64; DOF],
     /// Mean delay of the M3 switch after the first contact tick (ms), over the trials with both.
@@ -480,6 +511,8 @@ pub struct Comparison {
     pub variant: Variant,
     /// The base seed.
     pub seed: u64,
+    /// The planned impact time `T_h` (s).
+    pub t_h: f64,
     /// Per preset, in order: its name and trials.
     pub results: Vec<(String, Vec<TrialResult>)>,
 }
@@ -487,6 +520,7 @@ pub struct Comparison {
 impl Comparison {
     /// Per-preset statistics, in order.
     pub fn stats(&self) -> Vec<(String, PresetStats)> {
+        let t_h = self.t_h;
         self.results
             .iter()
             .map(|(name, trials)| {
@@ -510,7 +544,13 @@ impl Comparison {
                         tau_mean,
                         tau_std,
                         force: mean_std(&col(&|t| t.metrics.peak_force_n)),
-                        impulse: mean_std(&col(&|t| t.metrics.impulse_ns)),
+                        impulse: mean_std(&col(&|t| t.impulse_ns)),
+                        contact_ms: mean_std(&col(&|t| {
+                            t.metrics
+                                .contact_time_s
+                                .map_or(f64::NAN, |c| (c - t_h) * 1e3)
+                        }))
+                        .0,
                         tau_ext_mean,
                         switch_delay_ms: (!delays.is_empty()).then(|| mean_std(&delays).0),
                         switched: trials.iter().filter(|t| t.t_switch.is_some()).count(),
@@ -534,6 +574,7 @@ impl Comparison {
                     "impulse_Ns": {"mean": s.impulse.0, "std": s.impulse.1},
                     "peak_tau_ext_Nm": {"mean": s.tau_ext_mean},
                     "switch_delay_ms": s.switch_delay_ms,
+                    "contact_after_T_h_ms": s.contact_ms,
                 }),
             );
         }
@@ -553,15 +594,21 @@ impl Comparison {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9}",
-            "ctrl", "|tau2-g| N m", "|tau4-g| N m", "|tau7-g| N m", "peak force N", "impulse N s",
-            "switch"
+            "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
+            "ctrl",
+            "|tau2-g| N m",
+            "|tau4-g| N m",
+            "|tau7-g| N m",
+            "peak force N",
+            "impulse N s",
+            "switch",
+            "contact"
         );
         for (name, st) in &stats {
             let pm = |m: f64, d: f64| format!("{m:.2} ± {d:.2}");
             let _ = writeln!(
                 s,
-                "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9}",
+                "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
                 name,
                 pm(st.tau_mean[1], st.tau_std[1]),
                 pm(st.tau_mean[3], st.tau_std[3]),
@@ -571,6 +618,7 @@ impl Comparison {
                 st.switch_delay_ms
                     .map(|d| format!("+{d:.1} ms"))
                     .unwrap_or_else(|| "none".into()),
+                format!("T_h{:+.1} ms", st.contact_ms),
             );
         }
         if let Some((base, b)) = stats.first() {
@@ -647,7 +695,8 @@ impl Comparison {
         let mut series = Vec::new();
         for (c, (name, trials)) in self.results.iter().enumerate() {
             for (k, tr) in trials.iter().enumerate() {
-                let rows: Vec<&ExpRow> = tr.rows.iter().filter(|r| r.t >= f0 && r.t <= f1).collect();
+                let rows: Vec<&ExpRow> =
+                    tr.rows.iter().filter(|r| r.t >= f0 && r.t <= f1).collect();
                 series.push(Series {
                     label: if k == 0 { name.clone() } else { String::new() },
                     x: rows.iter().map(|r| r.t).collect(),
@@ -684,7 +733,15 @@ impl Comparison {
 /// command), tau_cmd (after the torque interface), tau_J, g(q), tau_ext_hat, force.
 pub fn write_trace(path: &Path, rows: &[ExpRow]) -> Result<()> {
     let mut s = String::from("t_s,mode");
-    for name in ["q", "qd", "tau_d", "tau_cmd", "tau_J", "gravity", "tau_ext_hat"] {
+    for name in [
+        "q",
+        "qd",
+        "tau_d",
+        "tau_cmd",
+        "tau_J",
+        "gravity",
+        "tau_ext_hat",
+    ] {
         for i in 1..=DOF {
             let _ = write!(s, ",{name}{i}");
         }
@@ -692,15 +749,14 @@ pub fn write_trace(path: &Path, rows: &[ExpRow]) -> Result<()> {
     s.push_str(",force_peak_N,force_N,fine\n");
     for r in rows {
         let _ = write!(s, "{:.6},{}", r.t, r.mode as u8);
-        for v in r
-            .q
-            .iter()
-            .chain(r.qd.iter())
-            .chain(r.tau_d.iter())
-            .chain(r.out.tau_cmd.iter())
-            .chain(r.out.tau_j.iter())
-            .chain(r.out.gravity.iter())
-            .chain(r.out.tau_ext.iter())
+        for v in
+            r.q.iter()
+                .chain(r.qd.iter())
+                .chain(r.tau_d.iter())
+                .chain(r.out.tau_cmd.iter())
+                .chain(r.out.tau_j.iter())
+                .chain(r.out.gravity.iter())
+                .chain(r.out.tau_ext.iter())
         {
             let _ = write!(s, ",{v:.9e}");
         }
@@ -721,7 +777,14 @@ pub fn ablation_table(runs: &[Comparison]) -> (String, Value) {
     let _ = writeln!(
         s,
         "{:<22} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9} {:>9} {:>9}",
-        "variant", "ref tau7", "cmp tau7", "d tau7", "ref tau4", "cmp tau4", "d tau4", "d force",
+        "variant",
+        "ref tau7",
+        "cmp tau7",
+        "d tau7",
+        "ref tau4",
+        "cmp tau4",
+        "d tau4",
+        "d force",
         "d impulse"
     );
     for run in runs {

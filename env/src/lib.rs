@@ -12,8 +12,8 @@ pub mod gearbox;
 pub mod model;
 
 pub use error::{Error, Result};
-pub mod hammer;
 pub mod experiment;
+pub mod hammer;
 pub mod loadcell;
 pub mod plot;
 pub mod sim;

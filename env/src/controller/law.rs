@@ -112,7 +112,11 @@ pub fn load_presets(source: &ConfigSource) -> Result<BTreeMap<String, Controller
 pub fn parse_presets(file: &Path, text: &str) -> Result<BTreeMap<String, ControllerParams>> {
     let raw: BTreeMap<String, PresetToml> = crate::config::parse(file, text)?;
     if raw.is_empty() {
-        return Err(Error::config(file, "<root>", "expected at least one preset table"));
+        return Err(Error::config(
+            file,
+            "<root>",
+            "expected at least one preset table",
+        ));
     }
     raw.iter()
         .map(|(k, v)| Ok((k.clone(), ControllerParams::from_toml(k, v, file)?)))
@@ -186,7 +190,7 @@ impl Controller {
             kd,
             lift_sign_7,
             robot: robot.clone(),
-            hammer: hammer.clone(),
+            hammer: *hammer,
         }
     }
 

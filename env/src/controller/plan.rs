@@ -62,9 +62,10 @@ impl Timing {
             && self.t_s <= self.t_l
             && self.t_h > self.t_b
             && self.t_h < self.t_l;
-        if ok && [self.t_p, self.t_b, self.t_s, self.t_h, self.t_l]
-            .iter()
-            .all(|v| v.is_finite())
+        if ok
+            && [self.t_p, self.t_b, self.t_s, self.t_h, self.t_l]
+                .iter()
+                .all(|v| v.is_finite())
         {
             Ok(())
         } else {
@@ -119,7 +120,9 @@ pub fn face_pose(
 ) -> (Vector3<f64>, UnitQuaternion<f64>) {
     let k = Kinematics::new(robot, q);
     (
-        k.flange.transform_point(&hammer.face_center().into()).coords,
+        k.flange
+            .transform_point(&hammer.face_center().into())
+            .coords,
         k.flange.rotation,
     )
 }
@@ -127,7 +130,10 @@ pub fn face_pose(
 /// 6x7 world-aligned Jacobian `[v; w]` of the hammer face center at `q` (the paper's `J(q)`).
 pub fn face_jacobian(robot: &RobotModel, hammer: &HammerParams, q: &JointVec) -> Jacobian {
     let k = Kinematics::new(robot, q);
-    let p = k.flange.transform_point(&hammer.face_center().into()).coords;
+    let p = k
+        .flange
+        .transform_point(&hammer.face_center().into())
+        .coords;
     k.point_jacobian(&p)
 }
 
@@ -221,10 +227,7 @@ pub fn solve_ik(
             let s = if r < 3 { 1.0 } else { w };
             s * jac[(r, cols[c])]
         });
-        let e = DVector::from_iterator(
-            6,
-            ep.iter().copied().chain(eo.iter().map(|v| w * v)),
-        );
+        let e = DVector::from_iterator(6, ep.iter().copied().chain(eo.iter().map(|v| w * v)));
         let lhs = a.transpose() * &a + DMatrix::identity(n, n) * (lambda * lambda);
         let Some(dq) = lhs.lu().solve(&(a.transpose() * &e)) else {
             break;
