@@ -94,8 +94,19 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         cmp.results.iter().map(|r| r.1.len()).sum::<usize>()
     );
     if a.ablate {
+        // The contact comes later than T_h (PD lag); one more variant moves the pulse by the
+        // reference controller's mean delay so that it peaks T_margin before the actual contact.
+        let delay_ms = cmp.stats().first().map(|s| s.1.contact_ms).unwrap_or(0.0);
+        let mut variants = Variant::ablations();
+        if delay_ms.is_finite() {
+            variants.push(Variant {
+                name: format!("pulse delayed {delay_ms:+.1} ms"),
+                pulse_delay_s: delay_ms * 1e-3,
+                ..Variant::nominal()
+            });
+        }
         let mut runs = vec![cmp];
-        for v in Variant::ablations().into_iter().skip(1) {
+        for v in variants.into_iter().skip(1) {
             let label = v.name.clone();
             runs.push(exp.run(seed, &v, false, &mut progress(&label))?);
         }

@@ -110,6 +110,10 @@ pub struct Variant {
     pub rate_limiter_off: bool,
     /// The pulse term set to zero from the M3 switch on.
     pub pulse_cut_at_switch: bool,
+    /// Diagnostic: move the pulse peak this much later (s; `T_margin` reduced by it), e.g. by the
+    /// measured delay of the contact after `T_h`, so that it peaks `T_margin` before the actual
+    /// contact. Zero: as planned.
+    pub pulse_delay_s: f64,
 }
 
 impl Variant {
@@ -466,6 +470,7 @@ pub fn apply_variant(
     if v.pulse_cut_at_switch {
         params.pulse_after_switch = false;
     }
+    params.t_margin -= v.pulse_delay_s;
     Ok(())
 }
 
