@@ -1,0 +1,43 @@
+//! `hammer experiment`: runs with no arguments beyond the name and writes the documented files.
+
+use std::process::Command;
+
+#[test]
+fn experiment_writes_summary_traces_and_figure() {
+    let dir = std::env::temp_dir().join(format!("hammer-exp-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_hammer"))
+        .args(["experiment", "exp2", "--trials", "2", "--seed", "9", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("run hammer");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("P1/B"), "{stdout}");
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["experiment"], "exp2");
+    assert_eq!(v["trials"], 2);
+    for c in ["B", "P1"] {
+        let s = &v["controllers"][c];
+        assert_eq!(s["peak_tau_Nm"]["mean"].as_array().unwrap().len(), 7);
+        assert_eq!(s["peak_tau_Nm"]["std"].as_array().unwrap().len(), 7);
+        assert!(s["peak_force_N"]["mean"].as_f64().unwrap() > 100.0);
+        assert!(s["peak_force_N"]["std"].is_f64());
+        assert!(s["impulse_Ns"]["mean"].as_f64().unwrap() > 0.0);
+        assert!(s["impulse_Ns"]["std"].is_f64());
+        for k in 1..=2 {
+            assert!(dir.join(format!("trace_{c}_{k}.csv")).exists());
+        }
+    }
+    let svg = std::fs::read_to_string(dir.join("figure.svg")).unwrap();
+    assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"));
+    // An unknown experiment is a clear error.
+    let bad = Command::new(env!("CARGO_BIN_EXE_hammer"))
+        .args(["experiment", "exp9"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("exp9"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
