@@ -7,11 +7,23 @@ fn experiment_writes_summary_traces_and_figure() {
     let dir = std::env::temp_dir().join(format!("hammer-exp-cli-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_hammer"))
-        .args(["experiment", "exp2", "--trials", "2", "--seed", "9", "--out"])
+        .args([
+            "experiment",
+            "exp2",
+            "--trials",
+            "2",
+            "--seed",
+            "9",
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .expect("run hammer");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("P1/B"), "{stdout}");
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
