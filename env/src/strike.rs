@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{Check, ConfigSource};
+use crate::config::{Check, ConfigFile};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
 use crate::model::{DOF, JointVec, Kinematics, RobotModel};
@@ -45,20 +45,18 @@ pub struct StrikeParams {
 pub enum AfterImpact {
     /// Hold the impact posture.
     Hold,
-    /// Return to the start of the constant-velocity phase.
+    /// Return to the start of the constant-velocity phase by `t_end` (cubic, from rest).
     Retract,
+    /// Reverse the strike velocity at the impact, back up to the start of the
+    /// constant-velocity phase, then hold there (a hammer lifted straight after the blow).
+    Rebound,
 }
 
-impl StrikeParams {
-    /// Loads and validates `strike.toml`.
-    pub fn load(source: &ConfigSource) -> Result<Self> {
-        let (file, p) = source.load::<Self>("strike.toml")?;
-        p.validate(&file)?;
-        Ok(p)
-    }
+impl ConfigFile for StrikeParams {
+    const FILE: &'static str = "strike.toml";
 
     /// Validity of times and joint indices.
-    pub fn validate(&self, file: &Path) -> Result<()> {
+    fn validate(&self, file: &Path) -> Result<()> {
         let c = Check { file };
         c.finite("q_impact", &self.q_impact)?;
         c.finite("face_velocity", &self.face_velocity)?;
@@ -81,6 +79,8 @@ impl StrikeParams {
         Ok(())
     }
 }
+
+impl StrikeParams {}
 
 /// The joint-space strike plan.
 #[derive(Clone, Debug)]
@@ -176,6 +176,17 @@ impl StrikePlan {
             )
         } else if self.after == AfterImpact::Hold {
             (self.q_impact, JointVec::zeros())
+        } else if self.after == AfterImpact::Rebound {
+            let back = (t - self.t_impact).min(self.t_impact - self.t1);
+            let moving = t - self.t_impact < self.t_impact - self.t1;
+            (
+                self.q_impact - self.qd_strike * back,
+                if moving {
+                    -self.qd_strike
+                } else {
+                    JointVec::zeros()
+                },
+            )
         } else {
             // Cubic from (q_impact, 0) to (q_impact + dq, 0) over [t_impact, t_end].
             let dq = -self.qd_strike * (self.t_impact - self.t1);
