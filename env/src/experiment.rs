@@ -26,6 +26,7 @@ use crate::gearbox::{GearboxSet, Transmission};
 use crate::model::{DOF, JointVec};
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::{Sim, SimConfig, TickOutput};
+use crate::sim_params::TransmissionModel;
 use crate::strike::{MetricsAccumulator, StrikeMetrics};
 use crate::trace::{write_atomic, write_json};
 
@@ -94,6 +95,11 @@ pub struct ExperimentToml {
     pub target: TargetToml,
     /// The variation.
     pub variation: Variation,
+    /// Joint transmission for this experiment, overriding `sim.toml` (`"gearbox"` or `"rigid"`;
+    /// absent: as `sim.toml`). The paper's measured torque is the torque sensor's, so the
+    /// experiment files ask for the geared joints: with rigid joints `tau_J` is the command.
+    #[serde(default, skip_serializing)]
+    pub transmission: Option<TransmissionModel>,
 }
 
 /// A change of the model for an ablation.
@@ -280,6 +286,9 @@ impl Experiment {
                     format!("expected joint numbers in 1..=7, found {js:?}"),
                 ));
             }
+        }
+        if let Some(t) = spec.transmission {
+            sim.sim.joints.transmission = t;
         }
         // The load cell of the simulation sits at the planned target.
         let t = &spec.target;
