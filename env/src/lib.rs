@@ -6,11 +6,13 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod controller;
 pub mod error;
 pub mod gearbox;
 pub mod model;
 
 pub use error::{Error, Result};
+pub mod experiment;
 pub mod hammer;
 pub mod loadcell;
 pub mod plot;
