@@ -387,7 +387,7 @@ impl Experiment {
             let out = sim.tick(&tau_d)?;
             tau_ext_7 = out.tau_ext[6];
             let counts = st.mode >= Mode::M2;
-            acc.add(t, &out, counts, period);
+            acc.add(t, &out, counts);
             if t_contact.is_none() && out.force_peak > crate::strike::PULSE_THRESHOLD_N {
                 t_contact = Some(t);
             }
