@@ -141,12 +141,8 @@ impl Panel {
             let step = nice_step(hi - lo);
             let mut t = (lo / step).ceil() * step;
             while t <= hi + 1e-9 * step {
-                let label = format!("{}", (t / step).round() * step + 0.0);
-                let label = if label.len() > 8 {
-                    format!("{t:.3e}")
-                } else {
-                    label
-                };
+                let decimals = (-step.log10().floor()).max(0.0) as usize;
+                let label = format!("{:.*}", decimals, (t / step).round() * step + 0.0);
                 if vertical {
                     let x = px(t);
                     let _ = writeln!(
