@@ -432,10 +432,15 @@ impl Sim {
         let flight_finite = self
             .flight
             .is_none_or(|(q, qd)| q.iter().chain(qd.iter()).all(|v| v.is_finite()));
-        if !flight_finite || !self.world.is_finite() {
+        let gears_finite = tau_j.iter().all(|v| v.is_finite())
+            && self
+                .gear_states
+                .iter()
+                .all(|g| g.theta.is_finite() && g.dtheta.is_finite());
+        if !flight_finite || !gears_finite || !self.world.is_finite() {
             return Err(Error::Diverged {
                 time_s: self.time,
-                detail: "non-finite joint state or load-cell force".into(),
+                detail: "non-finite joint state, gear state, tau_J or load-cell force".into(),
             });
         }
         Ok(out)
