@@ -90,7 +90,14 @@ pub fn embedded(name: &str) -> Result<(PathBuf, String)> {
         .iter()
         .find(|(n, _)| *n == name)
         .map(|(n, text)| (Path::new("<embedded>/configs").join(n), text.to_string()))
-        .ok_or_else(|| Error::config(name, "", "no such embedded config file"))
+        .ok_or_else(|| {
+            let known: Vec<&str> = EMBEDDED.iter().map(|(n, _)| *n).collect();
+            Error::config(
+                name,
+                "<file>",
+                format!("no such config file; expected one of {}", known.join(", ")),
+            )
+        })
 }
 
 /// Parses TOML `text` (from file `label`) into `T`, reporting the key path of any error.
