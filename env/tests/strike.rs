@@ -61,28 +61,31 @@ fn identical_inputs_give_bit_identical_strikes() {
     assert_eq!(bits(&r1), bits(&r3), "reset must restore the whole state");
 }
 
-/// Rigid joints (the default world). The geared world is not converged in the step yet (see the
-/// README): its sensor-spring coupling is staggered.
-#[test]
-fn peaks_converge_when_the_fine_step_is_halved() {
-    let dt = SimConfig::embedded().sim.stepping.fine_dt;
-    let (a, _) = run_with(Some(dt), TransmissionModel::Rigid);
-    let (b, _) = run_with(Some(dt / 2.0), TransmissionModel::Rigid);
+/// The figures of the default strike on `cfg`.
+fn figures(cfg: SimConfig) -> StrikeMetrics {
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+    let mut sim = Sim::new(cfg).unwrap();
+    strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap()
+}
+
+/// Peak force, first-pulse impulse and every joint's peak torque agree within 1 %.
+fn assert_same_figures(a: &StrikeMetrics, b: &StrikeMetrics) {
+    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
     assert!(
         a.peak_force_n > 500.0,
         "a real impact: {} N",
         a.peak_force_n
     );
-    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
     assert!(
         rel(a.peak_force_n, b.peak_force_n) < 0.01,
-        "peak force {} vs {}",
+        "peak force {} vs {} N",
         a.peak_force_n,
         b.peak_force_n
     );
     assert!(
         rel(a.impulse_ns, b.impulse_ns) < 0.01,
-        "impulse {} vs {}",
+        "impulse {} vs {} N s",
         a.impulse_ns,
         b.impulse_ns
     );
@@ -97,6 +100,18 @@ fn peaks_converge_when_the_fine_step_is_halved() {
     }
 }
 
+/// Halving the fine step alone, rigid and geared joints.
+#[test]
+fn peaks_converge_when_the_fine_step_is_halved() {
+    for transmission in [TransmissionModel::Rigid, TransmissionModel::Gearbox] {
+        let mut base = SimConfig::embedded();
+        base.sim.joints.transmission = transmission;
+        let mut half = base.clone();
+        half.sim.stepping.fine_dt /= 2.0;
+        assert_same_figures(&figures(base), &figures(half));
+    }
+}
+
 /// Every step halved at once (free flight 1 ms to 0.5 ms, resting contact 250 us to 125 us,
 /// impact 50 us to 25 us): the default (geared) strike's figures move by under 1 %.
 #[test]
@@ -106,36 +121,7 @@ fn peaks_converge_when_every_step_is_halved() {
     half.sim.stepping.coarse_dt /= 2.0;
     half.sim.stepping.contact_dt /= 2.0;
     half.sim.stepping.fine_dt /= 2.0;
-    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
-    let mut figures = Vec::new();
-    for cfg in [base, half] {
-        let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
-        let mut sim = Sim::new(cfg).unwrap();
-        figures.push(strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap());
-    }
-    let (a, b) = (&figures[0], &figures[1]);
-    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
-    assert!(
-        rel(a.peak_force_n, b.peak_force_n) < 0.01,
-        "{} vs {} N",
-        a.peak_force_n,
-        b.peak_force_n
-    );
-    assert!(
-        rel(a.impulse_ns, b.impulse_ns) < 0.01,
-        "{} vs {} N s",
-        a.impulse_ns,
-        b.impulse_ns
-    );
-    for i in 0..7 {
-        assert!(
-            rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.01,
-            "joint {}: {} vs {}",
-            i + 1,
-            a.peak_tau_nm[i],
-            b.peak_tau_nm[i]
-        );
-    }
+    assert_same_figures(&figures(base), &figures(half));
 }
 
 #[test]
@@ -197,36 +183,8 @@ fn free_flight_path_matches_rapier_stepped_finely() {
     let mut fine = fast.clone();
     fine.sim.stepping.free_flight = false;
     fine.sim.stepping.coarse_dt = 2e-4;
-    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
-    let mut figures = Vec::new();
-    for cfg in [fast, fine] {
-        let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
-        let mut sim = Sim::new(cfg).unwrap();
-        figures.push(strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap());
-        assert!(sim.counts().flight > 0 || figures.len() == 2);
-    }
-    let (a, b) = (&figures[0], &figures[1]);
-    let rel = |x: f64, y: f64| (x - y).abs() / y.abs().max(1e-9);
-    assert!(
-        rel(a.peak_force_n, b.peak_force_n) < 0.01,
-        "{} vs {} N",
-        a.peak_force_n,
-        b.peak_force_n
-    );
-    assert!(
-        rel(a.impulse_ns, b.impulse_ns) < 0.01,
-        "{} vs {} N s",
-        a.impulse_ns,
-        b.impulse_ns
-    );
+    let (a, b) = (figures(fast), figures(fine));
+    assert!(a.flight_steps > 500 && b.flight_steps == 0);
     assert_eq!(a.contact_time_s, b.contact_time_s);
-    for i in 0..7 {
-        assert!(
-            rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.01,
-            "joint {}: {} vs {}",
-            i + 1,
-            a.peak_tau_nm[i],
-            b.peak_tau_nm[i]
-        );
-    }
+    assert_same_figures(&a, &b);
 }
