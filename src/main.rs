@@ -3,6 +3,7 @@
 mod experiment;
 mod gearbox_demo;
 mod simulate;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -24,6 +25,8 @@ enum Command {
     Experiment(experiment::Args),
     /// The gearbox's 1-DOF pulse study: table (CSV, JSON) and figure (SVG).
     GearboxDemo(gearbox_demo::Args),
+    /// CMA-ES over full strikes: the pulse and lift-up that deliver a target with the least torque.
+    Tune(tune::Args),
 }
 
 fn main() -> ExitCode {
@@ -35,10 +38,11 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Simulate(a) => simulate::run(a),
-        Command::Experiment(a) => experiment::run(a),
-        Command::GearboxDemo(a) => gearbox_demo::run(a),
+    let result: Result<(), Box<dyn std::error::Error>> = match cli.command {
+        Command::Simulate(a) => simulate::run(a).map_err(Into::into),
+        Command::Experiment(a) => experiment::run(a).map_err(Into::into),
+        Command::GearboxDemo(a) => gearbox_demo::run(a).map_err(Into::into),
+        Command::Tune(a) => tune::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

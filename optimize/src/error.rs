@@ -41,6 +41,10 @@ pub enum Error {
         /// Its upper bound.
         upper: f64,
     },
+    /// The simulator refused a setup (a config, a plan) or failed; its message (file, key and
+    /// expectation for a config).
+    #[error("{0}")]
+    Sim(String),
     /// An argument or option has an unusable value.
     #[error("invalid parameter `{name}`: {reason}")]
     InvalidParameter {
@@ -65,4 +69,10 @@ pub enum Error {
         /// What is inconsistent.
         reason: String,
     },
+}
+
+impl From<hammer_env::Error> for Error {
+    fn from(e: hammer_env::Error) -> Self {
+        Error::Sim(e.to_string())
+    }
 }

@@ -7,5 +7,6 @@
 
 pub mod cmaes;
 mod error;
+pub mod tune;
 
 pub use error::Error;

@@ -27,6 +27,7 @@ const EMBEDDED: &[(&str, &str)] = &[
         "gearbox.toml",
         include_str!("../../../configs/gearbox.toml"),
     ),
+    ("tune.toml", include_str!("../../../configs/tune.toml")),
     (
         "controllers.toml",
         include_str!("../../../configs/controllers.toml"),

@@ -1,0 +1,348 @@
+//! `hammer tune`: the pulse and lift-up parameters that deliver a required impact with the least
+//! reaction torque, by CMA-ES over full simulated strikes.
+//!
+//! Decision variables (bounds in `configs/tune.toml`): strike speed, alpha, gamma, T_margin, beta,
+//! zeta, searched in the unit box. Objective: `sum_j w_j peak|tau_J,j - g_j|` (joint 7 by
+//! default) plus an exact (linear) penalty on the delivered peak force (or impulse) outside
+//! `target (1 +- tolerance / 2)`, scaled by the base preset's objective, so that any feasible
+//! candidate beats any infeasible one. A strike that fails (no contact, a limit, divergence) is
+//! infeasible: `+inf`, which CMA-ES ranks worst. The experiment's trial variation is switched
+//! off, so each candidate is one deterministic strike.
+
+use std::ops::ControlFlow;
+
+use hammer_env::config::ConfigSource;
+use hammer_env::controller::ControllerParams;
+use hammer_env::experiment::{Experiment, Variant};
+use hammer_env::model::DOF;
+use serde::{Deserialize, Serialize};
+
+use crate::cmaes::{Bounds, CmaEs, Options, Progress, Snapshot};
+use crate::error::Error;
+
+/// `configs/tune.toml`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TuneConfig {
+    /// Bounds of the decision variables.
+    pub bounds: TuneBounds,
+    /// The search.
+    pub search: SearchConfig,
+}
+
+/// Lower and upper bound of each decision variable.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TuneBounds {
+    /// Face speed at the impact (m/s).
+    pub speed: [f64; 2],
+    /// Pulse peak (N m).
+    pub alpha: [f64; 2],
+    /// Pulse sharpness (1/s).
+    pub gamma: [f64; 2],
+    /// Pulse lead (s).
+    pub t_margin: [f64; 2],
+    /// Lifting force (N).
+    pub beta: [f64; 2],
+    /// Lift decay (1/s).
+    pub zeta: [f64; 2],
+}
+
+/// How the search runs.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SearchConfig {
+    /// Preset to start from and compare with.
+    pub base: String,
+    /// Experiment whose setting is tuned.
+    pub experiment: String,
+    /// Relative tolerance on the delivered impact.
+    pub tolerance: f64,
+    /// Strikes at most.
+    pub budget: usize,
+    /// IPOP restarts.
+    pub restarts: usize,
+    /// Seed of CMA-ES.
+    pub seed: u64,
+}
+
+/// The impact the task needs.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub enum Target {
+    /// Peak load-cell force (N).
+    ForceN(f64),
+    /// Impulse over the 5 ms after first contact (N s).
+    ImpulseNs(f64),
+}
+
+/// One evaluated candidate.
+#[allow(non_snake_case)] // the JSON keys carry their units, as DESIGN.md's interfaces do
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Candidate {
+    /// Physical parameters.
+    pub params: Params,
+    /// Delivered peak force (N).
+    pub peak_force_N: f64,
+    /// Delivered impulse, 5 ms window (N s).
+    pub impulse_Ns: f64,
+    /// Peak |tau_J - g| per joint over M2 and M3 (N m).
+    pub peak_tau_Nm: [f64; DOF],
+    /// Objective (weighted torque plus penalty).
+    pub objective: f64,
+    /// Whether the impact is within the tolerance.
+    pub feasible: bool,
+}
+
+/// The decision variables in physical units.
+#[allow(non_snake_case)] // the JSON keys carry their units
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Params {
+    /// Face speed at the impact (m/s).
+    pub speed_m_s: f64,
+    /// Pulse peak (N m).
+    pub alpha_Nm: f64,
+    /// Pulse sharpness (1/s).
+    pub gamma_1_s: f64,
+    /// Pulse lead (s).
+    pub t_margin_s: f64,
+    /// Lifting force (N).
+    pub beta_N: f64,
+    /// Lift decay (1/s).
+    pub zeta_1_s: f64,
+}
+
+/// A prepared tuning problem.
+pub struct Problem {
+    exp: Experiment,
+    base: ControllerParams,
+    base_speed: f64,
+    cfg: TuneConfig,
+    target: Target,
+    weights: [f64; DOF],
+    scale: f64,
+}
+
+fn lerp(b: [f64; 2], u: f64) -> f64 {
+    b[0] + (b[1] - b[0]) * u.clamp(0.0, 1.0)
+}
+
+fn unlerp(b: [f64; 2], v: f64) -> f64 {
+    if b[1] > b[0] {
+        ((v - b[0]) / (b[1] - b[0])).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+impl Problem {
+    /// Loads the experiment and the base preset from `source` with `cfg`, for `target` and joint
+    /// weights `weights` (index 0 = joint 1).
+    pub fn new(
+        source: &ConfigSource,
+        cfg: TuneConfig,
+        target: Target,
+        weights: [f64; DOF],
+    ) -> Result<Self, Error> {
+        let mut exp = Experiment::load(source, &cfg.search.experiment)?;
+        exp.spec.variation.q_noise_rad = 0.0;
+        exp.spec.variation.qd_noise_rad_s = 0.0;
+        exp.spec.variation.target_error_m = 0.0;
+        let presets = hammer_env::controller::load_presets(source)?;
+        let base =
+            presets
+                .get(&cfg.search.base)
+                .cloned()
+                .ok_or_else(|| Error::InvalidParameter {
+                    name: "search.base",
+                    reason: format!("no preset {:?} in controllers.toml", cfg.search.base),
+                })?;
+        let v = exp.spec.plan.v_t;
+        let base_speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if base_speed.is_nan() || base_speed <= 0.0 || weights.iter().all(|w| *w <= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "weights",
+                reason: "expected a positive weight and a moving plan".into(),
+            });
+        }
+        let mut p = Self {
+            exp,
+            base,
+            base_speed,
+            cfg,
+            target,
+            weights,
+            scale: 1.0,
+        };
+        let b = p.evaluate_params(&p.base_params());
+        p.scale = b
+            .peak_tau_Nm
+            .iter()
+            .zip(&p.weights)
+            .map(|(t, w)| t * w)
+            .sum::<f64>()
+            .max(1e-3);
+        Ok(p)
+    }
+
+    /// The base preset as decision variables.
+    pub fn base_params(&self) -> Params {
+        Params {
+            speed_m_s: self.base_speed,
+            alpha_Nm: self.base.alpha,
+            gamma_1_s: self.base.gamma,
+            t_margin_s: self.base.t_margin,
+            beta_N: self.base.beta,
+            zeta_1_s: self.base.zeta,
+        }
+    }
+
+    /// Unit-box coordinates of `p`.
+    pub fn encode(&self, p: &Params) -> Vec<f64> {
+        let b = &self.cfg.bounds;
+        vec![
+            unlerp(b.speed, p.speed_m_s),
+            unlerp(b.alpha, p.alpha_Nm),
+            unlerp(b.gamma, p.gamma_1_s),
+            unlerp(b.t_margin, p.t_margin_s),
+            unlerp(b.beta, p.beta_N),
+            unlerp(b.zeta, p.zeta_1_s),
+        ]
+    }
+
+    /// Physical parameters of unit-box coordinates `u`.
+    pub fn decode(&self, u: &[f64]) -> Params {
+        let b = &self.cfg.bounds;
+        Params {
+            speed_m_s: lerp(b.speed, u[0]),
+            alpha_Nm: lerp(b.alpha, u[1]),
+            gamma_1_s: lerp(b.gamma, u[2]),
+            t_margin_s: lerp(b.t_margin, u[3]),
+            beta_N: lerp(b.beta, u[4]),
+            zeta_1_s: lerp(b.zeta, u[5]),
+        }
+    }
+
+    /// One strike with `p`; a failed strike is an infeasible candidate with objective `+inf`.
+    pub fn evaluate_params(&self, p: &Params) -> Candidate {
+        let failed = Candidate {
+            params: *p,
+            peak_force_N: 0.0,
+            impulse_Ns: 0.0,
+            peak_tau_Nm: [0.0; DOF],
+            objective: f64::INFINITY,
+            feasible: false,
+        };
+        let mut exp = self.exp.clone();
+        let k = p.speed_m_s / self.base_speed;
+        for v in &mut exp.spec.plan.v_t {
+            *v *= k;
+        }
+        if (k - 1.0).abs() > 1e-12 {
+            let presets = std::iter::once((self.base.name.clone(), self.base.clone())).collect();
+            let spec = ctrl_spec(&exp, &self.base.name);
+            exp = match Experiment::build(
+                exp.name.clone(),
+                exp.file.clone(),
+                spec,
+                self.exp.sim.clone(),
+                &presets,
+            ) {
+                Ok(e) => e,
+                Err(_) => return failed,
+            };
+        }
+        let mut params = self.base.clone();
+        params.name = "tuned".into();
+        (
+            params.alpha,
+            params.gamma,
+            params.t_margin,
+            params.beta,
+            params.zeta,
+        ) = (p.alpha_Nm, p.gamma_1_s, p.t_margin_s, p.beta_N, p.zeta_1_s);
+        let Ok(r) = exp.run_trial(&params, 0, 0, &Variant::nominal(), false) else {
+            return failed;
+        };
+        if r.metrics.contact_time_s.is_none() || !r.metrics.peak_force_n.is_finite() {
+            return failed;
+        }
+        let torque: f64 = r
+            .metrics
+            .peak_tau_nm
+            .iter()
+            .zip(&self.weights)
+            .map(|(t, w)| t * w)
+            .sum();
+        let (got, want) = match self.target {
+            Target::ForceN(f) => (r.metrics.peak_force_n, f),
+            Target::ImpulseNs(j) => (r.impulse_ns, j),
+        };
+        let dev = (got - want).abs() / want;
+        let violation = (dev - 0.5 * self.cfg.search.tolerance).max(0.0);
+        Candidate {
+            params: *p,
+            peak_force_N: r.metrics.peak_force_n,
+            impulse_Ns: r.impulse_ns,
+            peak_tau_Nm: r.metrics.peak_tau_nm,
+            objective: torque + 100.0 * self.scale * violation,
+            feasible: dev <= self.cfg.search.tolerance,
+        }
+    }
+
+    /// CMA-ES options of the search.
+    pub fn options(&self) -> Options {
+        Options {
+            seed: self.cfg.search.seed,
+            bounds: Some(Bounds::new(vec![0.0; 6], vec![1.0; 6])),
+            restarts: self.cfg.search.restarts,
+            max_fevals: Some(self.cfg.search.budget),
+            ..Options::default()
+        }
+    }
+
+    /// Runs (or, from `resume`, continues) the search; `progress` sees every generation.
+    pub fn run(
+        &self,
+        resume: Option<Snapshot>,
+        mut progress: impl FnMut(&Progress<'_>),
+    ) -> Result<(Candidate, usize), Error> {
+        let options = self.options();
+        let mut es = match resume {
+            Some(s) => CmaEs::from_snapshot(s, Some(&options))?,
+            None => CmaEs::new(&self.encode(&self.base_params()), 0.25, &options)?,
+        };
+        let outcome = es.run(
+            |u| self.evaluate_params(&self.decode(u)).objective,
+            |p| {
+                progress(p);
+                ControlFlow::Continue(())
+            },
+        )?;
+        Ok((
+            self.evaluate_params(&self.decode(&outcome.x)),
+            outcome.evaluations,
+        ))
+    }
+}
+
+fn ctrl_spec(exp: &Experiment, base: &str) -> hammer_env::experiment::ExperimentToml {
+    let mut spec = exp.spec.clone();
+    spec.controllers = vec![base.to_string()];
+    spec
+}
+
+/// The TOML preset of a tuned candidate (a table for `controllers.toml`).
+pub fn preset_toml(name: &str, c: &Candidate) -> String {
+    let p = &c.params;
+    format!(
+        "[{name}]\n# tuned by `hammer tune`: peak force {:.1} N, peak |tau_J - g| joint 7 {:.2} N m; strike speed {:.4} m/s\nalpha = {}\nbeta = {}\ngamma = {}\nzeta = {}\nt_margin = {}\n",
+        c.peak_force_N,
+        c.peak_tau_Nm[6],
+        p.speed_m_s,
+        p.alpha_Nm,
+        p.beta_N,
+        p.gamma_1_s,
+        p.zeta_1_s,
+        p.t_margin_s
+    )
+}
