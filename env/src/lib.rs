@@ -19,6 +19,7 @@ pub mod plot;
 pub mod sim;
 pub mod sim_params;
 pub mod strike;
+pub mod task;
 pub mod torque_interface;
 pub mod trace;
 pub mod world;

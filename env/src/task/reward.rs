@@ -1,0 +1,99 @@
+//! The reward of the pulse task, split into its terms (as Gymnasium's `reward_*` infos).
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::model::DOF;
+
+/// Weights of the reward and the joints it counts.
+///
+/// `reward = reward_tau + reward_force` with
+/// `reward_tau = -w_tau * sum_{j in joints} peak|tau_J - g|_j / tau_max_j` (the FR3 torque
+/// limits, 87 N m for joints 1-4 and 12 N m for 5-7) and
+/// `reward_force = -w_force * |peak_force - target| / target`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RewardWeights {
+    /// Weight of the joint-torque term (default 1).
+    pub w_tau: f64,
+    /// Weight of the force-error term (default 1).
+    pub w_force: f64,
+    /// 1-based joints whose peak torque counts (default `[7]`).
+    pub joints: Vec<usize>,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        Self {
+            w_tau: 1.0,
+            w_force: 1.0,
+            joints: vec![7],
+        }
+    }
+}
+
+/// The reward's terms, each with the sign it has in the total.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RewardTerms {
+    /// `-w_tau * sum_j peak|tau_J - g|_j / tau_max_j`.
+    pub tau: f64,
+    /// `-w_force * |peak_force - target| / target`.
+    pub force: f64,
+}
+
+impl RewardTerms {
+    /// The reward: the sum of the terms.
+    pub fn total(&self) -> f64 {
+        self.tau + self.force
+    }
+}
+
+impl RewardWeights {
+    /// Checks the weights (finite, non-negative) and the joints (1..=7, no repeats).
+    pub fn validate(&self) -> Result<()> {
+        for (what, w) in [
+            ("reward.w_tau", self.w_tau),
+            ("reward.w_force", self.w_force),
+        ] {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(Error::InvalidArgument {
+                    what: what.into(),
+                    message: format!("expected a finite weight >= 0, found {w}"),
+                });
+            }
+        }
+        let mut seen = [false; DOF];
+        for &j in &self.joints {
+            if j == 0 || j > DOF || seen[j - 1] {
+                return Err(Error::InvalidArgument {
+                    what: "reward_joints".into(),
+                    message: format!(
+                        "expected distinct joint numbers in 1..=7, found {:?}",
+                        self.joints
+                    ),
+                });
+            }
+            seen[j - 1] = true;
+        }
+        Ok(())
+    }
+
+    /// The terms for the peaks `peak_tau` (N m, per joint), the scales `tau_max` (N m), the
+    /// peak force and the target (N).
+    pub fn terms(
+        &self,
+        peak_tau: &[f64; DOF],
+        tau_max: &[f64],
+        peak_force: f64,
+        target: f64,
+    ) -> RewardTerms {
+        let tau: f64 = self
+            .joints
+            .iter()
+            .map(|&j| peak_tau[j - 1] / tau_max[j - 1])
+            .sum();
+        RewardTerms {
+            tau: -self.w_tau * tau,
+            force: -self.w_force * (peak_force - target).abs() / target,
+        }
+    }
+}

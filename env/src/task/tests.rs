@@ -1,0 +1,151 @@
+use super::*;
+
+fn task(options: PulseOptions) -> PulseTask {
+    PulseTask::new(options).expect("task")
+}
+
+#[test]
+fn action_bounds_map_to_the_parameter_bounds() {
+    let t = task(PulseOptions::default());
+    let lo = t.action_to_values(&[-1.0; 5]).unwrap();
+    let hi = t.action_to_values(&[1.0; 5]).unwrap();
+    assert_eq!(lo, [0.0, 100.0, 0.0, 0.0, 20.0]);
+    assert_eq!(hi, [12.0, 1000.0, 0.008, 80.0, 300.0]);
+    let mid = t.action_to_values(&[0.0; 5]).unwrap();
+    assert_eq!(mid, [6.0, 550.0, 0.004, 40.0, 160.0]);
+    // Out-of-range entries are clipped.
+    assert_eq!(t.action_to_values(&[-7.0; 5]).unwrap(), lo);
+    assert_eq!(t.action_to_values(&[3.0; 5]).unwrap(), hi);
+    let p = t.params(&[1.0, -1.0, 1.0, -1.0, 1.0]).unwrap();
+    assert_eq!(
+        (p.alpha, p.gamma, p.t_margin, p.beta, p.zeta),
+        (12.0, 100.0, 0.008, 0.0, 300.0)
+    );
+    // The rest of the base preset P1 is kept.
+    assert!(p.pulse_after_switch);
+    assert_eq!(p.trigger_nm, 0.1);
+}
+
+#[test]
+fn bad_actions_are_errors() {
+    let t = task(PulseOptions::default());
+    let e = t.action_to_values(&[0.0; 3]).unwrap_err();
+    assert_eq!(e.to_string(), "action: expected shape (5,), found (3,)");
+    let e = t
+        .action_to_values(&[0.0, f64::NAN, 0.0, 0.0, 0.0])
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "action: expected finite values, found NaN at index 1"
+    );
+    let ep = t.new_episode(0);
+    assert!(t.step(&ep, &[f64::INFINITY; 5]).is_err());
+}
+
+#[test]
+fn bad_options_are_errors() {
+    for o in [
+        PulseOptions {
+            target_force_n: 0.0,
+            ..Default::default()
+        },
+        PulseOptions {
+            reward: RewardWeights {
+                joints: vec![8],
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        PulseOptions {
+            preset: "nope".into(),
+            ..Default::default()
+        },
+        PulseOptions {
+            experiment: "nope".into(),
+            ..Default::default()
+        },
+    ] {
+        assert!(PulseTask::new(o).is_err());
+    }
+}
+
+#[test]
+fn episodes_are_seeded() {
+    let t = task(PulseOptions {
+        randomize: true,
+        privileged_obs: true,
+        ..Default::default()
+    });
+    assert_eq!(t.new_episode(3), t.new_episode(3));
+    assert_ne!(t.new_episode(3), t.new_episode(4));
+    let ep = t.new_episode(5);
+    assert!(ep.height_offset_m.abs() <= 0.002);
+    assert!((0.8..=1.25).contains(&ep.stiffness_scale));
+    let (_, obs) = t.reset(5);
+    assert_eq!(obs.len(), OBS_DIM + PRIVILEGED_DIM);
+    assert_eq!(obs[OBS_DIM], ep.height_offset_m);
+    // Without randomization the load cell is as planned.
+    let t = task(PulseOptions::default());
+    let ep = t.new_episode(5);
+    assert_eq!((ep.height_offset_m, ep.stiffness_scale), (0.0, 1.0));
+    assert_eq!(t.reset(5).1.len(), OBS_DIM);
+}
+
+#[test]
+fn reward_terms_sum_to_the_reward() {
+    let w = RewardWeights {
+        w_tau: 2.0,
+        w_force: 0.5,
+        joints: vec![4, 7],
+    };
+    let mut peak = [0.0; DOF];
+    peak[3] = 8.7;
+    peak[6] = 6.0;
+    let r = w.terms(
+        &peak,
+        &[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0],
+        900.0,
+        1000.0,
+    );
+    assert!((r.tau - -2.0 * (0.1 + 0.5)).abs() < 1e-12);
+    assert!((r.force - -0.05).abs() < 1e-12);
+    assert_eq!(r.total(), r.tau + r.force);
+}
+
+/// The P1 action reproduces the experiment's P1 trial exactly (same code path, no noise).
+#[test]
+fn p1_action_is_the_experiment_trial() {
+    let t = task(PulseOptions::default());
+    let b = ParamBounds::default();
+    let p1 = [10.0, 420.0, 0.002, 60.0, 100.0];
+    let action: Vec<f64> = (0..ACTION_DIM)
+        .map(|i| 2.0 * (p1[i] - b.lo[i]) / (b.hi[i] - b.lo[i]) - 1.0)
+        .collect();
+    let ep = t.new_episode(11);
+    let s = t.step(&ep, &action).unwrap();
+    let mut exp = t.experiment().clone();
+    exp.spec.variation.q_noise_rad = 0.0;
+    exp.spec.variation.qd_noise_rad_s = 0.0;
+    exp.spec.variation.target_error_m = 0.0;
+    let trial = exp
+        .run_trial(&s.params, 0, 11, &Variant::nominal(), false)
+        .unwrap();
+    assert_eq!(s.metrics.peak_tau_nm, trial.metrics.peak_tau_nm);
+    assert_eq!(s.metrics.peak_force_n, trial.metrics.peak_force_n);
+    for (a, b) in [
+        s.params.alpha,
+        s.params.gamma,
+        s.params.t_margin,
+        s.params.beta,
+        s.params.zeta,
+    ]
+    .iter()
+    .zip(p1)
+    {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+    assert!(s.metrics.peak_force_n > 100.0);
+    assert_eq!(s.reward.total(), s.reward.tau + s.reward.force);
+    // Deterministic.
+    assert_eq!(t.step(&ep, &action).unwrap(), s);
+}
