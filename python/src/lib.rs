@@ -1,14 +1,15 @@
 //! `hammer_gym._core`: the compiled part of the `hammer_gym` Python package.
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
-//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]) and the PD strike
-//! ([`simulate`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
+//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
+//! ([`simulate`]) and the pulse task's core ([`pulse`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
 #![warn(missing_docs)]
 
 pub mod convert;
 pub mod errors;
 pub mod fr3;
+pub mod pulse;
 pub mod simulate;
 
 use pyo3::prelude::*;
@@ -21,6 +22,8 @@ mod _core {
         coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian,
         mass_matrix,
     };
+    #[pymodule_export]
+    use crate::pulse::PulseEnvCore;
     #[pymodule_export]
     use crate::simulate::simulate;
     use pyo3::prelude::*;

@@ -136,15 +136,12 @@ impl PulseOptions {
         self.reward.validate()?;
         check_finite("bounds.lo", &self.bounds.lo)?;
         check_finite("bounds.hi", &self.bounds.hi)?;
-        for i in 0..ACTION_DIM {
+        for (i, name) in PARAM_NAMES.iter().enumerate() {
             let (lo, hi) = (self.bounds.lo[i], self.bounds.hi[i]);
             if !(0.0 <= lo && lo <= hi) {
                 return Err(bad(
                     "bounds",
-                    format!(
-                        "expected 0 <= lo <= hi for {}, found [{lo}, {hi}]",
-                        PARAM_NAMES[i]
-                    ),
+                    format!("expected 0 <= lo <= hi for {name}, found [{lo}, {hi}]"),
                 ));
             }
         }

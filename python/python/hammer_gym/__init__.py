@@ -5,6 +5,9 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :mod:`hammer_gym.fr3`: the FR3 model on numpy arrays (kinematics, Jacobian, dynamics).
 - :func:`simulate`: the simple PD strike of ``hammer simulate``, returning a
   :class:`StrikeSummary` dict.
+- :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``
+  (``gymnasium.make("hammer_gym/FR3HammerPulse-v0")`` after ``import hammer_gym``): one
+  decision per episode, the five parameters of the paper's controller for one strike.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
   file; the message names the file and the key) and :class:`SimulationError` (a diverged or
   infeasible simulation). Wrong shapes and non-finite inputs raise :class:`ValueError`.
@@ -12,15 +15,26 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 Units are SI throughout (m, rad, s, N, N m, kg).
 """
 
-from hammer_gym import fr3
-from hammer_gym._core import ConfigError, HammerError, SimulationError, simulate
+import gymnasium
+
+from hammer_gym import envs, fr3
+from hammer_gym._core import ConfigError, HammerError, PulseEnvCore, SimulationError, simulate
 from hammer_gym._types import StrikeSummary
+
+if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3HammerPulse-v0",
+        entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
+        max_episode_steps=1,
+    )
 
 __all__ = [
     "ConfigError",
     "HammerError",
+    "PulseEnvCore",
     "SimulationError",
     "StrikeSummary",
+    "envs",
     "fr3",
     "simulate",
 ]

@@ -1,10 +1,11 @@
 """Stubs of the compiled module hammer_gym._core (hand-written; checked by mypy.stubtest)."""
 
 import os
-from typing import Final, TypeAlias
+from typing import Any, Final, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self, final
 
 from hammer_gym._types import StrikeSummary
 
@@ -12,6 +13,7 @@ __all__ = [
     "DOF",
     "ConfigError",
     "HammerError",
+    "PulseEnvCore",
     "SimulationError",
     "coriolis",
     "forward_dynamics",
@@ -24,6 +26,7 @@ __all__ = [
 ]
 
 _Array: TypeAlias = npt.NDArray[np.float64]
+_Array32: TypeAlias = npt.NDArray[np.float32]
 
 DOF: Final[int]
 """Number of arm joints (7)."""
@@ -69,3 +72,41 @@ def simulate(
     config_dir: str | os.PathLike[str] | None = None, fine_dt: float | None = None
 ) -> StrikeSummary:
     """Run the simple PD strike and return its summary."""
+
+@final
+class PulseEnvCore:
+    """The one-decision strike task (Rust core of ``FR3HammerPulse-v0``)."""
+
+    def __new__(
+        cls,
+        target_force_n: float = 1200.0,
+        reward_joints: list[int] = ...,
+        w_tau: float = 1.0,
+        w_force: float = 1.0,
+        randomize: bool = False,
+        sensor_noise: bool = False,
+        privileged_obs: bool = False,
+    ) -> Self: ...
+    @property
+    def obs_dim(self) -> int:
+        """Length of the observation (13, or 15 with privileged entries)."""
+    @property
+    def param_names(self) -> list[str]:
+        """Names of the decision variables, in the action's order."""
+    @property
+    def param_low(self) -> _Array:
+        """Lower bounds of the decision variables (SI units)."""
+    @property
+    def param_high(self) -> _Array:
+        """Upper bounds of the decision variables (SI units)."""
+    def reset(self, seed: int) -> _Array32:
+        """Starts episode ``seed`` and returns its observation."""
+    def episode(self) -> dict[str, Any] | None:
+        """The episode drawn at the last reset, or None before the first reset."""
+    def action_to_params(self, action: npt.ArrayLike) -> _Array:
+        """The physical parameters of ``action`` (alpha, gamma, t_margin, beta, zeta)."""
+    def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
+        """Runs the strike of ``action`` (5,): (obs, reward, terminated, info)."""
+    def __getnewargs__(self) -> tuple[float, list[int], float, float, bool, bool, bool]: ...
+    def __getstate__(self) -> int | None: ...
+    def __setstate__(self, state: int | None) -> None: ...

@@ -1,0 +1,168 @@
+"""hammer_gym/FR3HammerPulse-v0: Gymnasium conformance, seeding, reward terms, errors, pickling."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+from typing import Any
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import hammer_gym
+from hammer_gym import PulseEnvCore
+from hammer_gym.envs import FR3HammerPulseEnv
+
+ENV_ID = "hammer_gym/FR3HammerPulse-v0"
+P1 = [10.0, 420.0, 0.002, 60.0, 100.0]
+
+
+def _same(a: dict[str, Any], b: dict[str, Any]) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k] == b[k], k
+
+
+def test_check_env() -> None:
+    env = gymnasium.make(ENV_ID)
+    check_env(env.unwrapped, skip_render_check=True)
+    check_env(
+        FR3HammerPulseEnv(randomize=True, sensor_noise=True, privileged_obs=True),
+        skip_render_check=True,
+    )
+
+
+def test_make() -> None:
+    env = gymnasium.make(ENV_ID, target_force_N=1000.0, reward_joints=[4, 7])
+    assert env.spec is not None and env.spec.max_episode_steps == 1
+    obs, info = env.reset(seed=0)
+    assert obs.dtype == np.float32 and obs.shape == (13,)
+    assert env.observation_space.contains(obs)
+    assert info["target_force_N"] == 1000.0
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    # The env never truncates; the TimeLimit(1) of the registration marks the step truncated too.
+    assert terminated and truncated
+    assert not env.unwrapped.step(env.action_space.sample())[3]
+    assert isinstance(reward, float)
+    assert len(info["peak_tau_Nm"]) == 7
+    assert env.observation_space.contains(obs)
+
+
+def test_spaces() -> None:
+    env = FR3HammerPulseEnv(privileged_obs=True)
+    assert env.action_space == gymnasium.spaces.Box(-1.0, 1.0, (5,), np.float32)
+    assert env.observation_space.shape == (15,)
+    assert env.observation_space.dtype == np.float32
+    assert np.array_equal(env.param_low, [0.0, 100.0, 0.0, 0.0, 20.0])
+    assert np.array_equal(env.param_high, [12.0, 1000.0, 0.008, 80.0, 300.0])
+
+
+def test_action_maps_to_the_parameters() -> None:
+    env = FR3HammerPulseEnv()
+    env.reset(seed=1)
+    *_, info = env.step(np.ones(5, dtype=np.float32))
+    assert [info[k] for k in ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")] == [
+        12.0,
+        1000.0,
+        0.008,
+        80.0,
+        300.0,
+    ]
+    a = env.params_to_action(P1)
+    assert np.allclose(env._core.action_to_params(a), P1, rtol=1e-6)
+
+
+def test_seed_determinism() -> None:
+    a = FR3HammerPulseEnv(randomize=True, sensor_noise=True, privileged_obs=True)
+    b = FR3HammerPulseEnv(randomize=True, sensor_noise=True, privileged_obs=True)
+    action = np.array([0.3, -0.2, 0.1, 0.5, -0.4], dtype=np.float32)
+    oa, ia = a.reset(seed=42)
+    ob, ib = b.reset(seed=42)
+    assert np.array_equal(oa, ob)
+    _same(ia, ib)
+    ra = a.step(action)
+    rb = b.step(action)
+    assert np.array_equal(ra[0], rb[0])
+    assert ra[1] == rb[1]
+    _same(ra[4], rb[4])
+    # Another seed draws another load cell.
+    oc, _ = b.reset(seed=43)
+    assert not np.array_equal(oa, oc)
+
+
+def test_reward_terms_sum_exactly() -> None:
+    env = FR3HammerPulseEnv(reward_joints=[2, 4, 7], tau_weight=0.7, force_weight=2.0)
+    env.reset(seed=3)
+    _, reward, _, _, info = env.step(env.params_to_action(P1))
+    assert reward == info["reward_tau"] + info["reward_force"]
+    tau_max = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+    tau = -0.7 * sum(info["peak_tau_Nm"][j - 1] / tau_max[j - 1] for j in (2, 4, 7))
+    force = -2.0 * abs(info["peak_force_N"] - 1200.0) / 1200.0
+    assert info["reward_tau"] == pytest.approx(tau, rel=1e-12)
+    assert info["reward_force"] == pytest.approx(force, rel=1e-12)
+    assert info["peak_force_N"] > 100.0
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (np.zeros(3), r"^action: expected shape \(5,\), found \(3,\)$"),
+        (np.zeros((1, 5)), r"^action: expected shape \(5,\), found \(1, 5\)$"),
+        (
+            np.array([0.0, np.nan, 0.0, 0.0, 0.0]),
+            r"^action: expected finite values, found nan at index 1$",
+        ),
+        (
+            np.array([0.0, 0.0, 0.0, -np.inf, 0.0]),
+            r"^action: expected finite values, found -inf at index 3$",
+        ),
+    ],
+)
+def test_bad_actions_raise(action: Any, message: str) -> None:
+    env = FR3HammerPulseEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(action)
+
+
+def test_bad_arguments_raise() -> None:
+    with pytest.raises(ValueError, match="target_force_n"):
+        FR3HammerPulseEnv(target_force_N=-1.0)
+    with pytest.raises(ValueError, match="reward_joints"):
+        FR3HammerPulseEnv(reward_joints=[0])
+
+
+def test_step_before_reset_raises() -> None:
+    core = PulseEnvCore()
+    with pytest.raises(RuntimeError, match="before reset"):
+        core.step(np.zeros(5))
+    with pytest.raises(RuntimeError, match="before reset"):
+        FR3HammerPulseEnv().step(np.zeros(5, dtype=np.float32))
+    # The wrapper of gymnasium.make says so too.
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        gymnasium.make(ENV_ID).step(np.zeros(5, dtype=np.float32))
+
+
+@pytest.mark.parametrize("how", ["pickle", "deepcopy"])
+def test_pickle_round_trip(how: str) -> None:
+    env = FR3HammerPulseEnv(target_force_N=900.0, randomize=True, privileged_obs=True)
+    env.reset(seed=7)
+    clone = pickle.loads(pickle.dumps(env)) if how == "pickle" else copy.deepcopy(env)
+    action = np.full(5, 0.25, dtype=np.float32)
+    r0 = env.step(action)
+    r1 = clone.step(action)
+    assert np.array_equal(r0[0], r1[0])
+    assert r0[1] == r1[1]
+    _same(r0[4], r1[4])
+    # And the RNG carries over: the next reset draws the same episode.
+    assert np.array_equal(env.reset()[0], clone.reset()[0])
+    core = pickle.loads(pickle.dumps(PulseEnvCore(reward_joints=[4])))
+    assert core.episode() is None
+    assert "reward_joints=[4]" in repr(core)
+
+
+def test_registered_on_import() -> None:
+    assert ENV_ID in gymnasium.registry
+    assert "envs" in hammer_gym.__all__
