@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 import pickle
+import threading
+import time
 from typing import Any
 
 import gymnasium
@@ -166,3 +168,22 @@ def test_pickle_round_trip(how: str) -> None:
 def test_registered_on_import() -> None:
     assert ENV_ID in gymnasium.registry
     assert "envs" in hammer_gym.__all__
+
+
+def test_step_releases_the_gil() -> None:
+    core = PulseEnvCore()
+    core.reset(0)
+    out: list[float] = []
+    work = threading.Thread(target=lambda: out.append(core.step(np.zeros(5))[1]))
+    start = time.perf_counter()
+    work.start()
+    last, gap = start, 0.0
+    while work.is_alive():
+        now = time.perf_counter()
+        gap = max(gap, now - last)
+        last = now
+    work.join()
+    duration = time.perf_counter() - start
+    assert out and np.isfinite(out[0])
+    # Holding the GIL would stall this thread for the whole strike.
+    assert gap < 0.5 * duration, (gap, duration)

@@ -59,7 +59,9 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     ## Observation Space
 
     ``Box((13,), float32)`` (``(15,)`` with ``privileged_obs``): what the real robot knows before
-    the strike. Joint angles are FR3 joint coordinates; velocities in the world (FR3 base) frame.
+    the strike: the planned impact state of joints 2, 4, 7 (FR3 joint coordinates), the target and
+    the planned tip velocity in the world (FR3 base) frame. The values stay constant over the
+    episodes unless ``privileged_obs`` exposes the randomized load cell.
 
     | Num | Observation | Min | Max | Frame | Type (Unit) |
     |-----|-------------|-----|-----|-------|-------------|
