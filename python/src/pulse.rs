@@ -25,6 +25,7 @@ use crate::errors::{catch, to_pyerr};
 #[derive(Clone, Debug)]
 struct Args {
     target_force_n: f64,
+    target_force_range_n: Option<(f64, f64)>,
     reward_joints: Vec<usize>,
     w_tau: f64,
     w_force: f64,
@@ -37,6 +38,8 @@ struct Args {
 ///
 /// Args:
 ///     target_force_n: target peak load-cell force (N).
+///     target_force_range_n: if given, (lo, hi): the target of each episode is drawn uniformly
+///         from it (N) instead.
 ///     reward_joints: 1-based joints whose peak |tau_J - g| counts in the reward.
 ///     w_tau: weight of the torque term.
 ///     w_force: weight of the force-error term.
@@ -87,6 +90,7 @@ impl PulseEnvCore {
     fn build(args: Args) -> PyResult<Self> {
         let options = PulseOptions {
             target_force_n: args.target_force_n,
+            target_force_range_n: args.target_force_range_n.map(|(a, b)| [a, b]),
             reward: RewardWeights {
                 w_tau: args.w_tau,
                 w_force: args.w_force,
@@ -111,6 +115,7 @@ impl PulseEnvCore {
     #[new]
     #[pyo3(signature = (
         target_force_n = 1200.0,
+        target_force_range_n = None,
         reward_joints = vec![7],
         w_tau = 1.0,
         w_force = 1.0,
@@ -118,8 +123,10 @@ impl PulseEnvCore {
         sensor_noise = false,
         privileged_obs = false,
     ))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         target_force_n: f64,
+        target_force_range_n: Option<(f64, f64)>,
         reward_joints: Vec<usize>,
         w_tau: f64,
         w_force: f64,
@@ -129,6 +136,7 @@ impl PulseEnvCore {
     ) -> PyResult<Self> {
         Self::build(Args {
             target_force_n,
+            target_force_range_n,
             reward_joints,
             w_tau,
             w_force,
@@ -239,10 +247,23 @@ impl PulseEnvCore {
         PyTuple::new(py, [obs, reward, terminated, info.into_any()])
     }
 
-    fn __getnewargs__(&self) -> (f64, Vec<usize>, f64, f64, bool, bool, bool) {
+    #[allow(clippy::type_complexity)]
+    fn __getnewargs__(
+        &self,
+    ) -> (
+        f64,
+        Option<(f64, f64)>,
+        Vec<usize>,
+        f64,
+        f64,
+        bool,
+        bool,
+        bool,
+    ) {
         let a = &self.args;
         (
             a.target_force_n,
+            a.target_force_range_n,
             a.reward_joints.clone(),
             a.w_tau,
             a.w_force,
@@ -264,9 +285,11 @@ impl PulseEnvCore {
     fn __repr__(&self) -> String {
         let a = &self.args;
         format!(
-            "PulseEnvCore(target_force_n={}, reward_joints={:?}, w_tau={}, w_force={}, \
-             randomize={}, sensor_noise={}, privileged_obs={})",
+            "PulseEnvCore(target_force_n={}, target_force_range_n={}, reward_joints={:?}, \
+             w_tau={}, w_force={}, randomize={}, sensor_noise={}, privileged_obs={})",
             a.target_force_n,
+            a.target_force_range_n
+                .map_or_else(|| "None".to_string(), |(x, y)| format!("({x}, {y})")),
             a.reward_joints,
             a.w_tau,
             a.w_force,

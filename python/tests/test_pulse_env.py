@@ -187,3 +187,21 @@ def test_step_releases_the_gil() -> None:
     assert out and np.isfinite(out[0])
     # Holding the GIL would stall this thread for the whole strike.
     assert gap < 0.5 * duration, (gap, duration)
+
+
+def test_target_force_range() -> None:
+    env = FR3HammerPulseEnv(target_force_range_N=(800.0, 1600.0))
+    targets = set()
+    for seed in range(4):
+        obs, info = env.reset(seed=seed)
+        assert 800.0 <= info["target_force_N"] <= 1600.0
+        assert obs[6] == np.float32(info["target_force_N"])
+        targets.add(info["target_force_N"])
+    assert len(targets) == 4
+    _, reward, *_, info = env.step(np.zeros(5, dtype=np.float32))
+    force = -abs(info["peak_force_N"] - info["target_force_N"]) / info["target_force_N"]
+    assert info["reward_force"] == pytest.approx(force, rel=1e-12)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.step(np.zeros(5, dtype=np.float32))[1] == reward
+    with pytest.raises(ValueError, match="target_force_range_n"):
+        FR3HammerPulseEnv(target_force_range_N=(10.0, 5.0))

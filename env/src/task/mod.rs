@@ -87,6 +87,9 @@ pub struct PulseOptions {
     pub preset: String,
     /// Target peak load-cell force (N, default 1200).
     pub target_force_n: f64,
+    /// If set, the target force of each episode is drawn uniformly from this range (N) instead
+    /// (default None).
+    pub target_force_range_n: Option<[f64; 2]>,
     /// The reward's weights and counted joints.
     pub reward: RewardWeights,
     /// Bounds of the decision variables.
@@ -107,6 +110,7 @@ impl Default for PulseOptions {
             experiment: "exp2".into(),
             preset: "P1".into(),
             target_force_n: 1200.0,
+            target_force_range_n: None,
             reward: RewardWeights::default(),
             bounds: ParamBounds::default(),
             randomize: false,
@@ -132,6 +136,14 @@ impl PulseOptions {
                     self.target_force_n
                 ),
             ));
+        }
+        if let Some([f0, f1]) = self.target_force_range_n {
+            if !(f0.is_finite() && f1.is_finite() && 0.0 < f0 && f0 <= f1) {
+                return Err(bad(
+                    "target_force_range_n",
+                    format!("expected 0 < lo <= hi in N, found [{f0}, {f1}]"),
+                ));
+            }
         }
         self.reward.validate()?;
         check_finite("bounds.lo", &self.bounds.lo)?;
@@ -285,11 +297,21 @@ impl PulseTask {
             stiffness_scale =
                 r.stiffness_scale[0] + u * (r.stiffness_scale[1] - r.stiffness_scale[0]);
         }
+        let target_force_n = match self.options.target_force_range_n {
+            // A stream of its own too: the same seed gives the same load cell with and without
+            // a target range.
+            Some([f0, f1]) => {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5441_5247_4554_464e);
+                let u: f64 = rng.random();
+                f0 + u * (f1 - f0)
+            }
+            None => self.options.target_force_n,
+        };
         PulseEpisode {
             seed,
             height_offset_m,
             stiffness_scale,
-            target_force_n: self.options.target_force_n,
+            target_force_n,
         }
     }
 

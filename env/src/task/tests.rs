@@ -149,3 +149,25 @@ fn p1_action_is_the_experiment_trial() {
     // Deterministic.
     assert_eq!(t.step(&ep, &action).unwrap(), s);
 }
+
+#[test]
+fn target_force_range_is_drawn_per_episode() {
+    let t = task(PulseOptions {
+        target_force_range_n: Some([800.0, 1600.0]),
+        ..Default::default()
+    });
+    let (a, b) = (t.new_episode(1), t.new_episode(2));
+    assert_ne!(a.target_force_n, b.target_force_n);
+    for ep in [a, b] {
+        assert!((800.0..=1600.0).contains(&ep.target_force_n));
+        assert_eq!(t.observe(&ep)[2 * OBS_JOINTS.len()], ep.target_force_n);
+    }
+    assert_eq!(t.new_episode(1), a);
+    assert!(
+        PulseTask::new(PulseOptions {
+            target_force_range_n: Some([0.0, 10.0]),
+            ..Default::default()
+        })
+        .is_err()
+    );
+}

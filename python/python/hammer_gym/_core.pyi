@@ -80,6 +80,7 @@ class PulseEnvCore:
     def __new__(
         cls,
         target_force_n: float = 1200.0,
+        target_force_range_n: tuple[float, float] | None = None,
         reward_joints: list[int] = ...,
         w_tau: float = 1.0,
         w_force: float = 1.0,
@@ -107,6 +108,8 @@ class PulseEnvCore:
         """The physical parameters of ``action`` (alpha, gamma, t_margin, beta, zeta)."""
     def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
         """Runs the strike of ``action`` (5,): (obs, reward, terminated, info)."""
-    def __getnewargs__(self) -> tuple[float, list[int], float, float, bool, bool, bool]: ...
+    def __getnewargs__(
+        self,
+    ) -> tuple[float, tuple[float, float] | None, list[int], float, float, bool, bool, bool]: ...
     def __getstate__(self) -> int | None: ...
     def __setstate__(self, state: int | None) -> None: ...

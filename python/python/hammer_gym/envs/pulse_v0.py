@@ -60,8 +60,8 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     ``Box((13,), float32)`` (``(15,)`` with ``privileged_obs``): what the real robot knows before
     the strike: the planned impact state of joints 2, 4, 7 (FR3 joint coordinates), the target and
-    the planned tip velocity in the world (FR3 base) frame. The values stay constant over the
-    episodes unless ``privileged_obs`` exposes the randomized load cell.
+    the planned tip velocity in the world (FR3 base) frame. Only the target force varies between
+    episodes (with ``target_force_range_N``), and the load cell with ``privileged_obs``.
 
     | Num | Observation | Min | Max | Frame | Type (Unit) |
     |-----|-------------|-----|-----|-------|-------------|
@@ -90,7 +90,8 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     cell differs from the planned one per episode: its height by ``U(-2, 2)`` mm and its spring
     stiffness by a factor ``U(0.8, 1.25)`` (damping ratio kept). With ``sensor_noise`` the
     controller reads q and qd with the Gaussian noise of the experiment file (2e-5 rad,
-    1e-3 rad/s). All of it is drawn from ``reset(seed=...)``.
+    1e-3 rad/s). With ``target_force_range_N`` the target force is drawn per episode (and
+    observed). All of it is drawn from ``reset(seed=...)``.
 
     ## Episode End
 
@@ -112,6 +113,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
     | ``target_force_N`` | float | 1200.0 | target peak load-cell force (N) |
+    | ``target_force_range_N`` | (float, float) | None | per-episode target ``U(lo, hi)`` (N) |
     | ``reward_joints`` | sequence of int | (7,) | 1-based joints counted in the torque term |
     | ``tau_weight`` | float | 1.0 | ``w_tau`` |
     | ``force_weight`` | float | 1.0 | ``w_F`` |
@@ -130,6 +132,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     def __init__(
         self,
         target_force_N: float = 1200.0,
+        target_force_range_N: tuple[float, float] | None = None,
         reward_joints: Sequence[int] = (7,),
         tau_weight: float = 1.0,
         force_weight: float = 1.0,
@@ -145,6 +148,11 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         self.render_mode = render_mode
         self._core = PulseEnvCore(
             target_force_n=float(target_force_N),
+            target_force_range_n=(
+                None
+                if target_force_range_N is None
+                else (float(target_force_range_N[0]), float(target_force_range_N[1]))
+            ),
             reward_joints=[int(j) for j in reward_joints],
             w_tau=float(tau_weight),
             w_force=float(force_weight),
