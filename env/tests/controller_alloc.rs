@@ -1,27 +1,11 @@
 //! The controller's per-tick command allocates nothing in any mode (counted by a wrapping global
-//! allocator).
+//! allocator on the test's own thread).
 
 use hammer_env::config::ConfigSource;
 use hammer_env::controller::{Controller, ControllerState, Mode};
 use hammer_env::experiment::Experiment;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 #[test]
 fn command_does_not_allocate() {
@@ -31,16 +15,17 @@ fn command_does_not_allocate() {
     let mut st = ControllerState::default();
     let q = e.plan.q_ini;
     let qd = e.plan.qd_t;
-    let mut acc = 0.0;
-    let before = ALLOCS.load(Ordering::SeqCst);
-    for k in 0..1150 {
-        let t = k as f64 * 1e-3;
-        // The contact signal appears at 0.86 s: M3 from then on.
-        let ext = if t > 0.86 { 5.0 } else { 0.0 };
-        acc += c.command(&mut st, t, &q, &qd, ext)[6];
-    }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let (acc, allocations) = counting_alloc::count(|| {
+        let mut acc = 0.0;
+        for k in 0..1150 {
+            let t = k as f64 * 1e-3;
+            // The contact signal appears at 0.86 s: M3 from then on.
+            let ext = if t > 0.86 { 5.0 } else { 0.0 };
+            acc += c.command(&mut st, t, &q, &qd, ext)[6];
+        }
+        acc
+    });
     assert!(acc.is_finite());
     assert_eq!(st.mode, Mode::M3);
-    assert_eq!(after - before, 0, "allocations in Controller::command");
+    assert_eq!(allocations, 0, "allocations in Controller::command");
 }
