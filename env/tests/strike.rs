@@ -9,19 +9,9 @@ use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::TransmissionModel;
 use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan, TraceRow};
 
-fn run(fine_dt: Option<f64>) -> (StrikeMetrics, Vec<TraceRow>) {
-    run_with(fine_dt, SimConfig::embedded().sim.joints.transmission)
-}
-
-fn run_with(
-    fine_dt: Option<f64>,
-    transmission: TransmissionModel,
-) -> (StrikeMetrics, Vec<TraceRow>) {
-    let mut cfg = SimConfig::embedded();
-    cfg.sim.joints.transmission = transmission;
-    if let Some(dt) = fine_dt {
-        cfg.sim.stepping.fine_dt = dt;
-    }
+/// The default strike with its per-tick trace.
+fn run() -> (StrikeMetrics, Vec<TraceRow>) {
+    let cfg = SimConfig::embedded();
     let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
     let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
     let mut sim = Sim::new(cfg).unwrap();
@@ -46,8 +36,8 @@ fn bits(rows: &[TraceRow]) -> Vec<u64> {
 
 #[test]
 fn identical_inputs_give_bit_identical_strikes() {
-    let (m1, r1) = run(None);
-    let (m2, r2) = run(None);
+    let (m1, r1) = run();
+    let (m2, r2) = run();
     assert_eq!(bits(&r1), bits(&r2));
     assert_eq!(m1.peak_force_n.to_bits(), m2.peak_force_n.to_bits());
     // A fresh simulator and a reused one agree too.
@@ -126,7 +116,7 @@ fn peaks_converge_when_every_step_is_halved() {
 
 #[test]
 fn commands_respect_the_rate_limiter_and_the_torque_limits() {
-    let (_, rows) = run(None);
+    let (_, rows) = run();
     let limits = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0];
     let mut last = [0.0; 7];
     let mut clipped = false;
