@@ -38,7 +38,7 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     let m = strike::run_pd_strike(&mut sim, &plan, params.t_end, Some(&mut rows))?;
     let wall = start.elapsed().as_secs_f64();
     println!(
-        "strike: {:.3} s simulated, {} free-flight ticks, {} coarse + {} contact + {} fine rapier steps, wall {:.1} ms",
+        "strike: {:.3} s simulated, {} free-flight ticks, {} coarse + {} contact + {} fine physics steps, wall {:.1} ms",
         params.t_end,
         m.flight_steps,
         m.coarse_steps,

@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod hammer;
 pub mod loadcell;
 pub mod plot;
+pub mod reduced;
 pub mod sim;
 pub mod sim_params;
 pub mod strike;

@@ -1,5 +1,6 @@
-//! The simulator: the rapier world driven through the torque interface at 1 kHz, with adaptive
-//! physics substeps (coarse away from contact, fine around it).
+//! The simulator: the world driven through the torque interface at 1 kHz, with adaptive physics
+//! substeps (coarse away from contact, fine around it). The world is the reduced-coordinate one
+//! ([`crate::reduced`]) for a rigidly mounted hammer, or the rapier [`World`].
 
 use std::sync::Arc;
 
@@ -9,7 +10,8 @@ use crate::gearbox::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxCo
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, Kinematics, RobotModel};
-use crate::sim_params::{SimParams, TransmissionModel};
+use crate::reduced::{ContactGeometry, PlateFlow, ReducedWorld, rk4_arm};
+use crate::sim_params::{Integrator, SimParams, Stepping, TransmissionModel};
 use crate::torque_interface::{TorqueInterface, TorqueInterfaceState};
 use crate::world::{ContactProbe, World};
 
@@ -107,28 +109,6 @@ pub struct StepCounts {
     pub flight: u64,
 }
 
-/// One classical Runge-Kutta step (RK4) of the arm's rigid-body dynamics
-/// `qdd = M(q)^-1 (tau - C(q, qd) qd - g(q))` with `tau` held over the step.
-fn rk4_step(
-    m: &RobotModel,
-    q: &JointVec,
-    qd: &JointVec,
-    tau: &JointVec,
-    dt: f64,
-) -> Option<(JointVec, JointVec)> {
-    let f = |q: &JointVec, qd: &JointVec| model::forward_dynamics(m, q, qd, tau);
-    let a1 = f(q, qd)?;
-    let (q2, v2) = (q + qd * (0.5 * dt), qd + a1 * (0.5 * dt));
-    let a2 = f(&q2, &v2)?;
-    let (q3, v3) = (q + v2 * (0.5 * dt), qd + a2 * (0.5 * dt));
-    let a3 = f(&q3, &v3)?;
-    let (q4, v4) = (q + v3 * dt, qd + a3 * dt);
-    let a4 = f(&q4, &v4)?;
-    let q_next = q + (qd + v2 * 2.0 + v3 * 2.0 + v4) * (dt / 6.0);
-    let qd_next = qd + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (dt / 6.0);
-    Some((q_next, qd_next))
-}
-
 /// Threshold of the first load pulse (N).
 pub const PULSE_THRESHOLD_N: f64 = 0.5;
 
@@ -151,21 +131,78 @@ enum StepKind {
     Fine,
 }
 
+impl StepKind {
+    fn dt(self, s: &Stepping) -> f64 {
+        match self {
+            StepKind::Coarse => s.coarse_dt,
+            StepKind::Contact => s.contact_dt,
+            StepKind::Fine => s.fine_dt,
+        }
+    }
+}
+
+/// The physics behind the ticks. (One per simulator, built at reset and never moved in the hot
+/// path, so the reduced world's few hundred bytes stay inline.)
+#[allow(clippy::large_enum_variant)]
+enum Physics {
+    /// The rapier world. `flight` holds the arm's (q, qd) while the free-flight path integrates
+    /// it (RK4 on the model, rigid mount, plate at rest); `None` while rapier does.
+    Rapier {
+        world: Box<World>,
+        flight: Option<(JointVec, JointVec)>,
+    },
+    /// The rigid-mount world in reduced coordinates ([`crate::reduced`]), with the plate's
+    /// flows for the coarse, contact and fine steps.
+    Reduced {
+        state: ReducedWorld,
+        geometry: ContactGeometry,
+        flows: [PlateFlow; 3],
+    },
+}
+
+/// The running tally of the load-cell signal over one tick.
+struct ForceTally<'a> {
+    out: &'a mut TickOutput,
+    pulse: &'a mut Pulse,
+    f_prev: f64,
+}
+
+impl ForceTally<'_> {
+    /// Adds the reading `f` (N) at the end of a step of `dt` (s).
+    fn add(&mut self, f: f64, dt: f64) {
+        self.out.force_peak = self.out.force_peak.max(f);
+        let di = 0.5 * (self.f_prev.max(0.0) + f.max(0.0)) * dt;
+        self.out.impulse += di;
+        if *self.pulse == Pulse::Before && f > PULSE_THRESHOLD_N {
+            *self.pulse = Pulse::Open;
+        }
+        if *self.pulse == Pulse::Open {
+            self.out.pulse_impulse += di;
+            if f < PULSE_THRESHOLD_N {
+                *self.pulse = Pulse::Done;
+            }
+        }
+        self.f_prev = f;
+    }
+}
+
 /// The simulator state for one episode, plus the constant configuration it was built from.
 pub struct Sim {
     cfg: SimConfig,
-    /// The arm with the hammer as its configured load (for gravity compensation).
+    /// The arm with the hammer as its configured load (for gravity compensation, and the
+    /// dynamics of the reduced world).
     loaded: RobotModel,
-    world: World,
+    physics: Physics,
     iface: TorqueInterface,
     iface_state: TorqueInterfaceState,
     gears: GearboxSet,
     gear_states: [GearState; 7],
     estimators: [ExtTorqueEstimator; 7],
-    /// The arm's (q, qd) while the free-flight path integrates it; `None` while rapier does.
-    flight: Option<(JointVec, JointVec)>,
-    /// Whether the free-flight path may be used (rigid mount, enabled in `sim.toml`).
+    /// Whether the free-flight path may be used by the rapier integrator (rigid mount,
+    /// `free_flight` in `sim.toml`).
     flight_allowed: bool,
+    /// Whether the last tick ran on the flight (RK4) integrator.
+    flying: bool,
     pulse: Pulse,
     time: f64,
     tick: u64,
@@ -176,8 +213,8 @@ pub struct Sim {
 impl Sim {
     /// Builds the world for `cfg`; the arm starts at rest at q = 0.
     pub fn new(cfg: SimConfig) -> Result<Self> {
-        let world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
         let loaded = cfg.robot.with_payload(&cfg.hammer.inertial());
+        let physics = Self::build_physics(&cfg, &loaded, &JointVec::zeros(), &JointVec::zeros())?;
         let iface =
             TorqueInterface::new(&cfg.robot, cfg.sim.torque_interface, cfg.sim.control.period);
         let gears = cfg.transmissions();
@@ -187,20 +224,48 @@ impl Sim {
         Ok(Self {
             cfg,
             loaded,
-            world,
+            physics,
             iface,
             iface_state: TorqueInterfaceState::default(),
             gears,
             gear_states,
             estimators: [ExtTorqueEstimator::new(DEFAULT_CUTOFF_HZ); 7],
-            flight: None,
             flight_allowed,
+            flying: false,
             pulse: Pulse::Before,
             time: 0.0,
             tick: 0,
             fine_hold: 0,
             counts: StepCounts::default(),
         })
+    }
+
+    /// The physics for `cfg` at (`q`, `qd`), plate at rest: the reduced world for a rigid mount
+    /// unless `sim.toml` asks for rapier; rapier for a compliant mount.
+    fn build_physics(
+        cfg: &SimConfig,
+        loaded: &RobotModel,
+        q: &JointVec,
+        qd: &JointVec,
+    ) -> Result<Physics> {
+        let reduced = cfg.sim.stepping.integrator == Integrator::Reduced
+            && cfg.hammer.mount.kind == MountKind::Rigid;
+        if reduced {
+            let geometry = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &loaded.gravity);
+            let s = &cfg.sim.stepping;
+            Ok(Physics::Reduced {
+                state: ReducedWorld::new(&geometry, q, qd),
+                flows: [s.coarse_dt, s.contact_dt, s.fine_dt].map(|dt| geometry.flow(dt)),
+                geometry,
+            })
+        } else {
+            let mut world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
+            world.set_arm_state(q, qd);
+            Ok(Physics::Rapier {
+                world: Box::new(world),
+                flight: None,
+            })
+        }
     }
 
     /// The configuration.
@@ -213,9 +278,13 @@ impl Sim {
         &self.loaded
     }
 
-    /// The world (read-only).
-    pub fn world(&self) -> &World {
-        &self.world
+    /// Which integrator runs this simulator: the reduced world, or rapier (a compliant mount
+    /// always runs on rapier).
+    pub fn integrator(&self) -> Integrator {
+        match self.physics {
+            Physics::Reduced { .. } => Integrator::Reduced,
+            Physics::Rapier { .. } => Integrator::Rapier,
+        }
     }
 
     /// Restarts at (`q`, `qd`) with the command history zeroed. The world is rebuilt, so that no
@@ -225,13 +294,8 @@ impl Sim {
         self.cfg.robot.check_position_limits(q)?;
         crate::error::check_finite("q", q.as_slice())?;
         crate::error::check_finite("qd", qd.as_slice())?;
-        self.world = World::new(
-            &self.cfg.robot,
-            Some(&self.cfg.hammer),
-            Some(&self.cfg.loadcell),
-        )?;
-        self.world.set_arm_state(q, qd);
-        self.flight = None;
+        self.physics = Self::build_physics(&self.cfg, &self.loaded, q, qd)?;
+        self.flying = false;
         self.pulse = Pulse::Before;
         // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
         let g = model::gravity(&self.loaded, q);
@@ -269,35 +333,57 @@ impl Sim {
 
     /// Joint positions (rad).
     pub fn q(&self) -> JointVec {
-        self.flight.map_or_else(|| self.world.q(), |(q, _)| q)
+        match &self.physics {
+            Physics::Rapier { world, flight } => flight.map_or_else(|| world.q(), |(q, _)| q),
+            Physics::Reduced { state, .. } => state.q,
+        }
     }
 
     /// Joint velocities (rad/s).
     pub fn qd(&self) -> JointVec {
-        self.flight.map_or_else(|| self.world.qd(), |(_, qd)| qd)
+        match &self.physics {
+            Physics::Rapier { world, flight } => flight.map_or_else(|| world.qd(), |(_, qd)| qd),
+            Physics::Reduced { state, .. } => state.qd,
+        }
     }
 
-    /// Whether the arm is currently integrated by the free-flight path (not by rapier).
+    /// Load-cell reading now (N): the tared spring force, positive in compression.
+    pub fn loadcell_force(&self) -> f64 {
+        match &self.physics {
+            Physics::Rapier { world, .. } => world.loadcell_force(),
+            Physics::Reduced {
+                state, geometry, ..
+            } => state.loadcell_force(geometry),
+        }
+    }
+
+    /// Whether the last tick integrated the arm on the flight path (RK4 on the model, no contact
+    /// step).
     pub fn in_flight(&self) -> bool {
-        self.flight.is_some()
+        self.flying
     }
 
-    /// The head-plate probe, from the rapier world or, in free flight, from the analytic
-    /// kinematics of the rigidly mounted hammer.
+    /// The head-plate probe: from the reduced world; from the rapier world or, in its free
+    /// flight, from the analytic kinematics of the rigidly mounted hammer.
     fn probe(&self) -> Option<ContactProbe> {
-        match self.flight {
-            None => self.world.contact_probe(),
-            Some((q, qd)) => {
-                let k = Kinematics::new(&self.loaded, &q);
-                let crown = k
-                    .flange
-                    .transform_point(&self.cfg.hammer.crown_center().into())
-                    .coords;
-                let lowest =
-                    crown - self.world.loadcell_normal()? * self.cfg.hammer.head.face_crown_radius;
-                let v = k.point_jacobian(&lowest).fixed_rows::<3>(0) * qd;
-                self.world.probe_point(&crown, &v)
-            }
+        match &self.physics {
+            Physics::Reduced {
+                state, geometry, ..
+            } => Some(state.probe(&self.loaded, geometry)),
+            Physics::Rapier { world, flight } => match flight {
+                None => world.contact_probe(),
+                Some((q, qd)) => {
+                    let k = Kinematics::new(&self.loaded, q);
+                    let crown = k
+                        .flange
+                        .transform_point(&self.cfg.hammer.crown_center().into())
+                        .coords;
+                    let lowest =
+                        crown - world.loadcell_normal()? * self.cfg.hammer.head.face_crown_radius;
+                    let v = k.point_jacobian(&lowest).fixed_rows::<3>(0) * qd;
+                    world.probe_point(&crown, &v)
+                }
+            },
         }
     }
 
@@ -339,89 +425,31 @@ impl Sim {
             kind = StepKind::Fine;
         }
         self.fine_hold = self.fine_hold.saturating_sub(1);
-        let fine = kind == StepKind::Fine;
-        let st = &self.cfg.sim.stepping;
-        let dt = match kind {
-            StepKind::Fine => st.fine_dt,
-            StepKind::Contact => st.contact_dt,
-            StepKind::Coarse => st.coarse_dt,
-        };
-        let n = (self.cfg.sim.control.period / dt).round() as u32;
         let mut out = TickOutput {
             tau_cmd,
             gravity,
-            fine,
             ..Default::default()
         };
-        let mut f_prev = self.world.loadcell_force();
         let tau_m: [f64; 7] = tau.into();
-        let mut tau_j = JointVec::zeros();
-        // Free flight: nothing near the plate, the plate at rest, a rigid mount. The arm's own
-        // dynamics need no rapier step then: the analytic model integrates it (RK4 on
-        // M(q) qdd = tau_J - C qd - g, the dynamics the world is tested to reproduce).
-        let plate_quiet = f_prev.abs() < PLATE_QUIET_N;
-        let flight_ok = kind == StepKind::Coarse && self.flight_allowed && plate_quiet;
-        if flight_ok && self.flight.is_none() {
-            self.flight = Some((self.world.q(), self.world.qd()));
-        } else if !flight_ok {
-            if let Some((q, qd)) = self.flight.take() {
-                self.world.set_arm_joints(&q, &qd);
-            }
-        }
-        if let Some((q, qd)) = self.flight.as_mut() {
-            for _ in 0..n {
-                tau_j = JointVec::from(self.gears.step_all(
-                    &mut self.gear_states,
-                    &tau_m,
-                    &(*q).into(),
-                    &(*qd).into(),
-                    dt,
-                ));
-                (*q, *qd) =
-                    rk4_step(&self.loaded, q, qd, &tau_j, dt).ok_or_else(|| Error::Diverged {
-                        time_s: self.time,
-                        detail: "the mass matrix lost positive definiteness".into(),
-                    })?;
-            }
-            self.counts.flight += n as u64;
-        }
-        for _ in 0..if self.flight.is_some() { 0 } else { n } {
-            let (q, qd) = (self.world.q(), self.world.qd());
-            tau_j = JointVec::from(self.gears.step_all(
-                &mut self.gear_states,
-                &tau_m,
-                &q.into(),
-                &qd.into(),
-                dt,
-            ));
-            self.world.step(&tau_j, dt);
-            let f = self.world.loadcell_force();
-            out.force_peak = out.force_peak.max(f);
-            let di = 0.5 * (f_prev.max(0.0) + f.max(0.0)) * dt;
-            out.impulse += di;
-            if self.pulse == Pulse::Before && f > PULSE_THRESHOLD_N {
-                self.pulse = Pulse::Open;
-            }
-            if self.pulse == Pulse::Open {
-                out.pulse_impulse += di;
-                if f < PULSE_THRESHOLD_N {
-                    self.pulse = Pulse::Done;
-                }
-            }
-            f_prev = f;
-        }
+        let (kind, tau_j) = if matches!(self.physics, Physics::Reduced { .. }) {
+            self.tick_reduced(kind, &tau_m, &mut out)?
+        } else {
+            (kind, self.tick_rapier(kind, &tau_m, &mut out))
+        };
+        let n = (self.cfg.sim.control.period / kind.dt(&self.cfg.sim.stepping)).round() as u64;
+        out.fine = kind == StepKind::Fine;
         match kind {
-            _ if self.flight.is_some() => {}
+            _ if self.flying => self.counts.flight += n,
             StepKind::Fine => {
-                self.counts.fine += n as u64;
+                self.counts.fine += n;
                 self.counts.fine_ticks += 1;
             }
-            StepKind::Contact => self.counts.contact += n as u64,
-            StepKind::Coarse => self.counts.coarse += n as u64,
+            StepKind::Contact => self.counts.contact += n,
+            StepKind::Coarse => self.counts.coarse += n,
         }
         self.tick += 1;
         self.time = self.tick as f64 * self.cfg.sim.control.period;
-        out.force_end = f_prev;
+        out.force_end = self.loadcell_force();
         out.tau_j = tau_j;
         let period = self.cfg.sim.control.period;
         let (q1, qd1) = (self.q(), self.qd());
@@ -429,20 +457,183 @@ impl Sim {
         for i in 0..7 {
             out.tau_ext[i] = self.estimators[i].update(tau_j[i], expected[i], period);
         }
-        let flight_finite = self
-            .flight
-            .is_none_or(|(q, qd)| q.iter().chain(qd.iter()).all(|v| v.is_finite()));
+        let state_finite = match &self.physics {
+            Physics::Rapier { world, flight } => {
+                world.is_finite()
+                    && flight.is_none_or(|(q, qd)| q.iter().chain(qd.iter()).all(|v| v.is_finite()))
+            }
+            Physics::Reduced { state, .. } => state.is_finite(),
+        };
         let gears_finite = tau_j.iter().all(|v| v.is_finite())
             && self
                 .gear_states
                 .iter()
                 .all(|g| g.theta.is_finite() && g.dtheta.is_finite());
-        if !flight_finite || !gears_finite || !self.world.is_finite() {
+        if !state_finite || !gears_finite {
             return Err(Error::Diverged {
                 time_s: self.time,
                 detail: "non-finite joint state, gear state, tau_J or load-cell force".into(),
             });
         }
         Ok(out)
+    }
+
+    fn lost_definiteness(&self) -> Error {
+        Error::Diverged {
+            time_s: self.time,
+            detail: "the mass matrix lost positive definiteness".into(),
+        }
+    }
+
+    /// A tick of the reduced world. A coarse tick runs the flight integrator; if it ends with the
+    /// crown below the plate (a contact the lookahead missed), it is undone and redone with fine
+    /// impulse steps. Returns the kind of step that ran and the last `tau_J`.
+    fn tick_reduced(
+        &mut self,
+        kind: StepKind,
+        tau_m: &[f64; 7],
+        out: &mut TickOutput,
+    ) -> Result<(StepKind, JointVec)> {
+        let period = self.cfg.sim.control.period;
+        let stepping = self.cfg.sim.stepping;
+        let f0 = self.loadcell_force();
+        let Physics::Reduced {
+            state,
+            geometry,
+            flows,
+        } = &mut self.physics
+        else {
+            unreachable!("tick_reduced on the reduced world");
+        };
+        let mut tau_j = JointVec::zeros();
+        if kind == StepKind::Coarse {
+            let saved = (*state, self.gear_states, self.pulse);
+            let dt = stepping.coarse_dt;
+            let mut tally = ForceTally {
+                out: &mut *out,
+                pulse: &mut self.pulse,
+                f_prev: f0,
+            };
+            let mut ok = true;
+            for _ in 0..(period / dt).round() as u32 {
+                tau_j = JointVec::from(self.gears.step_all(
+                    &mut self.gear_states,
+                    tau_m,
+                    &state.q.into(),
+                    &state.qd.into(),
+                    dt,
+                ));
+                if state
+                    .step_flight(&self.loaded, geometry, &flows[0], &tau_j, dt)
+                    .is_none()
+                {
+                    ok = false;
+                    break;
+                }
+                tally.add(state.loadcell_force(geometry), dt);
+            }
+            if !ok {
+                return Err(self.lost_definiteness());
+            }
+            if !state.penetrates(&self.loaded, geometry) {
+                self.flying = true;
+                return Ok((kind, tau_j));
+            }
+            (*state, self.gear_states, self.pulse) = saved;
+            *out = TickOutput {
+                tau_cmd: out.tau_cmd,
+                gravity: out.gravity,
+                ..Default::default()
+            };
+            self.fine_hold = stepping.hold_ticks;
+            return self.tick_reduced(StepKind::Fine, tau_m, out);
+        }
+        self.flying = false;
+        let (dt, flow) = match kind {
+            StepKind::Contact => (stepping.contact_dt, &flows[1]),
+            _ => (stepping.fine_dt, &flows[2]),
+        };
+        let mut tally = ForceTally {
+            out,
+            pulse: &mut self.pulse,
+            f_prev: f0,
+        };
+        for _ in 0..(period / dt).round() as u32 {
+            tau_j = JointVec::from(self.gears.step_all(
+                &mut self.gear_states,
+                tau_m,
+                &state.q.into(),
+                &state.qd.into(),
+                dt,
+            ));
+            if state
+                .step_impulse(&self.loaded, geometry, flow, &tau_j, dt)
+                .is_none()
+            {
+                return Err(self.lost_definiteness());
+            }
+            tally.add(state.loadcell_force(geometry), dt);
+        }
+        Ok((kind, tau_j))
+    }
+
+    /// A tick of the rapier world (with its free-flight path). Returns the last `tau_J`.
+    fn tick_rapier(&mut self, kind: StepKind, tau_m: &[f64; 7], out: &mut TickOutput) -> JointVec {
+        let dt = kind.dt(&self.cfg.sim.stepping);
+        let n = (self.cfg.sim.control.period / dt).round() as u32;
+        let f0 = self.loadcell_force();
+        let Physics::Rapier { world, flight } = &mut self.physics else {
+            unreachable!("tick_rapier on the rapier world");
+        };
+        // Free flight: nothing near the plate, the plate at rest, a rigid mount. The arm's own
+        // dynamics need no rapier step then: the analytic model integrates it (RK4 on
+        // M(q) qdd = tau_J - C qd - g, the dynamics the world is tested to reproduce).
+        let plate_quiet = f0.abs() < PLATE_QUIET_N;
+        let flight_ok = kind == StepKind::Coarse && self.flight_allowed && plate_quiet;
+        if flight_ok && flight.is_none() {
+            *flight = Some((world.q(), world.qd()));
+        } else if !flight_ok {
+            if let Some((q, qd)) = flight.take() {
+                world.set_arm_joints(&q, &qd);
+            }
+        }
+        let mut tau_j = JointVec::zeros();
+        self.flying = false;
+        if let Some((q, qd)) = flight.as_mut() {
+            for _ in 0..n {
+                tau_j = JointVec::from(self.gears.step_all(
+                    &mut self.gear_states,
+                    tau_m,
+                    &(*q).into(),
+                    &(*qd).into(),
+                    dt,
+                ));
+                match rk4_arm(&self.loaded, q, qd, &tau_j, dt) {
+                    Some(next) => (*q, *qd) = next,
+                    // Caught as a non-finite state at the end of the tick.
+                    None => *q = JointVec::repeat(f64::NAN),
+                }
+            }
+            self.flying = true;
+            return tau_j;
+        }
+        let mut tally = ForceTally {
+            out,
+            pulse: &mut self.pulse,
+            f_prev: f0,
+        };
+        for _ in 0..n {
+            let (q, qd) = (world.q(), world.qd());
+            tau_j = JointVec::from(self.gears.step_all(
+                &mut self.gear_states,
+                tau_m,
+                &q.into(),
+                &qd.into(),
+                dt,
+            ));
+            world.step(&tau_j, dt);
+            tally.add(world.loadcell_force(), dt);
+        }
+        tau_j
     }
 }

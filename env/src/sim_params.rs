@@ -47,9 +47,23 @@ pub struct Stepping {
     pub settle_speed: f64,
     /// Ticks that stay fine after the last reason for fine steps.
     pub hold_ticks: u32,
-    /// Integrate the arm with the analytic model on coarse ticks of free flight (rigid mount,
-    /// plate at rest) instead of stepping rapier (default: on).
+    /// The world's integrator (default: reduced; a compliant mount always runs on rapier).
+    pub integrator: Integrator,
+    /// With the rapier integrator: integrate the arm with the analytic model on coarse ticks of
+    /// free flight (rigid mount, plate at rest) instead of stepping rapier (default: on).
     pub free_flight: bool,
+}
+
+/// Which world integrates the physics.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// The rigid-mount world in reduced coordinates (`hammer_env::reduced`): the arm on its own
+    /// model, the plate's exact flow, speculative contact impulses. Far cheaper than a rapier
+    /// step and tested against rapier.
+    Reduced,
+    /// The rapier world (the reference; and the only world of a compliant mount).
+    Rapier,
 }
 
 /// How the joints transmit the motor torque to the links.

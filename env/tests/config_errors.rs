@@ -67,7 +67,7 @@ fn negative_mass_and_bad_stiffness_are_refused() {
     });
     assert_mentions(&msg, &["loadcell.toml", "spring.stiffness", "positive"]);
     let msg = with_file("sim.toml", |t| {
-        t.replace("fine_dt = 5.0e-5", "fine_dt = 3.0e-4")
+        t.replace("fine_dt = 2.5e-5", "fine_dt = 3.0e-4")
     });
     assert_mentions(&msg, &["sim.toml", "stepping.fine_dt", "divides"]);
 }

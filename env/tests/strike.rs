@@ -6,7 +6,7 @@
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::sim::{Sim, SimConfig};
-use hammer_env::sim_params::TransmissionModel;
+use hammer_env::sim_params::{Integrator, TransmissionModel};
 use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan, TraceRow};
 
 /// The default strike with its per-tick trace.
@@ -163,13 +163,15 @@ fn plan_matches_the_mujoco_reference_strike() {
     assert!(plan.eval(0.0).1.norm() < 1e-12, "starts at rest");
 }
 
-/// The free-flight path (the analytic model, RK4 at the 1 ms coarse step) against rapier stepping
+/// The rapier integrator's free-flight path (the analytic model, RK4 at the 1 ms coarse step)
+/// against rapier stepping
 /// the whole approach at 0.2 ms: the same strike to within 1 %. (rapier at its own 1 ms coarse
 /// step is the less accurate of the two: it loses 3.9 % of the energy of a fast swing.)
 #[test]
 fn free_flight_path_matches_rapier_stepped_finely() {
     let mut fast = SimConfig::embedded();
     fast.sim.joints.transmission = TransmissionModel::Rigid;
+    fast.sim.stepping.integrator = Integrator::Rapier;
     let mut fine = fast.clone();
     fine.sim.stepping.free_flight = false;
     fine.sim.stepping.coarse_dt = 2e-4;

@@ -16,7 +16,11 @@ fn skew(v: &nalgebra::Vector3<f64>) -> Matrix3<f64> {
 
 /// The joint-space mass matrix `M(q)` (kg m^2), symmetric positive definite.
 pub fn mass_matrix(model: &RobotModel, q: &JointVec) -> JointMat {
-    let k = Kinematics::new(model, q);
+    mass_matrix_at(model, &Kinematics::new(model, q))
+}
+
+/// [`mass_matrix`] at the configuration whose kinematics `k` are already computed.
+pub fn mass_matrix_at(model: &RobotModel, k: &Kinematics) -> JointMat {
     let mut s = [Vector6::zeros(); DOF];
     let mut composite = [Matrix6::zeros(); DOF];
     for i in 0..DOF {

@@ -1,7 +1,39 @@
 //! Forward dynamics `qdd = M(q)^-1 (tau - C(q, qd) qd - g(q))` from CRBA and RNEA (Featherstone
 //! 2008, sec. 6.1: "the CRBA method"), with a Cholesky solve.
 
-use super::{JointVec, RobotModel, mass_matrix, rnea};
+use nalgebra::Cholesky;
+
+use super::{DOF, JointVec, Kinematics, RobotModel, mass_matrix_at, rnea_at};
+
+/// What forward dynamics needs at one state, computed once: the kinematics, the Cholesky factor
+/// of `M(q)` and the bias `C(q, qd) qd + g(q)` (N m).
+pub struct DynamicsTerms {
+    /// Forward kinematics at `q`.
+    pub kinematics: Kinematics,
+    /// `M(q) = L L^T`.
+    pub mass: Cholesky<f64, nalgebra::Const<DOF>>,
+    /// `C(q, qd) qd + g(q)` (N m).
+    pub bias: JointVec,
+}
+
+impl DynamicsTerms {
+    /// The terms at (`q`, `qd`); `None` if the mass matrix is not positive definite.
+    pub fn new(model: &RobotModel, q: &JointVec, qd: &JointVec) -> Option<Self> {
+        let kinematics = Kinematics::new(model, q);
+        let mass = mass_matrix_at(model, &kinematics).cholesky()?;
+        let bias = rnea_at(model, &kinematics, qd, &JointVec::zeros());
+        Some(Self {
+            kinematics,
+            mass,
+            bias,
+        })
+    }
+
+    /// Joint accelerations (rad/s^2) under joint torques `tau` (N m).
+    pub fn accelerations(&self, tau: &JointVec) -> JointVec {
+        self.mass.solve(&(tau - self.bias))
+    }
+}
 
 /// Joint accelerations (rad/s^2) under joint torques `tau` (N m), gravity not compensated.
 /// Returns `None` if the mass matrix is not positive definite (never for a valid model).
@@ -11,7 +43,5 @@ pub fn forward_dynamics(
     qd: &JointVec,
     tau: &JointVec,
 ) -> Option<JointVec> {
-    let bias = rnea(model, q, qd, &JointVec::zeros());
-    let chol = mass_matrix(model, q).cholesky()?;
-    Some(chol.solve(&(tau - bias)))
+    Some(DynamicsTerms::new(model, q, qd)?.accelerations(tau))
 }

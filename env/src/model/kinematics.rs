@@ -13,6 +13,8 @@ pub struct Kinematics {
     pub flange: Isometry3<f64>,
     /// World direction of joint `i`'s axis.
     pub axes: [Vector3<f64>; DOF],
+    /// Pose of link frame `i + 1` in link frame `i` at the joint angle ([`joint_transform`]).
+    pub local: [Isometry3<f64>; DOF],
 }
 
 /// Flange position (m, world) and rotation (flange axes to world).
@@ -39,9 +41,11 @@ impl Kinematics {
     pub fn new(model: &RobotModel, q: &JointVec) -> Self {
         let mut links = [Isometry3::identity(); DOF];
         let mut axes = [Vector3::zeros(); DOF];
+        let mut local = [Isometry3::identity(); DOF];
         let mut t = Isometry3::identity();
         for i in 0..DOF {
-            t *= joint_transform(model, i, q[i]);
+            local[i] = joint_transform(model, i, q[i]);
+            t *= local[i];
             links[i] = t;
             axes[i] = t.rotation * model.joints[i].axis;
         }
@@ -49,6 +53,7 @@ impl Kinematics {
             links,
             flange: t * model.flange,
             axes,
+            local,
         }
     }
 

@@ -17,11 +17,11 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-pub use crba::mass_matrix;
-pub use forward_dynamics::forward_dynamics;
+pub use crba::{mass_matrix, mass_matrix_at};
+pub use forward_dynamics::{DynamicsTerms, forward_dynamics};
 pub use inertial::Inertial;
 pub use kinematics::{FlangePose, Kinematics, flange_jacobian, forward_kinematics};
-pub use rnea::{coriolis, gravity, rnea};
+pub use rnea::{coriolis, gravity, rnea, rnea_at};
 
 use crate::config::{Check, ConfigSource};
 use crate::error::{Error, Result};

@@ -5,15 +5,32 @@
 //! acceleration `dw`, linear acceleration `dv` of the frame origin (gravity entered as a base
 //! acceleration `-g`), then forces backward.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
-use super::kinematics::joint_transform;
+use super::kinematics::{Kinematics, joint_transform};
 use super::{DOF, JointVec, RobotModel};
 
 /// Inverse dynamics at (`q`, `qd`, `qdd`) with gravity `g_world` (m/s^2, world frame).
 pub fn rnea_with_gravity(
     model: &RobotModel,
     q: &JointVec,
+    qd: &JointVec,
+    qdd: &JointVec,
+    g_world: &Vector3<f64>,
+) -> JointVec {
+    let local: [Isometry3<f64>; DOF] = std::array::from_fn(|i| joint_transform(model, i, q[i]));
+    rnea_local(model, &local, qd, qdd, g_world)
+}
+
+/// [`rnea`] at the configuration whose kinematics `k` are already computed.
+pub fn rnea_at(model: &RobotModel, k: &Kinematics, qd: &JointVec, qdd: &JointVec) -> JointVec {
+    rnea_local(model, &k.local, qd, qdd, &model.gravity)
+}
+
+/// Inverse dynamics from the joints' local transforms (`local[i]`: link `i + 1` in link `i`).
+fn rnea_local(
+    model: &RobotModel,
+    local: &[Isometry3<f64>; DOF],
     qd: &JointVec,
     qdd: &JointVec,
     g_world: &Vector3<f64>,
@@ -26,7 +43,7 @@ pub fn rnea_with_gravity(
     let mut n = [Vector3::zeros(); DOF];
     let (mut w_p, mut dw_p, mut dv_p) = (Vector3::zeros(), Vector3::zeros(), -g_world);
     for i in 0..DOF {
-        let t = joint_transform(model, i, q[i]);
+        let t = &local[i];
         let r = *t.rotation.to_rotation_matrix().matrix();
         let p = t.translation.vector;
         let rt = r.transpose();
