@@ -6,6 +6,7 @@ use std::time::Instant;
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::sim::{Sim, SimConfig};
+use hammer_env::sim_params::Integrator;
 use hammer_env::strike::{self, StrikeParams, StrikePlan};
 use hammer_env::trace;
 
@@ -33,13 +34,18 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     let params = StrikeParams::load(&source)?;
     let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &params)?;
     let mut sim = Sim::new(cfg)?;
+    let integrator = sim.integrator();
     let mut rows = Vec::new();
     let start = Instant::now();
     let m = strike::run_pd_strike(&mut sim, &plan, params.t_end, Some(&mut rows))?;
     let wall = start.elapsed().as_secs_f64();
     println!(
-        "strike: {:.3} s simulated, {} free-flight ticks, {} coarse + {} contact + {} fine physics steps, wall {:.1} ms",
+        "strike: {:.3} s simulated ({} world), {} free-flight ticks, {} coarse + {} contact + {} fine physics steps, wall {:.1} ms",
         params.t_end,
+        match integrator {
+            Integrator::Reduced => "reduced",
+            Integrator::Rapier => "rapier",
+        },
         m.flight_steps,
         m.coarse_steps,
         m.contact_steps,

@@ -1,5 +1,6 @@
-//! Throughput of the simulator: one physics step (coarse, free flight; fine, in contact), one
-//! control tick, and one whole strike (1.15 s simulated, converged peak force).
+//! Throughput of the simulator: one physics step of each world (rapier: coarse in free flight, fine
+//! in contact; reduced: RK4 flight, impulse step in contact), one control tick, and one whole
+//! strike (1.15 s simulated, converged peak force) on each world.
 //!
 //! `cargo bench -p hammer-env --bench strike`; `scripts/bench.sh` runs it beside the MuJoCo
 //! reference strike (`shared/tools/mujoco_ref/strike_bench.py --quick`) for a ratio in one run.
@@ -11,7 +12,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::model::JointVec;
+use hammer_env::reduced::{ContactGeometry, ReducedWorld};
 use hammer_env::sim::{Sim, SimConfig};
+use hammer_env::sim_params::Integrator;
 use hammer_env::strike::{self, StrikeParams, StrikePlan};
 use hammer_env::world::World;
 
@@ -37,10 +40,30 @@ fn physics_step(c: &mut Criterion) {
     let mut w = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell)).unwrap();
     w.set_arm_state(&plan.q_impact, &JointVec::zeros());
     let press = JointVec::from_column_slice(&[0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
-    c.bench_function("physics_step_fine_50us_in_contact", |b| {
+    c.bench_function("physics_step_fine_25us_in_contact", |b| {
         b.iter(|| {
-            w.step(black_box(&press), 5e-5);
+            w.step(black_box(&press), 2.5e-5);
         })
+    });
+}
+
+fn reduced_step(c: &mut Criterion) {
+    let (cfg, plan, _) = setup();
+    let loaded = cfg.robot.with_payload(&cfg.hammer.inertial());
+    let g = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &loaded.gravity);
+    let mut q = plan.q_impact;
+    q[1] -= 0.3;
+    let tau = JointVec::from_column_slice(&[0.0, 5.0, 0.0, 2.0, 0.0, 0.0, 0.0]);
+    let flow = g.flow(1e-3);
+    let mut w = ReducedWorld::new(&g, &q, &JointVec::zeros());
+    c.bench_function("reduced_step_rk4_1ms_free_flight", |b| {
+        b.iter(|| w.step_flight(&loaded, &g, &flow, black_box(&tau), 1e-3))
+    });
+    let fine = g.flow(2.5e-5);
+    let mut w = ReducedWorld::new(&g, &plan.q_impact, &JointVec::zeros());
+    let press = JointVec::from_column_slice(&[0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    c.bench_function("reduced_step_impulse_25us_in_contact", |b| {
+        b.iter(|| w.step_impulse(&loaded, &g, &fine, black_box(&press), 2.5e-5))
     });
 }
 
@@ -60,15 +83,27 @@ fn control_tick(c: &mut Criterion) {
 }
 
 fn whole_strike(c: &mut Criterion) {
-    let (cfg, plan, t_end) = setup();
-    let mut sim = Sim::new(cfg).unwrap();
     let mut g = c.benchmark_group("strike");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
-    g.bench_function("whole_strike_1p15s", |b| {
-        b.iter(|| black_box(strike::run_pd_strike(&mut sim, &plan, t_end, None).unwrap()))
-    });
+    for (name, integrator) in [
+        ("whole_strike_1p15s_reduced", Integrator::Reduced),
+        ("whole_strike_1p15s_rapier", Integrator::Rapier),
+    ] {
+        let (mut cfg, plan, t_end) = setup();
+        cfg.sim.stepping.integrator = integrator;
+        let mut sim = Sim::new(cfg).unwrap();
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(strike::run_pd_strike(&mut sim, &plan, t_end, None).unwrap()))
+        });
+    }
     g.finish();
 }
 
-criterion_group!(benches, physics_step, control_tick, whole_strike);
+criterion_group!(
+    benches,
+    physics_step,
+    reduced_step,
+    control_tick,
+    whole_strike
+);
 criterion_main!(benches);
