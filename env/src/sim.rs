@@ -347,6 +347,14 @@ impl Sim {
         }
     }
 
+    /// Compliant-mount deflection (rad) and rate (rad/s); zero for a rigid mount.
+    pub fn mount_state(&self) -> (f64, f64) {
+        match &self.physics {
+            Physics::Rapier { world, .. } => world.mount_state(),
+            Physics::Reduced { .. } => (0.0, 0.0),
+        }
+    }
+
     /// Load-cell reading now (N): the tared spring force, positive in compression.
     pub fn loadcell_force(&self) -> f64 {
         match &self.physics {

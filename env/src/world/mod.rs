@@ -77,6 +77,17 @@ struct HammerParts {
     /// Crown center and radius in the body frame.
     crown: Vector3<f64>,
     radius: f64,
+    /// Compliant mount: the hammer's mass (kg), its COM in the flange frame (m), the mount's
+    /// stiffness (N m/rad) and the flange in link7's frame, for the static deflection at reset.
+    preload: Option<MountPreload>,
+}
+
+#[derive(Clone, Copy)]
+struct MountPreload {
+    mass: f64,
+    com: Vector3<f64>,
+    stiffness: f64,
+    flange: Isometry3<f64>,
 }
 
 struct CellParts {
@@ -169,11 +180,21 @@ impl World {
                     .restitution(0.0),
                 Some(body),
             );
+            let preload = (h.mount.kind == MountKind::Compliant).then(|| {
+                let inertial = h.inertial();
+                MountPreload {
+                    mass: inertial.mass,
+                    com: inertial.com,
+                    stiffness: h.mount.stiffness,
+                    flange: model.flange,
+                }
+            });
             hammer_parts = Some(HammerParts {
                 body,
                 mount_link,
                 crown,
                 radius: r,
+                preload,
             });
         }
         let mut cell_parts = None;
@@ -307,8 +328,8 @@ impl World {
         }
     }
 
-    /// Sets the arm's joint positions and velocities, the mount at rest and undeflected, and the
-    /// plate at rest at its loaded equilibrium.
+    /// Sets the arm's joint positions and velocities, the mount at rest at its static deflection,
+    /// and the plate at rest at its loaded equilibrium.
     pub fn set_arm_state(&mut self, q: &JointVec, qd: &JointVec) {
         if let Some(c) = &self.cell {
             let mb = self
@@ -327,9 +348,42 @@ impl World {
         self.set_arm_joints(q, qd);
     }
 
-    /// Sets the arm's joint positions and velocities and the mount at rest and undeflected;
-    /// leaves the load cell as it is (the hand-over from the free-flight integrator).
+    /// Sets the arm's joint positions and velocities and the mount at rest at its static
+    /// deflection under gravity ([`World::mount_equilibrium`]; rigid: none); leaves the load cell
+    /// as it is (the hand-over from the free-flight integrator).
     pub fn set_arm_joints(&mut self, q: &JointVec, qd: &JointVec) {
+        self.place_arm(q, qd, 0.0);
+        if let Some(theta) = self.mount_equilibrium() {
+            self.place_arm(q, qd, theta);
+        }
+        // Sync collider poses with a zero-length step.
+        let saved = self.physics.integration_parameters.dt;
+        self.physics.integration_parameters.dt = 0.0;
+        self.physics.step();
+        self.physics.integration_parameters.dt = saved;
+        self.refresh_axes();
+    }
+
+    /// The compliant mount's static deflection (rad) at the arm's current posture: the angle
+    /// about the flange axis where the spring holds the hammer's weight, `k theta = tau_g(theta)`
+    /// (fixed-point iteration; `m g |c| << k`). `None` for a rigid mount.
+    pub fn mount_equilibrium(&self) -> Option<f64> {
+        let p = self.hammer.as_ref()?.preload?;
+        let link7 = iso(self.physics.bodies[self.links[DOF]].position());
+        let flange = link7 * p.flange;
+        let axis = flange.rotation * Vector3::z();
+        let g = na(self.physics.gravity);
+        let mut theta = 0.0;
+        for _ in 0..20 {
+            let rot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), theta);
+            let r = flange.rotation * (rot * p.com);
+            theta = r.cross(&(g * p.mass)).dot(&axis) / p.stiffness;
+        }
+        Some(theta)
+    }
+
+    /// Puts the arm at (`q`, `qd`) and the mount at rest at `theta` (rad).
+    fn place_arm(&mut self, q: &JointVec, qd: &JointVec, theta: f64) {
         let link_ids = self.link_ids;
         let mount = self.hammer.as_ref().and_then(|h| h.mount_link);
         let mb = self
@@ -347,18 +401,12 @@ impl World {
         }
         if let Some(id) = mount {
             let link = mb.link(id).expect("mount");
-            disp[link.assembly_id()] = -link.joint.coords()[3];
+            disp[link.assembly_id()] = theta - link.joint.coords()[3];
         }
         mb.apply_displacements(&disp);
         mb.generalized_velocity_mut().copy_from(&vel);
         mb.forward_kinematics(&self.physics.bodies, true);
         mb.update_rigid_bodies(&mut self.physics.bodies, true);
-        // Sync collider poses with a zero-length step.
-        let saved = self.physics.integration_parameters.dt;
-        self.physics.integration_parameters.dt = 0.0;
-        self.physics.step();
-        self.physics.integration_parameters.dt = saved;
-        self.refresh_axes();
     }
 
     fn refresh_axes(&mut self) {
