@@ -12,7 +12,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::model::JointVec;
-use hammer_env::reduced::{ContactGeometry, ReducedWorld};
+use hammer_env::reduced::{ContactGeometry, ContactTerms, ReducedWorld};
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::Integrator;
 use hammer_env::strike::{self, StrikeParams, StrikePlan};
@@ -64,6 +64,12 @@ fn reduced_step(c: &mut Criterion) {
     let press = JointVec::from_column_slice(&[0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     c.bench_function("reduced_step_impulse_25us_in_contact", |b| {
         b.iter(|| w.step_impulse(&loaded, &g, &fine, black_box(&press), 2.5e-5))
+    });
+    // The same step with the dynamics held (4 of every 5 fine steps by default).
+    let mut w = ReducedWorld::new(&g, &plan.q_impact, &JointVec::zeros());
+    let terms = ContactTerms::new(&loaded, &g, &w).unwrap();
+    c.bench_function("reduced_step_impulse_held_25us_in_contact", |b| {
+        b.iter(|| w.step_impulse_held(&terms, &g, &fine, black_box(&press), 2.5e-5))
     });
 }
 

@@ -148,6 +148,53 @@ impl ContactGeometry {
     }
 }
 
+/// The arm's dynamics and contact kinematics at one state, held over a few short impulse steps
+/// (`stepping.terms_dt`): over 125 us the joints move by about 0.2 mrad, which changes `M(q)` and
+/// `J_n` by ~1e-4 relative; the crown's position is carried to first order, `c(q0) + J_c (q - q0)`
+/// (error ~1e-8 m against ~1e-4 m of spring travel). The velocities in `C(q, qd) qd` are those
+/// of the evaluation.
+pub struct ContactTerms {
+    /// Joint positions of the evaluation (rad).
+    pub q: JointVec,
+    /// `M(q) = L L^T`.
+    pub mass: nalgebra::Cholesky<f64, nalgebra::Const<7>>,
+    /// `C(q, qd) qd + g(q)` (N m).
+    pub bias: JointVec,
+    /// Crown center (m, world).
+    pub crown: Vector3<f64>,
+    /// Its 3x7 translational Jacobian (m/rad).
+    pub crown_jacobian: nalgebra::SMatrix<f64, 3, 7>,
+    /// The contact's normal row `J_n` (m/rad), `M^-1 J_n^T` and `W_arm = J_n M^-1 J_n^T` (1/kg).
+    pub jn: JointVec,
+    /// `M^-1 J_n^T` (rad/(N s)).
+    pub minv_jn: JointVec,
+    /// `J_n M^-1 J_n^T` (1/kg).
+    pub w_arm: f64,
+}
+
+impl ContactTerms {
+    /// The terms at `state`; `None` if the mass matrix is not positive definite.
+    pub fn new(model: &RobotModel, g: &ContactGeometry, state: &ReducedWorld) -> Option<Self> {
+        let terms = DynamicsTerms::new(model, &state.q, &state.qd)?;
+        let kin = &terms.kinematics;
+        let crown = kin.flange.transform_point(&g.crown_flange.into()).coords;
+        let crown_jacobian: nalgebra::SMatrix<f64, 3, 7> =
+            kin.point_jacobian(&crown).fixed_rows::<3>(0).into_owned();
+        let jn = crown_jacobian.tr_mul(&g.normal);
+        let minv_jn = terms.mass.solve(&jn);
+        Some(Self {
+            q: state.q,
+            w_arm: jn.dot(&minv_jn),
+            mass: terms.mass,
+            bias: terms.bias,
+            crown,
+            crown_jacobian,
+            jn,
+            minv_jn,
+        })
+    }
+}
+
 /// The state: arm joints and plate coordinate.
 #[derive(Clone, Copy, Debug)]
 pub struct ReducedWorld {
@@ -230,9 +277,8 @@ impl ReducedWorld {
         self.probe(model, g).gap < 0.0
     }
 
-    /// One impulse step: semi-implicit Euler of the arm under `tau` (N m, held), the plate's exact
-    /// flow, and the speculative contact impulse (N s, returned) that closes the step with a
-    /// non-negative gap. `None` if the mass matrix lost positive definiteness.
+    /// One impulse step with the dynamics evaluated now (see [`ReducedWorld::step_impulse_held`]).
+    /// `None` if the mass matrix lost positive definiteness.
     pub fn step_impulse(
         &mut self,
         model: &RobotModel,
@@ -241,9 +287,23 @@ impl ReducedWorld {
         tau: &JointVec,
         dt: f64,
     ) -> Option<f64> {
-        let terms = DynamicsTerms::new(model, &self.q, &self.qd)?;
-        let (kin, chol) = (&terms.kinematics, &terms.mass);
-        let qd_free = self.qd + terms.accelerations(tau) * dt;
+        let terms = ContactTerms::new(model, g, self)?;
+        Some(self.step_impulse_held(&terms, g, flow, tau, dt))
+    }
+
+    /// One impulse step: semi-implicit Euler of the arm under `tau` (N m, held), the plate's exact
+    /// flow, and the speculative contact impulse (N s, returned) that closes the step with a
+    /// non-negative gap. The arm's dynamics and contact Jacobian are `terms`, evaluated at most a
+    /// few steps ago ([`ContactTerms`]).
+    pub fn step_impulse_held(
+        &mut self,
+        terms: &ContactTerms,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        dt: f64,
+    ) -> f64 {
+        let qd_free = self.qd + terms.mass.solve(&(tau - terms.bias)) * dt;
         // The plate's velocity under its spring (as one body with the head while they touch: the
         // impulse below shares it with the arm). Explicit on short steps (`omega dt < 1`: the
         // ringing resolved, no numerical damping), backward Euler on long ones (stable at rest).
@@ -262,18 +322,17 @@ impl ReducedWorld {
             (self.v - k * y / m * dt) / big_d
         };
         let m_apparent = m * big_d;
-        let (crown, jn) = self.contact_row(kin, g);
+        let crown = terms.crown + terms.crown_jacobian * (self.q - terms.q);
         let gap = self.gap(&crown, g);
         // Normal separation speed over the step without contact (m/s; < 0 closing).
-        let u_free = jn.dot(&qd_free) - v_free;
-        let minv_jn = chol.solve(&jn);
-        let delassus = jn.dot(&minv_jn) + 1.0 / m_apparent;
+        let u_free = terms.jn.dot(&qd_free) - v_free;
+        let delassus = terms.w_arm + 1.0 / m_apparent;
         let impulse = if gap.is_finite() {
             ((-gap / dt - u_free) / delassus).max(0.0)
         } else {
             0.0
         };
-        self.qd = qd_free + minv_jn * impulse;
+        self.qd = qd_free + terms.minv_jn * impulse;
         if impulse > 0.0 {
             // Semi-implicit Euler of head and plate together.
             self.v = v_free - impulse / m_apparent;
@@ -284,7 +343,7 @@ impl ReducedWorld {
             (self.x, self.v) = (y + g.x_rest, v);
         }
         self.q += self.qd * dt;
-        Some(impulse)
+        impulse
     }
 
     /// Whether every state value is finite.

@@ -10,7 +10,7 @@ use crate::gearbox::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxCo
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, Kinematics, RobotModel};
-use crate::reduced::{ContactGeometry, PlateFlow, ReducedWorld, rk4_arm};
+use crate::reduced::{ContactGeometry, ContactTerms, PlateFlow, ReducedWorld, rk4_arm};
 use crate::sim_params::{Integrator, SimParams, Stepping, TransmissionModel};
 use crate::torque_interface::{TorqueInterface, TorqueInterfaceState};
 use crate::world::{ContactProbe, World};
@@ -566,7 +566,9 @@ impl Sim {
             pulse: &mut self.pulse,
             f_prev: f0,
         };
-        for _ in 0..(period / dt).round() as u32 {
+        let hold = ((stepping.terms_dt / dt).round() as u32).max(1);
+        let mut terms = None;
+        for i in 0..(period / dt).round() as u32 {
             tau_j = JointVec::from(self.gears.step_all(
                 &mut self.gear_states,
                 tau_m,
@@ -574,12 +576,13 @@ impl Sim {
                 &state.qd.into(),
                 dt,
             ));
-            if state
-                .step_impulse(&self.loaded, geometry, flow, &tau_j, dt)
-                .is_none()
-            {
-                return Err(self.lost_definiteness());
+            if i % hold == 0 {
+                terms = ContactTerms::new(&self.loaded, geometry, state);
             }
+            let Some(terms) = terms.as_ref() else {
+                return Err(self.lost_definiteness());
+            };
+            state.step_impulse_held(terms, geometry, flow, &tau_j, dt);
             tally.add(state.loadcell_force(geometry), dt);
         }
         Ok((kind, tau_j))

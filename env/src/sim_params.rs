@@ -47,6 +47,9 @@ pub struct Stepping {
     pub settle_speed: f64,
     /// Ticks that stay fine after the last reason for fine steps.
     pub hold_ticks: u32,
+    /// Reduced world: how long (s) its impulse steps hold `M(q)`, `C qd + g` and the contact
+    /// Jacobian before evaluating them again (at least every step).
+    pub terms_dt: f64,
     /// The world's integrator (default: reduced; a compliant mount always runs on rapier).
     pub integrator: Integrator,
     /// With the rapier integrator: integrate the arm with the analytic model on coarse ticks of
@@ -135,6 +138,7 @@ impl ConfigFile for SimParams {
         c.non_negative("stepping.lookahead", self.stepping.lookahead, "ticks")?;
         c.non_negative("stepping.gap_margin", self.stepping.gap_margin, "m")?;
         c.non_negative("stepping.settle_speed", self.stepping.settle_speed, "m/s")?;
+        c.non_negative("stepping.terms_dt", self.stepping.terms_dt, "s")?;
         c.non_negative(
             "torque_interface.lowpass_cutoff_hz",
             self.torque_interface.lowpass_cutoff_hz,

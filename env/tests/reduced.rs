@@ -236,3 +236,29 @@ fn both_worlds_reproduce_the_analytic_impact_on_an_inclined_plate() {
         );
     }
 }
+
+/// Holding the arm's dynamics over 125 us of impulse steps (the default `terms_dt`) against
+/// evaluating them every step: the default strike's figures agree to 0.1 %.
+#[test]
+fn held_dynamics_terms_change_nothing_measurable() {
+    let held = SimConfig::embedded();
+    let mut every = held.clone();
+    every.sim.stepping.terms_dt = 0.0;
+    let (a, b) = (figures(held), figures(every));
+    assert!(rel(a.peak_force_n, b.peak_force_n) < 1e-3, "peak force");
+    assert!(
+        rel(a.impulse_ns, b.impulse_ns) < 1e-3,
+        "first-pulse impulse"
+    );
+    assert!(
+        rel(a.impulse_total_ns, b.impulse_total_ns) < 1e-3,
+        "whole-strike impulse"
+    );
+    for i in 0..7 {
+        assert!(
+            rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 1e-3,
+            "joint {}",
+            i + 1
+        );
+    }
+}
