@@ -55,7 +55,7 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
 ///     dict with `peak_force_N` (largest load-cell reading, N), `impulse_Ns` (first load pulse,
 ///     N s), `impulse_total_Ns` (whole strike, N s), `peak_tau_Nm` (list of 7: per joint the
 ///     peak of |tau_J - g(q)| from the strike phase on, N m), `contact_time_s` (first reading
-///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps`, `contact_steps` (rapier steps), `flight_steps`
+///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps`, `contact_steps` (physics steps), `flight_steps`
 ///     (free-flight steps of the analytic model) and `wall_s`
 ///     (wall-clock time of the strike, s).
 ///

@@ -17,7 +17,7 @@ class StrikeSummary(TypedDict):
         coarse_steps: coarse physics steps taken.
         fine_steps: fine physics steps taken.
         contact_steps: resting-contact physics steps taken.
-        flight_steps: free-flight steps of the analytic model (no rapier step).
+        flight_steps: free-flight (RK4) steps of the analytic model.
         wall_s: wall-clock time of the strike (s); the only figure that varies between runs.
     """
 
