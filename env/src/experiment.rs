@@ -339,8 +339,48 @@ impl Experiment {
         })
     }
 
+    /// The experiment as preset `params` runs it: itself, or, if the preset sets its own strike
+    /// speed ([`ControllerParams::speed`]), replanned with `v_t` scaled to that face speed.
+    pub fn for_preset(&self, params: &ControllerParams) -> Result<std::borrow::Cow<'_, Self>> {
+        let Some(speed) = params.speed else {
+            return Ok(std::borrow::Cow::Borrowed(self));
+        };
+        let v = &self.spec.plan.v_t;
+        let base = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if !(speed > 0.0 && speed.is_finite() && base > 0.0) {
+            return Err(Error::InvalidArgument {
+                what: format!("{}.speed", params.name),
+                message: format!(
+                    "expected a positive speed in m/s and a moving plan, found {speed} (plan {base} m/s)"
+                ),
+            });
+        }
+        if speed == base {
+            return Ok(std::borrow::Cow::Borrowed(self));
+        }
+        let mut spec = self.spec.clone();
+        for x in &mut spec.plan.v_t {
+            *x *= speed / base;
+        }
+        let presets = self
+            .presets
+            .iter()
+            .map(|p| (p.name.clone(), p.clone()))
+            .collect();
+        let mut e = Self::build(
+            self.name.clone(),
+            self.file.clone(),
+            spec,
+            self.sim.clone(),
+            &presets,
+        )?;
+        e.presets.clone_from(&self.presets);
+        Ok(std::borrow::Cow::Owned(e))
+    }
+
     /// Runs trial `trial` of `params` under `variant` with base seed `seed`; keeps the trace if
-    /// `keep_trace`.
+    /// `keep_trace`. The plan is this experiment's: see [`Self::for_preset`] for a preset with
+    /// its own strike speed.
     pub fn run_trial(
         &self,
         params: &ControllerParams,
@@ -433,8 +473,9 @@ impl Experiment {
         let mut results = Vec::new();
         for p in &self.presets {
             let mut trials = Vec::new();
+            let exp = self.for_preset(p)?;
             for k in 0..self.spec.trials {
-                trials.push(self.run_trial(p, k, seed, variant, keep_trace)?);
+                trials.push(exp.run_trial(p, k, seed, variant, keep_trace)?);
                 done += 1;
                 progress(done, total);
             }

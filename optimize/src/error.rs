@@ -45,6 +45,9 @@ pub enum Error {
     /// expectation for a config).
     #[error("{0}")]
     Sim(String),
+    /// A QP of the pulse refinement failed (clarabel's status or setup error).
+    #[error("pulse-refinement QP: {0}")]
+    Qp(String),
     /// An argument or option has an unusable value.
     #[error("invalid parameter `{name}`: {reason}")]
     InvalidParameter {

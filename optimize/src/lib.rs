@@ -3,10 +3,13 @@
 //! - [`cmaes`]: the covariance matrix adaptation evolution strategy (Hansen 2016)
 //!   with box bounds, IPOP restarts (Auger & Hansen 2005), parallel evaluation,
 //!   seeded reproducibility and resumable snapshots.
+//! - [`tune`]: `hammer tune`'s problem, CMA-ES over full simulated strikes.
+//! - [`refine`]: the free-form joint-7 pulse refined by sequential clarabel QPs.
 #![warn(missing_docs)]
 
 pub mod cmaes;
 mod error;
+pub mod refine;
 pub mod tune;
 
 pub use error::Error;

@@ -12,8 +12,8 @@
 use std::ops::ControlFlow;
 
 use hammer_env::config::ConfigSource;
-use hammer_env::controller::ControllerParams;
-use hammer_env::experiment::{Experiment, Variant};
+use hammer_env::controller::{ControllerParams, PulseTable};
+use hammer_env::experiment::{Experiment, TrialResult, Variant};
 use hammer_env::model::DOF;
 use serde::{Deserialize, Serialize};
 
@@ -28,6 +28,9 @@ pub struct TuneConfig {
     pub bounds: TuneBounds,
     /// The search.
     pub search: SearchConfig,
+    /// The QP refinement of a free-form pulse after the search (defaults if absent).
+    #[serde(default)]
+    pub refine: crate::refine::RefineConfig,
 }
 
 /// Lower and upper bound of each decision variable.
@@ -81,6 +84,9 @@ pub enum Target {
 pub struct Candidate {
     /// Physical parameters.
     pub params: Params,
+    /// The free-form pulse replacing Eq. (14), if any (then `alpha` and `gamma` are unused).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse_table: Option<PulseTable>,
     /// Delivered peak force (N).
     pub peak_force_N: f64,
     /// Delivered impulse, 5 ms window (N s).
@@ -222,47 +228,97 @@ impl Problem {
         }
     }
 
-    /// One strike with `p`; a failed strike is an infeasible candidate with objective `+inf`.
-    pub fn evaluate_params(&self, p: &Params) -> Candidate {
+    /// The controller of decision variables `p` (preset "tuned"; with the strike speed if it
+    /// differs from the experiment's) and, optionally, a free-form pulse replacing Eq. (14).
+    pub fn controller(&self, p: &Params, table: Option<&PulseTable>) -> ControllerParams {
+        let mut c = self.base.clone();
+        c.name = "tuned".into();
+        (c.alpha, c.gamma, c.t_margin, c.beta, c.zeta) =
+            (p.alpha_Nm, p.gamma_1_s, p.t_margin_s, p.beta_N, p.zeta_1_s);
+        c.speed = ((p.speed_m_s / self.base_speed - 1.0).abs() > 1e-12).then_some(p.speed_m_s);
+        if let Some(t) = table {
+            c.alpha = 0.0;
+            c.gamma = 0.0;
+            c.pulse_table = Some(t.clone());
+        }
+        c
+    }
+
+    /// The controller of candidate `c`.
+    pub fn controller_of(&self, c: &Candidate) -> ControllerParams {
+        self.controller(&c.params, c.pulse_table.as_ref())
+    }
+
+    /// One strike of `ctrl` in the tuned setting (trace kept if `keep_trace`); `None` if it
+    /// fails (a limit, divergence, an infeasible plan).
+    pub fn strike(&self, ctrl: &ControllerParams, keep_trace: bool) -> Option<TrialResult> {
+        let exp = self.exp.for_preset(ctrl).ok()?;
+        exp.run_trial(ctrl, 0, 0, &Variant::nominal(), keep_trace)
+            .ok()
+    }
+
+    /// The control period (s).
+    pub fn period(&self) -> f64 {
+        self.exp.sim.sim.control.period
+    }
+
+    /// The planned impact time `T_h` (s).
+    pub fn t_h(&self) -> f64 {
+        self.exp.plan.timing.t_h
+    }
+
+    /// The objective's weights per joint (index 0 = joint 1).
+    pub fn weights(&self) -> &[f64; DOF] {
+        &self.weights
+    }
+
+    /// The target.
+    pub fn target(&self) -> Target {
+        self.target
+    }
+
+    /// The relative tolerance on the delivered figure.
+    pub fn tolerance(&self) -> f64 {
+        self.cfg.search.tolerance
+    }
+
+    /// The tuning configuration.
+    pub fn config(&self) -> &TuneConfig {
+        &self.cfg
+    }
+
+    /// The delivered figure of a strike (peak force in N or impulse in N s, as the target).
+    pub fn figure(&self, r: &TrialResult) -> f64 {
+        match self.target {
+            Target::ForceN(_) => r.metrics.peak_force_n,
+            Target::ImpulseNs(_) => r.impulse_ns,
+        }
+    }
+
+    /// The target's value (N or N s).
+    pub fn target_value(&self) -> f64 {
+        match self.target {
+            Target::ForceN(f) | Target::ImpulseNs(f) => f,
+        }
+    }
+
+    /// The candidate of strike `r` (None: failed) with decision variables `p` and `table`.
+    pub fn score(
+        &self,
+        p: &Params,
+        table: Option<&PulseTable>,
+        r: Option<&TrialResult>,
+    ) -> Candidate {
         let failed = Candidate {
             params: *p,
+            pulse_table: table.cloned(),
             peak_force_N: 0.0,
             impulse_Ns: 0.0,
             peak_tau_Nm: [0.0; DOF],
             objective: f64::INFINITY,
             feasible: false,
         };
-        let mut exp = self.exp.clone();
-        let k = p.speed_m_s / self.base_speed;
-        for v in &mut exp.spec.plan.v_t {
-            *v *= k;
-        }
-        if (k - 1.0).abs() > 1e-12 {
-            let presets = std::iter::once((self.base.name.clone(), self.base.clone())).collect();
-            let spec = ctrl_spec(&exp, &self.base.name);
-            exp = match Experiment::build(
-                exp.name.clone(),
-                exp.file.clone(),
-                spec,
-                self.exp.sim.clone(),
-                &presets,
-            ) {
-                Ok(e) => e,
-                Err(_) => return failed,
-            };
-        }
-        let mut params = self.base.clone();
-        params.name = "tuned".into();
-        (
-            params.alpha,
-            params.gamma,
-            params.t_margin,
-            params.beta,
-            params.zeta,
-        ) = (p.alpha_Nm, p.gamma_1_s, p.t_margin_s, p.beta_N, p.zeta_1_s);
-        let Ok(r) = exp.run_trial(&params, 0, 0, &Variant::nominal(), false) else {
-            return failed;
-        };
+        let Some(r) = r else { return failed };
         if r.metrics.contact_time_s.is_none() || !r.metrics.peak_force_n.is_finite() {
             return failed;
         }
@@ -273,20 +329,24 @@ impl Problem {
             .zip(&self.weights)
             .map(|(t, w)| t * w)
             .sum();
-        let (got, want) = match self.target {
-            Target::ForceN(f) => (r.metrics.peak_force_n, f),
-            Target::ImpulseNs(j) => (r.impulse_ns, j),
-        };
-        let dev = (got - want).abs() / want;
+        let want = self.target_value();
+        let dev = (self.figure(r) - want).abs() / want;
         let violation = (dev - 0.5 * self.cfg.search.tolerance).max(0.0);
         Candidate {
             params: *p,
+            pulse_table: table.cloned(),
             peak_force_N: r.metrics.peak_force_n,
             impulse_Ns: r.impulse_ns,
             peak_tau_Nm: r.metrics.peak_tau_nm,
             objective: torque + 100.0 * self.scale * violation,
             feasible: dev <= self.cfg.search.tolerance,
         }
+    }
+
+    /// One strike with `p`; a failed strike is an infeasible candidate with objective `+inf`.
+    pub fn evaluate_params(&self, p: &Params) -> Candidate {
+        let r = self.strike(&self.controller(p, None), false);
+        self.score(p, None, r.as_ref())
     }
 
     /// CMA-ES options of the search.
@@ -325,24 +385,15 @@ impl Problem {
     }
 }
 
-fn ctrl_spec(exp: &Experiment, base: &str) -> hammer_env::experiment::ExperimentToml {
-    let mut spec = exp.spec.clone();
-    spec.controllers = vec![base.to_string()];
-    spec
-}
-
-/// The TOML preset of a tuned candidate (a table for `controllers.toml`).
-pub fn preset_toml(name: &str, c: &Candidate) -> String {
-    let p = &c.params;
-    format!(
-        "[{name}]\n# tuned by `hammer tune`: peak force {:.1} N, peak |tau_J - g| joint 7 {:.2} N m; strike speed {:.4} m/s\nalpha = {}\nbeta = {}\ngamma = {}\nzeta = {}\nt_margin = {}\n",
-        c.peak_force_N,
-        c.peak_tau_Nm[6],
-        p.speed_m_s,
-        p.alpha_Nm,
-        p.beta_N,
-        p.gamma_1_s,
-        p.zeta_1_s,
-        p.t_margin_s
+/// The text of a `controllers.toml` with the tuned preset `[name]` of candidate `c` (controller
+/// `ctrl`), headed by its figures.
+pub fn preset_toml(name: &str, ctrl: &ControllerParams, c: &Candidate) -> String {
+    ctrl.preset_file(
+        name,
+        &format!(
+            "tuned by `hammer tune`: peak force {:.1} N, peak |tau_J - g| joint 7 {:.2} N m\n\
+             use: hammer simulate --controller FILE, hammer experiment exp2 --controller FILE",
+            c.peak_force_N, c.peak_tau_Nm[6]
+        ),
     )
 }

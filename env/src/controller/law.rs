@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::plan::{Plan, face_jacobian};
+use super::pulse::{PulseTable, PulseToml};
 use crate::config::{Check, ConfigSource};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
@@ -34,12 +35,21 @@ pub struct PresetToml {
     pub gamma: f64,
     /// Decay rate of the lifting force `zeta` (1/s, Eq. 25).
     pub zeta: f64,
-    /// Pulse peak this long before `T_h`, `T_h,margin` (s, Eq. 14). Default 2 ms.
+    /// Pulse peak this long before `T_h`, `T_h,margin` (s, Eq. 14). Default 2 ms. Negative: the
+    /// pulse peaks after `T_h` (the first contact comes a few ms after the planned `T_h`).
     #[serde(default = "default_margin")]
     pub t_margin: f64,
     /// M3's command: "lift" (Eq. 25) or "zero" (controller A). Default "lift".
     #[serde(default = "default_m3")]
     pub m3: M3Law,
+    /// A free-form joint-7 pulse replacing Eq. (14) (`alpha` must then be 0):
+    /// `{ kind = "table", t0, dt, values }` ([`PulseTable`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse: Option<PulseToml>,
+    /// Hammer-face speed at the planned impact (m/s), overriding the experiment's `|v_t|` (its
+    /// direction kept): a tuned preset carries the speed it was tuned with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
 }
 
 fn default_margin() -> f64 {
@@ -72,6 +82,11 @@ pub struct ControllerParams {
     pub pulse_after_switch: bool,
     /// M2 -> M3 threshold on `|tau_ext,7|` (N m). Paper: 0.1.
     pub trigger_nm: f64,
+    /// A free-form joint-7 pulse used instead of Eq. (14) (None: Eq. 14).
+    pub pulse_table: Option<PulseTable>,
+    /// Face speed at the planned impact (m/s) overriding the experiment's (None: the
+    /// experiment's `|v_t|`); see [`crate::experiment::Experiment::for_preset`].
+    pub speed: Option<f64>,
 }
 
 impl ControllerParams {
@@ -81,7 +96,25 @@ impl ControllerParams {
         c.non_negative(&format!("{name}.beta"), p.beta, "N")?;
         c.non_negative(&format!("{name}.gamma"), p.gamma, "1/s")?;
         c.non_negative(&format!("{name}.zeta"), p.zeta, "1/s")?;
-        c.non_negative(&format!("{name}.t_margin"), p.t_margin, "s")?;
+        c.finite(&format!("{name}.t_margin"), &[p.t_margin])?;
+        if let Some(v) = p.speed {
+            c.positive(&format!("{name}.speed"), v, "m/s")?;
+        }
+        let pulse_table = match &p.pulse {
+            Some(t) => {
+                if p.alpha != 0.0 {
+                    return Err(c.fail(
+                        &format!("{name}.alpha"),
+                        format!(
+                            "expected 0 with a table pulse (it replaces Eq. 14), found {}",
+                            p.alpha
+                        ),
+                    ));
+                }
+                Some(PulseTable::from_toml(name, t, file)?)
+            }
+            None => None,
+        };
         if p.alpha > 0.0 && p.gamma == 0.0 {
             return Err(c.fail(
                 &format!("{name}.gamma"),
@@ -98,7 +131,33 @@ impl ControllerParams {
             m3: p.m3,
             pulse_after_switch: true,
             trigger_nm: 0.1,
+            pulse_table,
+            speed: p.speed,
         })
+    }
+
+    /// The preset as a `controllers.toml` table (the inverse of loading it).
+    pub fn to_toml(&self) -> PresetToml {
+        PresetToml {
+            alpha: self.alpha,
+            beta: self.beta,
+            gamma: self.gamma,
+            zeta: self.zeta,
+            t_margin: self.t_margin,
+            m3: self.m3,
+            pulse: self.pulse_table.as_ref().map(PulseTable::to_toml),
+            speed: self.speed,
+        }
+    }
+
+    /// The text of a `controllers.toml` holding this preset as table `[name]`, after the
+    /// comment lines `comment` (each prefixed with `# `).
+    pub fn preset_file(&self, name: &str, comment: &str) -> String {
+        let mut table = std::collections::BTreeMap::new();
+        table.insert(name.to_string(), self.to_toml());
+        let mut s: String = comment.lines().map(|l| format!("# {l}\n")).collect();
+        s.push_str(&toml::to_string(&table).expect("presets serialize"));
+        s
     }
 }
 
@@ -194,9 +253,13 @@ impl Controller {
         }
     }
 
-    /// The Eq. (14) pulse on joint 7 at time `t` (N m, signed: lifting direction).
+    /// The joint-7 pulse in the tick starting at `t` (N m, signed: lifting direction): Eq. (14),
+    /// or the preset's table.
     pub fn pulse(&self, t: f64) -> f64 {
         let p = &self.params;
+        if let Some(table) = &p.pulse_table {
+            return self.lift_sign_7 * table.value(t);
+        }
         if p.alpha == 0.0 {
             return 0.0;
         }
