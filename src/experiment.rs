@@ -29,6 +29,10 @@ pub struct Args {
     /// limiter off and the pulse cut at contact, and tabulate each effect.
     #[arg(long)]
     ablate: bool,
+    /// Also compare the presets of this controllers.toml-style file (e.g. `hammer tune`'s
+    /// OUT/tuned.toml), after the experiment's own; a preset of the same name replaces it.
+    #[arg(long)]
+    controller: Option<PathBuf>,
 }
 
 fn progress(label: &str) -> impl FnMut(usize, usize) + '_ {
@@ -58,6 +62,15 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
             });
         }
         exp.spec.trials = n;
+    }
+    if let Some(file) = &a.controller {
+        let text = std::fs::read_to_string(file).map_err(|e| hammer_env::Error::io(file, e))?;
+        for (name, p) in hammer_env::controller::parse_presets(file, &text)? {
+            match exp.presets.iter_mut().find(|q| q.name == name) {
+                Some(q) => *q = p,
+                None => exp.presets.push(p),
+            }
+        }
     }
     let seed = a.seed.unwrap_or(exp.spec.seed);
     let dir = a

@@ -19,7 +19,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate one strike with the simple PD plan and print its figures.
+    /// Simulate one strike (the simple PD plan, or `--controller FILE`) and print its figures.
     Simulate(simulate::Args),
     /// The paper's experiments (exp1, exp2, exp3): table, summary.json, traces, figure.
     Experiment(experiment::Args),

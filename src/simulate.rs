@@ -1,10 +1,13 @@
-//! `hammer simulate`: one strike on embedded (or given) configs.
+//! `hammer simulate`: one strike on embedded (or given) configs: the simple PD strike, or with
+//! `--controller FILE` the paper's controller with a preset from that file.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
+use hammer_env::controller::{ControllerParams, parse_presets};
+use hammer_env::experiment::{Experiment, Variant, write_trace};
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::strike::{self, StrikeParams, StrikePlan};
 use hammer_env::trace;
@@ -21,10 +24,109 @@ pub struct Args {
     /// Fine physics step around contact (s), overriding sim.toml.
     #[arg(long)]
     fine_dt: Option<f64>,
+    /// Strike with the paper's controller, preset from this controllers.toml-style file (e.g.
+    /// `hammer tune`'s OUT/tuned.toml), in the setting of `--experiment`, instead of the PD
+    /// strike. The experiment's trial variation (noise, load-cell error) is off.
+    #[arg(long)]
+    controller: Option<PathBuf>,
+    /// The preset of `--controller`'s file (default: its only preset, else "tuned").
+    #[arg(long, requires = "controller")]
+    preset: Option<String>,
+    /// The setting of `--controller`'s strike (exp1, exp2, exp3 or a path).
+    #[arg(long, default_value = "exp2", requires = "controller")]
+    experiment: String,
+}
+
+/// The preset `name` (or the file's only preset, else "tuned") of the presets file `path`.
+fn load_preset(
+    path: &std::path::Path,
+    name: Option<&str>,
+) -> Result<ControllerParams, hammer_env::Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| hammer_env::Error::io(path, e))?;
+    let mut presets = parse_presets(path, &text)?;
+    let key = match name {
+        Some(n) => n.to_string(),
+        None if presets.len() == 1 => presets.keys().next().cloned().unwrap_or_default(),
+        None => "tuned".to_string(),
+    };
+    presets.remove(&key).ok_or_else(|| {
+        hammer_env::Error::config(
+            path,
+            &key,
+            format!(
+                "no preset {key:?} (have {:?}); choose one with --preset",
+                presets.keys().collect::<Vec<_>>()
+            ),
+        )
+    })
+}
+
+/// One strike of the paper's controller with a preset from a file.
+fn run_controller(
+    a: &Args,
+    source: &ConfigSource,
+    file: &std::path::Path,
+) -> Result<(), hammer_env::Error> {
+    let preset = load_preset(file, a.preset.as_deref())?;
+    let mut exp = Experiment::load(source, &a.experiment)?;
+    exp.spec.variation.q_noise_rad = 0.0;
+    exp.spec.variation.qd_noise_rad_s = 0.0;
+    exp.spec.variation.target_error_m = 0.0;
+    if let Some(dt) = a.fine_dt {
+        exp.sim.sim.stepping.fine_dt = dt;
+        exp.sim.sim.validate(std::path::Path::new("--fine-dt"))?;
+    }
+    let exp = exp.for_preset(&preset)?;
+    let start = Instant::now();
+    let r = exp.run_trial(
+        &preset,
+        0,
+        exp.spec.seed,
+        &Variant::nominal(),
+        a.out.is_some(),
+    )?;
+    let wall = start.elapsed().as_secs_f64();
+    let m = &r.metrics;
+    println!(
+        "strike: preset [{}] of {} in the {} setting, {:.3} s simulated, wall {:.1} ms",
+        preset.name,
+        file.display(),
+        exp.name,
+        exp.plan.timing.t_l,
+        wall * 1e3
+    );
+    println!("  peak load-cell force   {:10.2} N", m.peak_force_n);
+    println!("  impulse, 5 ms window   {:10.4} N s", r.impulse_ns);
+    if let Some(t) = m.contact_time_s {
+        println!("  first contact          {:10.4} s", t);
+    }
+    println!(
+        "  peak |tau_J - g| (N m) {}",
+        m.peak_tau_nm
+            .iter()
+            .map(|v| format!("{v:7.2}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    if let Some(dir) = &a.out {
+        write_trace(&dir.join("trace.csv"), &r.rows)?;
+        let mut summary = trace::summary_json(m, wall);
+        summary["impulse_first_pulse_Ns"] = summary["impulse_Ns"].clone();
+        summary["impulse_Ns"] = r.impulse_ns.into();
+        summary["preset"] = preset.name.clone().into();
+        summary["experiment"] = exp.name.clone().into();
+        summary["speed_m_s"] = preset.speed.into();
+        trace::write_json(&dir.join("summary.json"), &summary)?;
+        println!("wrote {}/trace.csv and summary.json", dir.display());
+    }
+    Ok(())
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
-    let source = a.config.map(ConfigSource::dir).unwrap_or_default();
+    let source = a.config.clone().map(ConfigSource::dir).unwrap_or_default();
+    if let Some(file) = &a.controller {
+        return run_controller(&a, &source, file);
+    }
     let mut cfg = SimConfig::load(&source)?;
     if let Some(dt) = a.fine_dt {
         cfg.sim.stepping.fine_dt = dt;

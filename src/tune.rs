@@ -1,14 +1,15 @@
-//! `hammer tune --target-force F`: CMA-ES over full strikes for the pulse and lift-up that deliver
-//! the target with the least reaction torque. Writes, atomically and after every generation, the
-//! best-so-far report and the optimizer's state; `--resume` continues from that state.
+//! `hammer tune --target-force F`: CMA-ES over full strikes for the pulse, lift-up and strike speed
+//! that deliver the target with the least reaction torque, then the QP refinement of a free-form
+//! pulse (hammer_optimize::session). Writes, atomically after every generation and refinement
+//! step, the best-so-far report, the tuned preset and the optimizer's state; `--resume`
+//! continues from that state.
 
+use std::io::Write as _;
 use std::path::PathBuf;
-use std::time::Instant;
 
 use hammer_env::config::ConfigSource;
-use hammer_env::trace::{write_atomic, write_json};
-use hammer_optimize::cmaes::Snapshot;
-use hammer_optimize::tune::{Problem, Target, TuneConfig, preset_toml};
+use hammer_optimize::session::{self, Stage, TuneRequest};
+use hammer_optimize::tune::{Candidate, Target, TuneConfig};
 
 /// Options of `hammer tune`.
 #[derive(clap::Args)]
@@ -31,12 +32,17 @@ pub struct Args {
     /// Directory of config files overriding the embedded defaults.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Output directory: report.json, controllers.toml (with the tuned preset), cmaes_state.json.
+    /// Output directory: report.json, tuned.toml (the preset [tuned], for `hammer simulate
+    /// --controller` and `hammer experiment --controller`), controllers.toml (every preset plus
+    /// [tuned], for `--config OUT`), cmaes_state.json.
     #[arg(long, default_value = "out/tune")]
     out: PathBuf,
     /// Continue from OUT/cmaes_state.json.
     #[arg(long)]
     resume: bool,
+    /// Linearizations of the QP refinement of the free-form pulse (overrides tune.toml; 0: none).
+    #[arg(long)]
+    refine_iterations: Option<usize>,
 }
 
 fn parse_weights(s: &str) -> Result<[f64; 7], hammer_env::Error> {
@@ -74,92 +80,91 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(s) = a.seed {
         cfg.search.seed = s;
     }
+    if let Some(n) = a.refine_iterations {
+        cfg.refine.iterations = n;
+    }
     let target = match (a.target_force, a.target_impulse) {
         (Some(f), None) if f > 0.0 && f.is_finite() => Target::ForceN(f),
         (None, Some(j)) if j > 0.0 && j.is_finite() => Target::ImpulseNs(j),
         (None, None) => return Err("give --target-force N or --target-impulse N_s".into()),
         _ => return Err("the target must be a positive finite number".into()),
     };
-    let weights = parse_weights(&a.joints)?;
-    let start = Instant::now();
-    let problem = Problem::new(&source, cfg.clone(), target, weights)?;
-    let baseline = problem.evaluate_params(&problem.base_params());
-    let state_path = a.out.join("cmaes_state.json");
-    let resume: Option<Snapshot> = if a.resume {
-        let text = std::fs::read_to_string(&state_path)
-            .map_err(|e| format!("{}: {e}", state_path.display()))?;
-        Some(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?)
-    } else {
-        None
+    let req = TuneRequest {
+        source,
+        config: cfg.clone(),
+        target,
+        weights: parse_weights(&a.joints)?,
+        out: Some(a.out.clone()),
+        resume: a.resume,
     };
-    let mut history = Vec::new();
     let budget = cfg.search.budget;
-    let out = a.out.clone();
-    let mut write_error = None;
-    let mut best_so_far = None;
-    let (best, evaluations) = problem.run(resume, |p| {
-        history.push(serde_json::json!({"evaluations": p.evaluations, "best_objective": p.best_f}));
-        let width = 30;
-        let filled = (p.evaluations * width / budget.max(1)).min(width);
-        eprint!("\rtune [{}{}] {}/{} strikes, best objective {:.3}", "#".repeat(filled), ".".repeat(width - filled), p.evaluations, budget, p.best_f);
-        // Best-so-far and the optimizer state, atomically, so an interrupted run loses nothing.
-        let snap = serde_json::to_value(p.optimizer.snapshot()).expect("snapshots serialize");
-        if p.best_f < best_so_far.as_ref().map_or(f64::INFINITY, |b: &hammer_optimize::tune::Candidate| b.objective) {
-            best_so_far = Some(problem.evaluate_params(&problem.decode(p.best_x)));
-        }
-        let report = serde_json::json!({"partial": true, "best": best_so_far, "evaluations": p.evaluations, "history": history});
-        for r in [write_json(&state_path, &snap), write_json(&out.join("report.json"), &report)] {
-            if let Err(e) = r {
-                write_error.get_or_insert(e);
+    let iterations = cfg.refine.iterations;
+    let width = 30;
+    let bar = |done: usize, total: usize| {
+        let filled = (done * width / total.max(1)).min(width);
+        format!("[{}{}]", "#".repeat(filled), ".".repeat(width - filled))
+    };
+    let mut refining = false;
+    let outcome = session::run(&req, |stage| {
+        match stage {
+            Stage::Search(p) => eprint!(
+                "\rsearch {} {}/{} strikes, best objective {:.3}   ",
+                bar(p.evaluations, budget),
+                p.evaluations,
+                budget,
+                p.best_f
+            ),
+            Stage::Refine(s) => {
+                if !refining {
+                    eprintln!();
+                    refining = true;
+                }
+                eprint!(
+                    "\rrefine {} {}/{} linearizations, {} strikes, best objective {:.3}   ",
+                    bar(s.iteration, iterations),
+                    s.iteration,
+                    iterations,
+                    s.strikes,
+                    s.best_objective
+                )
             }
         }
+        let _ = std::io::stderr().flush();
     })?;
     eprintln!();
-    if let Some(e) = write_error {
-        return Err(e.into());
-    }
-    let wall = start.elapsed().as_secs_f64();
-    let (target_key, target_value) = match target {
-        Target::ForceN(f) => ("target_force_N", f),
-        Target::ImpulseNs(j) => ("target_impulse_Ns", j),
-    };
-    let report = serde_json::json!({
-        target_key: target_value,
-        "best": best,
-        "baseline": baseline,
-        "base_preset": cfg.search.base,
-        "experiment": cfg.search.experiment,
-        "evaluations": evaluations,
-        "wall_s": wall,
-        "history": history,
-    });
-    write_json(&a.out.join("report.json"), &report)?;
-    let (_, presets) = source.read("controllers.toml")?;
-    write_atomic(
-        &a.out.join("controllers.toml"),
-        format!("{presets}\n{}", preset_toml("tuned", &best)).as_bytes(),
-    )?;
+    let r = &outcome.report;
+    let (b, t) = (&outcome.baseline, &outcome.best);
     let change = |x: f64, y: f64| 100.0 * (x / y - 1.0);
     println!(
-        "{:<10} {:>12} {:>14} {:>12}",
+        "{:<14} {:>12} {:>14} {:>10}",
         "", "peak force N", "|tau7 - g| N m", "feasible"
     );
+    let line = |name: &str, c: &Candidate| {
+        println!(
+            "{:<14} {:>12.1} {:>14.2} {:>10}",
+            name, c.peak_force_N, c.peak_tau_Nm[6], c.feasible
+        )
+    };
+    line(&cfg.search.base, b);
+    let cma: Candidate = serde_json::from_value(r["cmaes"]["best"].clone())?;
+    line("CMA-ES (exp)", &cma);
+    if !r["refine"].is_null() {
+        let q: Candidate = serde_json::from_value(r["refine"]["best"].clone())?;
+        line("QP (table)", &q);
+    }
     println!(
-        "{:<10} {:>12.1} {:>14.2} {:>12}",
-        cfg.search.base, baseline.peak_force_N, baseline.peak_tau_Nm[6], baseline.feasible
-    );
-    println!(
-        "{:<10} {:>12.1} {:>14.2} {:>12}",
-        "tuned", best.peak_force_N, best.peak_tau_Nm[6], best.feasible
-    );
-    println!(
-        "{:<10} {:>11.1}% {:>13.1}%",
+        "{:<14} {:>11.1}% {:>13.1}%   (best vs {})",
         "change",
-        change(best.peak_force_N, baseline.peak_force_N),
-        change(best.peak_tau_Nm[6], baseline.peak_tau_Nm[6])
+        change(t.peak_force_N, b.peak_force_N),
+        change(t.peak_tau_Nm[6], b.peak_tau_Nm[6]),
+        cfg.search.base
     );
     println!(
-        "{evaluations} strikes in {wall:.1} s; wrote {}/report.json and controllers.toml (preset [tuned])",
+        "{} strikes ({} CMA-ES + {} refinement) in {:.1} s; wrote {}/report.json, tuned.toml (preset [tuned]) and controllers.toml",
+        r["evaluations"],
+        r["cmaes"]["evaluations"],
+        r["refine"]["strikes"].as_u64().unwrap_or(0),
+        r["wall_s"].as_f64().unwrap_or(0.0),
         a.out.display()
     );
     Ok(())

@@ -5,11 +5,14 @@
 //!   seeded reproducibility and resumable snapshots.
 //! - [`tune`]: `hammer tune`'s problem, CMA-ES over full simulated strikes.
 //! - [`refine`]: the free-form joint-7 pulse refined by sequential clarabel QPs.
+//! - [`session`]: a whole tuning run (search, refinement, report, files): the CLI's and
+//!   Python's entry point.
 #![warn(missing_docs)]
 
 pub mod cmaes;
 mod error;
 pub mod refine;
+pub mod session;
 pub mod tune;
 
 pub use error::Error;

@@ -46,7 +46,8 @@ pub struct RefineConfig {
     pub trust_radius_min: f64,
     /// Ticks whose `|tau|` is within this fraction of the joint's peak enter the minimax.
     pub row_fraction: f64,
-    /// Half-width of the figure's band in the linear model, as a fraction of the tolerance.
+    /// Half-width of the figure's band in the linear model, as a fraction of half the tolerance
+    /// (the objective's penalty-free band).
     pub band: f64,
     /// Torque limit of the pulse (N m; FR3 joint 7: 12).
     pub u_max: f64,
@@ -57,15 +58,15 @@ pub struct RefineConfig {
 impl Default for RefineConfig {
     fn default() -> Self {
         Self {
-            ticks_before: 30,
-            ticks_after: 8,
+            ticks_before: 25,
+            ticks_after: 25,
             iterations: 12,
             fd_step: 0.1,
             trust_radius: 1.0,
             trust_radius_max: 4.0,
             trust_radius_min: 0.03,
             row_fraction: 0.6,
-            band: 0.25,
+            band: 0.9,
             u_max: 12.0,
             rate_max: 1.0,
         }
@@ -280,12 +281,12 @@ impl Refiner<'_> {
 }
 
 /// Refines the pulse of candidate `from` (an exponential pulse, e.g. CMA-ES's best) by
-/// sequential QPs; `progress` sees every trial step.
+/// sequential QPs; `progress` sees every trial step and the best candidate so far.
 pub fn refine(
     problem: &Problem,
     from: &Candidate,
     cfg: &RefineConfig,
-    mut progress: impl FnMut(&RefineStep),
+    mut progress: impl FnMut(&RefineStep, &Candidate),
 ) -> Result<Refinement, Error> {
     cfg.validate()?;
     let ctrl = problem.controller(&from.params, None);
@@ -353,7 +354,7 @@ pub fn refine(
                 accepted,
                 best_objective: best.objective,
             };
-            progress(&step);
+            progress(&step, &best);
             history.push(step);
             if accepted {
                 rho = (2.0 * rho).min(cfg.trust_radius_max);

@@ -1,0 +1,241 @@
+//! A whole `hammer tune` run, shared by the CLI and `hammer_gym.tune`: the base preset's strike,
+//! CMA-ES over the exponential pulse, lift-up and strike speed ([`crate::tune`]), then the QP
+//! refinement of a free-form pulse ([`crate::refine`]), the report and the tuned preset.
+//!
+//! With an output directory, every CMA-ES generation and every refinement step writes the
+//! best-so-far report (`report.json`, `"partial": true`), the tuned preset (`tuned.toml`) and
+//! the optimizer state (`cmaes_state.json`) atomically, so an interrupted run leaves its best on
+//! disk; [`TuneRequest::resume`] continues the search from the state (a finished search returns
+//! at once; the refinement, being deterministic, is rerun).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use hammer_env::config::ConfigSource;
+use hammer_env::trace::{write_atomic, write_json};
+use serde_json::{Value, json};
+
+use crate::cmaes::{Progress, Snapshot};
+use crate::error::Error;
+use crate::refine::{RefineStep, refine};
+use crate::tune::{Candidate, Problem, Target, TuneConfig, preset_toml};
+
+/// What to tune.
+#[derive(Clone, Debug)]
+pub struct TuneRequest {
+    /// Where the configs come from (embedded defaults or a directory).
+    pub source: ConfigSource,
+    /// `tune.toml`, with any overrides applied (budget, seed, refinement).
+    pub config: TuneConfig,
+    /// The impact to deliver.
+    pub target: Target,
+    /// Objective weight per joint (index 0 = joint 1).
+    pub weights: [f64; 7],
+    /// Output directory (`report.json`, `tuned.toml`, `controllers.toml`, `cmaes_state.json`);
+    /// `None`: nothing is written.
+    pub out: Option<PathBuf>,
+    /// Continue from `out/cmaes_state.json`.
+    pub resume: bool,
+}
+
+/// Where a run is, for a progress display.
+#[derive(Clone, Copy, Debug)]
+pub enum Stage<'a> {
+    /// A CMA-ES generation has been evaluated.
+    Search(&'a Progress<'a>),
+    /// A refinement step has been evaluated.
+    Refine(&'a RefineStep),
+}
+
+/// The finished run.
+#[derive(Clone, Debug)]
+pub struct TuneOutcome {
+    /// The report (DESIGN.md's `hammer tune` keys, the histories and the refinement).
+    pub report: Value,
+    /// The best candidate (refined if the refinement improved on CMA-ES).
+    pub best: Candidate,
+    /// The base preset's candidate.
+    pub baseline: Candidate,
+    /// The text of `tuned.toml` (the preset `[tuned]`).
+    pub preset: String,
+}
+
+fn io(e: hammer_env::Error) -> Error {
+    Error::Sim(e.to_string())
+}
+
+/// Runs the search and the refinement; `progress` sees every generation and step.
+pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<TuneOutcome, Error> {
+    let start = Instant::now();
+    let problem = Problem::new(&req.source, req.config.clone(), req.target, req.weights)?;
+    let baseline = problem.evaluate_params(&problem.base_params());
+    let state_path = req.out.as_ref().map(|d| d.join("cmaes_state.json"));
+    let mut history: Vec<Value> = Vec::new();
+    let resume: Option<Snapshot> = if req.resume {
+        let path = state_path.as_ref().ok_or_else(|| Error::InvalidParameter {
+            name: "resume",
+            reason: "needs an output directory holding cmaes_state.json".into(),
+        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?;
+        // Keep the history of the interrupted run, if its report is there.
+        if let Some(h) = req
+            .out
+            .as_ref()
+            .and_then(|d| std::fs::read_to_string(d.join("report.json")).ok())
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+            .and_then(|v| v.get("history").and_then(Value::as_array).cloned())
+        {
+            history = h;
+        }
+        Some(
+            serde_json::from_str(&text)
+                .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?,
+        )
+    } else {
+        None
+    };
+    let target_key = match req.target {
+        Target::ForceN(_) => "target_force_N",
+        Target::ImpulseNs(_) => "target_impulse_Ns",
+    };
+    let target_value = problem.target_value();
+    let mut write_error: Option<Error> = None;
+    let mut best_so_far: Option<Candidate> = None;
+    // Writes the best-so-far files (report, preset, optionally the optimizer state).
+    let save = |best: &Candidate,
+                extra: Value,
+                snapshot: Option<Value>,
+                history: &[Value],
+                write_error: &mut Option<Error>| {
+        let Some(dir) = &req.out else { return };
+        let mut report = json!({
+            "partial": true,
+            target_key: target_value,
+            "best": best,
+            "baseline": baseline,
+            "history": history,
+        });
+        if let (Some(r), Value::Object(e)) = (report.as_object_mut(), extra) {
+            r.extend(e);
+        }
+        let ctrl = problem.controller_of(best);
+        let mut results = vec![
+            write_json(&dir.join("report.json"), &report),
+            write_atomic(
+                &dir.join("tuned.toml"),
+                preset_toml("tuned", &ctrl, best).as_bytes(),
+            ),
+        ];
+        if let (Some(s), Some(p)) = (snapshot, &state_path) {
+            results.push(write_json(p, &s));
+        }
+        for r in results {
+            if let Err(e) = r {
+                write_error.get_or_insert(io(e));
+            }
+        }
+    };
+    let (searched, cma_evaluations) = problem.run(resume, |p| {
+        history.push(
+            json!({"stage": "cmaes", "evaluations": p.evaluations, "best_objective": p.best_f}),
+        );
+        if p.best_f < best_so_far.as_ref().map_or(f64::INFINITY, |b| b.objective) {
+            best_so_far = Some(problem.evaluate_params(&problem.decode(p.best_x)));
+        }
+        let snap = serde_json::to_value(p.optimizer.snapshot()).expect("snapshots serialize");
+        if let Some(b) = &best_so_far {
+            save(
+                b,
+                json!({"evaluations": p.evaluations}),
+                Some(snap),
+                &history,
+                &mut write_error,
+            );
+        }
+        progress(Stage::Search(p));
+    })?;
+    if let Some(e) = write_error.take() {
+        return Err(e);
+    }
+    let cma_wall = start.elapsed().as_secs_f64();
+    let refine_cfg = &req.config.refine;
+    let refinement = if refine_cfg.iterations > 0 && searched.objective.is_finite() {
+        Some(refine(&problem, &searched, refine_cfg, |s, b| {
+            history.push(json!({
+                "stage": "refine",
+                "evaluations": cma_evaluations + s.strikes,
+                "best_objective": s.best_objective.min(searched.objective),
+            }));
+            if s.accepted && b.objective < searched.objective {
+                save(
+                    b,
+                    json!({"evaluations": cma_evaluations + s.strikes}),
+                    None,
+                    &history,
+                    &mut write_error,
+                );
+            }
+            progress(Stage::Refine(s));
+        })?)
+    } else {
+        None
+    };
+    if let Some(e) = write_error.take() {
+        return Err(e);
+    }
+    let refine_strikes = refinement.as_ref().map_or(0, |r| r.strikes);
+    let best = match &refinement {
+        Some(r) if r.best.objective < searched.objective => r.best.clone(),
+        _ => searched.clone(),
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let change = |x: f64, y: f64| 100.0 * (x / y - 1.0);
+    let refine_json = refinement.as_ref().map(|r| {
+        json!({
+            "exponential": r.exponential,
+            "start": r.start,
+            "best": r.best,
+            "strikes": r.strikes,
+            "iterations": r.iterations,
+            "history": r.history,
+            "tau7_change_vs_exponential_pct": change(r.best.peak_tau_Nm[6], r.exponential.peak_tau_Nm[6]),
+            "objective_change_vs_exponential_pct": change(r.best.objective, r.exponential.objective),
+        })
+    });
+    let report = json!({
+        target_key: target_value,
+        "best": best,
+        "baseline": baseline,
+        "base_preset": req.config.search.base,
+        "experiment": req.config.search.experiment,
+        "evaluations": cma_evaluations + refine_strikes,
+        "wall_s": wall,
+        "history": history,
+        "cmaes": {"best": searched, "evaluations": cma_evaluations, "wall_s": cma_wall},
+        "refine": refine_json,
+        "tau7_change_vs_baseline_pct": change(best.peak_tau_Nm[6], baseline.peak_tau_Nm[6]),
+        "figure_error_pct": change(
+            match req.target { Target::ForceN(_) => best.peak_force_N, Target::ImpulseNs(_) => best.impulse_Ns },
+            target_value
+        ),
+    });
+    let ctrl = problem.controller_of(&best);
+    let preset = preset_toml("tuned", &ctrl, &best);
+    if let Some(dir) = &req.out {
+        write_json(&dir.join("report.json"), &report).map_err(io)?;
+        write_atomic(&dir.join("tuned.toml"), preset.as_bytes()).map_err(io)?;
+        let (_, presets) = req.source.read("controllers.toml")?;
+        write_atomic(
+            &dir.join("controllers.toml"),
+            format!("{presets}\n{preset}").as_bytes(),
+        )
+        .map_err(io)?;
+    }
+    Ok(TuneOutcome {
+        report,
+        best,
+        baseline,
+        preset,
+    })
+}
