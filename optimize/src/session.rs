@@ -52,7 +52,8 @@ pub enum Stage<'a> {
 pub struct TuneOutcome {
     /// The report (DESIGN.md's `hammer tune` keys, the histories and the refinement).
     pub report: Value,
-    /// The best candidate (refined if the refinement improved on CMA-ES).
+    /// The best candidate: the refined pulse if it improved on CMA-ES's, else CMA-ES's, else
+    /// (a tiny budget) the base preset's.
     pub best: Candidate,
     /// The base preset's candidate.
     pub baseline: Candidate,
@@ -101,7 +102,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
     };
     let target_value = problem.target_value();
     let mut write_error: Option<Error> = None;
-    let mut best_so_far: Option<Candidate> = None;
+    let mut best_so_far: Option<Candidate> = Some(baseline.clone());
     // Writes the best-so-far files (report, preset, optionally the optimizer state).
     let save = |best: &Candidate,
                 extra: Value,
@@ -159,15 +160,21 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         return Err(e);
     }
     let cma_wall = start.elapsed().as_secs_f64();
+    // CMA-ES never evaluates its start: a tiny budget may find nothing better than the base.
+    let start_point = if searched.objective <= baseline.objective {
+        searched.clone()
+    } else {
+        baseline.clone()
+    };
     let refine_cfg = &req.config.refine;
-    let refinement = if refine_cfg.iterations > 0 && searched.objective.is_finite() {
-        Some(refine(&problem, &searched, refine_cfg, |s, b| {
+    let refinement = if refine_cfg.iterations > 0 && start_point.objective.is_finite() {
+        Some(refine(&problem, &start_point, refine_cfg, |s, b| {
             history.push(json!({
                 "stage": "refine",
                 "evaluations": cma_evaluations + s.strikes,
-                "best_objective": s.best_objective.min(searched.objective),
+                "best_objective": s.best_objective.min(start_point.objective),
             }));
-            if s.accepted && b.objective < searched.objective {
+            if s.accepted && b.objective < start_point.objective {
                 save(
                     b,
                     json!({"evaluations": cma_evaluations + s.strikes}),
@@ -186,8 +193,8 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
     }
     let refine_strikes = refinement.as_ref().map_or(0, |r| r.strikes);
     let best = match &refinement {
-        Some(r) if r.best.objective < searched.objective => r.best.clone(),
-        _ => searched.clone(),
+        Some(r) if r.best.objective < start_point.objective => r.best.clone(),
+        _ => start_point.clone(),
     };
     let wall = start.elapsed().as_secs_f64();
     let change = |x: f64, y: f64| 100.0 * (x / y - 1.0);

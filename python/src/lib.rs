@@ -2,7 +2,7 @@
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
-//! ([`simulate`]) and the pulse task's core ([`pulse`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
+//! ([`simulate`]), the pulse task's core ([`pulse`]) and the tuner ([`tune`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
 #![warn(missing_docs)]
 
@@ -11,6 +11,7 @@ pub mod errors;
 pub mod fr3;
 pub mod pulse;
 pub mod simulate;
+pub mod tune;
 
 use pyo3::prelude::*;
 
@@ -26,6 +27,8 @@ mod _core {
     use crate::pulse::PulseEnvCore;
     #[pymodule_export]
     use crate::simulate::simulate;
+    #[pymodule_export]
+    use crate::tune::tune;
     use pyo3::prelude::*;
 
     #[pymodule_init]

@@ -8,6 +8,8 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``
   (``gymnasium.make("hammer_gym/FR3HammerPulse-v0")`` after ``import hammer_gym``): one
   decision per episode, the five parameters of the paper's controller for one strike.
+- :func:`tune`: ``hammer tune`` (CMA-ES, then the QP refinement of a free-form pulse) for a
+  target force or impulse, returning the :class:`TuneReport` dict.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
   file; the message names the file and the key) and :class:`SimulationError` (a diverged or
   infeasible simulation). Wrong shapes and non-finite inputs raise :class:`ValueError`.
@@ -18,8 +20,15 @@ Units are SI throughout (m, rad, s, N, N m, kg).
 import gymnasium
 
 from hammer_gym import envs, fr3
-from hammer_gym._core import ConfigError, HammerError, PulseEnvCore, SimulationError, simulate
-from hammer_gym._types import StrikeSummary
+from hammer_gym._core import (
+    ConfigError,
+    HammerError,
+    PulseEnvCore,
+    SimulationError,
+    simulate,
+    tune,
+)
+from hammer_gym._types import StrikeSummary, TuneCandidate, TuneReport
 
 if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
     gymnasium.register(
@@ -34,7 +43,10 @@ __all__ = [
     "PulseEnvCore",
     "SimulationError",
     "StrikeSummary",
+    "TuneCandidate",
+    "TuneReport",
     "envs",
     "fr3",
     "simulate",
+    "tune",
 ]

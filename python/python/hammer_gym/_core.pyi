@@ -7,7 +7,7 @@ import numpy as np
 import numpy.typing as npt
 from typing_extensions import Self, final
 
-from hammer_gym._types import StrikeSummary
+from hammer_gym._types import StrikeSummary, TuneReport
 
 __all__ = [
     "DOF",
@@ -23,6 +23,7 @@ __all__ = [
     "jacobian",
     "mass_matrix",
     "simulate",
+    "tune",
 ]
 
 _Array: TypeAlias = npt.NDArray[np.float64]
@@ -72,6 +73,19 @@ def simulate(
     config_dir: str | os.PathLike[str] | None = None, fine_dt: float | None = None
 ) -> StrikeSummary:
     """Run the simple PD strike and return its summary."""
+
+def tune(
+    target_force: float | None = None,
+    target_impulse: float | None = None,
+    budget: int | None = None,
+    seed: int | None = None,
+    out: str | os.PathLike[str] | None = None,
+    joints: dict[int, float] | None = None,
+    config_dir: str | os.PathLike[str] | None = None,
+    refine_iterations: int | None = None,
+    resume: bool = False,
+) -> TuneReport:
+    """Tune the controller for a target impact (``hammer tune``); return the report."""
 
 @final
 class PulseEnvCore:

@@ -1,6 +1,6 @@
 """Pure-Python types shared by the stubs and the public modules."""
 
-from typing import TypedDict
+from typing import Any, TypedDict
 
 
 class StrikeSummary(TypedDict):
@@ -31,3 +31,60 @@ class StrikeSummary(TypedDict):
     contact_steps: int
     flight_steps: int
     wall_s: float
+
+
+class TuneCandidate(TypedDict, total=False):
+    """One tuned controller in a :class:`TuneReport`.
+
+    Attributes:
+        params: the decision variables (``speed_m_s``, ``alpha_Nm``, ``gamma_1_s``,
+            ``t_margin_s``, ``beta_N``, ``zeta_1_s``).
+        pulse_table: the free-form joint-7 pulse (``t0``, ``dt`` in s, ``values`` in N m), if the
+            QP refinement produced it.
+        peak_force_N: delivered peak load-cell force (N).
+        impulse_Ns: delivered impulse over the 5 ms after contact (N s).
+        peak_tau_Nm: per joint (7 values), peak ``|tau_J - g|`` over M2 and M3 (N m).
+        objective: weighted peak torque plus the penalty outside the tolerance.
+        feasible: whether the delivered figure is within the tolerance of the target.
+    """
+
+    params: dict[str, float]
+    pulse_table: dict[str, Any]
+    peak_force_N: float
+    impulse_Ns: float
+    peak_tau_Nm: list[float]
+    objective: float
+    feasible: bool
+
+
+class TuneReport(TypedDict, total=False):
+    """What :func:`hammer_gym.tune` returns (``hammer tune``'s report.json).
+
+    Attributes:
+        target_force_N: the target peak force (N), for a force target.
+        target_impulse_Ns: the target impulse (N s), for an impulse target.
+        best: the best controller (the QP-refined pulse if it beat CMA-ES).
+        baseline: the base preset (P1).
+        evaluations: strikes simulated (CMA-ES plus refinement).
+        wall_s: wall-clock time (s).
+        history: best objective after each generation and refinement step.
+        cmaes: the search's result (``best``, ``evaluations``, ``wall_s``).
+        refine: the refinement's result (``exponential``, ``start``, ``best``, ``strikes``,
+            ``iterations``, ``history``), or None.
+        tau7_change_vs_baseline_pct: joint-7 peak of ``best`` against the baseline (%).
+        figure_error_pct: delivered figure of ``best`` against the target (%).
+    """
+
+    target_force_N: float
+    target_impulse_Ns: float
+    best: TuneCandidate
+    baseline: TuneCandidate
+    base_preset: str
+    experiment: str
+    evaluations: int
+    wall_s: float
+    history: list[dict[str, Any]]
+    cmaes: dict[str, Any]
+    refine: dict[str, Any] | None
+    tau7_change_vs_baseline_pct: float
+    figure_error_pct: float

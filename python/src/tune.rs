@@ -1,0 +1,151 @@
+//! `tune()`: `hammer tune` (CMA-ES, then the QP refinement of a free-form pulse) through the same
+//! Rust API ([`hammer_optimize::session::run`]), returning its report.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use hammer_env::config::ConfigSource;
+use hammer_optimize::session::{self, TuneRequest};
+use hammer_optimize::tune::{Target, TuneConfig};
+use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::errors::{Failure, HammerError, SimulationError, catch};
+
+/// The one mapping of the optimizer's errors: bad arguments are `ValueError`, the rest
+/// `SimulationError` (a simulator failure) or `HammerError`.
+fn optimize_err(e: hammer_optimize::Error) -> PyErr {
+    use hammer_optimize::Error as E;
+    match e {
+        E::InvalidParameter { .. } | E::DimensionMismatch { .. } => {
+            PyValueError::new_err(e.to_string())
+        }
+        E::Sim(_) | E::Qp(_) => SimulationError::new_err(e.to_string()),
+        other => HammerError::new_err(other.to_string()),
+    }
+}
+
+/// Tunes the pulse, lift-up and strike speed of the paper's controller for a target impact.
+///
+/// The same run as ``hammer tune``: CMA-ES over full simulated strikes in the Experiment 2 setting
+/// (bounds and settings in ``tune.toml``), starting from preset P1, then the sequential-QP
+/// refinement (clarabel) of a free-form joint-7 pulse, one value per control tick. The objective
+/// is the weighted peak ``|tau_J - g|`` of the chosen joints, with the delivered figure held
+/// within ``tolerance / 2`` of the target. Seeded: the same arguments give the same report (all
+/// but the wall times). Releases the GIL.
+///
+/// Args:
+///     target_force: required peak load-cell force (N); or
+///     target_impulse: required impulse over the 5 ms after contact (N s).
+///     budget: CMA-ES strikes at most (None: tune.toml's, 1200).
+///     seed: CMA-ES seed (None: tune.toml's).
+///     out: output directory for report.json, tuned.toml, controllers.toml and
+///         cmaes_state.json (None: nothing is written).
+///     joints: objective weight per joint, ``{joint (1..7): weight}`` (None: ``{7: 1.0}``).
+///     config_dir: directory whose ``*.toml`` files replace the embedded defaults.
+///     refine_iterations: linearizations of the QP refinement (None: tune.toml's; 0: none).
+///     resume: continue from ``out/cmaes_state.json``.
+///
+/// Returns:
+///     dict: the report (``target_force_N`` or ``target_impulse_Ns``, ``best``, ``baseline``,
+///     ``evaluations``, ``wall_s``, ``history``, ``cmaes``, ``refine``, ...), as report.json.
+///
+/// Raises:
+///     ValueError: no or two targets, a non-positive target, a bad weight or budget.
+///     FileNotFoundError: config_dir is not a directory.
+///     ConfigError: a config file is malformed.
+///     SimulationError: the setting cannot be simulated (e.g. an infeasible plan).
+#[pyfunction]
+#[pyo3(signature = (target_force = None, target_impulse = None, budget = None, seed = None, out = None, joints = None, config_dir = None, refine_iterations = None, resume = false))]
+#[allow(clippy::too_many_arguments)] // keyword arguments of one Python function
+pub fn tune<'py>(
+    py: Python<'py>,
+    target_force: Option<f64>,
+    target_impulse: Option<f64>,
+    budget: Option<usize>,
+    seed: Option<u64>,
+    out: Option<PathBuf>,
+    joints: Option<BTreeMap<usize, f64>>,
+    config_dir: Option<PathBuf>,
+    refine_iterations: Option<usize>,
+    resume: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let target = match (target_force, target_impulse) {
+        (Some(f), None) if f.is_finite() && f > 0.0 => Target::ForceN(f),
+        (None, Some(j)) if j.is_finite() && j > 0.0 => Target::ImpulseNs(j),
+        (None, None) | (Some(_), Some(_)) => {
+            return Err(PyValueError::new_err(
+                "expected exactly one of target_force (N) and target_impulse (N s)",
+            ));
+        }
+        (f, j) => {
+            return Err(PyValueError::new_err(format!(
+                "target: expected a positive finite value, found {:?}",
+                f.or(j)
+            )));
+        }
+    };
+    let mut weights = [0.0; 7];
+    match joints {
+        None => weights[6] = 1.0,
+        Some(m) => {
+            for (j, w) in m {
+                if !((1..=7).contains(&j) && w.is_finite() && w >= 0.0) {
+                    return Err(PyValueError::new_err(format!(
+                        "joints: expected {{joint 1..7: weight >= 0}}, found {{{j}: {w}}}"
+                    )));
+                }
+                weights[j - 1] = w;
+            }
+        }
+    }
+    if budget == Some(0) {
+        return Err(PyValueError::new_err("budget: expected at least 1 strike"));
+    }
+    let source = match config_dir {
+        None => ConfigSource::embedded(),
+        Some(dir) if dir.is_dir() => ConfigSource::dir(dir),
+        Some(dir) => {
+            return Err(PyFileNotFoundError::new_err(format!(
+                "config_dir: no such directory: {}",
+                dir.display()
+            )));
+        }
+    };
+    // The configs are read here first, so a malformed file is a ConfigError naming file and key.
+    let config = py
+        .detach(|| {
+            catch(|| {
+                let (_, mut cfg) = source.load::<TuneConfig>("tune.toml")?;
+                hammer_env::experiment::Experiment::load(&source, &cfg.search.experiment)?;
+                if let Some(b) = budget {
+                    cfg.search.budget = b;
+                }
+                if let Some(s) = seed {
+                    cfg.search.seed = s;
+                }
+                if let Some(n) = refine_iterations {
+                    cfg.refine.iterations = n;
+                }
+                Ok(cfg)
+            })
+        })
+        .map_err(PyErr::from)?;
+    let req = TuneRequest {
+        source,
+        config,
+        target,
+        weights,
+        out,
+        resume,
+    };
+    let text = py
+        .detach(|| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                session::run(&req, |_| {}).map(|o| o.report.to_string())
+            }))
+        })
+        .map_err(|_| PyErr::from(Failure::Panic("in tune".into())))?
+        .map_err(optimize_err)?;
+    py.import("json")?.call_method1("loads", (text,))
+}
