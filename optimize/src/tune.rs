@@ -1,7 +1,8 @@
 //! `hammer tune`: the pulse and lift-up parameters that deliver a required impact with the least
 //! reaction torque, by CMA-ES over full simulated strikes.
 //!
-//! Decision variables (bounds in `configs/tune.toml`): strike speed, alpha, gamma, T_margin, beta,
+//! Decision variables (bounds in `configs/tune.toml`): strike speed (as a ratio to the base
+//! preset's speed scaled to the target), alpha, gamma, T_margin, beta,
 //! zeta, searched in the unit box. Objective: `sum_j w_j peak|tau_J,j - g_j|` (joint 7 by
 //! default) plus an exact (linear) penalty on the delivered peak force (or impulse) outside
 //! `target (1 +- tolerance / 2)`, scaled by the base preset's objective, so that any feasible
@@ -37,8 +38,10 @@ pub struct TuneConfig {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TuneBounds {
-    /// Face speed at the impact (m/s).
-    pub speed: [f64; 2],
+    /// Face speed at the impact relative to the start speed: the base preset's speed scaled by
+    /// `target / delivered` (the peak force and the impulse grow about linearly with the speed),
+    /// so that the box suits any target.
+    pub speed_ratio: [f64; 2],
     /// Pulse peak (N m).
     pub alpha: [f64; 2],
     /// Pulse sharpness (1/s).
@@ -122,6 +125,8 @@ pub struct Problem {
     exp: Experiment,
     base: ControllerParams,
     base_speed: f64,
+    /// The speed the search starts from and scales its speed ratio with (m/s).
+    start_speed: f64,
     cfg: TuneConfig,
     target: Target,
     weights: [f64; DOF],
@@ -174,6 +179,7 @@ impl Problem {
             exp,
             base,
             base_speed,
+            start_speed: base_speed,
             cfg,
             target,
             weights,
@@ -187,6 +193,13 @@ impl Problem {
             .map(|(t, w)| t * w)
             .sum::<f64>()
             .max(1e-3);
+        let got = match target {
+            Target::ForceN(_) => b.peak_force_N,
+            Target::ImpulseNs(_) => b.impulse_Ns,
+        };
+        if got > 0.0 && got.is_finite() {
+            p.start_speed = base_speed * p.target_value() / got;
+        }
         Ok(p)
     }
 
@@ -202,11 +215,19 @@ impl Problem {
         }
     }
 
+    /// Where CMA-ES starts: the base preset at the start speed (speed ratio 1).
+    pub fn start_params(&self) -> Params {
+        Params {
+            speed_m_s: self.start_speed,
+            ..self.base_params()
+        }
+    }
+
     /// Unit-box coordinates of `p`.
     pub fn encode(&self, p: &Params) -> Vec<f64> {
         let b = &self.cfg.bounds;
         vec![
-            unlerp(b.speed, p.speed_m_s),
+            unlerp(b.speed_ratio, p.speed_m_s / self.start_speed),
             unlerp(b.alpha, p.alpha_Nm),
             unlerp(b.gamma, p.gamma_1_s),
             unlerp(b.t_margin, p.t_margin_s),
@@ -219,7 +240,7 @@ impl Problem {
     pub fn decode(&self, u: &[f64]) -> Params {
         let b = &self.cfg.bounds;
         Params {
-            speed_m_s: lerp(b.speed, u[0]),
+            speed_m_s: self.start_speed * lerp(b.speed_ratio, u[0]),
             alpha_Nm: lerp(b.alpha, u[1]),
             gamma_1_s: lerp(b.gamma, u[2]),
             t_margin_s: lerp(b.t_margin, u[3]),
@@ -369,7 +390,7 @@ impl Problem {
         let options = self.options();
         let mut es = match resume {
             Some(s) => CmaEs::from_snapshot(s, Some(&options))?,
-            None => CmaEs::new(&self.encode(&self.base_params()), 0.25, &options)?,
+            None => CmaEs::new(&self.encode(&self.start_params()), 0.25, &options)?,
         };
         let outcome = es.run(
             |u| self.evaluate_params(&self.decode(u)).objective,
