@@ -136,16 +136,23 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     let (b, t) = (&outcome.baseline, &outcome.best);
     let change = |x: f64, y: f64| 100.0 * (x / y - 1.0);
     println!(
-        "{:<14} {:>12} {:>14} {:>10}",
+        "{:<16} {:>12} {:>14} {:>10}",
         "", "peak force N", "|tau7 - g| N m", "feasible"
     );
     let line = |name: &str, c: &Candidate| {
         println!(
-            "{:<14} {:>12.1} {:>14.2} {:>10}",
+            "{:<16} {:>12.1} {:>14.2} {:>10}",
             name, c.peak_force_N, c.peak_tau_Nm[6], c.feasible
         )
     };
     line(&cfg.search.base, b);
+    let scaled: Candidate = serde_json::from_value(r["baseline_scaled_speed"].clone())?;
+    if scaled.params.speed_m_s != b.params.speed_m_s {
+        line(
+            &format!("{} {:.3} m/s", cfg.search.base, scaled.params.speed_m_s),
+            &scaled,
+        );
+    }
     let cma: Candidate = serde_json::from_value(r["cmaes"]["best"].clone())?;
     line("CMA-ES (exp)", &cma);
     if !r["refine"].is_null() {
@@ -153,7 +160,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         line("QP (table)", &q);
     }
     println!(
-        "{:<14} {:>11.1}% {:>13.1}%   (best vs {})",
+        "{:<16} {:>11.1}% {:>13.1}%   (best vs {})",
         "change",
         change(t.peak_force_N, b.peak_force_N),
         change(t.peak_tau_Nm[6], b.peak_tau_Nm[6]),

@@ -70,6 +70,9 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
     let start = Instant::now();
     let problem = Problem::new(&req.source, req.config.clone(), req.target, req.weights)?;
     let baseline = problem.evaluate_params(&problem.base_params());
+    // The base preset at the speed scaled to the target: the fair comparison for a target far
+    // from the base preset's own force.
+    let baseline_scaled = problem.evaluate_params(&problem.start_params());
     let state_path = req.out.as_ref().map(|d| d.join("cmaes_state.json"));
     let mut history: Vec<Value> = Vec::new();
     let resume: Option<Snapshot> = if req.resume {
@@ -214,6 +217,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         target_key: target_value,
         "best": best,
         "baseline": baseline,
+        "baseline_scaled_speed": baseline_scaled,
         "base_preset": req.config.search.base,
         "experiment": req.config.search.experiment,
         "evaluations": cma_evaluations + refine_strikes,

@@ -117,8 +117,8 @@ impl Ineq {
     /// The limits of the pulse `u + d`, `d` being columns `0..n`.
     fn pulse_limits(&mut self, u: &[f64], lim: &PulseLimits) {
         let n = u.len();
-        for k in 0..n {
-            self.push_range(&[(k, 1.0)], -lim.u_max - u[k], lim.u_max - u[k]);
+        for (k, &uk) in u.iter().enumerate() {
+            self.push_range(&[(k, 1.0)], -lim.u_max - uk, lim.u_max - uk);
         }
         for k in 0..n.saturating_sub(1) {
             let du = u[k + 1] - u[k];
