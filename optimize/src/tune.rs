@@ -198,7 +198,20 @@ impl Problem {
             Target::ImpulseNs(_) => b.impulse_Ns,
         };
         if got > 0.0 && got.is_finite() {
-            p.start_speed = base_speed * p.target_value() / got;
+            // Towards the base speed (geometrically) while that strike fails, e.g. a target
+            // beyond the joint-velocity limits: the search then starts where strikes work.
+            let mut ratio = p.target_value() / got;
+            for _ in 0..8 {
+                let trial = Params {
+                    speed_m_s: base_speed * ratio,
+                    ..p.base_params()
+                };
+                if p.evaluate_params(&trial).peak_force_N > 0.0 {
+                    break;
+                }
+                ratio = ratio.sqrt();
+            }
+            p.start_speed = base_speed * ratio;
         }
         Ok(p)
     }
