@@ -19,9 +19,7 @@ def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def report(out: Path) -> hammer_gym.TuneReport:
-    return hammer_gym.tune(
-        target_force=P1_FORCE_N, budget=12, seed=3, out=out, refine_iterations=1
-    )
+    return hammer_gym.tune(target_force=P1_FORCE_N, budget=12, seed=3, out=out, refine_iterations=1)
 
 
 def test_report_has_the_documented_keys(report: hammer_gym.TuneReport) -> None:
