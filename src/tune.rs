@@ -147,7 +147,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     };
     line(&cfg.search.base, b);
     let scaled: Candidate = serde_json::from_value(r["baseline_scaled_speed"].clone())?;
-    if scaled.params.speed_m_s != b.params.speed_m_s {
+    if (scaled.params.speed_m_s / b.params.speed_m_s - 1.0).abs() > 1e-3 {
         line(
             &format!("{} {:.3} m/s", cfg.search.base, scaled.params.speed_m_s),
             &scaled,
