@@ -1,0 +1,81 @@
+//! `hammer tune` end to end with a small budget: the report's documented keys, a `tuned.toml`
+//! that `hammer simulate --controller` accepts and reproduces, and `--resume` of a finished run
+//! giving the same result.
+
+use std::path::Path;
+use std::process::Command;
+
+fn hammer(args: &[&str], dir: &Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_hammer"))
+        .args(args)
+        .arg("--out")
+        .arg(dir)
+        .output()
+        .expect("run hammer");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn tune_writes_report_and_preset_and_resumes() {
+    let dir = std::env::temp_dir().join(format!("hammer-tune-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = [
+        "tune",
+        "--target-force",
+        "1217.7",
+        "--budget",
+        "12",
+        "--seed",
+        "4",
+        "--refine-iterations",
+        "1",
+    ];
+    let stdout = hammer(&args, &dir);
+    assert!(stdout.contains("QP (table)"), "{stdout}");
+    let r = report(&dir);
+    assert_eq!(r["target_force_N"], 1217.7);
+    for key in ["best", "baseline"] {
+        for k in ["params", "peak_force_N", "peak_tau_Nm", "objective"] {
+            assert!(!r[key][k].is_null(), "{key}.{k}");
+        }
+    }
+    assert!(r["evaluations"].as_u64().unwrap() >= 12);
+    assert!(r["wall_s"].as_f64().unwrap() > 0.0);
+    assert!(!r["history"].as_array().unwrap().is_empty());
+    assert_eq!(r["refine"]["iterations"], 1);
+    assert!(r.get("partial").is_none());
+    let best_force = r["best"]["peak_force_N"].as_f64().unwrap();
+    assert!((best_force / 1217.7 - 1.0).abs() <= 0.02);
+    // The preset reproduces the best strike through `hammer simulate --controller`.
+    let sim = dir.join("sim");
+    hammer(
+        &[
+            "simulate",
+            "--controller",
+            dir.join("tuned.toml").to_str().unwrap(),
+        ],
+        &sim,
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["peak_force_N"].as_f64().unwrap(), best_force);
+    assert_eq!(s["peak_tau_Nm"], r["best"]["peak_tau_Nm"]);
+    // The full presets file carries [tuned] after the paper's.
+    let presets = std::fs::read_to_string(dir.join("controllers.toml")).unwrap();
+    assert!(presets.contains("[P1]") && presets.contains("[tuned]"));
+    // Resuming the finished search gives the same best.
+    let mut resumed = args.to_vec();
+    resumed.push("--resume");
+    hammer(&resumed, &dir);
+    assert_eq!(report(&dir)["best"], r["best"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
