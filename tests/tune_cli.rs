@@ -28,10 +28,25 @@ fn report(dir: &Path) -> serde_json::Value {
 fn tune_writes_report_and_preset_and_resumes() {
     let dir = std::env::temp_dir().join(format!("hammer-tune-cli-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    // P1's own force in the tuned setting, from a one-generation run's baseline.
+    hammer(
+        &[
+            "tune",
+            "--target-force",
+            "1000",
+            "--budget",
+            "1",
+            "--refine-iterations",
+            "0",
+        ],
+        &dir,
+    );
+    let p1_force = report(&dir)["baseline"]["peak_force_N"].as_f64().unwrap();
+    let target = format!("{p1_force}");
     let args = [
         "tune",
         "--target-force",
-        "1217.7",
+        &target,
         "--budget",
         "12",
         "--seed",
@@ -42,7 +57,7 @@ fn tune_writes_report_and_preset_and_resumes() {
     let stdout = hammer(&args, &dir);
     assert!(stdout.contains("QP (table)"), "{stdout}");
     let r = report(&dir);
-    assert_eq!(r["target_force_N"], 1217.7);
+    assert_eq!(r["target_force_N"].as_f64().unwrap(), p1_force);
     for key in ["best", "baseline"] {
         for k in ["params", "peak_force_N", "peak_tau_Nm", "objective"] {
             assert!(!r[key][k].is_null(), "{key}.{k}");
@@ -54,7 +69,7 @@ fn tune_writes_report_and_preset_and_resumes() {
     assert_eq!(r["refine"]["iterations"], 1);
     assert!(r.get("partial").is_none());
     let best_force = r["best"]["peak_force_N"].as_f64().unwrap();
-    assert!((best_force / 1217.7 - 1.0).abs() <= 0.02);
+    assert!((best_force / p1_force - 1.0).abs() <= 0.02);
     // The preset reproduces the best strike through `hammer simulate --controller`.
     let sim = dir.join("sim");
     hammer(

@@ -5,6 +5,12 @@ use hammer_env::config::ConfigSource;
 use hammer_optimize::cmaes::Snapshot;
 use hammer_optimize::tune::{Problem, Target, TuneConfig};
 
+/// P1's own peak force in the tuned setting (Experiment 2, trial variation off).
+fn p1_force() -> f64 {
+    let p = problem(1, Target::ForceN(1000.0));
+    p.evaluate_params(&p.base_params()).peak_force_N
+}
+
 fn problem(budget: usize, target: Target) -> Problem {
     let source = ConfigSource::embedded();
     let (_, mut cfg) = source.load::<TuneConfig>("tune.toml").unwrap();
@@ -17,7 +23,8 @@ fn problem(budget: usize, target: Target) -> Problem {
 
 #[test]
 fn seeded_runs_reproduce_and_improve_on_the_base() {
-    let p = problem(24, Target::ForceN(1217.7));
+    let f = p1_force();
+    let p = problem(24, Target::ForceN(f));
     let base = p.evaluate_params(&p.base_params());
     assert!(
         base.feasible,
@@ -49,10 +56,11 @@ fn an_unreachable_target_is_infeasible_not_a_crash() {
 
 #[test]
 fn a_resumed_run_continues_the_interrupted_one() {
-    let full = problem(36, Target::ForceN(1217.7));
+    let f = p1_force();
+    let full = problem(36, Target::ForceN(f));
     let (direct, _) = full.run(None, |_| {}).unwrap();
     // Interrupt after the first generations: keep the last snapshot the callback saw.
-    let part = problem(18, Target::ForceN(1217.7));
+    let part = problem(18, Target::ForceN(f));
     let mut last: Option<Snapshot> = None;
     part.run(None, |p| last = Some(p.optimizer.snapshot()))
         .unwrap();

@@ -8,8 +8,12 @@ import pytest
 
 import hammer_gym
 
-# P1's own peak force in the tuned setting (Experiment 2, trial variation off), embedded defaults.
-P1_FORCE_N = 1217.7
+
+@pytest.fixture(scope="module")
+def p1_force() -> float:
+    """P1's own peak force in the tuned setting (Experiment 2, trial variation off)."""
+    probe = hammer_gym.tune(target_force=1000.0, budget=1, refine_iterations=0)
+    return probe["baseline"]["peak_force_N"]
 
 
 @pytest.fixture(scope="module")
@@ -18,12 +22,12 @@ def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def report(out: Path) -> hammer_gym.TuneReport:
-    return hammer_gym.tune(target_force=P1_FORCE_N, budget=12, seed=3, out=out, refine_iterations=1)
+def report(out: Path, p1_force: float) -> hammer_gym.TuneReport:
+    return hammer_gym.tune(target_force=p1_force, budget=12, seed=3, out=out, refine_iterations=1)
 
 
-def test_report_has_the_documented_keys(report: hammer_gym.TuneReport) -> None:
-    assert report["target_force_N"] == P1_FORCE_N
+def test_report_has_the_documented_keys(report: hammer_gym.TuneReport, p1_force: float) -> None:
+    assert report["target_force_N"] == p1_force
     for key in ("best", "baseline"):
         c = report[key]
         assert set(c) >= {"params", "peak_force_N", "peak_tau_Nm", "objective"}
@@ -35,9 +39,9 @@ def test_report_has_the_documented_keys(report: hammer_gym.TuneReport) -> None:
     assert report["refine"]["iterations"] == 1
 
 
-def test_result_holds_the_force_tolerance(report: hammer_gym.TuneReport) -> None:
+def test_result_holds_the_force_tolerance(report: hammer_gym.TuneReport, p1_force: float) -> None:
     best = report["best"]
-    assert abs(best["peak_force_N"] / P1_FORCE_N - 1.0) <= 0.02
+    assert abs(best["peak_force_N"] / p1_force - 1.0) <= 0.02
     assert best["feasible"]
     assert best["objective"] <= report["baseline"]["objective"]
     assert math.isfinite(best["objective"])
@@ -51,8 +55,8 @@ def test_files_are_written(report: hammer_gym.TuneReport, out: Path) -> None:
 
 
 def test_same_seed_same_result() -> None:
-    a = hammer_gym.tune(target_force=P1_FORCE_N, budget=6, seed=5, refine_iterations=0)
-    b = hammer_gym.tune(target_force=P1_FORCE_N, budget=6, seed=5, refine_iterations=0)
+    a = hammer_gym.tune(target_force=1200.0, budget=6, seed=5, refine_iterations=0)
+    b = hammer_gym.tune(target_force=1200.0, budget=6, seed=5, refine_iterations=0)
     assert a["best"] == b["best"]
     assert a["history"] == b["history"]
     assert a["refine"] is None
