@@ -1,7 +1,8 @@
 //! `hammer tune`: the pulse and lift-up parameters that deliver a required impact with the least
 //! reaction torque, by CMA-ES over full simulated strikes.
 //!
-//! Decision variables (bounds in `configs/tune.toml`): strike speed, alpha, gamma, T_margin, beta,
+//! Decision variables (bounds in `configs/tune.toml`): strike speed (as a ratio to the base
+//! preset's speed scaled to the target), alpha, gamma, T_margin, beta,
 //! zeta, searched in the unit box. Objective: `sum_j w_j peak|tau_J,j - g_j|` (joint 7 by
 //! default) plus an exact (linear) penalty on the delivered peak force (or impulse) outside
 //! `target (1 +- tolerance / 2)`, scaled by the base preset's objective, so that any feasible
@@ -12,8 +13,8 @@
 use std::ops::ControlFlow;
 
 use hammer_env::config::ConfigSource;
-use hammer_env::controller::ControllerParams;
-use hammer_env::experiment::{Experiment, Variant};
+use hammer_env::controller::{ControllerParams, PulseTable};
+use hammer_env::experiment::{Experiment, TrialResult, Variant};
 use hammer_env::model::DOF;
 use serde::{Deserialize, Serialize};
 
@@ -28,14 +29,19 @@ pub struct TuneConfig {
     pub bounds: TuneBounds,
     /// The search.
     pub search: SearchConfig,
+    /// The QP refinement of a free-form pulse after the search (defaults if absent).
+    #[serde(default)]
+    pub refine: crate::refine::RefineConfig,
 }
 
 /// Lower and upper bound of each decision variable.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TuneBounds {
-    /// Face speed at the impact (m/s).
-    pub speed: [f64; 2],
+    /// Face speed at the impact relative to the start speed: the base preset's speed scaled by
+    /// `target / delivered` (the peak force and the impulse grow about linearly with the speed),
+    /// so that the box suits any target.
+    pub speed_ratio: [f64; 2],
     /// Pulse peak (N m).
     pub alpha: [f64; 2],
     /// Pulse sharpness (1/s).
@@ -81,6 +87,9 @@ pub enum Target {
 pub struct Candidate {
     /// Physical parameters.
     pub params: Params,
+    /// The free-form pulse replacing Eq. (14), if any (then `alpha` and `gamma` are unused).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse_table: Option<PulseTable>,
     /// Delivered peak force (N).
     pub peak_force_N: f64,
     /// Delivered impulse, 5 ms window (N s).
@@ -116,6 +125,8 @@ pub struct Problem {
     exp: Experiment,
     base: ControllerParams,
     base_speed: f64,
+    /// The speed the search starts from and scales its speed ratio with (m/s).
+    start_speed: f64,
     cfg: TuneConfig,
     target: Target,
     weights: [f64; DOF],
@@ -168,6 +179,7 @@ impl Problem {
             exp,
             base,
             base_speed,
+            start_speed: base_speed,
             cfg,
             target,
             weights,
@@ -181,6 +193,26 @@ impl Problem {
             .map(|(t, w)| t * w)
             .sum::<f64>()
             .max(1e-3);
+        let got = match target {
+            Target::ForceN(_) => b.peak_force_N,
+            Target::ImpulseNs(_) => b.impulse_Ns,
+        };
+        if got > 0.0 && got.is_finite() {
+            // Towards the base speed (geometrically) while that strike fails, e.g. a target
+            // beyond the joint-velocity limits: the search then starts where strikes work.
+            let mut ratio = p.target_value() / got;
+            for _ in 0..8 {
+                let trial = Params {
+                    speed_m_s: base_speed * ratio,
+                    ..p.base_params()
+                };
+                if p.evaluate_params(&trial).peak_force_N > 0.0 {
+                    break;
+                }
+                ratio = ratio.sqrt();
+            }
+            p.start_speed = base_speed * ratio;
+        }
         Ok(p)
     }
 
@@ -196,11 +228,19 @@ impl Problem {
         }
     }
 
+    /// Where CMA-ES starts: the base preset at the start speed (speed ratio 1).
+    pub fn start_params(&self) -> Params {
+        Params {
+            speed_m_s: self.start_speed,
+            ..self.base_params()
+        }
+    }
+
     /// Unit-box coordinates of `p`.
     pub fn encode(&self, p: &Params) -> Vec<f64> {
         let b = &self.cfg.bounds;
         vec![
-            unlerp(b.speed, p.speed_m_s),
+            unlerp(b.speed_ratio, p.speed_m_s / self.start_speed),
             unlerp(b.alpha, p.alpha_Nm),
             unlerp(b.gamma, p.gamma_1_s),
             unlerp(b.t_margin, p.t_margin_s),
@@ -213,7 +253,7 @@ impl Problem {
     pub fn decode(&self, u: &[f64]) -> Params {
         let b = &self.cfg.bounds;
         Params {
-            speed_m_s: lerp(b.speed, u[0]),
+            speed_m_s: self.start_speed * lerp(b.speed_ratio, u[0]),
             alpha_Nm: lerp(b.alpha, u[1]),
             gamma_1_s: lerp(b.gamma, u[2]),
             t_margin_s: lerp(b.t_margin, u[3]),
@@ -222,47 +262,97 @@ impl Problem {
         }
     }
 
-    /// One strike with `p`; a failed strike is an infeasible candidate with objective `+inf`.
-    pub fn evaluate_params(&self, p: &Params) -> Candidate {
+    /// The controller of decision variables `p` (preset "tuned"; with the strike speed if it
+    /// differs from the experiment's) and, optionally, a free-form pulse replacing Eq. (14).
+    pub fn controller(&self, p: &Params, table: Option<&PulseTable>) -> ControllerParams {
+        let mut c = self.base.clone();
+        c.name = "tuned".into();
+        (c.alpha, c.gamma, c.t_margin, c.beta, c.zeta) =
+            (p.alpha_Nm, p.gamma_1_s, p.t_margin_s, p.beta_N, p.zeta_1_s);
+        c.speed = ((p.speed_m_s / self.base_speed - 1.0).abs() > 1e-12).then_some(p.speed_m_s);
+        if let Some(t) = table {
+            c.alpha = 0.0;
+            c.gamma = 0.0;
+            c.pulse_table = Some(t.clone());
+        }
+        c
+    }
+
+    /// The controller of candidate `c`.
+    pub fn controller_of(&self, c: &Candidate) -> ControllerParams {
+        self.controller(&c.params, c.pulse_table.as_ref())
+    }
+
+    /// One strike of `ctrl` in the tuned setting (trace kept if `keep_trace`); `None` if it
+    /// fails (a limit, divergence, an infeasible plan).
+    pub fn strike(&self, ctrl: &ControllerParams, keep_trace: bool) -> Option<TrialResult> {
+        let exp = self.exp.for_preset(ctrl).ok()?;
+        exp.run_trial(ctrl, 0, 0, &Variant::nominal(), keep_trace)
+            .ok()
+    }
+
+    /// The control period (s).
+    pub fn period(&self) -> f64 {
+        self.exp.sim.sim.control.period
+    }
+
+    /// The planned impact time `T_h` (s).
+    pub fn t_h(&self) -> f64 {
+        self.exp.plan.timing.t_h
+    }
+
+    /// The objective's weights per joint (index 0 = joint 1).
+    pub fn weights(&self) -> &[f64; DOF] {
+        &self.weights
+    }
+
+    /// The target.
+    pub fn target(&self) -> Target {
+        self.target
+    }
+
+    /// The relative tolerance on the delivered figure.
+    pub fn tolerance(&self) -> f64 {
+        self.cfg.search.tolerance
+    }
+
+    /// The tuning configuration.
+    pub fn config(&self) -> &TuneConfig {
+        &self.cfg
+    }
+
+    /// The delivered figure of a strike (peak force in N or impulse in N s, as the target).
+    pub fn figure(&self, r: &TrialResult) -> f64 {
+        match self.target {
+            Target::ForceN(_) => r.metrics.peak_force_n,
+            Target::ImpulseNs(_) => r.impulse_ns,
+        }
+    }
+
+    /// The target's value (N or N s).
+    pub fn target_value(&self) -> f64 {
+        match self.target {
+            Target::ForceN(f) | Target::ImpulseNs(f) => f,
+        }
+    }
+
+    /// The candidate of strike `r` (None: failed) with decision variables `p` and `table`.
+    pub fn score(
+        &self,
+        p: &Params,
+        table: Option<&PulseTable>,
+        r: Option<&TrialResult>,
+    ) -> Candidate {
         let failed = Candidate {
             params: *p,
+            pulse_table: table.cloned(),
             peak_force_N: 0.0,
             impulse_Ns: 0.0,
             peak_tau_Nm: [0.0; DOF],
             objective: f64::INFINITY,
             feasible: false,
         };
-        let mut exp = self.exp.clone();
-        let k = p.speed_m_s / self.base_speed;
-        for v in &mut exp.spec.plan.v_t {
-            *v *= k;
-        }
-        if (k - 1.0).abs() > 1e-12 {
-            let presets = std::iter::once((self.base.name.clone(), self.base.clone())).collect();
-            let spec = ctrl_spec(&exp, &self.base.name);
-            exp = match Experiment::build(
-                exp.name.clone(),
-                exp.file.clone(),
-                spec,
-                self.exp.sim.clone(),
-                &presets,
-            ) {
-                Ok(e) => e,
-                Err(_) => return failed,
-            };
-        }
-        let mut params = self.base.clone();
-        params.name = "tuned".into();
-        (
-            params.alpha,
-            params.gamma,
-            params.t_margin,
-            params.beta,
-            params.zeta,
-        ) = (p.alpha_Nm, p.gamma_1_s, p.t_margin_s, p.beta_N, p.zeta_1_s);
-        let Ok(r) = exp.run_trial(&params, 0, 0, &Variant::nominal(), false) else {
-            return failed;
-        };
+        let Some(r) = r else { return failed };
         if r.metrics.contact_time_s.is_none() || !r.metrics.peak_force_n.is_finite() {
             return failed;
         }
@@ -273,20 +363,24 @@ impl Problem {
             .zip(&self.weights)
             .map(|(t, w)| t * w)
             .sum();
-        let (got, want) = match self.target {
-            Target::ForceN(f) => (r.metrics.peak_force_n, f),
-            Target::ImpulseNs(j) => (r.impulse_ns, j),
-        };
-        let dev = (got - want).abs() / want;
+        let want = self.target_value();
+        let dev = (self.figure(r) - want).abs() / want;
         let violation = (dev - 0.5 * self.cfg.search.tolerance).max(0.0);
         Candidate {
             params: *p,
+            pulse_table: table.cloned(),
             peak_force_N: r.metrics.peak_force_n,
             impulse_Ns: r.impulse_ns,
             peak_tau_Nm: r.metrics.peak_tau_nm,
             objective: torque + 100.0 * self.scale * violation,
             feasible: dev <= self.cfg.search.tolerance,
         }
+    }
+
+    /// One strike with `p`; a failed strike is an infeasible candidate with objective `+inf`.
+    pub fn evaluate_params(&self, p: &Params) -> Candidate {
+        let r = self.strike(&self.controller(p, None), false);
+        self.score(p, None, r.as_ref())
     }
 
     /// CMA-ES options of the search.
@@ -309,7 +403,7 @@ impl Problem {
         let options = self.options();
         let mut es = match resume {
             Some(s) => CmaEs::from_snapshot(s, Some(&options))?,
-            None => CmaEs::new(&self.encode(&self.base_params()), 0.25, &options)?,
+            None => CmaEs::new(&self.encode(&self.start_params()), 0.25, &options)?,
         };
         let outcome = es.run(
             |u| self.evaluate_params(&self.decode(u)).objective,
@@ -325,24 +419,15 @@ impl Problem {
     }
 }
 
-fn ctrl_spec(exp: &Experiment, base: &str) -> hammer_env::experiment::ExperimentToml {
-    let mut spec = exp.spec.clone();
-    spec.controllers = vec![base.to_string()];
-    spec
-}
-
-/// The TOML preset of a tuned candidate (a table for `controllers.toml`).
-pub fn preset_toml(name: &str, c: &Candidate) -> String {
-    let p = &c.params;
-    format!(
-        "[{name}]\n# tuned by `hammer tune`: peak force {:.1} N, peak |tau_J - g| joint 7 {:.2} N m; strike speed {:.4} m/s\nalpha = {}\nbeta = {}\ngamma = {}\nzeta = {}\nt_margin = {}\n",
-        c.peak_force_N,
-        c.peak_tau_Nm[6],
-        p.speed_m_s,
-        p.alpha_Nm,
-        p.beta_N,
-        p.gamma_1_s,
-        p.zeta_1_s,
-        p.t_margin_s
+/// The text of a `controllers.toml` with the tuned preset `[name]` of candidate `c` (controller
+/// `ctrl`), headed by its figures.
+pub fn preset_toml(name: &str, ctrl: &ControllerParams, c: &Candidate) -> String {
+    ctrl.preset_file(
+        name,
+        &format!(
+            "tuned by `hammer tune`: peak force {:.1} N, peak |tau_J - g| joint 7 {:.2} N m\n\
+             use: hammer simulate --controller FILE, hammer experiment exp2 --controller FILE",
+            c.peak_force_N, c.peak_tau_Nm[6]
+        ),
     )
 }
