@@ -12,27 +12,32 @@ use hammer_env::trace;
 #[derive(clap::Args)]
 pub struct Args {
     /// exp1, exp2, exp3 (configs/experiments/NAME.toml), or a path to an experiment .toml.
-    name: String,
+    pub name: String,
     /// Directory of config files overriding the embedded defaults (file by file).
     #[arg(long)]
-    config: Option<PathBuf>,
+    pub config: Option<PathBuf>,
     /// Output directory (default out/NAME).
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub out: Option<PathBuf>,
     /// Base seed, overriding the experiment file's.
     #[arg(long)]
-    seed: Option<u64>,
+    pub seed: Option<u64>,
     /// Trials per controller, overriding the experiment file's.
     #[arg(long)]
-    trials: Option<usize>,
+    pub trials: Option<usize>,
     /// Also rerun the comparison with the gear frictionless, the joint-7 gear locked, the rate
     /// limiter off and the pulse cut at contact, and tabulate each effect.
     #[arg(long)]
-    ablate: bool,
+    pub ablate: bool,
+    /// Keep only these of the experiment's own presets, in this order (comma-separated, e.g.
+    /// `B,P1`); the first is the baseline of the table's relative changes.
+    #[arg(long, value_delimiter = ',')]
+    pub presets: Vec<String>,
     /// Also compare the presets of this controllers.toml-style file (e.g. `hammer tune`'s
     /// OUT/tuned.toml), after the experiment's own; a preset of the same name replaces it.
+    /// Repeatable.
     #[arg(long)]
-    controller: Option<PathBuf>,
+    pub controller: Vec<PathBuf>,
 }
 
 fn progress(label: &str) -> impl FnMut(usize, usize) + '_ {
@@ -63,7 +68,27 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         }
         exp.spec.trials = n;
     }
-    if let Some(file) = &a.controller {
+    if !a.presets.is_empty() {
+        let library = hammer_env::controller::load_presets(&source)?;
+        let mut kept = Vec::with_capacity(a.presets.len());
+        for name in &a.presets {
+            let p = exp
+                .presets
+                .iter()
+                .find(|q| &q.name == name)
+                .or_else(|| library.get(name))
+                .ok_or_else(|| hammer_env::Error::InvalidArgument {
+                    what: "--presets".into(),
+                    message: format!(
+                        "expected presets of controllers.toml ({}), found {name:?}",
+                        library.keys().cloned().collect::<Vec<_>>().join(", ")
+                    ),
+                })?;
+            kept.push(p.clone());
+        }
+        exp.presets = kept;
+    }
+    for file in &a.controller {
         let text = std::fs::read_to_string(file).map_err(|e| hammer_env::Error::io(file, e))?;
         for (name, p) in hammer_env::controller::parse_presets(file, &text)? {
             match exp.presets.iter_mut().find(|q| q.name == name) {

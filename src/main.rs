@@ -1,5 +1,6 @@
 //! `hammer`: the hammer-gym command line.
 
+mod compare;
 mod experiment;
 mod gearbox_demo;
 mod simulate;
@@ -25,6 +26,8 @@ enum Command {
     Experiment(experiment::Args),
     /// The gearbox's 1-DOF pulse study: table (CSV, JSON) and figure (SVG).
     GearboxDemo(gearbox_demo::Args),
+    /// Preset files (tuned, learned) against the paper's presets in an experiment's setting.
+    Compare(compare::Args),
     /// CMA-ES over full strikes: the pulse and lift-up that deliver a target with the least torque.
     Tune(tune::Args),
 }
@@ -43,6 +46,7 @@ fn main() -> ExitCode {
         Command::Experiment(a) => experiment::run(a).map_err(Into::into),
         Command::GearboxDemo(a) => gearbox_demo::run(a).map_err(Into::into),
         Command::Tune(a) => tune::run(a),
+        Command::Compare(a) => compare::run(a).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -646,10 +646,17 @@ impl Comparison {
     /// relative change of each preset against the first.
     pub fn table(&self) -> String {
         let stats = self.stats();
+        let base_len = stats.first().map_or(0, |(b, _)| b.len() + 1);
+        let w = stats
+            .iter()
+            .map(|(n, _)| n.len() + base_len)
+            .chain([6])
+            .max()
+            .unwrap_or(6);
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
+            "{:<w$} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
             "ctrl",
             "|tau2-g| N m",
             "|tau4-g| N m",
@@ -663,7 +670,7 @@ impl Comparison {
             let pm = |m: f64, d: f64| format!("{m:.2} ± {d:.2}");
             let _ = writeln!(
                 s,
-                "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
+                "{:<w$} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
                 name,
                 pm(st.tau_mean[1], st.tau_std[1]),
                 pm(st.tau_mean[3], st.tau_std[3]),
@@ -681,7 +688,7 @@ impl Comparison {
                 let rel = |x: f64, r: f64| format!("{:+.1} %", 100.0 * (x - r) / r);
                 let _ = writeln!(
                     s,
-                    "{:<6} {:>15} {:>15} {:>15} {:>17} {:>17}",
+                    "{:<w$} {:>15} {:>15} {:>15} {:>17} {:>17}",
                     format!("{name}/{base}"),
                     rel(st.tau_mean[1], b.tau_mean[1]),
                     rel(st.tau_mean[3], b.tau_mean[3]),
