@@ -10,25 +10,23 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Unit, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use crate::config::{Check, ConfigSource};
 use crate::controller::{
-    Controller, ControllerParams, ControllerState, IkOptions, Mode, Plan, TaskRow, Timing,
-    face_orientation, load_presets, solve_ik, strike_velocity,
+    ControllerParams, IkOptions, Mode, Plan, TaskRow, Timing, face_orientation, load_presets,
+    solve_ik, strike_velocity,
 };
 use crate::error::{Error, Result};
 use crate::gearbox::{GearboxSet, Transmission};
 use crate::model::{DOF, JointVec};
 use crate::plot::{Figure, Panel, Series};
-use crate::sim::{Sim, SimConfig, TickOutput};
+use crate::sim::{SimConfig, TickOutput};
 use crate::sim_params::TransmissionModel;
-use crate::strike::{MetricsAccumulator, StrikeMetrics};
+use crate::strike::StrikeMetrics;
 use crate::trace::{write_atomic, write_json};
+use crate::trial::Trial;
 
 /// `[plan]` of an experiment file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -349,75 +347,11 @@ impl Experiment {
         variant: &Variant,
         keep_trace: bool,
     ) -> Result<TrialResult> {
-        let mut cfg = self.sim.clone();
-        let mut params = params.clone();
-        apply_variant(&mut cfg, &mut params, variant)?;
-        let var = self.spec.variation;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(trial as u64));
-        let unit = Normal::new(0.0, 1.0).expect("unit normal");
-        let mut err = [0.0; 3];
-        for e in &mut err {
-            *e = var.target_error_m * unit.sample(&mut rng);
+        let mut t = Trial::new(self, params, trial, seed, variant, keep_trace)?;
+        while !t.is_done() {
+            t.step(0.0)?;
         }
-        for (c, e) in cfg.loadcell.pose.surface_center.iter_mut().zip(err) {
-            *c += e;
-        }
-        let ctrl = Controller::new(params, self.plan.clone(), &cfg.robot, &cfg.hammer);
-        let period = cfg.sim.control.period;
-        let mut sim = Sim::new(cfg)?;
-        sim.reset(&self.plan.q_ini, &JointVec::zeros())?;
-        let n = (self.plan.timing.t_l / period).round() as usize;
-        let mut rows = Vec::with_capacity(if keep_trace { n } else { 0 });
-        let mut st = ControllerState::default();
-        let mut acc = MetricsAccumulator::default();
-        let mut peak_ext = [0.0f64; DOF];
-        let mut tau_ext_7 = 0.0;
-        let mut impulse = 0.0;
-        let mut t_contact: Option<f64> = None;
-        for k in 0..n {
-            let t = k as f64 * period;
-            let (q, qd) = (sim.q(), sim.qd());
-            let mut q_s = q;
-            let mut qd_s = qd;
-            for i in 0..DOF {
-                q_s[i] += var.q_noise_rad * unit.sample(&mut rng);
-                qd_s[i] += var.qd_noise_rad_s * unit.sample(&mut rng);
-            }
-            let tau_d = ctrl.command(&mut st, t, &q_s, &qd_s, tau_ext_7);
-            let out = sim.tick(&tau_d)?;
-            tau_ext_7 = out.tau_ext[6];
-            let counts = st.mode >= Mode::M2;
-            acc.add(t, &out, counts);
-            if t_contact.is_none() && out.force_peak > crate::strike::PULSE_THRESHOLD_N {
-                t_contact = Some(t);
-            }
-            if t_contact.is_some_and(|tc| t < tc + IMPULSE_WINDOW_S - 0.5 * period) {
-                impulse += out.impulse;
-            }
-            if counts {
-                for (p, e) in peak_ext.iter_mut().zip(out.tau_ext.iter()) {
-                    *p = p.max(e.abs());
-                }
-            }
-            if keep_trace {
-                rows.push(ExpRow {
-                    t,
-                    mode: st.mode,
-                    q,
-                    qd,
-                    tau_d,
-                    out,
-                });
-            }
-        }
-        Ok(TrialResult {
-            metrics: acc.finish(sim.counts()),
-            peak_tau_ext_nm: peak_ext,
-            t_switch: st.t_switch,
-            impulse_ns: impulse,
-            target_error: err,
-            rows,
-        })
+        Ok(t.finish())
     }
 
     /// Runs every preset's trials under `variant`; `progress(done, total)` after each trial.

@@ -22,4 +22,5 @@ pub mod strike;
 pub mod task;
 pub mod torque_interface;
 pub mod trace;
+pub mod trial;
 pub mod world;

@@ -282,6 +282,11 @@ impl MetricsAccumulator {
         }
     }
 
+    /// The figures so far (the step counts are filled in by [`MetricsAccumulator::finish`]).
+    pub fn current(&self) -> &StrikeMetrics {
+        &self.m
+    }
+
     /// The figures, with the step counts.
     pub fn finish(mut self, counts: StepCounts) -> StrikeMetrics {
         self.m.coarse_steps = counts.coarse;

@@ -7,16 +7,17 @@ use crate::model::DOF;
 
 /// Weights of the reward and the joints it counts.
 ///
-/// `reward = reward_tau + reward_force` with
+/// `reward = reward_tau + reward_target` with
 /// `reward_tau = -w_tau * sum_{j in joints} peak|tau_J - g|_j / tau_max_j` (the FR3 torque
 /// limits, 87 N m for joints 1-4 and 12 N m for 5-7) and
-/// `reward_force = -w_force * |peak_force - target| / target`.
+/// `reward_target = -w_target * |achieved - target| / target` (the peak force or the delivered
+/// impulse; Python names it `reward_force` or `reward_impulse`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RewardWeights {
     /// Weight of the joint-torque term (default 1).
     pub w_tau: f64,
-    /// Weight of the force-error term (default 1).
-    pub w_force: f64,
+    /// Weight of the target-error term (default 1).
+    pub w_target: f64,
     /// 1-based joints whose peak torque counts (default `[7]`).
     pub joints: Vec<usize>,
 }
@@ -25,7 +26,7 @@ impl Default for RewardWeights {
     fn default() -> Self {
         Self {
             w_tau: 1.0,
-            w_force: 1.0,
+            w_target: 1.0,
             joints: vec![7],
         }
     }
@@ -36,14 +37,14 @@ impl Default for RewardWeights {
 pub struct RewardTerms {
     /// `-w_tau * sum_j peak|tau_J - g|_j / tau_max_j`.
     pub tau: f64,
-    /// `-w_force * |peak_force - target| / target`.
-    pub force: f64,
+    /// `-w_target * |achieved - target| / target`.
+    pub target: f64,
 }
 
 impl RewardTerms {
     /// The reward: the sum of the terms.
     pub fn total(&self) -> f64 {
-        self.tau + self.force
+        self.tau + self.target
     }
 }
 
@@ -52,7 +53,7 @@ impl RewardWeights {
     pub fn validate(&self) -> Result<()> {
         for (what, w) in [
             ("reward.w_tau", self.w_tau),
-            ("reward.w_force", self.w_force),
+            ("reward.w_target", self.w_target),
         ] {
             if !(w.is_finite() && w >= 0.0) {
                 return Err(Error::InvalidArgument {
@@ -78,12 +79,12 @@ impl RewardWeights {
     }
 
     /// The terms for the peaks `peak_tau` (N m, per joint), the scales `tau_max` (N m), the
-    /// peak force and the target (N).
+    /// achieved value and the target (peak force in N or impulse in N s).
     pub fn terms(
         &self,
         peak_tau: &[f64; DOF],
         tau_max: &[f64],
-        peak_force: f64,
+        achieved: f64,
         target: f64,
     ) -> RewardTerms {
         let tau: f64 = self
@@ -93,7 +94,7 @@ impl RewardWeights {
             .sum();
         RewardTerms {
             tau: -self.w_tau * tau,
-            force: -self.w_force * (peak_force - target).abs() / target,
+            target: -self.w_target * (achieved - target).abs() / target,
         }
     }
 }

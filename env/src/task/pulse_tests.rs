@@ -1,4 +1,6 @@
 use super::*;
+use crate::experiment::Variant;
+use crate::model::DOF;
 
 fn task(options: PulseOptions) -> PulseTask {
     PulseTask::new(options).expect("task")
@@ -46,22 +48,41 @@ fn bad_actions_are_errors() {
 fn bad_options_are_errors() {
     for o in [
         PulseOptions {
-            target_force_n: 0.0,
-            ..Default::default()
-        },
-        PulseOptions {
-            reward: RewardWeights {
-                joints: vec![8],
+            task: TaskOptions {
+                target: 0.0,
                 ..Default::default()
             },
             ..Default::default()
         },
         PulseOptions {
-            preset: "nope".into(),
+            task: TaskOptions {
+                reward: RewardWeights {
+                    joints: vec![8],
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
             ..Default::default()
         },
         PulseOptions {
-            experiment: "nope".into(),
+            task: TaskOptions {
+                preset: "nope".into(),
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        PulseOptions {
+            task: TaskOptions {
+                experiment: "nope".into(),
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        PulseOptions {
+            task: TaskOptions {
+                strike_speed_m_s: Some(-1.0),
+                ..Default::default()
+            },
             ..Default::default()
         },
     ] {
@@ -72,8 +93,11 @@ fn bad_options_are_errors() {
 #[test]
 fn episodes_are_seeded() {
     let t = task(PulseOptions {
-        randomize: true,
-        privileged_obs: true,
+        task: TaskOptions {
+            randomize: true,
+            privileged_obs: true,
+            ..Default::default()
+        },
         ..Default::default()
     });
     assert_eq!(t.new_episode(3), t.new_episode(3));
@@ -81,13 +105,21 @@ fn episodes_are_seeded() {
     let ep = t.new_episode(5);
     assert!(ep.height_offset_m.abs() <= 0.002);
     assert!((0.8..=1.25).contains(&ep.stiffness_scale));
+    assert!(ep.inclination_offset_deg.abs() <= 2.0 && ep.inclination_offset_deg != 0.0);
     let (_, obs) = t.reset(5);
     assert_eq!(obs.len(), OBS_DIM + PRIVILEGED_DIM);
     assert_eq!(obs[OBS_DIM], ep.height_offset_m);
     // Without randomization the load cell is as planned.
     let t = task(PulseOptions::default());
     let ep = t.new_episode(5);
-    assert_eq!((ep.height_offset_m, ep.stiffness_scale), (0.0, 1.0));
+    assert_eq!(
+        (
+            ep.height_offset_m,
+            ep.stiffness_scale,
+            ep.inclination_offset_deg
+        ),
+        (0.0, 1.0, 0.0)
+    );
     assert_eq!(t.reset(5).1.len(), OBS_DIM);
 }
 
@@ -95,7 +127,7 @@ fn episodes_are_seeded() {
 fn reward_terms_sum_to_the_reward() {
     let w = RewardWeights {
         w_tau: 2.0,
-        w_force: 0.5,
+        w_target: 0.5,
         joints: vec![4, 7],
     };
     let mut peak = [0.0; DOF];
@@ -108,8 +140,8 @@ fn reward_terms_sum_to_the_reward() {
         1000.0,
     );
     assert!((r.tau - -2.0 * (0.1 + 0.5)).abs() < 1e-12);
-    assert!((r.force - -0.05).abs() < 1e-12);
-    assert_eq!(r.total(), r.tau + r.force);
+    assert!((r.target - -0.05).abs() < 1e-12);
+    assert_eq!(r.total(), r.tau + r.target);
 }
 
 /// The P1 action reproduces the experiment's P1 trial exactly (same code path, no noise).
@@ -145,7 +177,7 @@ fn p1_action_is_the_experiment_trial() {
         assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
     assert!(s.metrics.peak_force_n > 100.0);
-    assert_eq!(s.reward.total(), s.reward.tau + s.reward.force);
+    assert_eq!(s.reward.total(), s.reward.tau + s.reward.target);
     // Deterministic.
     assert_eq!(t.step(&ep, &action).unwrap(), s);
 }
@@ -153,19 +185,25 @@ fn p1_action_is_the_experiment_trial() {
 #[test]
 fn target_force_range_is_drawn_per_episode() {
     let t = task(PulseOptions {
-        target_force_range_n: Some([800.0, 1600.0]),
+        task: TaskOptions {
+            target_range: Some([800.0, 1600.0]),
+            ..Default::default()
+        },
         ..Default::default()
     });
     let (a, b) = (t.new_episode(1), t.new_episode(2));
-    assert_ne!(a.target_force_n, b.target_force_n);
+    assert_ne!(a.target, b.target);
     for ep in [a, b] {
-        assert!((800.0..=1600.0).contains(&ep.target_force_n));
-        assert_eq!(t.observe(&ep)[2 * OBS_JOINTS.len()], ep.target_force_n);
+        assert!((800.0..=1600.0).contains(&ep.target));
+        assert_eq!(t.observe(&ep)[2 * OBS_JOINTS.len()], ep.target);
     }
     assert_eq!(t.new_episode(1), a);
     assert!(
         PulseTask::new(PulseOptions {
-            target_force_range_n: Some([0.0, 10.0]),
+            task: TaskOptions {
+                target_range: Some([0.0, 10.0]),
+                ..Default::default()
+            },
             ..Default::default()
         })
         .is_err()

@@ -1,0 +1,278 @@
+//! [`PulseTask`], the one-decision task of `hammer_gym/FR3HammerPulse-v0`: before the strike
+//! the agent picks the five parameters of the paper's controller (the joint-7 pulse `alpha`,
+//! `gamma`, `T_margin` of Eq. 14 and the lift-up `beta`, `zeta` of Eq. 25); one full strike is
+//! then run with them, exactly as a trial of `hammer experiment` ([`Experiment::run_trial`]), and
+//! the episode ends.
+
+use serde::Serialize;
+
+use crate::config::ConfigSource;
+use crate::controller::ControllerParams;
+use crate::error::{Error, Result, check_finite};
+use crate::experiment::{Experiment, Variant};
+use crate::model::DOF;
+
+use super::options::{Episode, TaskOptions, TaskSetup};
+use super::reward::RewardTerms;
+
+/// Number of decision variables (the action's length).
+pub const ACTION_DIM: usize = 5;
+
+/// Names of the decision variables, in the action's order.
+pub const PARAM_NAMES: [&str; ACTION_DIM] = ["alpha", "gamma", "t_margin", "beta", "zeta"];
+
+/// Joints (1-based) whose planned impact state is observed.
+pub const OBS_JOINTS: [usize; 3] = [2, 4, 7];
+
+/// Length of the observation without privileged entries: `q_t` and `qd_t` of [`OBS_JOINTS`],
+/// the target (N or N s) and the planned tip velocity `v_t` (6).
+pub const OBS_DIM: usize = 2 * OBS_JOINTS.len() + 1 + 6;
+
+/// Length of the privileged entries appended with [`TaskOptions::privileged_obs`]: the
+/// target-height offset (m), the load-cell stiffness scale and the inclination offset (deg).
+pub const PRIVILEGED_DIM: usize = 3;
+
+/// Box bounds of the decision variables, in SI units (action -1 maps to `lo`, +1 to `hi`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ParamBounds {
+    /// Lower bounds: `alpha` (N m), `gamma` (1/s), `t_margin` (s), `beta` (N), `zeta` (1/s).
+    pub lo: [f64; ACTION_DIM],
+    /// Upper bounds, same order and units.
+    pub hi: [f64; ACTION_DIM],
+}
+
+impl Default for ParamBounds {
+    /// alpha [0, 12] N m, gamma [100, 1000] 1/s, T_margin [0, 8] ms, beta [0, 80] N,
+    /// zeta [20, 300] 1/s.
+    fn default() -> Self {
+        Self {
+            lo: [0.0, 100.0, 0.0, 0.0, 20.0],
+            hi: [12.0, 1000.0, 0.008, 80.0, 300.0],
+        }
+    }
+}
+
+/// The options of a [`PulseTask`]: the shared ones and the decision variables' bounds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PulseOptions {
+    /// The options both tasks share (default preset P1).
+    pub task: TaskOptions,
+    /// Bounds of the decision variables.
+    pub bounds: ParamBounds,
+}
+
+impl Default for PulseOptions {
+    fn default() -> Self {
+        Self {
+            task: TaskOptions::default(),
+            bounds: ParamBounds::default(),
+        }
+    }
+}
+
+impl PulseOptions {
+    /// Checks every value; errors name the option.
+    pub fn validate(&self) -> Result<()> {
+        self.task.validate()?;
+        let bad = |what: &str, message: String| Error::InvalidArgument {
+            what: what.into(),
+            message,
+        };
+        check_finite("bounds.lo", &self.bounds.lo)?;
+        check_finite("bounds.hi", &self.bounds.hi)?;
+        for (i, name) in PARAM_NAMES.iter().enumerate() {
+            let (lo, hi) = (self.bounds.lo[i], self.bounds.hi[i]);
+            if !(0.0 <= lo && lo <= hi) {
+                return Err(bad(
+                    "bounds",
+                    format!("expected 0 <= lo <= hi for {name}, found [{lo}, {hi}]"),
+                ));
+            }
+        }
+        if self.bounds.hi[0] > 0.0 && self.bounds.lo[1] <= 0.0 {
+            return Err(bad(
+                "bounds",
+                "expected gamma > 0 when alpha may be positive".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The figures of one strike.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PulseMetrics {
+    /// Peak `|tau_J - g(q)|` per joint over M2 and M3 (N m).
+    pub peak_tau_nm: [f64; DOF],
+    /// Peak load-cell force (N).
+    pub peak_force_n: f64,
+    /// Load-cell impulse over 5 ms from the first contact tick (N s).
+    pub impulse_ns: f64,
+    /// First contact tick (s), if any.
+    pub contact_time_s: Option<f64>,
+    /// The M2 -> M3 switch time (s), if it fired.
+    pub t_switch_s: Option<f64>,
+}
+
+/// The result of [`PulseTask::step`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PulseStep {
+    /// The observation after the strike (the same as at reset: the episode has one decision).
+    pub obs: Vec<f64>,
+    /// The reward's terms ([`RewardTerms::total`] is the reward).
+    pub reward: RewardTerms,
+    /// The controller parameters that were run.
+    pub params: ControllerParams,
+    /// The strike's figures.
+    pub metrics: PulseMetrics,
+}
+
+/// The constant task: the planned setup and the bounds.
+#[derive(Clone, Debug)]
+pub struct PulseTask {
+    setup: TaskSetup,
+    bounds: ParamBounds,
+}
+
+impl PulseTask {
+    /// Plans the task from the embedded configs.
+    pub fn new(options: PulseOptions) -> Result<Self> {
+        Self::with_source(&ConfigSource::embedded(), options)
+    }
+
+    /// Plans the task from `source` (configs override the embedded defaults file by file).
+    pub fn with_source(source: &ConfigSource, options: PulseOptions) -> Result<Self> {
+        options.validate()?;
+        Ok(Self {
+            setup: TaskSetup::new(source, options.task)?,
+            bounds: options.bounds,
+        })
+    }
+
+    /// The shared options.
+    pub fn options(&self) -> &TaskOptions {
+        self.setup.options()
+    }
+
+    /// The decision variables' bounds.
+    pub fn bounds(&self) -> &ParamBounds {
+        &self.bounds
+    }
+
+    /// The setup (options, planned experiment, base preset).
+    pub fn setup(&self) -> &TaskSetup {
+        &self.setup
+    }
+
+    /// The planned experiment.
+    pub fn experiment(&self) -> &Experiment {
+        self.setup.experiment()
+    }
+
+    /// Length of the observation.
+    pub fn obs_dim(&self) -> usize {
+        OBS_DIM
+            + if self.options().privileged_obs {
+                PRIVILEGED_DIM
+            } else {
+                0
+            }
+    }
+
+    /// Draws episode `seed` (deterministic: the same seed gives the same episode).
+    pub fn new_episode(&self, seed: u64) -> Episode {
+        self.setup.new_episode(seed)
+    }
+
+    /// The observation of `ep`: `q_t` (rad) and `qd_t` (rad/s) of joints 2, 4, 7, the target
+    /// (N or N s), the planned tip velocity `v_t` (world, m/s and rad/s) and, with privileged
+    /// entries, the height offset (m), the stiffness scale and the inclination offset (deg).
+    pub fn observe(&self, ep: &Episode) -> Vec<f64> {
+        let exp = self.setup.experiment();
+        let plan = &exp.plan;
+        let mut obs = Vec::with_capacity(self.obs_dim());
+        obs.extend(OBS_JOINTS.iter().map(|&j| plan.q_t[j - 1]));
+        obs.extend(OBS_JOINTS.iter().map(|&j| plan.qd_t[j - 1]));
+        obs.push(ep.target);
+        obs.extend_from_slice(&exp.spec.plan.v_t);
+        if self.options().privileged_obs {
+            obs.push(ep.height_offset_m);
+            obs.push(ep.stiffness_scale);
+            obs.push(ep.inclination_offset_deg);
+        }
+        obs
+    }
+
+    /// Starts episode `seed`: returns its state and observation.
+    pub fn reset(&self, seed: u64) -> (Episode, Vec<f64>) {
+        let ep = self.new_episode(seed);
+        let obs = self.observe(&ep);
+        (ep, obs)
+    }
+
+    /// The physical values of `action` (shape (5,), finite; entries are clipped to [-1, 1] and
+    /// mapped affinely onto the bounds): `[alpha (N m), gamma (1/s), t_margin (s), beta (N),
+    /// zeta (1/s)]`.
+    pub fn action_to_values(&self, action: &[f64]) -> Result<[f64; ACTION_DIM]> {
+        if action.len() != ACTION_DIM {
+            return Err(Error::Shape {
+                what: "action".into(),
+                expected: format!("shape ({ACTION_DIM},)"),
+                found: format!("({},)", action.len()),
+            });
+        }
+        check_finite("action", action)?;
+        let b = &self.bounds;
+        Ok(std::array::from_fn(|i| {
+            let u = 0.5 * (action[i].clamp(-1.0, 1.0) + 1.0);
+            b.lo[i] + u * (b.hi[i] - b.lo[i])
+        }))
+    }
+
+    /// The controller parameters of `action`: the base preset with the five values replaced.
+    pub fn params(&self, action: &[f64]) -> Result<ControllerParams> {
+        let [alpha, gamma, t_margin, beta, zeta] = self.action_to_values(action)?;
+        Ok(ControllerParams {
+            name: format!("{}+action", self.setup.base().name),
+            alpha,
+            gamma,
+            t_margin,
+            beta,
+            zeta,
+            ..self.setup.base().clone()
+        })
+    }
+
+    /// Runs the strike of `action` in episode `ep` (a trial of [`Experiment::run_trial`] with
+    /// the episode's load cell) and scores it. No panics: bad input is an [`Error`].
+    pub fn step(&self, ep: &Episode, action: &[f64]) -> Result<PulseStep> {
+        let params = self.params(action)?;
+        let exp = self.setup.episode_experiment(ep);
+        let trial = exp.run_trial(&params, 0, ep.seed, &Variant::nominal(), false)?;
+        let metrics = PulseMetrics {
+            peak_tau_nm: trial.metrics.peak_tau_nm,
+            peak_force_n: trial.metrics.peak_force_n,
+            impulse_ns: trial.impulse_ns,
+            contact_time_s: trial.metrics.contact_time_s,
+            t_switch_s: trial.t_switch,
+        };
+        let reward = self.setup.final_terms(
+            &metrics.peak_tau_nm,
+            metrics.peak_force_n,
+            metrics.impulse_ns,
+            ep,
+        );
+        if !reward.total().is_finite() {
+            return Err(Error::Diverged {
+                time_s: exp.plan.timing.t_l,
+                detail: format!("non-finite reward terms {reward:?}"),
+            });
+        }
+        Ok(PulseStep {
+            obs: self.observe(ep),
+            reward,
+            params,
+            metrics,
+        })
+    }
+}

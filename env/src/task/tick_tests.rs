@@ -1,0 +1,301 @@
+use super::*;
+use crate::Error;
+use crate::experiment::Variant;
+use crate::model::DOF;
+
+fn task(options: TickOptions) -> TickTask {
+    TickTask::new(options).expect("task")
+}
+
+/// Runs episode `seed` with `policy(step) -> action`; returns the observations, the reward
+/// terms and the final metrics.
+fn run(
+    t: &TickTask,
+    seed: u64,
+    policy: impl Fn(usize) -> f64,
+) -> (Vec<Vec<f32>>, Vec<RewardTerms>, TickMetrics) {
+    let mut e = t.reset(seed).unwrap();
+    let mut obs = vec![0.0f32; t.obs_dim()];
+    t.observe(&e, &mut obs).unwrap();
+    let mut all = vec![obs.clone()];
+    let mut rewards = Vec::new();
+    loop {
+        let a = policy(e.steps());
+        let s = t.step(&mut e, a, &mut obs).unwrap();
+        all.push(obs.clone());
+        rewards.push(s.reward);
+        if s.terminated {
+            return (all, rewards, s.metrics.expect("metrics in the last step"));
+        }
+        assert!(s.metrics.is_none());
+    }
+}
+
+fn bits(v: &[Vec<f32>]) -> Vec<Vec<u32>> {
+    v.iter()
+        .map(|o| o.iter().map(|x| x.to_bits()).collect())
+        .collect()
+}
+
+/// With zero actions the episode is the experiment's trial of the base preset, tick for tick.
+#[test]
+fn zero_actions_reproduce_the_trial() {
+    let t = task(TickOptions::default());
+    let (obs, _, m) = run(&t, 5, |_| 0.0);
+    let ep = t.setup().new_episode(5);
+    let exp = t.setup().episode_experiment(&ep);
+    let trial = exp
+        .run_trial(t.setup().base(), 0, 5, &Variant::nominal(), true)
+        .unwrap();
+    let k0 = trial
+        .rows
+        .iter()
+        .position(|r| r.t >= exp.plan.timing.t_h - 0.04 - 1e-9)
+        .unwrap();
+    for (s, o) in obs.iter().enumerate().skip(1) {
+        let r = &trial.rows[k0 + s - 1];
+        for i in 0..DOF {
+            assert_eq!(o[2 * DOF + i], (r.out.tau_j[i] - r.out.gravity[i]) as f32);
+        }
+        assert_eq!(o[4 * DOF], r.out.tau_cmd[6] as f32);
+    }
+    assert!(m.peak_force_n > 100.0, "{m:?}");
+    assert_eq!(m.peak_force_n, trial.metrics.peak_force_n);
+    assert!(
+        m.contact_time_s.is_some() && m.steps < t.max_steps(),
+        "{m:?}"
+    );
+}
+
+#[test]
+fn episodes_are_seeded_and_deterministic() {
+    let t = task(TickOptions {
+        task: TaskOptions {
+            randomize: true,
+            sensor_noise: true,
+            privileged_obs: true,
+            preset: "B".into(),
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let policy = |k: usize| ((k as f64) * 0.37).sin();
+    let (oa, ra, ma) = run(&t, 9, policy);
+    let (ob, rb, mb) = run(&t, 9, policy);
+    assert_eq!(bits(&oa), bits(&ob));
+    assert_eq!(ra, rb);
+    assert_eq!(ma, mb);
+    assert_eq!(oa[0].len(), TICK_OBS_DIM + TICK_PRIVILEGED_DIM);
+    let (oc, ..) = run(&t, 10, policy);
+    assert_ne!(bits(&oa[..1]), bits(&oc[..1]));
+}
+
+#[test]
+fn reward_terms_telescope_to_the_peaks() {
+    let t = task(TickOptions {
+        task: TaskOptions {
+            preset: "B".into(),
+            reward: RewardWeights {
+                w_tau: 0.5,
+                w_target: 2.0,
+                joints: vec![4, 7],
+            },
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let e = t.reset(3).unwrap();
+    let start = e.trial().metrics().peak_tau_nm;
+    let (_, rewards, m) = run(&t, 3, |k| if k < 30 { 0.5 } else { 0.0 });
+    let tau: f64 = rewards.iter().map(|r| r.tau).sum();
+    let expect =
+        -0.5 * ((m.peak_tau_nm[3] - start[3]) / 87.0 + (m.peak_tau_nm[6] - start[6]) / 12.0);
+    assert!((tau - expect).abs() < 1e-12, "{tau} vs {expect}");
+    let last = rewards.last().unwrap();
+    assert_eq!(last.target, -2.0 * (m.peak_force_n - 1200.0).abs() / 1200.0);
+    assert!(rewards[..rewards.len() - 1].iter().all(|r| r.target == 0.0));
+}
+
+#[test]
+fn impulse_target_and_strike_speed() {
+    let t = task(TickOptions {
+        task: TaskOptions {
+            preset: "B".into(),
+            target_kind: TargetKind::Impulse,
+            target: 1.5,
+            strike_speed_m_s: Some(0.5),
+            ..Default::default()
+        },
+        ..Default::default()
+    });
+    let v = t.experiment().spec.plan.v_t;
+    assert!((v[2] + 0.5).abs() < 1e-12, "{v:?}");
+    let (_, rewards, m) = run(&t, 1, |_| 0.0);
+    let last = rewards.last().unwrap();
+    assert_eq!(last.target, -(m.impulse_ns - 1.5).abs() / 1.5);
+    let fast = task(TickOptions::default());
+    let (.., m_fast) = run(&fast, 1, |_| 0.0);
+    assert!(m.peak_force_n < m_fast.peak_force_n, "{m:?} {m_fast:?}");
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    for o in [
+        TickOptions {
+            window_before_s: 0.5,
+            ..Default::default()
+        },
+        TickOptions {
+            tau7_max_nm: 13.0,
+            ..Default::default()
+        },
+        TickOptions {
+            max_after_s: 0.0,
+            ..Default::default()
+        },
+    ] {
+        assert!(TickTask::new(o).is_err());
+    }
+    let t = task(TickOptions::default());
+    let mut e = t.reset(0).unwrap();
+    let mut obs = vec![0.0; t.obs_dim()];
+    assert!(matches!(
+        t.step(&mut e, f64::NAN, &mut obs),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(matches!(
+        t.step(&mut e, 0.0, &mut [0.0; 3]),
+        Err(Error::Shape { .. })
+    ));
+    while !e.is_done() {
+        t.step(&mut e, 0.0, &mut obs).unwrap();
+    }
+    let err = t.step(&mut e, 0.0, &mut obs).unwrap_err();
+    assert!(err.to_string().contains("call reset()"), "{err}");
+}
+
+/// Output buffers of a batched step.
+struct Bufs {
+    obs: Vec<f32>,
+    reward: Vec<f64>,
+    reward_tau: Vec<f64>,
+    reward_target: Vec<f64>,
+    terminated: Vec<bool>,
+    reset: Vec<bool>,
+    final_obs: Vec<f32>,
+    peak_tau: Vec<f64>,
+    peak_force: Vec<f64>,
+    impulse: Vec<f64>,
+    steps: Vec<u64>,
+}
+
+impl Bufs {
+    fn new(n: usize, d: usize) -> Self {
+        Self {
+            obs: vec![0.0; n * d],
+            reward: vec![0.0; n],
+            reward_tau: vec![0.0; n],
+            reward_target: vec![0.0; n],
+            terminated: vec![false; n],
+            reset: vec![false; n],
+            final_obs: vec![0.0; n * d],
+            peak_tau: vec![0.0; n * DOF],
+            peak_force: vec![0.0; n],
+            impulse: vec![0.0; n],
+            steps: vec![0; n],
+        }
+    }
+
+    fn out(&mut self) -> VecOutput<'_> {
+        VecOutput {
+            obs: &mut self.obs,
+            reward: &mut self.reward,
+            reward_tau: &mut self.reward_tau,
+            reward_target: &mut self.reward_target,
+            terminated: &mut self.terminated,
+            reset: &mut self.reset,
+            final_obs: &mut self.final_obs,
+            peak_tau_nm: &mut self.peak_tau,
+            peak_force_n: &mut self.peak_force,
+            impulse_ns: &mut self.impulse,
+            episode_steps: &mut self.steps,
+        }
+    }
+}
+
+/// A batch equals N single environments with the same seeds, bit for bit, across episode
+/// boundaries, in both autoreset modes.
+#[test]
+fn batch_equals_single_environments() {
+    let opts = TickOptions {
+        task: TaskOptions {
+            randomize: true,
+            sensor_noise: true,
+            preset: "B".into(),
+            ..Default::default()
+        },
+        max_after_s: 0.02,
+        ..Default::default()
+    };
+    let t = task(opts);
+    let (n, d) = (3, t.obs_dim());
+    let action = |i: usize, k: usize| ((i * 7 + k) as f64 * 0.21).sin();
+    for mode in [Autoreset::NextStep, Autoreset::SameStep] {
+        let mut v = VecTickTask::new(t.clone(), n, mode).unwrap();
+        let mut b = Bufs::new(n, d);
+        v.reset(Some(&[20, 21, 22]), &mut b.obs).unwrap();
+        // The singles: a seed stream each, reset by hand.
+        let mut seeds: Vec<EpisodeSeeds> = (20..23).map(EpisodeSeeds::new).collect();
+        let mut eps: Vec<TickEpisode> = seeds
+            .iter_mut()
+            .map(|s| t.reset(s.next_seed()).unwrap())
+            .collect();
+        let mut pending = [false; 3];
+        let mut o = vec![0.0f32; d];
+        for i in 0..n {
+            t.observe(&eps[i], &mut o).unwrap();
+            assert_eq!(o, b.obs[i * d..(i + 1) * d]);
+        }
+        let mut ended = 0;
+        for k in 0..150 {
+            let acts: Vec<f64> = (0..n).map(|i| action(i, k)).collect();
+            v.step(&acts, b.out()).unwrap();
+            for i in 0..n {
+                if pending[i] {
+                    pending[i] = false;
+                    eps[i] = t.reset(seeds[i].next_seed()).unwrap();
+                    t.observe(&eps[i], &mut o).unwrap();
+                    assert!(b.reset[i] && !b.terminated[i] && b.reward[i] == 0.0);
+                } else {
+                    let s = t.step(&mut eps[i], acts[i], &mut o).unwrap();
+                    assert_eq!(b.reward_tau[i].to_bits(), s.reward.tau.to_bits());
+                    assert_eq!(b.reward_target[i].to_bits(), s.reward.target.to_bits());
+                    assert_eq!(b.reward[i], s.reward.total());
+                    assert_eq!(b.terminated[i], s.terminated);
+                    if s.terminated {
+                        ended += 1;
+                        let m = s.metrics.unwrap();
+                        assert_eq!(b.peak_tau[i * DOF..(i + 1) * DOF], m.peak_tau_nm);
+                        assert_eq!(b.peak_force[i], m.peak_force_n);
+                        assert_eq!(b.steps[i], m.steps as u64);
+                        match mode {
+                            Autoreset::NextStep => pending[i] = true,
+                            Autoreset::SameStep => {
+                                assert_eq!(b.final_obs[i * d..(i + 1) * d], o[..]);
+                                eps[i] = t.reset(seeds[i].next_seed()).unwrap();
+                                t.observe(&eps[i], &mut o).unwrap();
+                            }
+                        }
+                    }
+                }
+                let got: Vec<u32> = b.obs[i * d..(i + 1) * d]
+                    .iter()
+                    .map(|x| x.to_bits())
+                    .collect();
+                let want: Vec<u32> = o.iter().map(|x| x.to_bits()).collect();
+                assert_eq!(got, want, "env {i}, step {k}, {mode:?}");
+            }
+        }
+        assert!(ended >= 3, "{ended} episodes ended");
+    }
+}

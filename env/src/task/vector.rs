@@ -1,0 +1,262 @@
+//! [`VecTickTask`]: N episodes of one [`TickTask`] stepped in parallel (rayon), with the
+//! autoreset of Gymnasium's vector API ([`Autoreset::NextStep`]) or of Stable-Baselines3
+//! ([`Autoreset::SameStep`]).
+//!
+//! Sub-environment `i` seeded with `s` draws the same episodes as a single environment seeded
+//! with `s` ([`EpisodeSeeds`]), and each episode is a function of its seed and actions only, so a
+//! batch reproduces N single environments bit for bit, whatever the thread count.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::model::DOF;
+
+use super::seeds::EpisodeSeeds;
+use super::tick::{TickEpisode, TickMetrics, TickTask};
+
+/// When a finished sub-environment starts its next episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Autoreset {
+    /// In the step after the one that ended it (Gymnasium 1.x's default): that step ignores the
+    /// action and returns the reset observation with reward 0, not terminated.
+    NextStep,
+    /// In the step that ended it (SB3): the step returns the new episode's first observation,
+    /// the ended episode's last one goes to the final-observation buffer.
+    SameStep,
+}
+
+/// The caller's output buffers of one batched step (N = number of environments, D = the
+/// observation's length). Entries of the `final_*` buffers are written only where `terminated`.
+pub struct VecOutput<'a> {
+    /// Observations (N x D, row-major).
+    pub obs: &'a mut [f32],
+    /// Rewards (N).
+    pub reward: &'a mut [f64],
+    /// The torque term of the reward (N).
+    pub reward_tau: &'a mut [f64],
+    /// The target term of the reward (N).
+    pub reward_target: &'a mut [f64],
+    /// Whether the step ended the episode (N).
+    pub terminated: &'a mut [bool],
+    /// Whether the step was a next-step autoreset (N; [`Autoreset::NextStep`] only).
+    pub reset: &'a mut [bool],
+    /// The ended episode's last observation (N x D; [`Autoreset::SameStep`] only).
+    pub final_obs: &'a mut [f32],
+    /// The ended episode's peak `|tau_J - g|` per joint (N x 7, N m).
+    pub peak_tau_nm: &'a mut [f64],
+    /// The ended episode's peak force (N, in N).
+    pub peak_force_n: &'a mut [f64],
+    /// The ended episode's delivered impulse (N, in N s).
+    pub impulse_ns: &'a mut [f64],
+    /// The ended episode's length in steps (N).
+    pub episode_steps: &'a mut [u64],
+}
+
+/// One sub-environment: its seed stream, its episode and its scratch buffers.
+struct Slot {
+    seeds: EpisodeSeeds,
+    episode: Option<TickEpisode>,
+    needs_reset: bool,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    reward_tau: f64,
+    reward_target: f64,
+    terminated: bool,
+    reset: bool,
+    metrics: Option<TickMetrics>,
+}
+
+impl Slot {
+    fn start(&mut self, task: &TickTask) -> Result<()> {
+        let e = task.reset(self.seeds.next_seed())?;
+        task.observe(&e, &mut self.obs)?;
+        self.episode = Some(e);
+        self.needs_reset = false;
+        Ok(())
+    }
+
+    fn step(&mut self, task: &TickTask, action: f64, mode: Autoreset) -> Result<()> {
+        self.reset = false;
+        self.terminated = false;
+        self.reward_tau = 0.0;
+        self.reward_target = 0.0;
+        self.metrics = None;
+        if self.needs_reset {
+            self.start(task)?;
+            self.reset = true;
+            return Ok(());
+        }
+        let e = self
+            .episode
+            .as_mut()
+            .ok_or_else(|| Error::InvalidArgument {
+                what: "step".into(),
+                message: "expected reset() before the first step".into(),
+            })?;
+        let s = task.step(e, action, &mut self.obs)?;
+        self.reward_tau = s.reward.tau;
+        self.reward_target = s.reward.target;
+        self.terminated = s.terminated;
+        self.metrics = s.metrics;
+        if s.terminated {
+            match mode {
+                Autoreset::NextStep => self.needs_reset = true,
+                Autoreset::SameStep => {
+                    self.final_obs.copy_from_slice(&self.obs);
+                    self.start(task)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// N tick episodes of one task.
+pub struct VecTickTask {
+    task: TickTask,
+    mode: Autoreset,
+    slots: Vec<Slot>,
+}
+
+impl VecTickTask {
+    /// `n` environments of `task` (n >= 1) with autoreset `mode`; seed them with
+    /// [`VecTickTask::reset`].
+    pub fn new(task: TickTask, n: usize, mode: Autoreset) -> Result<Self> {
+        if n == 0 {
+            return Err(Error::InvalidArgument {
+                what: "num_envs".into(),
+                message: "expected at least one environment, found 0".into(),
+            });
+        }
+        let d = task.obs_dim();
+        let slots = (0..n)
+            .map(|_| Slot {
+                seeds: EpisodeSeeds::default(),
+                episode: None,
+                needs_reset: true,
+                obs: vec![0.0; d],
+                final_obs: vec![0.0; d],
+                reward_tau: 0.0,
+                reward_target: 0.0,
+                terminated: false,
+                reset: false,
+                metrics: None,
+            })
+            .collect();
+        Ok(Self { task, mode, slots })
+    }
+
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// The task.
+    pub fn task(&self) -> &TickTask {
+        &self.task
+    }
+
+    /// The autoreset mode.
+    pub fn mode(&self) -> Autoreset {
+        self.mode
+    }
+
+    /// The seed streams (for pickling).
+    pub fn seeds(&self) -> Vec<EpisodeSeeds> {
+        self.slots.iter().map(|s| s.seeds).collect()
+    }
+
+    fn check_len<T>(what: &str, buf: &[T], n: usize) -> Result<()> {
+        if buf.len() == n {
+            Ok(())
+        } else {
+            Err(Error::Shape {
+                what: what.into(),
+                expected: format!("({n},)"),
+                found: format!("({},)", buf.len()),
+            })
+        }
+    }
+
+    /// Resets every environment (in parallel) and writes the observations into `obs` (N x D).
+    /// With `seeds`, environment `i` is seeded with `seeds[i]` first; without, each takes the
+    /// next seed of its stream.
+    pub fn reset(&mut self, seeds: Option<&[u64]>, obs: &mut [f32]) -> Result<()> {
+        let (n, d) = (self.slots.len(), self.task.obs_dim());
+        Self::check_len("observation buffer", obs, n * d)?;
+        if let Some(s) = seeds {
+            Self::check_len("seeds", s, n)?;
+            for (slot, &seed) in self.slots.iter_mut().zip(s) {
+                slot.seeds = EpisodeSeeds::new(seed);
+            }
+        }
+        let task = &self.task;
+        self.slots
+            .par_iter_mut()
+            .map(|s| s.start(task))
+            .collect::<Result<()>>()?;
+        for (slot, o) in self.slots.iter().zip(obs.chunks_exact_mut(d)) {
+            o.copy_from_slice(&slot.obs);
+        }
+        Ok(())
+    }
+
+    /// Restores the seed streams (pickling) without resetting; the next step resets every
+    /// environment (as after a finished episode).
+    pub fn set_seeds(&mut self, seeds: &[EpisodeSeeds]) -> Result<()> {
+        Self::check_len("seeds", seeds, self.slots.len())?;
+        for (slot, s) in self.slots.iter_mut().zip(seeds) {
+            slot.seeds = *s;
+            slot.episode = None;
+            slot.needs_reset = true;
+        }
+        Ok(())
+    }
+
+    /// Steps every environment with its action (`actions`, N entries, finite) in parallel and
+    /// writes the results into `out`. Allocation-free except for the episode resets.
+    pub fn step(&mut self, actions: &[f64], out: VecOutput<'_>) -> Result<()> {
+        let (n, d) = (self.slots.len(), self.task.obs_dim());
+        Self::check_len("actions", actions, n)?;
+        crate::error::check_finite("actions", actions)?;
+        Self::check_len("obs buffer", out.obs, n * d)?;
+        Self::check_len("final_obs buffer", out.final_obs, n * d)?;
+        Self::check_len("peak_tau buffer", out.peak_tau_nm, n * DOF)?;
+        for (what, b) in [
+            ("reward buffer", &*out.reward),
+            ("reward_tau buffer", &*out.reward_tau),
+            ("reward_target buffer", &*out.reward_target),
+            ("peak_force buffer", &*out.peak_force_n),
+            ("impulse buffer", &*out.impulse_ns),
+        ] {
+            Self::check_len(what, b, n)?;
+        }
+        Self::check_len("terminated buffer", out.terminated, n)?;
+        Self::check_len("reset buffer", out.reset, n)?;
+        Self::check_len("episode_steps buffer", out.episode_steps, n)?;
+        let (task, mode) = (&self.task, self.mode);
+        self.slots
+            .par_iter_mut()
+            .zip(actions.par_iter())
+            .map(|(s, &a)| s.step(task, a, mode))
+            .collect::<Result<()>>()?;
+        for (i, s) in self.slots.iter().enumerate() {
+            out.obs[i * d..(i + 1) * d].copy_from_slice(&s.obs);
+            out.reward_tau[i] = s.reward_tau;
+            out.reward_target[i] = s.reward_target;
+            out.reward[i] = s.reward_tau + s.reward_target;
+            out.terminated[i] = s.terminated;
+            out.reset[i] = s.reset;
+            if let Some(m) = s.metrics {
+                if mode == Autoreset::SameStep {
+                    out.final_obs[i * d..(i + 1) * d].copy_from_slice(&s.final_obs);
+                }
+                out.peak_tau_nm[i * DOF..(i + 1) * DOF].copy_from_slice(&m.peak_tau_nm);
+                out.peak_force_n[i] = m.peak_force_n;
+                out.impulse_ns[i] = m.impulse_ns;
+                out.episode_steps[i] = m.steps as u64;
+            }
+        }
+        Ok(())
+    }
+}
