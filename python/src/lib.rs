@@ -2,15 +2,18 @@
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
-//! ([`simulate`]) and the pulse task's core ([`pulse`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
+//! ([`simulate`]), the pulse task's core ([`pulse`]), the tick task's single and batched cores
+//! ([`tick`]) and their options dict ([`options`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
 #![warn(missing_docs)]
 
 pub mod convert;
 pub mod errors;
 pub mod fr3;
+pub mod options;
 pub mod pulse;
 pub mod simulate;
+pub mod tick;
 
 use pyo3::prelude::*;
 
@@ -26,6 +29,8 @@ mod _core {
     use crate::pulse::PulseEnvCore;
     #[pymodule_export]
     use crate::simulate::simulate;
+    #[pymodule_export]
+    use crate::tick::{TickEnvCore, TickVecCore};
     use pyo3::prelude::*;
 
     #[pymodule_init]

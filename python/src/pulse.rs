@@ -10,9 +10,7 @@ use std::sync::Arc;
 
 use hammer_env::Error;
 use hammer_env::error::check_finite;
-use hammer_env::task::{
-    ACTION_DIM, PARAM_NAMES, PulseEpisode, PulseOptions, PulseTask, RewardWeights,
-};
+use hammer_env::task::{ACTION_DIM, Episode, PARAM_NAMES, PulseOptions, PulseTask, TargetKind};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -21,39 +19,20 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::convert::py_shape;
 use crate::errors::{catch, to_pyerr};
 
-/// The constructor's arguments, kept for pickling.
-#[derive(Clone, Debug)]
-struct Args {
-    target_force_n: f64,
-    target_force_range_n: Option<(f64, f64)>,
-    reward_joints: Vec<usize>,
-    w_tau: f64,
-    w_force: f64,
-    randomize: bool,
-    sensor_noise: bool,
-    privileged_obs: bool,
-}
-
 /// The one-decision strike task (Rust core of `FR3HammerPulse-v0`).
 ///
 /// Args:
-///     target_force_n: target peak load-cell force (N).
-///     target_force_range_n: if given, (lo, hi): the target of each episode is drawn uniformly
-///         from it (N) instead.
-///     reward_joints: 1-based joints whose peak |tau_J - g| counts in the reward.
-///     w_tau: weight of the torque term.
-///     w_force: weight of the force-error term.
-///     randomize: draw the load-cell height offset and stiffness scale per episode.
-///     sensor_noise: noise on the measured q and qd (as the experiment file exp2).
-///     privileged_obs: append the height offset (m) and the stiffness scale to the observation.
+///     options: the environment's options (keys as the keyword arguments of
+///         ``FR3HammerPulseEnv``; None: the defaults).
 ///
 /// Raises:
-///     ValueError: an argument is out of range.
+///     TypeError: an unknown key or a value of the wrong type.
+///     ValueError: a value out of range.
 #[pyclass(module = "hammer_gym._core", name = "PulseEnvCore")]
 pub struct PulseEnvCore {
     task: Arc<PulseTask>,
-    args: Args,
-    episode: Option<PulseEpisode>,
+    options: Py<PyDict>,
+    episode: Option<Episode>,
 }
 
 fn float32<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f32>> {
@@ -86,67 +65,33 @@ fn action(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
-impl PulseEnvCore {
-    fn build(args: Args) -> PyResult<Self> {
-        let options = PulseOptions {
-            target_force_n: args.target_force_n,
-            target_force_range_n: args.target_force_range_n.map(|(a, b)| [a, b]),
-            reward: RewardWeights {
-                w_tau: args.w_tau,
-                w_force: args.w_force,
-                joints: args.reward_joints.clone(),
-            },
-            randomize: args.randomize,
-            sensor_noise: args.sensor_noise,
-            privileged_obs: args.privileged_obs,
-            ..Default::default()
-        };
-        let task = catch(|| PulseTask::new(options))?;
-        Ok(Self {
-            task: Arc::new(task),
-            args,
-            episode: None,
-        })
+fn target_keys(kind: TargetKind) -> (&'static str, &'static str) {
+    match kind {
+        TargetKind::Force => ("reward_force", "target_force_N"),
+        TargetKind::Impulse => ("reward_impulse", "target_impulse_Ns"),
     }
 }
 
 #[pymethods]
 impl PulseEnvCore {
     #[new]
-    #[pyo3(signature = (
-        target_force_n = 1200.0,
-        target_force_range_n = None,
-        reward_joints = vec![7],
-        w_tau = 1.0,
-        w_force = 1.0,
-        randomize = false,
-        sensor_noise = false,
-        privileged_obs = false,
-    ))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        target_force_n: f64,
-        target_force_range_n: Option<(f64, f64)>,
-        reward_joints: Vec<usize>,
-        w_tau: f64,
-        w_force: f64,
-        randomize: bool,
-        sensor_noise: bool,
-        privileged_obs: bool,
-    ) -> PyResult<Self> {
-        Self::build(Args {
-            target_force_n,
-            target_force_range_n,
-            reward_joints,
-            w_tau,
-            w_force,
-            randomize,
-            sensor_noise,
-            privileged_obs,
+    #[pyo3(signature = (options = None))]
+    fn new(py: Python<'_>, options: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+        let defaults = PulseOptions::default();
+        let task = crate::options::parse(options.as_ref(), defaults.task.clone(), None)?;
+        let task = catch(|| PulseTask::new(PulseOptions { task, ..defaults }))?;
+        let options = match options {
+            Some(d) => d.copy()?.unbind(),
+            None => PyDict::new(py).unbind(),
+        };
+        Ok(Self {
+            task: Arc::new(task),
+            options,
+            episode: None,
         })
     }
 
-    /// Length of the observation (13, or 15 with privileged entries).
+    /// Length of the observation (13, or 16 with privileged entries).
     #[getter]
     fn obs_dim(&self) -> usize {
         self.task.obs_dim()
@@ -161,13 +106,13 @@ impl PulseEnvCore {
     /// Lower bounds of the decision variables (SI units, float64 (5,)).
     #[getter]
     fn param_low<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.task.options().bounds.lo)
+        PyArray1::from_slice(py, &self.task.bounds().lo)
     }
 
     /// Upper bounds of the decision variables (SI units, float64 (5,)).
     #[getter]
     fn param_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.task.options().bounds.hi)
+        PyArray1::from_slice(py, &self.task.bounds().hi)
     }
 
     /// Starts episode `seed` and returns its observation (float32, fresh).
@@ -186,7 +131,8 @@ impl PulseEnvCore {
         d.set_item("seed", ep.seed)?;
         d.set_item("height_offset_m", ep.height_offset_m)?;
         d.set_item("stiffness_scale", ep.stiffness_scale)?;
-        d.set_item("target_force_N", ep.target_force_n)?;
+        d.set_item("inclination_offset_deg", ep.inclination_offset_deg)?;
+        d.set_item(target_keys(self.task.options().target_kind).1, ep.target)?;
         Ok(Some(d))
     }
 
@@ -226,7 +172,8 @@ impl PulseEnvCore {
         let s = py.detach(|| catch(|| task.step(&ep, &a)))?;
         let info = PyDict::new(py);
         info.set_item("reward_tau", s.reward.tau)?;
-        info.set_item("reward_force", s.reward.force)?;
+        let (reward_key, target_key) = target_keys(task.options().target_kind);
+        info.set_item(reward_key, s.reward.target)?;
         info.set_item("peak_tau_Nm", s.metrics.peak_tau_nm.to_vec())?;
         info.set_item("peak_force_N", s.metrics.peak_force_n)?;
         info.set_item("impulse_Ns", s.metrics.impulse_ns)?;
@@ -237,9 +184,10 @@ impl PulseEnvCore {
         info.set_item("t_margin_s", s.params.t_margin)?;
         info.set_item("beta_N", s.params.beta)?;
         info.set_item("zeta_per_s", s.params.zeta)?;
-        info.set_item("target_force_N", ep.target_force_n)?;
+        info.set_item(target_key, ep.target)?;
         info.set_item("height_offset_m", ep.height_offset_m)?;
         info.set_item("stiffness_scale", ep.stiffness_scale)?;
+        info.set_item("inclination_offset_deg", ep.inclination_offset_deg)?;
         info.set_item("seed", ep.seed)?;
         let obs = float32(py, &s.obs).into_any();
         let reward = s.reward.total().into_pyobject(py)?.into_any();
@@ -247,30 +195,8 @@ impl PulseEnvCore {
         PyTuple::new(py, [obs, reward, terminated, info.into_any()])
     }
 
-    #[allow(clippy::type_complexity)]
-    fn __getnewargs__(
-        &self,
-    ) -> (
-        f64,
-        Option<(f64, f64)>,
-        Vec<usize>,
-        f64,
-        f64,
-        bool,
-        bool,
-        bool,
-    ) {
-        let a = &self.args;
-        (
-            a.target_force_n,
-            a.target_force_range_n,
-            a.reward_joints.clone(),
-            a.w_tau,
-            a.w_force,
-            a.randomize,
-            a.sensor_noise,
-            a.privileged_obs,
-        )
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> (Bound<'py, PyDict>,) {
+        (self.options.bind(py).clone(),)
     }
 
     fn __getstate__(&self) -> Option<u64> {
@@ -282,24 +208,7 @@ impl PulseEnvCore {
         self.episode = state.map(|seed| self.task.new_episode(seed));
     }
 
-    fn __repr__(&self) -> String {
-        let a = &self.args;
-        format!(
-            "PulseEnvCore(target_force_n={}, target_force_range_n={}, reward_joints={:?}, \
-             w_tau={}, w_force={}, randomize={}, sensor_noise={}, privileged_obs={})",
-            a.target_force_n,
-            a.target_force_range_n
-                .map_or_else(|| "None".to_string(), |(x, y)| format!("({x}, {y})")),
-            a.reward_joints,
-            a.w_tau,
-            a.w_force,
-            py_bool(a.randomize),
-            py_bool(a.sensor_noise),
-            py_bool(a.privileged_obs)
-        )
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!("PulseEnvCore({})", self.options.bind(py).repr()?))
     }
-}
-
-fn py_bool(b: bool) -> &'static str {
-    if b { "True" } else { "False" }
 }

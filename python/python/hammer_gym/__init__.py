@@ -5,9 +5,14 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :mod:`hammer_gym.fr3`: the FR3 model on numpy arrays (kinematics, Jacobian, dynamics).
 - :func:`simulate`: the simple PD strike of ``hammer simulate``, returning a
   :class:`StrikeSummary` dict.
-- :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``
-  (``gymnasium.make("hammer_gym/FR3HammerPulse-v0")`` after ``import hammer_gym``): one
-  decision per episode, the five parameters of the paper's controller for one strike.
+- :class:`hammer_gym.envs.FR3HammerEnv`, registered as ``hammer_gym/FR3Hammer-v0``
+  (``gymnasium.make("hammer_gym/FR3Hammer-v0")`` after ``import hammer_gym``): an extra
+  joint-7 torque every 1 kHz control tick around the impact, on top of the paper's controller.
+  ``gymnasium.make_vec("hammer_gym/FR3Hammer-v0", num_envs=N)`` gives the native batch
+  :class:`hammer_gym.vector.FR3HammerVectorEnv` (Rust, all cores); for Stable-Baselines3,
+  :class:`hammer_gym.sb3.HammerVecEnv` (imports SB3).
+- :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
+  one decision per episode, the five parameters of the paper's controller for one strike.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
   file; the message names the file and the key) and :class:`SimulationError` (a diverged or
   infeasible simulation). Wrong shapes and non-finite inputs raise :class:`ValueError`.
@@ -18,9 +23,23 @@ Units are SI throughout (m, rad, s, N, N m, kg).
 import gymnasium
 
 from hammer_gym import envs, fr3
-from hammer_gym._core import ConfigError, HammerError, PulseEnvCore, SimulationError, simulate
+from hammer_gym._core import (
+    ConfigError,
+    HammerError,
+    PulseEnvCore,
+    SimulationError,
+    TickEnvCore,
+    TickVecCore,
+    simulate,
+)
 from hammer_gym._types import StrikeSummary
 
+if "hammer_gym/FR3Hammer-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3Hammer-v0",
+        entry_point="hammer_gym.envs.tick_v0:FR3HammerEnv",
+        vector_entry_point="hammer_gym.vector:FR3HammerVectorEnv",
+    )
 if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3HammerPulse-v0",
@@ -34,6 +53,8 @@ __all__ = [
     "PulseEnvCore",
     "SimulationError",
     "StrikeSummary",
+    "TickEnvCore",
+    "TickVecCore",
     "envs",
     "fr3",
     "simulate",

@@ -15,6 +15,8 @@ __all__ = [
     "HammerError",
     "PulseEnvCore",
     "SimulationError",
+    "TickEnvCore",
+    "TickVecCore",
     "coriolis",
     "forward_dynamics",
     "forward_kinematics",
@@ -77,20 +79,10 @@ def simulate(
 class PulseEnvCore:
     """The one-decision strike task (Rust core of ``FR3HammerPulse-v0``)."""
 
-    def __new__(
-        cls,
-        target_force_n: float = 1200.0,
-        target_force_range_n: tuple[float, float] | None = None,
-        reward_joints: list[int] = ...,
-        w_tau: float = 1.0,
-        w_force: float = 1.0,
-        randomize: bool = False,
-        sensor_noise: bool = False,
-        privileged_obs: bool = False,
-    ) -> Self: ...
+    def __new__(cls, options: dict[str, Any] | None = None) -> Self: ...
     @property
     def obs_dim(self) -> int:
-        """Length of the observation (13, or 15 with privileged entries)."""
+        """Length of the observation (13, or 16 with privileged entries)."""
     @property
     def param_names(self) -> list[str]:
         """Names of the decision variables, in the action's order."""
@@ -108,8 +100,84 @@ class PulseEnvCore:
         """The physical parameters of ``action`` (alpha, gamma, t_margin, beta, zeta)."""
     def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
         """Runs the strike of ``action`` (5,): (obs, reward, terminated, info)."""
-    def __getnewargs__(
-        self,
-    ) -> tuple[float, tuple[float, float] | None, list[int], float, float, bool, bool, bool]: ...
+    def __getnewargs__(self) -> tuple[dict[str, Any]]: ...
     def __getstate__(self) -> int | None: ...
     def __setstate__(self, state: int | None) -> None: ...
+
+_TickState: TypeAlias = tuple[int, int, bool, tuple[int, list[float]] | None]
+
+@final
+class TickEnvCore:
+    """The per-tick strike task, one episode (Rust core of ``FR3Hammer-v0``)."""
+
+    def __new__(cls, options: dict[str, Any] | None = None) -> Self: ...
+    @property
+    def obs_dim(self) -> int:
+        """Length of the observation (32, or 36 with privileged entries)."""
+    @property
+    def obs_names(self) -> list[str]:
+        """Names of the observation entries, in order."""
+    @property
+    def max_steps(self) -> int:
+        """Most steps an episode can take."""
+    @property
+    def tau7_max_nm(self) -> float:
+        """Action +-1 maps to this extra joint-7 torque (N m)."""
+    @property
+    def target_kind(self) -> str:
+        """``"force"`` or ``"impulse"``."""
+    @property
+    def seeded(self) -> bool:
+        """Whether the environment has been seeded."""
+    def seed(self, seed: int) -> None:
+        """Seeds the stream of episode seeds."""
+    def reset(self) -> _Array32:
+        """Starts the next episode (simulating the approach) and returns its observation."""
+    def episode(self) -> dict[str, Any] | None:
+        """The episode drawn at the last reset, or None before the first reset."""
+    def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
+        """One control tick with the extra joint-7 torque of ``action`` (1,)."""
+    def render_points(self) -> _Array:
+        """Points to draw the scene (14, 3), m, world."""
+    def __getnewargs__(self) -> tuple[dict[str, Any]]: ...
+    def __getstate__(self) -> _TickState: ...
+    def __setstate__(self, state: _TickState) -> None: ...
+
+_VecStep: TypeAlias = tuple[
+    _Array32,
+    _Array,
+    npt.NDArray[np.bool_],
+    npt.NDArray[np.bool_],
+    _Array,
+    _Array,
+    _Array32,
+    _Array,
+    _Array,
+    _Array,
+    npt.NDArray[np.uint64],
+]
+
+@final
+class TickVecCore:
+    """N per-tick strike episodes stepped in parallel (rayon, GIL released)."""
+
+    def __new__(
+        cls, num_envs: int, options: dict[str, Any] | None = None, autoreset: str = "next_step"
+    ) -> Self: ...
+    @property
+    def num_envs(self) -> int:
+        """Number of environments."""
+    @property
+    def obs_dim(self) -> int:
+        """Length of one environment's observation."""
+    @property
+    def target_kind(self) -> str:
+        """``"force"`` or ``"impulse"``."""
+    def reset(self, seeds: list[int] | None = None) -> _Array32:
+        """Resets every environment; returns the observations (N, D)."""
+    def step(self, actions: npt.ArrayLike) -> _VecStep:
+        """Steps every environment: (obs, reward, terminated, reset, reward_tau, reward_target,
+        final_obs, peak_tau_Nm, peak_force_N, impulse_Ns, episode_steps)."""
+    def __getnewargs__(self) -> tuple[int, dict[str, Any], str]: ...
+    def __getstate__(self) -> list[tuple[int, int]]: ...
+    def __setstate__(self, state: list[tuple[int, int]]) -> None: ...

@@ -1,9 +1,12 @@
 """Gymnasium environments of hammer-gym (registered on ``import hammer_gym``).
 
+- ``hammer_gym/FR3Hammer-v0``: :class:`FR3HammerEnv`, an extra joint-7 torque every 1 kHz
+  control tick in a window around the planned impact (learning a pulse shape).
 - ``hammer_gym/FR3HammerPulse-v0``: :class:`FR3HammerPulseEnv`, one decision per episode (the
   five parameters of the paper's controller), one full strike per step.
 """
 
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
+from hammer_gym.envs.tick_v0 import FR3HammerEnv
 
-__all__ = ["FR3HammerPulseEnv"]
+__all__ = ["FR3HammerEnv", "FR3HammerPulseEnv"]

@@ -11,6 +11,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
+from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
 
 __all__ = ["FR3HammerPulseEnv"]
 
@@ -20,8 +21,8 @@ ActType = npt.NDArray[np.float32]
 # Bounds of the observation entries (generous, finite): q_t (rad), qd_t (rad/s), target force (N),
 # v_t (m/s, rad/s), and the privileged height offset (m) and stiffness scale.
 _OBS_HIGH = np.array([2 * np.pi] * 3 + [10.0] * 3 + [1.0e5] + [10.0] * 6, dtype=np.float32)
-_PRIV_LOW = np.array([-1.0, 0.0], dtype=np.float32)
-_PRIV_HIGH = np.array([1.0, 10.0], dtype=np.float32)
+_PRIV_LOW = np.array([-1.0, 0.0, -90.0], dtype=np.float32)
+_PRIV_HIGH = np.array([1.0, 10.0, 90.0], dtype=np.float32)
 
 
 class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
@@ -58,40 +59,43 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     ## Observation Space
 
-    ``Box((13,), float32)`` (``(15,)`` with ``privileged_obs``): what the real robot knows before
+    ``Box((13,), float32)`` (``(16,)`` with ``privileged_obs``): what the real robot knows before
     the strike: the planned impact state of joints 2, 4, 7 (FR3 joint coordinates), the target and
-    the planned tip velocity in the world (FR3 base) frame. Only the target force varies between
-    episodes (with ``target_force_range_N``), and the load cell with ``privileged_obs``.
+    the planned tip velocity in the world (FR3 base) frame. Only the target varies between
+    episodes (with a target range), and the load cell with ``privileged_obs``.
 
     | Num | Observation | Min | Max | Frame | Type (Unit) |
     |-----|-------------|-----|-----|-------|-------------|
     | 0-2 | planned impact angle ``q_t`` of joints 2, 4, 7 | -2 pi | 2 pi | joint | angle (rad) |
     | 3-5 | planned impact velocity ``qd_t`` of joints 2, 4, 7 | -10 | 10 | joint | rad/s |
-    | 6 | target peak force | -1e5 | 1e5 | load cell normal | force (N) |
+    | 6 | the target: peak force (N) or impulse (N s) | -1e5 | 1e5 | load cell normal | N or N s |
     | 7-9 | planned tip velocity ``v_t`` (linear) | -10 | 10 | world | m/s |
     | 10-12 | planned tip velocity ``v_t`` (angular) | -10 | 10 | world | rad/s |
     | 13 | load-cell height offset (privileged only) | -1 | 1 | world z | length (m) |
     | 14 | load-cell stiffness scale (privileged only) | 0 | 10 | - | dimensionless |
+    | 15 | load-cell inclination offset (privileged only) | -90 | 90 | about world x | angle (deg) |
 
     ## Rewards
 
     .. math::
 
         r = -w_\tau \sum_{j \in J} \frac{\max_t |\tau_{J,j} - g_j(q)|}{\tau_{\max,j}}
-            - w_F \frac{|F_{\text{peak}} - F_{\text{target}}|}{F_{\text{target}}}
+            - w_{\text{target}} \frac{|X - X^*|}{X^*}
 
     with ``J = reward_joints``, ``tau_max`` the FR3 torque limits (87 N m for joints 1-4, 12 N m
-    for 5-7) and the maximum over M2 and M3. ``info["reward_tau"]`` and ``info["reward_force"]``
-    are the two terms with their signs; they sum to the reward exactly.
+    for 5-7), the maximum over M2 and M3, ``X`` the peak force (or, with an impulse target, the
+    delivered impulse) and ``X^*`` the target. ``info["reward_tau"]`` and
+    ``info["reward_force"]`` (``reward_impulse``) are the two terms with their signs; they sum to
+    the reward exactly.
 
     ## Starting State
 
     The arm rests at the planned initial posture ``q_ini``. With ``randomize`` the actual load
-    cell differs from the planned one per episode: its height by ``U(-2, 2)`` mm and its spring
-    stiffness by a factor ``U(0.8, 1.25)`` (damping ratio kept). With ``sensor_noise`` the
-    controller reads q and qd with the Gaussian noise of the experiment file (2e-5 rad,
-    1e-3 rad/s). With ``target_force_range_N`` the target force is drawn per episode (and
-    observed). All of it is drawn from ``reset(seed=...)``.
+    cell differs from the planned one per episode: its height by ``U(-2, 2)`` mm, its
+    inclination by ``U(-2, 2)`` deg and its spring stiffness by a factor ``U(0.8, 1.25)``
+    (damping ratio kept). With ``sensor_noise`` the controller reads q and qd with the Gaussian
+    noise of the experiment file (2e-5 rad, 1e-3 rad/s). With a target range the target is drawn
+    per episode (and observed). All of it is drawn from ``reset(seed=...)``.
 
     ## Episode End
 
@@ -102,24 +106,18 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     ## Info
 
-    ``reward_tau``, ``reward_force``; ``peak_tau_Nm`` (list of 7, N m), ``peak_force_N``,
+    ``reward_tau``, ``reward_force`` (or ``reward_impulse``); ``peak_tau_Nm`` (list of 7, N m), ``peak_force_N``,
     ``impulse_Ns`` (load-cell impulse over 5 ms from the first contact tick), ``contact_time_s``
     and ``t_switch_s`` (None if absent); the physical parameters ``alpha_Nm``, ``gamma_per_s``,
-    ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's ``seed``, ``target_force_N``,
-    ``height_offset_m``, ``stiffness_scale``.
+    ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's ``seed``, ``target_force_N`` (or
+    ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``.
 
     ## Arguments
 
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
-    | ``target_force_N`` | float | 1200.0 | target peak load-cell force (N) |
-    | ``target_force_range_N`` | (float, float) | None | per-episode target ``U(lo, hi)`` (N) |
-    | ``reward_joints`` | sequence of int | (7,) | 1-based joints counted in the torque term |
-    | ``tau_weight`` | float | 1.0 | ``w_tau`` |
-    | ``force_weight`` | float | 1.0 | ``w_F`` |
-    | ``randomize`` | bool | False | randomize the load-cell height and stiffness |
-    | ``sensor_noise`` | bool | False | noise on the measured q and qd |
-    | ``privileged_obs`` | bool | False | append the randomized values to the observation |
+    {shared}
+    | ``preset`` | str | "P1" | the preset of ``configs/controllers.toml`` the rest comes from |
     | ``render_mode`` | None | None | no rendering yet |
 
     ## Version History
@@ -131,35 +129,48 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     def __init__(
         self,
-        target_force_N: float = 1200.0,
+        target_force_N: float | None = None,
+        target_impulse_Ns: float | None = None,
         target_force_range_N: tuple[float, float] | None = None,
+        target_impulse_range_Ns: tuple[float, float] | None = None,
+        strike_speed_m_s: float | None = None,
         reward_joints: Sequence[int] = (7,),
         tau_weight: float = 1.0,
-        force_weight: float = 1.0,
+        target_weight: float = 1.0,
         randomize: bool = False,
+        height_offset_m: float = 0.002,
+        inclination_deg: float = 2.0,
+        stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
         sensor_noise: bool = False,
         privileged_obs: bool = False,
+        preset: str = "P1",
         render_mode: str | None = None,
+        **unknown: Any,
     ) -> None:
+        check_unknown("FR3HammerPulse-v0", unknown, [*SHARED_KEYS, "preset", "render_mode"])
         if render_mode is not None:
             raise ValueError(
                 f"render_mode: expected None (no rendering yet), found {render_mode!r}"
             )
         self.render_mode = render_mode
-        self._core = PulseEnvCore(
-            target_force_n=float(target_force_N),
-            target_force_range_n=(
-                None
-                if target_force_range_N is None
-                else (float(target_force_range_N[0]), float(target_force_range_N[1]))
-            ),
-            reward_joints=[int(j) for j in reward_joints],
-            w_tau=float(tau_weight),
-            w_force=float(force_weight),
-            randomize=bool(randomize),
-            sensor_noise=bool(sensor_noise),
-            privileged_obs=bool(privileged_obs),
+        options = task_options(
+            target_force_N=target_force_N,
+            target_impulse_Ns=target_impulse_Ns,
+            target_force_range_N=target_force_range_N,
+            target_impulse_range_Ns=target_impulse_range_Ns,
+            strike_speed_m_s=strike_speed_m_s,
+            reward_joints=reward_joints,
+            tau_weight=tau_weight,
+            target_weight=target_weight,
+            randomize=randomize,
+            height_offset_m=height_offset_m,
+            inclination_deg=inclination_deg,
+            stiffness_scale_range=stiffness_scale_range,
+            sensor_noise=sensor_noise,
+            privileged_obs=privileged_obs,
         )
+        options["preset"] = preset
+        self._core = PulseEnvCore(options)
         high = _OBS_HIGH
         low = -_OBS_HIGH
         if privileged_obs:
@@ -196,3 +207,6 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     def step(self, action: ActType) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, info = self._core.step(action)
         return obs, float(reward), bool(terminated), False, info
+
+
+FR3HammerPulseEnv.__doc__ = expand_shared_doc(FR3HammerPulseEnv.__doc__)

@@ -1,0 +1,103 @@
+"""The keyword arguments both environments share, collected into the cores' options dict.
+
+The Rust core checks every value (range, type) and names the option in its error; this module
+only maps the Python arguments onto the dict's keys and refuses unknown keyword arguments.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["SHARED_DOC", "SHARED_KEYS", "check_unknown", "expand_shared_doc", "task_options"]
+
+SHARED_KEYS = (
+    "target_force_N",
+    "target_impulse_Ns",
+    "target_force_range_N",
+    "target_impulse_range_Ns",
+    "strike_speed_m_s",
+    "reward_joints",
+    "tau_weight",
+    "target_weight",
+    "randomize",
+    "height_offset_m",
+    "inclination_deg",
+    "stiffness_scale_range",
+    "sensor_noise",
+    "privileged_obs",
+)
+
+# The rows of the shared arguments for the envs' "Arguments" tables.
+SHARED_DOC = """\
+| ``target_force_N`` | float | 1200.0 | target peak load-cell force (N); the default target |
+| ``target_impulse_Ns`` | float | None | target delivered impulse (N s, over 5 ms from contact) instead |
+| ``target_force_range_N`` | (float, float) | None | per-episode target force ``U(lo, hi)`` (N) |
+| ``target_impulse_range_Ns`` | (float, float) | None | per-episode target impulse ``U(lo, hi)`` (N s) |
+| ``strike_speed_m_s`` | float | None | planned tip speed at impact (m/s); None: exp2's 0.65 |
+| ``reward_joints`` | sequence of int | (7,) | 1-based joints counted in the torque term |
+| ``tau_weight`` | float | 1.0 | ``w_tau`` |
+| ``target_weight`` | float | 1.0 | ``w_target`` |
+| ``randomize`` | bool | False | randomize the load cell per episode (the next three) |
+| ``height_offset_m`` | float | 0.002 | half-width of the plate height offset (m, world z) |
+| ``inclination_deg`` | float | 2.0 | half-width of the plate inclination offset (deg, about world x) |
+| ``stiffness_scale_range`` | (float, float) | (0.8, 1.25) | range of the cell stiffness scale |
+| ``sensor_noise`` | bool | False | Gaussian noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
+| ``privileged_obs`` | bool | False | append privileged entries to the observation |"""
+
+
+def task_options(
+    *,
+    target_force_N: float | None,
+    target_impulse_Ns: float | None,
+    target_force_range_N: tuple[float, float] | None,
+    target_impulse_range_Ns: tuple[float, float] | None,
+    strike_speed_m_s: float | None,
+    reward_joints: Sequence[int],
+    tau_weight: float,
+    target_weight: float,
+    randomize: bool,
+    height_offset_m: float,
+    inclination_deg: float,
+    stiffness_scale_range: tuple[float, float],
+    sensor_noise: bool,
+    privileged_obs: bool,
+) -> dict[str, Any]:
+    """The options dict of the shared arguments (None entries are left out)."""
+    d: dict[str, Any] = {
+        "target_force_N": target_force_N,
+        "target_impulse_Ns": target_impulse_Ns,
+        "target_force_range_N": target_force_range_N,
+        "target_impulse_range_Ns": target_impulse_range_Ns,
+        "strike_speed_m_s": strike_speed_m_s,
+        "reward_joints": [int(j) for j in reward_joints],
+        "tau_weight": tau_weight,
+        "target_weight": target_weight,
+        "randomize": randomize,
+        "height_offset_m": height_offset_m,
+        "inclination_deg": inclination_deg,
+        "stiffness_scale_range": tuple(stiffness_scale_range),
+        "sensor_noise": sensor_noise,
+        "privileged_obs": privileged_obs,
+    }
+    return {k: v for k, v in d.items() if v is not None}
+
+
+def check_unknown(env: str, unknown: dict[str, Any], known: Sequence[str]) -> None:
+    """Raises TypeError naming unknown keyword arguments and the accepted ones."""
+    if unknown:
+        raise TypeError(
+            f"{env}: unknown option(s) {sorted(unknown)}: expected keyword arguments among "
+            f"{sorted(known)}"
+        )
+
+
+def expand_shared_doc(doc: str | None) -> str:
+    """`doc` with its ``{shared}`` line replaced by the shared arguments' table rows."""
+    text = doc or ""
+    for line in text.splitlines():
+        if line.strip() == "{shared}":
+            indent = line[: len(line) - len(line.lstrip())]
+            rows = "\n".join(indent + row for row in SHARED_DOC.splitlines())
+            return text.replace(line, rows)
+    return text

@@ -1,0 +1,249 @@
+"""``hammer_gym/FR3Hammer-v0``: an extra joint-7 torque every 1 kHz control tick around impact."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from hammer_gym._core import TickEnvCore
+from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
+from hammer_gym.envs._render import draw_scene
+
+__all__ = ["FR3HammerEnv", "TICK_KEYS", "observation_bounds"]
+
+ObsType = npt.NDArray[np.float32]
+ActType = npt.NDArray[np.float32]
+
+# The keyword arguments only this environment takes (besides the shared ones).
+TICK_KEYS = ("window_before_s", "max_after_s", "settle_ticks", "tau7_max_Nm")
+
+# Bounds of the observation entries (generous, finite), in the order of the table below.
+_HIGH = np.array(
+    [2 * np.pi] * 7 + [20.0] * 7 + [1000.0] * 7 + [1000.0] * 7 + [12.0, 2.0, 1.0e5, 12.0],
+    dtype=np.float32,
+)
+_LOW = -_HIGH
+_LOW[30] = 0.0  # the target is positive
+_PRIV_HIGH = np.array([1.0e6, 10.0, 1.0, 90.0], dtype=np.float32)
+_PRIV_LOW = np.array([-1.0e6, 0.0, -1.0, -90.0], dtype=np.float32)
+
+
+def observation_bounds(privileged: bool) -> tuple[ObsType, ObsType]:
+    """(low, high) of the observation Box."""
+    if privileged:
+        return np.concatenate([_LOW, _PRIV_LOW]), np.concatenate([_HIGH, _PRIV_HIGH])
+    return _LOW.copy(), _HIGH.copy()
+
+
+class FR3HammerEnv(gym.Env[ObsType, ActType]):
+    r"""One strike of a Franka FR3 with a hammer on a load cell, shaped tick by tick.
+
+    ## Description
+
+    The paper's controller (Ueda and Kikuuwe; preset B by default: the planned strike, the
+    M2 -> M3 switch on the joint-7 external-torque estimate and the lift-up of Eq. 25, no pulse)
+    swings the hammer onto the load cell in the Experiment 2 setting (``exp2``, geared joints,
+    strike in -z at 0.65 m/s). In a window around the planned impact ``T_h`` the agent adds a
+    torque on joint 7 every control tick (1 kHz): from ``window_before_s`` (40 ms) before ``T_h``
+    through the contact until it has settled. This is the environment for learning the *shape*
+    of the pre-impact pulse (the paper's Eq. 14 is one such shape, tried by
+    ``FR3HammerPulse-v0``). ``reset`` simulates the approach (1.2 s of positioning, backswing
+    and strike at about 11 us a tick, GIL released) up to the window's start.
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``: the extra joint-7 torque ``a * tau7_max_Nm`` (N m, without
+    gravity, default +-12 N m), added to the controller's command. The sum goes through the
+    robot's torque interface like any command: clipped to joint 7's 12 N m limit and rate
+    limited to 1 N m per tick (libfranka's limiter). Actions outside [-1, 1] are clipped.
+
+    ## Observation Space
+
+    ``Box((32,), float32)``, ``(36,)`` with ``privileged_obs``. By default only what the real
+    robot knows at the tick: its joint measurements, its command, the plan's clock and the task.
+
+    | Num | Observation | Min | Max | Frame | Type (Unit) |
+    |-----|-------------|-----|-----|-------|-------------|
+    | 0-6 | measured joint angles ``q`` (with ``sensor_noise``) | -2 pi | 2 pi | joint | angle (rad) |
+    | 7-13 | measured joint velocities ``qd`` | -20 | 20 | joint | rad/s |
+    | 14-20 | measured joint torques minus gravity ``tau_J - g(q)`` (last tick) | -1000 | 1000 | joint | N m |
+    | 21-27 | external-torque estimate ``tau_ext_hat_filtered`` (last tick) | -1000 | 1000 | joint | N m |
+    | 28 | joint-7 command after the torque interface (last tick, without gravity) | -12 | 12 | joint | N m |
+    | 29 | time to the planned impact ``T_h - t`` | -2 | 2 | - | s |
+    | 30 | the target: peak force (N) or impulse (N s) | 0 | 1e5 | load-cell normal | N or N s |
+    | 31 | the agent's last extra joint-7 torque | -12 | 12 | joint | N m |
+    | 32 | true load-cell force at the tick's end (privileged) | -1e6 | 1e6 | load-cell normal | N |
+    | 33 | load-cell stiffness scale (privileged) | 0 | 10 | - | dimensionless |
+    | 34 | load-cell height offset (privileged) | -1 | 1 | world z | m |
+    | 35 | load-cell inclination offset (privileged) | -90 | 90 | about world x | deg |
+
+    Joint entries are in FR3 joint order 1-7; "joint" frames are the joint coordinates, the world
+    frame is the FR3 base frame (z up).
+
+    ## Rewards
+
+    Per step ``r = reward_tau + reward_target`` (``reward_force`` or ``reward_impulse`` in
+    ``info``), with ``P_j`` the running peak of ``|tau_J,j - g_j(q)|`` over M2 and M3:
+
+    .. math::
+
+        r_\tau = -w_\tau \sum_{j \in J} \frac{P_j(t) - P_j(t - 1\,\text{ms})}{\tau_{\max,j}},
+        \qquad
+        r_{\text{target}} = -w_{\text{target}} \frac{|X - X^*|}{X^*}
+        \text{ in the last step, else } 0
+
+    (``J = reward_joints``, ``tau_max`` the FR3 torque limits 87/87/87/87/12/12/12 N m; ``X``
+    the peak force or the delivered impulse, ``X^*`` the target). Over an episode the torque
+    terms sum to the growth of the peaks during the window: the return equals the one-step
+    objective of ``FR3HammerPulse-v0`` up to the peaks reached before the window (a constant of
+    the approach). The terms are in ``info`` and sum to the reward exactly.
+
+    ## Starting State
+
+    The approach with the controller alone, up to ``T_h - window_before_s``. With ``randomize``
+    the actual load cell differs from the planned one per episode (height, inclination,
+    stiffness; the plan does not know it); with ``sensor_noise`` the controller and the
+    observation read noisy ``q``, ``qd``. All of it is drawn from ``reset(seed=...)``: seeding
+    starts a stream of episode seeds, each later ``reset()`` takes the next one.
+
+    ## Episode End
+
+    ``terminated`` once the contact has settled: the delivered impulse is final (5 ms after the
+    first contact tick) and ``settle_ticks`` (3) consecutive ticks were quiet (no fine physics
+    steps, no load on the cell), or at ``T_h + max_after_s`` (0.1 s) at the latest (the task's
+    horizon; the time to ``T_h`` is observed). The default episode is about 70 steps, at most
+    ``max_steps`` (140). The env never truncates, and the registration sets no ``TimeLimit``.
+
+    ## Info
+
+    Every step: ``reward_tau``, ``reward_force`` (or ``reward_impulse``), ``tau7_extra_Nm``,
+    ``t_s`` (time of the next tick). The last step adds the episode's figures ``peak_tau_Nm``
+    (7 floats, N m), ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
+    if absent) and ``episode_steps``. ``reset`` returns the episode's draw: ``seed``,
+    ``target_force_N`` (or ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``,
+    ``inclination_offset_deg``, ``t_s``.
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |-----------|------|---------|-------------|
+    {shared}
+    | ``window_before_s`` | float | 0.04 | the window starts this long before ``T_h`` (s) |
+    | ``max_after_s`` | float | 0.1 | the episode ends this long after ``T_h`` at the latest (s) |
+    | ``settle_ticks`` | int | 3 | quiet ticks after the contact that end the episode |
+    | ``tau7_max_Nm`` | float | 12.0 | action +-1 maps to +-this joint-7 torque (N m, <= 12) |
+    | ``preset`` | str | "B" | the controller preset of ``configs/controllers.toml`` |
+    | ``render_mode`` | str | None | None or ``"rgb_array"`` (320 x 240 side view) |
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 (Env's)
+
+    def __init__(
+        self,
+        target_force_N: float | None = None,
+        target_impulse_Ns: float | None = None,
+        target_force_range_N: tuple[float, float] | None = None,
+        target_impulse_range_Ns: tuple[float, float] | None = None,
+        strike_speed_m_s: float | None = None,
+        reward_joints: Sequence[int] = (7,),
+        tau_weight: float = 1.0,
+        target_weight: float = 1.0,
+        randomize: bool = False,
+        height_offset_m: float = 0.002,
+        inclination_deg: float = 2.0,
+        stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
+        sensor_noise: bool = False,
+        privileged_obs: bool = False,
+        window_before_s: float = 0.04,
+        max_after_s: float = 0.1,
+        settle_ticks: int = 3,
+        tau7_max_Nm: float = 12.0,
+        preset: str = "B",
+        render_mode: str | None = None,
+        **unknown: Any,
+    ) -> None:
+        check_unknown("FR3Hammer-v0", unknown, [*SHARED_KEYS, *TICK_KEYS, "preset", "render_mode"])
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
+        self.render_mode = render_mode
+        options = task_options(
+            target_force_N=target_force_N,
+            target_impulse_Ns=target_impulse_Ns,
+            target_force_range_N=target_force_range_N,
+            target_impulse_range_Ns=target_impulse_range_Ns,
+            strike_speed_m_s=strike_speed_m_s,
+            reward_joints=reward_joints,
+            tau_weight=tau_weight,
+            target_weight=target_weight,
+            randomize=randomize,
+            height_offset_m=height_offset_m,
+            inclination_deg=inclination_deg,
+            stiffness_scale_range=stiffness_scale_range,
+            sensor_noise=sensor_noise,
+            privileged_obs=privileged_obs,
+        )
+        options.update(
+            window_before_s=window_before_s,
+            max_after_s=max_after_s,
+            settle_ticks=settle_ticks,
+            tau7_max_Nm=tau7_max_Nm,
+            preset=preset,
+        )
+        self._options = options
+        self._core = TickEnvCore(options)
+        low, high = observation_bounds(privileged_obs)
+        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.action_space = spaces.Box(low=-1.0, high=1.0, shape=(1,), dtype=np.float32)
+
+    @property
+    def options(self) -> dict[str, Any]:
+        """The options dict given to the core (a copy)."""
+        return dict(self._options)
+
+    @property
+    def obs_names(self) -> list[str]:
+        """Names of the observation entries, in order."""
+        return self._core.obs_names
+
+    @property
+    def max_steps(self) -> int:
+        """Most steps an episode can take (the window up to ``T_h + max_after_s``)."""
+        return self._core.max_steps
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsType, dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(
+                f"reset options: expected none (options are keyword arguments of make), "
+                f"found {sorted(options)}"
+            )
+        if seed is not None:
+            self._core.seed(seed)
+        elif not self._core.seeded:
+            self._core.seed(int(self.np_random.integers(0, 2**63 - 1)))
+        obs = self._core.reset()
+        info = self._core.episode()
+        return obs, dict(info) if info is not None else {}
+
+    def step(self, action: ActType) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, info = self._core.step(action)
+        return obs, float(reward), bool(terminated), False, info
+
+    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override]
+        if self.render_mode != "rgb_array":
+            return None
+        return draw_scene(self._core.render_points())
+
+
+FR3HammerEnv.__doc__ = expand_shared_doc(FR3HammerEnv.__doc__)

@@ -1,0 +1,140 @@
+"""Native batching of ``FR3Hammer-v0`` as a Stable-Baselines3 ``VecEnv`` (SB3 imported here only).
+
+``HammerVecEnv(num_envs, **kwargs)`` steps N episodes in Rust on all cores with the GIL
+released, with SB3's semantics: a finished sub-environment is reset in the same step, its last
+observation is ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` is
+False (the env ends its episodes itself). ``seed(s)`` seeds sub-environment ``i`` with ``s + i``
+at the next ``reset()``, as for ``DummyVecEnv`` of single ``FR3Hammer-v0`` environments, whose
+results it reproduces bit for bit.
+
+Each info holds ``reward_tau`` and ``reward_force`` (or ``reward_impulse``); the ending step's
+adds ``peak_tau_Nm``, ``peak_force_N``, ``impulse_Ns`` and ``episode_steps``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import (
+        VecEnv,
+        VecEnvIndices,
+        VecEnvStepReturn,
+    )
+except ImportError as e:  # pragma: no cover - depends on the installation
+    raise ImportError(
+        "hammer_gym.sb3 needs stable-baselines3: pip install stable-baselines3"
+    ) from e
+
+from hammer_gym._core import TickVecCore
+from hammer_gym.envs.tick_v0 import observation_bounds
+from hammer_gym.vector import tick_options
+
+__all__ = ["HammerVecEnv"]
+
+
+class HammerVecEnv(VecEnv):
+    """N ``FR3Hammer-v0`` environments stepped in parallel in Rust, as an SB3 ``VecEnv``.
+
+    Args:
+        num_envs: number of sub-environments.
+        **kwargs: the keyword arguments of ``FR3Hammer-v0`` (same defaults).
+    """
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        options, privileged = tick_options(**kwargs)
+        self._core = TickVecCore(int(num_envs), options, "same_step")
+        self.render_mode = None
+        low, high = observation_bounds(privileged)
+        super().__init__(
+            self._core.num_envs,
+            spaces.Box(low=low, high=high, dtype=np.float32),
+            spaces.Box(-1.0, 1.0, (1,), dtype=np.float32),
+        )
+        self._target_key = f"reward_{self._core.target_kind}"
+        self._actions: npt.NDArray[np.float32] = np.zeros((self.num_envs, 1), dtype=np.float32)
+        self._started = False
+
+    def reset(self) -> npt.NDArray[np.float32]:
+        if any(self._options):
+            raise ValueError(
+                f"reset options: expected none (options are keyword arguments), "
+                f"found {self._options}"
+            )
+        seeds: list[int] | None = None
+        if any(s is not None for s in self._seeds):
+            seeds = [int(s) if s is not None else i for i, s in enumerate(self._seeds)]
+        elif not self._started:
+            rng = np.random.default_rng()
+            seeds = [int(s) for s in rng.integers(0, 2**63 - 1, size=self.num_envs)]
+        obs = self._core.reset(seeds)
+        self._started = True
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: npt.NDArray[Any]) -> None:
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 1)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        (obs, reward, terminated, _reset, r_tau, r_target, final_obs, peak_tau, peak_force,
+         impulse, steps) = self._core.step(self._actions)  # fmt: skip
+        infos: list[dict[str, Any]] = []
+        for i in range(self.num_envs):
+            info: dict[str, Any] = {
+                "reward_tau": float(r_tau[i]),
+                self._target_key: float(r_target[i]),
+            }
+            if terminated[i]:
+                info["terminal_observation"] = final_obs[i]
+                info["TimeLimit.truncated"] = False
+                info["peak_tau_Nm"] = peak_tau[i].tolist()
+                info["peak_force_N"] = float(peak_force[i])
+                info["impulse_Ns"] = float(impulse[i])
+                info["episode_steps"] = int(steps[i])
+            infos.append(info)
+        return obs, reward.astype(np.float32), terminated, infos
+
+    def close(self) -> None:
+        pass
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self, attr_name)
+        return [value for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(
+            f"set_attr({attr_name!r}): the sub-environments of HammerVecEnv live in Rust and "
+            "have no settable attributes"
+        )
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        raise AttributeError(
+            f"env_method({method_name!r}): the sub-environments of HammerVecEnv live in Rust "
+            "and have no methods to call"
+        )
+
+    def env_is_wrapped(self, wrapper_class: type[Any], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]

@@ -1,0 +1,144 @@
+//! The options dict of the environment cores: Python keyword names (units in the names) to
+//! `hammer_env::task` options. Unknown keys and wrong types are errors that name the key, what
+//! was expected and what was found.
+
+use hammer_env::task::{TargetKind, TaskOptions, TickOptions};
+use pyo3::conversion::FromPyObjectOwned;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Keys both environments take.
+pub const TASK_KEYS: [&str; 16] = [
+    "target_force_N",
+    "target_impulse_Ns",
+    "target_force_range_N",
+    "target_impulse_range_Ns",
+    "strike_speed_m_s",
+    "reward_joints",
+    "tau_weight",
+    "target_weight",
+    "randomize",
+    "height_offset_m",
+    "inclination_deg",
+    "stiffness_scale_range",
+    "sensor_noise",
+    "privileged_obs",
+    "preset",
+    "experiment",
+];
+
+/// Keys only `FR3Hammer-v0` takes.
+pub const TICK_KEYS: [&str; 4] = [
+    "window_before_s",
+    "max_after_s",
+    "settle_ticks",
+    "tau7_max_Nm",
+];
+
+fn get<'py, T: FromPyObjectOwned<'py>>(
+    key: &str,
+    v: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<T> {
+    v.extract::<T>().map_err(|_| {
+        let found = v
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".into());
+        let repr = v.repr().map(|r| r.to_string()).unwrap_or_default();
+        PyTypeError::new_err(format!("{key}: expected {what}, found {found} {repr}"))
+    })
+}
+
+/// Parses `dict` into the shared options (starting from `defaults`) and, for the tick
+/// environment (`tick = Some(..)`), its own options. Keys of the other environment and unknown
+/// keys raise `TypeError` with the accepted keys.
+pub fn parse(
+    dict: Option<&Bound<'_, PyDict>>,
+    mut task: TaskOptions,
+    mut tick: Option<&mut TickOptions>,
+) -> PyResult<TaskOptions> {
+    let Some(d) = dict else {
+        return Ok(task);
+    };
+    let (mut force, mut impulse) = (None::<f64>, None::<f64>);
+    let (mut force_range, mut impulse_range) = (None::<(f64, f64)>, None::<(f64, f64)>);
+    for (k, v) in d.iter() {
+        let key: String = get("option name", &k, "a str")?;
+        let k = key.as_str();
+        if v.is_none() && k != "strike_speed_m_s" {
+            continue;
+        }
+        match k {
+            "target_force_N" => force = Some(get(k, &v, "a force in N (float)")?),
+            "target_impulse_Ns" => impulse = Some(get(k, &v, "an impulse in N s (float)")?),
+            "target_force_range_N" => {
+                force_range = Some(get(k, &v, "(lo, hi) in N")?);
+            }
+            "target_impulse_range_Ns" => {
+                impulse_range = Some(get(k, &v, "(lo, hi) in N s")?);
+            }
+            "strike_speed_m_s" => {
+                task.strike_speed_m_s = get(k, &v, "a speed in m/s (float) or None")?;
+            }
+            "reward_joints" => {
+                task.reward.joints = get(k, &v, "a sequence of joint numbers (1..7)")?;
+            }
+            "tau_weight" => task.reward.w_tau = get(k, &v, "a float")?,
+            "target_weight" => task.reward.w_target = get(k, &v, "a float")?,
+            "randomize" => task.randomize = get(k, &v, "a bool")?,
+            "height_offset_m" => {
+                task.randomization.height_offset_m = get(k, &v, "a half-width in m (float)")?;
+            }
+            "inclination_deg" => {
+                task.randomization.inclination_deg = get(k, &v, "a half-width in deg (float)")?;
+            }
+            "stiffness_scale_range" => {
+                let (a, b): (f64, f64) = get(k, &v, "(lo, hi), dimensionless")?;
+                task.randomization.stiffness_scale = [a, b];
+            }
+            "sensor_noise" => task.sensor_noise = get(k, &v, "a bool")?,
+            "privileged_obs" => task.privileged_obs = get(k, &v, "a bool")?,
+            "preset" => task.preset = get(k, &v, "a preset name (str)")?,
+            "experiment" => task.experiment = get(k, &v, "an experiment name (str)")?,
+            _ => {
+                let Some(t) = tick.as_deref_mut().filter(|_| TICK_KEYS.contains(&k)) else {
+                    let mut keys: Vec<&str> = TASK_KEYS.to_vec();
+                    if tick.is_some() {
+                        keys.extend(TICK_KEYS);
+                    }
+                    return Err(PyTypeError::new_err(format!(
+                        "unknown option {k:?}: expected one of {keys:?}"
+                    )));
+                };
+                match k {
+                    "window_before_s" => t.window_before_s = get(k, &v, "a time in s")?,
+                    "max_after_s" => t.max_after_s = get(k, &v, "a time in s")?,
+                    "settle_ticks" => t.settle_ticks = get(k, &v, "a tick count (int >= 0)")?,
+                    _ => t.tau7_max_nm = get(k, &v, "a torque in N m")?,
+                }
+            }
+        }
+    }
+    if (force.is_some() || force_range.is_some()) && (impulse.is_some() || impulse_range.is_some())
+    {
+        return Err(PyValueError::new_err(
+            "target: expected a force target (target_force_N, target_force_range_N) or an \
+             impulse target (target_impulse_Ns, target_impulse_range_Ns), found both",
+        ));
+    }
+    if impulse.is_some() || impulse_range.is_some() {
+        task.target_kind = TargetKind::Impulse;
+        task.target = impulse.or(impulse_range.map(|r| r.0)).unwrap_or(1.5);
+        task.target_range = impulse_range.map(|(a, b)| [a, b]);
+    } else {
+        task.target_kind = TargetKind::Force;
+        if let Some(f) = force {
+            task.target = f;
+        }
+        task.target_range = force_range.map(|(a, b)| [a, b]);
+    }
+    Ok(task)
+}

@@ -1,0 +1,535 @@
+//! `TickEnvCore` and `TickVecCore`: the per-tick task of `hammer_env::task` for
+//! `hammer_gym.envs.tick_v0` (one episode) and `hammer_gym.vector` / `hammer_gym.sb3` (N
+//! episodes stepped in parallel).
+//!
+//! Gymnasium and SB3 semantics (spaces, infos) live in Python; these classes check the actions,
+//! step with the GIL released in one call, write into fresh numpy arrays and pickle (the
+//! options dict, the seed streams and, for a running episode, its seed and actions, replayed on
+//! load: an episode is a function of both).
+
+use hammer_env::model::DOF;
+use hammer_env::task::{
+    Autoreset, EpisodeSeeds, TICK_OBS_NAMES, TICK_PRIVILEGED_NAMES, TargetKind, TickEpisode,
+    TickOptions, TickTask, VecOutput, VecTickTask,
+};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::py_shape;
+use crate::errors::catch;
+
+/// Builds the task of an options dict.
+fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<TickTask> {
+    let mut tick = TickOptions::default();
+    let task = crate::options::parse(options, tick.task.clone(), Some(&mut tick))?;
+    tick.task = task;
+    Ok(catch(|| TickTask::new(tick))?)
+}
+
+fn target_key(kind: TargetKind) -> &'static str {
+    match kind {
+        TargetKind::Force => "reward_force",
+        TargetKind::Impulse => "reward_impulse",
+    }
+}
+
+/// Reads a float array of `n` finite entries (any shape with `n` entries where `shapes` allows)
+/// into `out`; float32 and float64 arrays are read without a copy.
+fn read_actions(obj: &Bound<'_, PyAny>, shapes: &[&[usize]], out: &mut [f64]) -> PyResult<()> {
+    let expected = shapes
+        .iter()
+        .map(|s| py_shape(s))
+        .collect::<Vec<_>>()
+        .join(" or ");
+    let bad_shape = |found: &[usize]| {
+        PyValueError::new_err(format!(
+            "action: expected shape {expected}, found {}",
+            py_shape(found)
+        ))
+    };
+    macro_rules! fill {
+        ($arr:expr) => {{
+            let a = $arr;
+            if !shapes.iter().any(|s| *s == a.shape()) {
+                return Err(bad_shape(a.shape()));
+            }
+            for (o, v) in out.iter_mut().zip(a.as_array().iter()) {
+                *o = *v as f64;
+            }
+        }};
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, f32>>() {
+        fill!(a);
+    } else if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, f64>>() {
+        fill!(a);
+    } else {
+        // Lists, scalars, other dtypes: through numpy's float64 conversion.
+        let py = obj.py();
+        let np = py.import("numpy")?;
+        let arr = np.call_method1("asarray", (obj, "float64")).map_err(|e| {
+            let found = obj
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default();
+            PyTypeError::new_err(format!(
+                "action: expected an array of floats of shape {expected}, found {found} ({e})"
+            ))
+        })?;
+        let a = arr.extract::<PyReadonlyArrayDyn<'_, f64>>()?;
+        fill!(a);
+    }
+    if let Some(i) = out.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "action: expected finite values, found {} at index {i}",
+            crate::errors::py_float(out[i])
+        )));
+    }
+    Ok(())
+}
+
+fn episode_dict<'py>(
+    py: Python<'py>,
+    task: &TickTask,
+    e: &TickEpisode,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ep = e.episode();
+    let d = PyDict::new(py);
+    d.set_item("seed", ep.seed)?;
+    let key = match task.target_kind() {
+        TargetKind::Force => "target_force_N",
+        TargetKind::Impulse => "target_impulse_Ns",
+    };
+    d.set_item(key, ep.target)?;
+    d.set_item("height_offset_m", ep.height_offset_m)?;
+    d.set_item("stiffness_scale", ep.stiffness_scale)?;
+    d.set_item("inclination_offset_deg", ep.inclination_offset_deg)?;
+    d.set_item("t_s", e.trial().time())?;
+    Ok(d)
+}
+
+/// The per-tick strike task, one episode (Rust core of `FR3Hammer-v0`).
+///
+/// Args:
+///     options: the environment's options (keys as the keyword arguments of
+///         ``FR3HammerEnv``; None: the defaults).
+///
+/// Raises:
+///     TypeError: an unknown key or a value of the wrong type.
+///     ValueError: a value out of range.
+#[pyclass(module = "hammer_gym._core", name = "TickEnvCore")]
+pub struct TickEnvCore {
+    task: TickTask,
+    options: Py<PyDict>,
+    seeds: EpisodeSeeds,
+    seeded: bool,
+    episode: Option<TickEpisode>,
+}
+
+impl TickEnvCore {
+    fn start(&mut self, py: Python<'_>, seed: u64) -> PyResult<()> {
+        let task = &self.task;
+        let e = py.detach(|| catch(|| task.reset(seed)))?;
+        self.episode = Some(e);
+        Ok(())
+    }
+
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let e = self
+            .episode
+            .as_ref()
+            .ok_or_else(|| PyRuntimeError::new_err("no episode: call reset() first"))?;
+        let obs = PyArray1::<f32>::zeros(py, self.task.obs_dim(), false);
+        {
+            let mut w = obs.readwrite();
+            let slice = w.as_slice_mut()?;
+            catch(|| self.task.observe(e, slice))?;
+        }
+        Ok(obs)
+    }
+}
+
+#[pymethods]
+impl TickEnvCore {
+    #[new]
+    #[pyo3(signature = (options = None))]
+    fn new(py: Python<'_>, options: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
+        let task = build_task(options.as_ref())?;
+        let options = match options {
+            Some(d) => d.copy()?.unbind(),
+            None => PyDict::new(py).unbind(),
+        };
+        Ok(Self {
+            task,
+            options,
+            seeds: EpisodeSeeds::default(),
+            seeded: false,
+            episode: None,
+        })
+    }
+
+    /// Length of the observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.task.obs_dim()
+    }
+
+    /// Names of the observation entries, in order.
+    #[getter]
+    fn obs_names(&self) -> Vec<&'static str> {
+        let mut v = TICK_OBS_NAMES.to_vec();
+        if self.task.setup().options().privileged_obs {
+            v.extend(TICK_PRIVILEGED_NAMES);
+        }
+        v
+    }
+
+    /// Most steps an episode can take.
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.task.max_steps()
+    }
+
+    /// Action +-1 maps to this extra joint-7 torque (N m).
+    #[getter]
+    fn tau7_max_nm(&self) -> f64 {
+        self.task.options().tau7_max_nm
+    }
+
+    /// "force" or "impulse".
+    #[getter]
+    fn target_kind(&self) -> &'static str {
+        match self.task.target_kind() {
+            TargetKind::Force => "force",
+            TargetKind::Impulse => "impulse",
+        }
+    }
+
+    /// Whether the environment has been seeded.
+    #[getter]
+    fn seeded(&self) -> bool {
+        self.seeded
+    }
+
+    /// Seeds the stream of episode seeds (Gymnasium's ``reset(seed=...)``).
+    fn seed(&mut self, seed: u64) {
+        self.seeds = EpisodeSeeds::new(seed);
+        self.seeded = true;
+    }
+
+    /// Starts the next episode (simulating the approach, GIL released) and returns its first
+    /// observation (float32, fresh).
+    fn reset<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let seed = self.seeds.next_seed();
+        self.start(py, seed)?;
+        self.observation(py)
+    }
+
+    /// The episode drawn at the last reset (a dict), or None before the first reset.
+    fn episode<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.episode
+            .as_ref()
+            .map(|e| episode_dict(py, &self.task, e))
+            .transpose()
+    }
+
+    /// One control tick with the extra joint-7 torque of `action` (shape (1,), in [-1, 1]):
+    /// `(obs, reward, terminated, info)`. Releases the GIL.
+    ///
+    /// Raises:
+    ///     ValueError: the action is not one finite number of shape (1,).
+    ///     RuntimeError: called before reset or after the episode ended.
+    ///     SimulationError: the simulation diverged.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let mut a = [0.0];
+        read_actions(action, &[&[1]], &mut a)?;
+        let task = &self.task;
+        let e = match self.episode.as_mut() {
+            None => {
+                return Err(PyRuntimeError::new_err(
+                    "step() called before reset(): call reset() first",
+                ));
+            }
+            Some(e) if e.is_done() => {
+                return Err(PyRuntimeError::new_err(
+                    "step() called after the episode ended (terminated=True): call reset()",
+                ));
+            }
+            Some(e) => e,
+        };
+        let obs = PyArray1::<f32>::zeros(py, task.obs_dim(), false);
+        let s = {
+            let mut w = obs.readwrite();
+            let slice = w.as_slice_mut()?;
+            py.detach(|| catch(|| task.step(e, a[0], slice)))?
+        };
+        let info = PyDict::new(py);
+        info.set_item("reward_tau", s.reward.tau)?;
+        info.set_item(target_key(task.target_kind()), s.reward.target)?;
+        info.set_item("tau7_extra_Nm", task.action_to_torque(a[0]))?;
+        info.set_item("t_s", e.trial().time())?;
+        if let Some(m) = s.metrics {
+            info.set_item("peak_tau_Nm", m.peak_tau_nm.to_vec())?;
+            info.set_item("peak_force_N", m.peak_force_n)?;
+            info.set_item("impulse_Ns", m.impulse_ns)?;
+            info.set_item("contact_time_s", m.contact_time_s)?;
+            info.set_item("t_switch_s", m.t_switch_s)?;
+            info.set_item("episode_steps", m.steps)?;
+        }
+        let reward = s.reward.total().into_pyobject(py)?.into_any();
+        let terminated = s.terminated.into_pyobject(py)?.to_owned().into_any();
+        PyTuple::new(py, [obs.into_any(), reward, terminated, info.into_any()])
+    }
+
+    /// Points to draw the scene (float64 (14, 3), m, world): base, links 1-7, flange, head
+    /// center, face center, load-cell surface center, the tip of its unit normal, and the
+    /// plate's half extents (x, y) and thickness as the last row.
+    fn render_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let e = self.episode.as_ref().ok_or_else(|| {
+            PyRuntimeError::new_err("render() before reset(): call reset() first")
+        })?;
+        let pts = self.task.render_points(e);
+        Ok(PyArray2::from_vec2(
+            py,
+            &pts.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
+        )?)
+    }
+
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> (Bound<'py, PyDict>,) {
+        (self.options.bind(py).clone(),)
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __getstate__(&self) -> (u64, u64, bool, Option<(u64, Vec<f64>)>) {
+        (
+            self.seeds.base,
+            self.seeds.drawn,
+            self.seeded,
+            self.episode
+                .as_ref()
+                .map(|e| (e.episode().seed, e.actions().to_vec())),
+        )
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __setstate__(
+        &mut self,
+        py: Python<'_>,
+        state: (u64, u64, bool, Option<(u64, Vec<f64>)>),
+    ) -> PyResult<()> {
+        let (base, drawn, seeded, episode) = state;
+        self.seeds = EpisodeSeeds { base, drawn };
+        self.seeded = seeded;
+        self.episode = None;
+        if let Some((seed, actions)) = episode {
+            let task = &self.task;
+            // Replays the episode: it is a function of its seed and its actions.
+            let e = py.detach(|| {
+                catch(|| {
+                    let mut e = task.reset(seed)?;
+                    let mut obs = vec![0.0; task.obs_dim()];
+                    for a in actions {
+                        task.step(&mut e, a, &mut obs)?;
+                    }
+                    Ok(e)
+                })
+            })?;
+            self.episode = Some(e);
+        }
+        Ok(())
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!("TickEnvCore({})", self.options.bind(py).repr()?))
+    }
+}
+
+/// N per-tick strike episodes stepped in parallel on all cores (rayon, GIL released).
+///
+/// Args:
+///     num_envs: number of environments (>= 1).
+///     options: as for ``TickEnvCore``.
+///     autoreset: "next_step" (Gymnasium 1.x) or "same_step" (Stable-Baselines3).
+#[pyclass(module = "hammer_gym._core", name = "TickVecCore")]
+pub struct TickVecCore {
+    vec: VecTickTask,
+    options: Py<PyDict>,
+    autoreset: String,
+    actions: Vec<f64>,
+}
+
+#[pymethods]
+impl TickVecCore {
+    #[new]
+    #[pyo3(signature = (num_envs, options = None, autoreset = "next_step"))]
+    fn new(
+        py: Python<'_>,
+        num_envs: usize,
+        options: Option<Bound<'_, PyDict>>,
+        autoreset: &str,
+    ) -> PyResult<Self> {
+        let mode = match autoreset {
+            "next_step" => Autoreset::NextStep,
+            "same_step" => Autoreset::SameStep,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "autoreset: expected \"next_step\" or \"same_step\", found {other:?}"
+                )));
+            }
+        };
+        let task = build_task(options.as_ref())?;
+        let vec = catch(|| VecTickTask::new(task, num_envs, mode))?;
+        let options = match options {
+            Some(d) => d.copy()?.unbind(),
+            None => PyDict::new(py).unbind(),
+        };
+        Ok(Self {
+            vec,
+            options,
+            autoreset: autoreset.to_string(),
+            actions: vec![0.0; num_envs],
+        })
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.vec.num_envs()
+    }
+
+    /// Length of one environment's observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.vec.task().obs_dim()
+    }
+
+    /// "force" or "impulse".
+    #[getter]
+    fn target_kind(&self) -> &'static str {
+        match self.vec.task().target_kind() {
+            TargetKind::Force => "force",
+            TargetKind::Impulse => "impulse",
+        }
+    }
+
+    /// Resets every environment (in parallel, GIL released): environment i is seeded with
+    /// ``seeds[i]`` first if given. Returns the observations (float32 (N, D), fresh).
+    #[pyo3(signature = (seeds = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
+        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        {
+            let mut w = obs.readwrite();
+            let slice = w.as_slice_mut()?;
+            let v = &mut self.vec;
+            py.detach(|| catch(|| v.reset(seeds.as_deref(), slice)))?;
+        }
+        Ok(obs)
+    }
+
+    /// Steps every environment (actions of shape (N, 1) or (N,), finite) in parallel with the
+    /// GIL released. Returns fresh arrays ``(obs (N, D) float32, reward (N,), terminated (N,)
+    /// bool, reset (N,) bool, reward_tau (N,), reward_target (N,), final_obs (N, D) float32,
+    /// peak_tau_Nm (N, 7), peak_force_N (N,), impulse_Ns (N,), episode_steps (N,) uint64)``;
+    /// the ``final_*``, peak and impulse entries hold where ``terminated``.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
+        read_actions(actions, &[&[n, 1], &[n]], &mut self.actions)?;
+        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        let final_obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        let peak_tau = PyArray2::<f64>::zeros(py, [n, DOF], false);
+        let f64s = || PyArray1::<f64>::zeros(py, n, false);
+        let (reward, reward_tau, reward_target) = (f64s(), f64s(), f64s());
+        let (peak_force, impulse) = (f64s(), f64s());
+        let terminated = PyArray1::<bool>::zeros(py, n, false);
+        let reset = PyArray1::<bool>::zeros(py, n, false);
+        let steps = PyArray1::<u64>::zeros(py, n, false);
+        {
+            let (mut w_obs, mut w_final) = (obs.readwrite(), final_obs.readwrite());
+            let mut w_peak = peak_tau.readwrite();
+            let (mut w_r, mut w_rt, mut w_rg) = (
+                reward.readwrite(),
+                reward_tau.readwrite(),
+                reward_target.readwrite(),
+            );
+            let (mut w_pf, mut w_imp) = (peak_force.readwrite(), impulse.readwrite());
+            let (mut w_term, mut w_reset) = (terminated.readwrite(), reset.readwrite());
+            let mut w_steps = steps.readwrite();
+            let out = VecOutput {
+                obs: w_obs.as_slice_mut()?,
+                reward: w_r.as_slice_mut()?,
+                reward_tau: w_rt.as_slice_mut()?,
+                reward_target: w_rg.as_slice_mut()?,
+                terminated: w_term.as_slice_mut()?,
+                reset: w_reset.as_slice_mut()?,
+                final_obs: w_final.as_slice_mut()?,
+                peak_tau_nm: w_peak.as_slice_mut()?,
+                peak_force_n: w_pf.as_slice_mut()?,
+                impulse_ns: w_imp.as_slice_mut()?,
+                episode_steps: w_steps.as_slice_mut()?,
+            };
+            let (v, a) = (&mut self.vec, &self.actions);
+            py.detach(|| catch(|| v.step(a, out)))?;
+        }
+        PyTuple::new(
+            py,
+            [
+                obs.into_any(),
+                reward.into_any(),
+                terminated.into_any(),
+                reset.into_any(),
+                reward_tau.into_any(),
+                reward_target.into_any(),
+                final_obs.into_any(),
+                peak_tau.into_any(),
+                peak_force.into_any(),
+                impulse.into_any(),
+                steps.into_any(),
+            ],
+        )
+    }
+
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> (usize, Bound<'py, PyDict>, String) {
+        (
+            self.vec.num_envs(),
+            self.options.bind(py).clone(),
+            self.autoreset.clone(),
+        )
+    }
+
+    fn __getstate__(&self) -> Vec<(u64, u64)> {
+        self.vec.seeds().iter().map(|s| (s.base, s.drawn)).collect()
+    }
+
+    /// Restores the seed streams; the environments restart at the next reset or step.
+    fn __setstate__(&mut self, state: Vec<(u64, u64)>) -> PyResult<()> {
+        let seeds: Vec<EpisodeSeeds> = state
+            .into_iter()
+            .map(|(base, drawn)| EpisodeSeeds { base, drawn })
+            .collect();
+        Ok(catch(|| self.vec.set_seeds(&seeds))?)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "TickVecCore({}, {}, autoreset={:?})",
+            self.vec.num_envs(),
+            self.options.bind(py).repr()?,
+            self.autoreset
+        ))
+    }
+}
