@@ -30,19 +30,19 @@ SHARED_KEYS = (
 
 # The rows of the shared arguments for the envs' "Arguments" tables.
 SHARED_DOC = """\
-| ``target_force_N`` | float | 1200.0 | target peak load-cell force (N); the default target |
-| ``target_impulse_Ns`` | float | None | target delivered impulse (N s, over 5 ms from contact) instead |
+| ``target_force_N`` | float | 1200.0 | target peak load-cell force (N), the default |
+| ``target_impulse_Ns`` | float | None | target impulse instead (N s, 5 ms from contact) |
 | ``target_force_range_N`` | (float, float) | None | per-episode target force ``U(lo, hi)`` (N) |
-| ``target_impulse_range_Ns`` | (float, float) | None | per-episode target impulse ``U(lo, hi)`` (N s) |
+| ``target_impulse_range_Ns`` | (float, float) | None | per-episode impulse ``U(lo, hi)`` (N s) |
 | ``strike_speed_m_s`` | float | None | planned tip speed at impact (m/s); None: exp2's 0.65 |
 | ``reward_joints`` | sequence of int | (7,) | 1-based joints counted in the torque term |
 | ``tau_weight`` | float | 1.0 | ``w_tau`` |
 | ``target_weight`` | float | 1.0 | ``w_target`` |
 | ``randomize`` | bool | False | randomize the load cell per episode (the next three) |
 | ``height_offset_m`` | float | 0.002 | half-width of the plate height offset (m, world z) |
-| ``inclination_deg`` | float | 2.0 | half-width of the plate inclination offset (deg, about world x) |
+| ``inclination_deg`` | float | 2.0 | half-width of the plate tilt offset (deg, about x) |
 | ``stiffness_scale_range`` | (float, float) | (0.8, 1.25) | range of the cell stiffness scale |
-| ``sensor_noise`` | bool | False | Gaussian noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
+| ``sensor_noise`` | bool | False | noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |"""
 
 

@@ -8,6 +8,8 @@ which joints 2 and 4 swing the hammer). Good enough for videos with Gymnasium's 
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import numpy.typing as npt
 
@@ -80,7 +82,7 @@ def draw_scene(points: npt.NDArray[np.float64]) -> npt.NDArray[np.uint8]:
     _segment(img, post[0], post[1], 2.0, _CELL)
     # The arm: base, link frames 1-7, flange.
     chain = _to_pixels(np.vstack([base, links, flange]), u)
-    for a, b in zip(chain[:-1], chain[1:], strict=True):
+    for a, b in pairwise(chain):
         _segment(img, a, b, 4.0, _ARM)
     for c in chain:
         _segment(img, c, c, 3.0, _JOINT)

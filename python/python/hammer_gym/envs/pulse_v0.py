@@ -73,7 +73,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     | 10-12 | planned tip velocity ``v_t`` (angular) | -10 | 10 | world | rad/s |
     | 13 | load-cell height offset (privileged only) | -1 | 1 | world z | length (m) |
     | 14 | load-cell stiffness scale (privileged only) | 0 | 10 | - | dimensionless |
-    | 15 | load-cell inclination offset (privileged only) | -90 | 90 | about world x | angle (deg) |
+    | 15 | load-cell inclination offset (privileged only) | -90 | 90 | about x | angle (deg) |
 
     ## Rewards
 
@@ -106,10 +106,10 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     ## Info
 
-    ``reward_tau``, ``reward_force`` (or ``reward_impulse``); ``peak_tau_Nm`` (list of 7, N m), ``peak_force_N``,
-    ``impulse_Ns`` (load-cell impulse over 5 ms from the first contact tick), ``contact_time_s``
-    and ``t_switch_s`` (None if absent); the physical parameters ``alpha_Nm``, ``gamma_per_s``,
-    ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's ``seed``, ``target_force_N`` (or
+    ``reward_tau``, ``reward_force`` (or ``reward_impulse``); ``peak_tau_Nm`` (list of 7, N m),
+    ``peak_force_N``, ``impulse_Ns`` (load-cell impulse over 5 ms from the first contact tick),
+    ``contact_time_s`` and ``t_switch_s`` (None if absent); the physical parameters
+    ``alpha_Nm``, ``gamma_per_s``, ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's ``seed``, ``target_force_N`` (or
     ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``.
 
     ## Arguments

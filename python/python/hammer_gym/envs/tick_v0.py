@@ -14,7 +14,7 @@ from hammer_gym._core import TickEnvCore
 from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
 from hammer_gym.envs._render import draw_scene
 
-__all__ = ["FR3HammerEnv", "TICK_KEYS", "observation_bounds"]
+__all__ = ["TICK_KEYS", "FR3HammerEnv", "observation_bounds"]
 
 ObsType = npt.NDArray[np.float32]
 ActType = npt.NDArray[np.float32]
@@ -69,11 +69,11 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
 
     | Num | Observation | Min | Max | Frame | Type (Unit) |
     |-----|-------------|-----|-----|-------|-------------|
-    | 0-6 | measured joint angles ``q`` (with ``sensor_noise``) | -2 pi | 2 pi | joint | angle (rad) |
+    | 0-6 | measured joint angles ``q`` (noisy with ``sensor_noise``) | -2 pi | 2 pi | joint | rad |
     | 7-13 | measured joint velocities ``qd`` | -20 | 20 | joint | rad/s |
-    | 14-20 | measured joint torques minus gravity ``tau_J - g(q)`` (last tick) | -1000 | 1000 | joint | N m |
-    | 21-27 | external-torque estimate ``tau_ext_hat_filtered`` (last tick) | -1000 | 1000 | joint | N m |
-    | 28 | joint-7 command after the torque interface (last tick, without gravity) | -12 | 12 | joint | N m |
+    | 14-20 | measured torque minus gravity ``tau_J - g(q)``, last tick | -1e3 | 1e3 | joint | N m |
+    | 21-27 | external-torque estimate ``tau_ext_hat_filtered`` | -1e3 | 1e3 | joint | N m |
+    | 28 | joint-7 command after the torque interface (no gravity) | -12 | 12 | joint | N m |
     | 29 | time to the planned impact ``T_h - t`` | -2 | 2 | - | s |
     | 30 | the target: peak force (N) or impulse (N s) | 0 | 1e5 | load-cell normal | N or N s |
     | 31 | the agent's last extra joint-7 torque | -12 | 12 | joint | N m |
