@@ -109,8 +109,9 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     ``reward_tau``, ``reward_force`` (or ``reward_impulse``); ``peak_tau_Nm`` (list of 7, N m),
     ``peak_force_N``, ``impulse_Ns`` (load-cell impulse over 5 ms from the first contact tick),
     ``contact_time_s`` and ``t_switch_s`` (None if absent); the physical parameters
-    ``alpha_Nm``, ``gamma_per_s``, ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's ``seed``, ``target_force_N`` (or
-    ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``.
+    ``alpha_Nm``, ``gamma_per_s``, ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's
+    ``seed``, ``target_force_N`` (or ``target_impulse_Ns``), ``height_offset_m``,
+    ``stiffness_scale``, ``inclination_offset_deg``.
 
     ## Arguments
 
