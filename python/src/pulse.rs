@@ -11,7 +11,7 @@ use std::sync::Arc;
 use hammer_env::Error;
 use hammer_env::error::check_finite;
 use hammer_env::task::{ACTION_DIM, Episode, PARAM_NAMES, PulseOptions, PulseTask, TargetKind};
-use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyUntypedArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -193,6 +193,19 @@ impl PulseEnvCore {
         let reward = s.reward.total().into_pyobject(py)?.into_any();
         let terminated = true.into_pyobject(py)?.to_owned().into_any();
         PyTuple::new(py, [obs, reward, terminated, info.into_any()])
+    }
+
+    /// Points to draw the scene at the planned impact posture (float64 (14, 3), m, world; as
+    /// ``TickEnvCore.render_points``).
+    fn render_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let ep = self.episode.ok_or_else(|| {
+            PyRuntimeError::new_err("render() before reset(): call reset() first")
+        })?;
+        let pts = self.task.render_points(&ep);
+        Ok(PyArray2::from_vec2(
+            py,
+            &pts.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
+        )?)
     }
 
     fn __getnewargs__<'py>(&self, py: Python<'py>) -> (Bound<'py, PyDict>,) {

@@ -449,6 +449,11 @@ impl TickVecCore {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
         read_actions(actions, &[&[n, 1], &[n]], &mut self.actions)?;
+        if !self.vec.is_started() {
+            return Err(PyRuntimeError::new_err(
+                "step() called before reset(): call reset() first",
+            ));
+        }
         let obs = PyArray2::<f32>::zeros(py, [n, d], false);
         let final_obs = PyArray2::<f32>::zeros(py, [n, d], false);
         let peak_tau = PyArray2::<f64>::zeros(py, [n, DOF], false);

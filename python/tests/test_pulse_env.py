@@ -55,7 +55,7 @@ def test_make() -> None:
 def test_spaces() -> None:
     env = FR3HammerPulseEnv(privileged_obs=True)
     assert env.action_space == gymnasium.spaces.Box(-1.0, 1.0, (5,), np.float32)
-    assert env.observation_space.shape == (15,)
+    assert env.observation_space.shape == (16,)
     assert env.observation_space.dtype == np.float32
     assert np.array_equal(env.param_low, [0.0, 100.0, 0.0, 0.0, 20.0])
     assert np.array_equal(env.param_high, [12.0, 1000.0, 0.008, 80.0, 300.0])
@@ -95,7 +95,7 @@ def test_seed_determinism() -> None:
 
 
 def test_reward_terms_sum_exactly() -> None:
-    env = FR3HammerPulseEnv(reward_joints=[2, 4, 7], tau_weight=0.7, force_weight=2.0)
+    env = FR3HammerPulseEnv(reward_joints=[2, 4, 7], tau_weight=0.7, target_weight=2.0)
     env.reset(seed=3)
     _, reward, _, _, info = env.step(env.params_to_action(P1))
     assert reward == info["reward_tau"] + info["reward_force"]
@@ -130,8 +130,18 @@ def test_bad_actions_raise(action: Any, message: str) -> None:
 
 
 def test_bad_arguments_raise() -> None:
-    with pytest.raises(ValueError, match="target_force_n"):
+    with pytest.raises(ValueError, match=r"target_force_n: expected a positive value in N, found -1"):
         FR3HammerPulseEnv(target_force_N=-1.0)
+    with pytest.raises(TypeError, match=r"unknown option\(s\) \['nope'\]: expected"):
+        FR3HammerPulseEnv(nope=1)  # type: ignore[call-arg]
+    with pytest.raises(TypeError, match=r"unknown option \"nope\": expected one of"):
+        PulseEnvCore({"nope": 1})
+    with pytest.raises(TypeError, match=r"randomize: expected a bool, found str"):
+        PulseEnvCore({"randomize": "yes"})
+    with pytest.raises(ValueError, match="found both"):
+        FR3HammerPulseEnv(target_force_N=1000.0, target_impulse_Ns=1.0)
+    with pytest.raises(ValueError, match="strike_speed_m_s"):
+        FR3HammerPulseEnv(strike_speed_m_s=0.0)
     with pytest.raises(ValueError, match="reward_joints"):
         FR3HammerPulseEnv(reward_joints=[0])
 
@@ -160,9 +170,9 @@ def test_pickle_round_trip(how: str) -> None:
     _same(r0[4], r1[4])
     # And the RNG carries over: the next reset draws the same episode.
     assert np.array_equal(env.reset()[0], clone.reset()[0])
-    core = pickle.loads(pickle.dumps(PulseEnvCore(reward_joints=[4])))
+    core = pickle.loads(pickle.dumps(PulseEnvCore({"reward_joints": [4]})))
     assert core.episode() is None
-    assert "reward_joints=[4]" in repr(core)
+    assert "'reward_joints': [4]" in repr(core)
 
 
 def test_registered_on_import() -> None:
@@ -205,3 +215,22 @@ def test_target_force_range() -> None:
     assert clone.step(np.zeros(5, dtype=np.float32))[1] == reward
     with pytest.raises(ValueError, match="target_force_range_n"):
         FR3HammerPulseEnv(target_force_range_N=(10.0, 5.0))
+
+
+def test_impulse_target() -> None:
+    env = FR3HammerPulseEnv(target_impulse_Ns=1.5, reward_joints=[7])
+    obs, info = env.reset(seed=2)
+    assert info["target_impulse_Ns"] == 1.5 and obs[6] == np.float32(1.5)
+    _, reward, *_, info = env.step(env.params_to_action(P1))
+    assert "reward_force" not in info
+    assert info["reward_impulse"] == pytest.approx(-abs(info["impulse_Ns"] - 1.5) / 1.5, rel=1e-12)
+    assert reward == info["reward_tau"] + info["reward_impulse"]
+
+
+def test_strike_speed_changes_the_plan() -> None:
+    slow = FR3HammerPulseEnv(strike_speed_m_s=0.5)
+    obs, _ = slow.reset(seed=0)
+    assert obs[9] == pytest.approx(-0.5)
+    fast_obs, _ = FR3HammerPulseEnv().reset(seed=0)
+    assert fast_obs[9] == pytest.approx(-0.65)
+    assert abs(obs[4]) < abs(fast_obs[4])  # joint 4's planned impact velocity

@@ -15,6 +15,7 @@
 mod options;
 mod pulse;
 mod reward;
+mod scene;
 mod seeds;
 mod tick;
 mod vector;
@@ -25,6 +26,7 @@ pub use pulse::{
     PulseOptions, PulseStep, PulseTask,
 };
 pub use reward::{RewardTerms, RewardWeights};
+pub use scene::scene_points;
 pub use seeds::EpisodeSeeds;
 pub use tick::{
     TICK_OBS_DIM, TICK_OBS_NAMES, TICK_PRIVILEGED_DIM, TICK_PRIVILEGED_NAMES, TickEpisode,

@@ -203,6 +203,13 @@ impl PulseTask {
         obs
     }
 
+    /// Points to draw episode `ep` at the planned impact posture `q_t` with the episode's load
+    /// cell (see [`super::scene_points`]).
+    pub fn render_points(&self, ep: &Episode) -> [[f64; 3]; 14] {
+        let exp = self.setup.episode_experiment(ep);
+        super::scene_points(&exp.sim, &exp.plan.q_t)
+    }
+
     /// Starts episode `seed`: returns its state and observation.
     pub fn reset(&self, seed: u64) -> (Episode, Vec<f64>) {
         let ep = self.new_episode(seed);

@@ -12,12 +12,13 @@ use serde::Serialize;
 use crate::config::ConfigSource;
 use crate::error::{Error, Result};
 use crate::experiment::{ExpRow, Experiment, Variant};
-use crate::model::{DOF, Kinematics};
+use crate::model::DOF;
 use crate::sim::PULSE_THRESHOLD_N;
 use crate::trial::Trial;
 
 use super::options::{Episode, TargetKind, TaskOptions, TaskSetup};
 use super::reward::RewardTerms;
+use super::scene::scene_points;
 
 /// Length of the observation without privileged entries.
 pub const TICK_OBS_DIM: usize = 4 * DOF + 4;
@@ -427,33 +428,9 @@ impl TickTask {
         self.setup.options().target_kind
     }
 
-    /// Points to draw the scene of `e` (m, world): the base, link frames 1-7, the flange, the
-    /// hammer's head center and face center (the true state), then the episode's load-cell
-    /// surface center and the tip of its unit normal, and the plate's half extents
-    /// (x, y, thickness) as the last row.
+    /// Points to draw the scene of `e` (the true state): see [`scene_points`].
     pub fn render_points(&self, e: &TickEpisode) -> [[f64; 3]; 14] {
-        let exp = self.setup.experiment();
-        let q = e.trial.sim().q();
-        let k = Kinematics::new(&exp.sim.robot, &q);
-        let mut pts = [[0.0; 3]; 14];
-        for i in 0..DOF {
-            let p = k.links[i].translation.vector;
-            pts[1 + i] = [p.x, p.y, p.z];
-        }
-        let f = k.flange.translation.vector;
-        pts[8] = [f.x, f.y, f.z];
-        let h = &exp.sim.hammer;
-        let head = k.flange.transform_point(&h.head_center().into());
-        let face = k.flange.transform_point(&h.face_center().into());
-        pts[9] = [head.x, head.y, head.z];
-        pts[10] = [face.x, face.y, face.z];
-        let lc = &e.trial.sim().config().loadcell;
-        let c = lc.surface_pose().translation.vector;
-        let n = c + lc.normal();
-        pts[11] = [c.x, c.y, c.z];
-        pts[12] = [n.x, n.y, n.z];
-        let s = lc.plate.size;
-        pts[13] = [0.5 * s[0], 0.5 * s[1], s[2]];
-        pts
+        let sim = e.trial.sim();
+        scene_points(sim.config(), &sim.q())
     }
 }

@@ -116,6 +116,8 @@ pub struct VecTickTask {
     task: TickTask,
     mode: Autoreset,
     slots: Vec<Slot>,
+    /// Whether [`VecTickTask::reset`] has run (since construction or [`VecTickTask::set_seeds`]).
+    started: bool,
 }
 
 impl VecTickTask {
@@ -143,7 +145,12 @@ impl VecTickTask {
                 metrics: None,
             })
             .collect();
-        Ok(Self { task, mode, slots })
+        Ok(Self {
+            task,
+            mode,
+            slots,
+            started: false,
+        })
     }
 
     /// Number of environments.
@@ -198,11 +205,17 @@ impl VecTickTask {
         for (slot, o) in self.slots.iter().zip(obs.chunks_exact_mut(d)) {
             o.copy_from_slice(&slot.obs);
         }
+        self.started = true;
         Ok(())
     }
 
-    /// Restores the seed streams (pickling) without resetting; the next step resets every
-    /// environment (as after a finished episode).
+    /// Whether the environments have been reset (stepping needs it).
+    pub fn is_started(&self) -> bool {
+        self.started
+    }
+
+    /// Restores the seed streams (pickling) without resetting; call [`VecTickTask::reset`]
+    /// before stepping again.
     pub fn set_seeds(&mut self, seeds: &[EpisodeSeeds]) -> Result<()> {
         Self::check_len("seeds", seeds, self.slots.len())?;
         for (slot, s) in self.slots.iter_mut().zip(seeds) {
@@ -210,6 +223,7 @@ impl VecTickTask {
             slot.episode = None;
             slot.needs_reset = true;
         }
+        self.started = false;
         Ok(())
     }
 
@@ -217,6 +231,12 @@ impl VecTickTask {
     /// writes the results into `out`. Allocation-free except for the episode resets.
     pub fn step(&mut self, actions: &[f64], out: VecOutput<'_>) -> Result<()> {
         let (n, d) = (self.slots.len(), self.task.obs_dim());
+        if !self.started {
+            return Err(Error::InvalidArgument {
+                what: "step".into(),
+                message: "expected reset() before the first step".into(),
+            });
+        }
         Self::check_len("actions", actions, n)?;
         crate::error::check_finite("actions", actions)?;
         Self::check_len("obs buffer", out.obs, n * d)?;

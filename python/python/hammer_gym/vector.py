@@ -62,7 +62,10 @@ def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
 
 
 def _mode(autoreset_mode: AutoresetMode | str) -> AutoresetMode:
-    mode = AutoresetMode(autoreset_mode)
+    if isinstance(autoreset_mode, str) and autoreset_mode.upper() in AutoresetMode.__members__:
+        mode = AutoresetMode[autoreset_mode.upper()]
+    else:
+        mode = AutoresetMode(autoreset_mode)
     if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
         raise ValueError(
             f"autoreset_mode: expected AutoresetMode.NEXT_STEP or SAME_STEP, found {mode}"

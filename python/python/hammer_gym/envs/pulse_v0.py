@@ -11,6 +11,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
+from hammer_gym.envs._render import draw_scene
 from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
 
 __all__ = ["FR3HammerPulseEnv"]
@@ -119,14 +120,14 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     |-----------|------|---------|-------------|
     {shared}
     | ``preset`` | str | "P1" | the preset of ``configs/controllers.toml`` the rest comes from |
-    | ``render_mode`` | None | None | no rendering yet |
+    | ``render_mode`` | str | None | None or ``"rgb_array"`` (the planned impact posture) |
 
     ## Version History
 
     - v0: initial version.
     """
 
-    metadata = {"render_modes": [], "render_fps": 1}  # noqa: RUF012 (an instance variable of Env)
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1}  # noqa: RUF012 (an instance variable of Env)
 
     def __init__(
         self,
@@ -149,10 +150,8 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         **unknown: Any,
     ) -> None:
         check_unknown("FR3HammerPulse-v0", unknown, [*SHARED_KEYS, "preset", "render_mode"])
-        if render_mode is not None:
-            raise ValueError(
-                f"render_mode: expected None (no rendering yet), found {render_mode!r}"
-            )
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         self.render_mode = render_mode
         options = task_options(
             target_force_N=target_force_N,
@@ -209,5 +208,12 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         obs, reward, terminated, info = self._core.step(action)
         return obs, float(reward), bool(terminated), False, info
 
+    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override]
+        """The arm at the planned impact posture over the episode's load cell (rgb_array)."""
+        if self.render_mode != "rgb_array":
+            return None
+        return draw_scene(self._core.render_points())
+
 
 FR3HammerPulseEnv.__doc__ = expand_shared_doc(FR3HammerPulseEnv.__doc__)
+
