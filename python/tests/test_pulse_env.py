@@ -130,10 +130,12 @@ def test_bad_actions_raise(action: Any, message: str) -> None:
 
 
 def test_bad_arguments_raise() -> None:
-    with pytest.raises(ValueError, match=r"target_force_n: expected a positive value in N, found -1"):
+    with pytest.raises(
+        ValueError, match=r"target_force_n: expected a positive value in N, found -1"
+    ):
         FR3HammerPulseEnv(target_force_N=-1.0)
     with pytest.raises(TypeError, match=r"unknown option\(s\) \['nope'\]: expected"):
-        FR3HammerPulseEnv(nope=1)  # type: ignore[call-arg]
+        FR3HammerPulseEnv(nope=1)
     with pytest.raises(TypeError, match=r"unknown option \"nope\": expected one of"):
         PulseEnvCore({"nope": 1})
     with pytest.raises(TypeError, match=r"randomize: expected a bool, found str"):

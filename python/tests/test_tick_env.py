@@ -28,11 +28,13 @@ def _episode(
     env: gymnasium.Env[Any, Any], seed: int | None, actions: list[float]
 ) -> tuple[list[np.ndarray], list[float], list[dict[str, Any]]]:
     obs, info = env.reset(seed=seed)
-    all_obs, rewards, infos = [obs], [], [info]
+    all_obs: list[np.ndarray] = [obs]
+    rewards: list[float] = []
+    infos: list[dict[str, Any]] = [info]
     for a in actions:
-        obs, r, terminated, truncated, info = env.step(np.array([a], dtype=np.float32))
+        obs, r, terminated, _truncated, info = env.step(np.array([a], dtype=np.float32))
         all_obs.append(obs)
-        rewards.append(r)
+        rewards.append(float(r))
         infos.append(info)
         if terminated:
             break
@@ -102,7 +104,7 @@ def test_spaces_and_observation() -> None:
 
 def test_episode_ends_after_the_contact_with_its_metrics() -> None:
     env = FR3HammerEnv()
-    obs, rewards, infos = _episode(env, 0, [0.0] * 500)
+    _obs, rewards, infos = _episode(env, 0, [0.0] * 500)
     last = infos[-1]
     assert 40 < len(rewards) < env.max_steps
     assert last["episode_steps"] == len(rewards)
@@ -150,8 +152,8 @@ def test_seed_determinism_and_the_seed_stream() -> None:
     for x, y in zip(ea[0], eb[0], strict=True):
         assert x.tobytes() == y.tobytes()
     assert ea[1] == eb[1]
-    for x, y in zip(ea[2], eb[2], strict=True):
-        _same(x, y)
+    for ia, ib in zip(ea[2], eb[2], strict=True):
+        _same(ia, ib)
     # Later resets continue the seeded stream identically, and draw new episodes.
     na, nb = _episode(a, None, _policy()), _episode(b, None, _policy())
     assert na[0][0].tobytes() == nb[0][0].tobytes()
@@ -185,7 +187,7 @@ def test_bad_actions_raise(action: Any, error: type[Exception], message: str) ->
 
 def test_bad_options_and_calls_raise() -> None:
     with pytest.raises(TypeError, match=r"unknown option\(s\) \['nope'\]: expected keyword"):
-        FR3HammerEnv(nope=1)  # type: ignore[call-arg]
+        FR3HammerEnv(nope=1)
     with pytest.raises(TypeError, match=r"unknown option \"nope\": expected one of"):
         TickEnvCore({"nope": 1})
     with pytest.raises(ValueError, match=r"tau7_max_nm: expected a torque in \[0, 12\] N m"):
@@ -246,4 +248,3 @@ def test_render_rgb_array() -> None:
     frame = pulse.render()
     assert isinstance(frame, np.ndarray) and frame.shape == (240, 320, 3)
     assert (frame != frame[0, 0]).any()
-

@@ -6,6 +6,8 @@ are what SB3 expects, on the single environments (through DummyVecEnv) and on th
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium
 import numpy as np
 import pytest
@@ -20,7 +22,7 @@ def _one_torch_thread() -> None:
     torch.set_num_threads(1)
 
 
-def _ppo(env: object, steps: int, n_steps: int) -> int:
+def _ppo(env: Any, steps: int, n_steps: int) -> int:
     from stable_baselines3 import PPO
 
     model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=64, n_epochs=1, seed=0, device="cpu")
@@ -47,4 +49,4 @@ def test_ppo_on_fr3_hammer_pulse() -> None:
     env = make_vec_env("hammer_gym/FR3HammerPulse-v0", n_envs=2, seed=0)
     assert _ppo(env, 1024, 256) >= 1024
     obs = env.reset()
-    assert obs.dtype == np.float32
+    assert isinstance(obs, np.ndarray) and obs.dtype == np.float32

@@ -24,7 +24,14 @@ N = 3
 
 
 def _actions(k: int) -> np.ndarray:
-    return np.sin(0.37 * k + np.arange(N, dtype=np.float32))[:, None].astype(np.float32)
+    a: np.ndarray = np.sin(0.37 * k + np.arange(N, dtype=np.float32))[:, None].astype(np.float32)
+    return a
+
+
+def _arr(x: Any) -> np.ndarray:
+    """An SB3 VecEnvObs (here always one array) as an array."""
+    assert isinstance(x, np.ndarray)
+    return x
 
 
 def test_make_vec_uses_the_native_batch() -> None:
@@ -34,7 +41,7 @@ def test_make_vec_uses_the_native_batch() -> None:
     assert env.single_action_space == gymnasium.spaces.Box(-1.0, 1.0, (1,), np.float32)
     assert env.action_space.shape == (N, 1)
     assert env.observation_space.shape == (N, 32)
-    obs, info = env.reset(seed=0)
+    obs, _info = env.reset(seed=0)
     assert obs.shape == (N, 32) and obs.dtype == np.float32
     assert env.observation_space.contains(obs)
 
@@ -90,13 +97,13 @@ def test_sb3_vec_env_equals_dummy_vec_env() -> None:
     dummy = DummyVecEnv([lambda: FR3HammerEnv(**KW) for _ in range(N)])
     native.seed(5)
     dummy.seed(5)
-    assert native.reset().tobytes() == dummy.reset().tobytes()
+    assert _arr(native.reset()).tobytes() == _arr(dummy.reset()).tobytes()
     ended = 0
     for k in range(100):
         a = _actions(k)
         o1, r1, d1, i1 = native.step(a)
         o2, r2, d2, i2 = dummy.step(a)
-        assert o1.tobytes() == o2.tobytes(), k
+        assert _arr(o1).tobytes() == _arr(o2).tobytes(), k
         assert r1.tolist() == r2.tolist()
         assert d1.tolist() == d2.tolist()
         for x, y in zip(i1, i2, strict=True):
@@ -122,12 +129,12 @@ def test_subproc_vec_env_runs_pickled_envs() -> None:
     try:
         sub.seed(1)
         dummy.seed(1)
-        assert sub.reset().tobytes() == dummy.reset().tobytes()
+        assert _arr(sub.reset()).tobytes() == _arr(dummy.reset()).tobytes()
         for k in range(60):
             a = _actions(k)[:2]
             o1, r1, d1, _ = sub.step(a)
             o2, r2, d2, _ = dummy.step(a)
-            assert o1.tobytes() == o2.tobytes()
+            assert _arr(o1).tobytes() == _arr(o2).tobytes()
             # SubprocVecEnv stacks the float rewards as float64, DummyVecEnv keeps float32.
             assert r1.astype(np.float32).tolist() == r2.tolist()
             assert d1.tolist() == d2.tolist()

@@ -53,21 +53,12 @@ impl Default for ParamBounds {
 }
 
 /// The options of a [`PulseTask`]: the shared ones and the decision variables' bounds.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct PulseOptions {
     /// The options both tasks share (default preset P1).
     pub task: TaskOptions,
     /// Bounds of the decision variables.
     pub bounds: ParamBounds,
-}
-
-impl Default for PulseOptions {
-    fn default() -> Self {
-        Self {
-            task: TaskOptions::default(),
-            bounds: ParamBounds::default(),
-        }
-    }
 }
 
 impl PulseOptions {

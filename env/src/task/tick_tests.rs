@@ -252,9 +252,9 @@ fn batch_equals_single_environments() {
             .collect();
         let mut pending = [false; 3];
         let mut o = vec![0.0f32; d];
-        for i in 0..n {
-            t.observe(&eps[i], &mut o).unwrap();
-            assert_eq!(o, b.obs[i * d..(i + 1) * d]);
+        for (e, want) in eps.iter().zip(b.obs.chunks_exact(d)) {
+            t.observe(e, &mut o).unwrap();
+            assert_eq!(o, want);
         }
         let mut ended = 0;
         for k in 0..150 {

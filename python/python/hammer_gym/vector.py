@@ -39,7 +39,7 @@ def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
     """The core's options dict of ``FR3Hammer-v0`` keyword arguments, and ``privileged_obs``."""
     unknown = {k: v for k, v in kwargs.items() if k not in (*SHARED_KEYS, *TICK_KEYS, "preset")}
     check_unknown("FR3Hammer-v0", unknown, [*SHARED_KEYS, *TICK_KEYS, "preset"])
-    shared = {
+    shared: dict[str, Any] = {
         "target_force_N": None,
         "target_impulse_Ns": None,
         "target_force_range_N": None,

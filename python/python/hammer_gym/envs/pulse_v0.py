@@ -11,8 +11,8 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
-from hammer_gym.envs._render import draw_scene
 from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
+from hammer_gym.envs._render import draw_scene
 
 __all__ = ["FR3HammerPulseEnv"]
 
@@ -208,7 +208,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         obs, reward, terminated, info = self._core.step(action)
         return obs, float(reward), bool(terminated), False, info
 
-    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override]
+    def render(self) -> npt.NDArray[np.uint8] | None:
         """The arm at the planned impact posture over the episode's load cell (rgb_array)."""
         if self.render_mode != "rgb_array":
             return None
@@ -216,4 +216,3 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
 
 FR3HammerPulseEnv.__doc__ = expand_shared_doc(FR3HammerPulseEnv.__doc__)
-

@@ -240,7 +240,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
         obs, reward, terminated, info = self._core.step(action)
         return obs, float(reward), bool(terminated), False, info
 
-    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override]
+    def render(self) -> npt.NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array":
             return None
         return draw_scene(self._core.render_points())
