@@ -26,3 +26,18 @@ echo "== python: build the extension (maturin, release) and run pytest"
 .venv/bin/ruff check --config python/pyproject.toml python tools
 .venv/bin/ruff format --check --config python/pyproject.toml python tools
 .venv/bin/python -m pytest -q python/tests
+
+echo "== python: Gymnasium 1.2 (RLlib's pin) in .venv-gym12: the env checker and vector tests"
+# The same compiled extension (abi3, built in place by maturin develop) on the oldest supported
+# Gymnasium; SB3 is not installed there, so only the tests that need Gymnasium alone run.
+if [ ! -x .venv-gym12/bin/python ]; then
+  python3 -m venv .venv-gym12
+fi
+.venv-gym12/bin/python -m pip install --quiet "gymnasium==1.2.*" numpy "pytest>=8"
+.venv-gym12/bin/python -c 'import gymnasium; assert gymnasium.__version__.startswith("1.2"), gymnasium.__version__'
+PYTHONPATH="$root/python/python" .venv-gym12/bin/python -m pytest -q -p no:cacheprovider \
+  python/tests/test_tick_env.py::test_gymnasium_check_env \
+  python/tests/test_tick_env.py::test_gymnasium_check_env_with_every_option \
+  python/tests/test_tick_env.py::test_seed_determinism_and_the_seed_stream \
+  python/tests/test_vector.py::test_make_vec_uses_the_native_batch \
+  python/tests/test_vector.py::test_batch_equals_single_envs
