@@ -152,6 +152,8 @@ enum StepKind {
 }
 
 /// The simulator state for one episode, plus the constant configuration it was built from.
+/// A clone continues bit-identically to the original.
+#[derive(Clone)]
 pub struct Sim {
     cfg: SimConfig,
     /// The arm with the hammer as its configured load (for gravity compensation).

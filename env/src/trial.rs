@@ -19,7 +19,9 @@ use crate::model::{DOF, JointVec};
 use crate::sim::Sim;
 use crate::strike::{MetricsAccumulator, StrikeMetrics};
 
-/// A trial in progress: the controller, the simulator and the running figures.
+/// A trial in progress: the controller, the simulator and the running figures. A clone
+/// continues bit-identically to the original.
+#[derive(Clone)]
 pub struct Trial {
     ctrl: Controller,
     sim: Sim,

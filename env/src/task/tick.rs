@@ -7,6 +7,8 @@
 //! `T_h`; the episode then runs tick by tick until the contact has settled (see
 //! [`TickOptions`]). The constant task is apart from the per-episode state ([`TickEpisode`]).
 
+use std::sync::Arc;
+
 use serde::Serialize;
 
 use crate::config::ConfigSource;
@@ -134,6 +136,7 @@ pub struct TickStep {
 }
 
 /// One episode in progress.
+#[derive(Clone)]
 pub struct TickEpisode {
     ep: Episode,
     trial: Trial,
@@ -151,6 +154,17 @@ pub struct TickEpisode {
     /// The actions so far (capacity for the whole window: no reallocation), so that the episode
     /// can be replayed from its seed (pickling).
     actions: Vec<f64>,
+}
+
+impl std::fmt::Debug for TickEpisode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TickEpisode")
+            .field("episode", &self.ep)
+            .field("t_s", &self.trial.time())
+            .field("steps", &self.steps)
+            .field("done", &self.done)
+            .finish_non_exhaustive()
+    }
 }
 
 impl TickEpisode {
@@ -189,6 +203,9 @@ pub struct TickTask {
     approach_ticks: usize,
     /// Most steps an episode can take.
     max_steps: usize,
+    /// The episode at the window's start, when every episode starts there alike (nothing
+    /// randomized, no sensor noise): a reset clones it instead of simulating the approach.
+    cached: Option<Arc<TickEpisode>>,
 }
 
 impl TickTask {
@@ -234,12 +251,22 @@ impl TickTask {
         }
         let approach_ticks = ((tm.t_h - before) / period).round() as usize;
         let end_ticks = (((tm.t_h + after).min(tm.t_l)) / period).round() as usize;
-        Ok(Self {
+        let mut task = Self {
             setup,
             options,
             approach_ticks,
             max_steps: end_ticks.saturating_sub(approach_ticks).max(1),
-        })
+            cached: None,
+        };
+        if task.setup.is_fixed() && !task.setup.options().sensor_noise {
+            task.cached = Some(Arc::new(task.simulate_approach(0)?));
+        }
+        Ok(task)
+    }
+
+    /// Whether resets restore the cached window start instead of simulating the approach.
+    pub fn caches_approach(&self) -> bool {
+        self.cached.is_some()
     }
 
     /// The options.
@@ -272,9 +299,23 @@ impl TickTask {
         self.max_steps
     }
 
-    /// Starts episode `seed`: draws it, simulates the approach with the controller alone up to
-    /// the window's start and returns the episode. Deterministic in `seed`.
+    /// Starts episode `seed`: draws it and returns it at the window's start, after the approach
+    /// with the controller alone. Deterministic in `seed`. When every episode starts alike
+    /// ([`TickTask::caches_approach`]) it clones the cached start (bit-identical to simulating
+    /// it, a test), else it simulates the approach.
     pub fn reset(&self, seed: u64) -> Result<TickEpisode> {
+        match &self.cached {
+            Some(c) => {
+                let mut e = TickEpisode::clone(c);
+                e.ep.seed = seed;
+                Ok(e)
+            }
+            None => self.simulate_approach(seed),
+        }
+    }
+
+    /// [`TickTask::reset`] without the cache: simulates the approach of episode `seed`.
+    pub fn simulate_approach(&self, seed: u64) -> Result<TickEpisode> {
         let ep = self.setup.new_episode(seed);
         let exp = self.setup.episode_experiment(&ep);
         let mut trial = Trial::new(&exp, self.setup.base(), 0, seed, &Variant::nominal(), false)?;

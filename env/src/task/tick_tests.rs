@@ -299,3 +299,53 @@ fn batch_equals_single_environments() {
         assert!(ended >= 3, "{ended} episodes ended");
     }
 }
+
+/// A reset from the cached window start is the simulated approach, bit for bit, through the
+/// whole episode; the cache is used only when every episode starts alike.
+#[test]
+fn cached_start_equals_the_simulated_approach() {
+    let t = task(TickOptions::default());
+    assert!(t.caches_approach());
+    for seed in [0, 17] {
+        let (mut a, mut b) = (t.reset(seed).unwrap(), t.simulate_approach(seed).unwrap());
+        let (mut oa, mut ob) = (vec![0.0f32; t.obs_dim()], vec![0.0f32; t.obs_dim()]);
+        t.observe(&a, &mut oa).unwrap();
+        t.observe(&b, &mut ob).unwrap();
+        assert_eq!(bits(&[oa.clone()]), bits(&[ob.clone()]));
+        assert_eq!(a.episode(), b.episode());
+        loop {
+            let act = (a.steps() as f64 * 0.4).cos();
+            let sa = t.step(&mut a, act, &mut oa).unwrap();
+            let sb = t.step(&mut b, act, &mut ob).unwrap();
+            assert_eq!(bits(&[oa.clone()]), bits(&[ob.clone()]));
+            assert_eq!(sa, sb);
+            if sa.terminated {
+                break;
+            }
+        }
+        assert_eq!(a.trial().sim().counts(), b.trial().sim().counts());
+    }
+    for o in [
+        TaskOptions {
+            randomize: true,
+            preset: "B".into(),
+            ..Default::default()
+        },
+        TaskOptions {
+            sensor_noise: true,
+            preset: "B".into(),
+            ..Default::default()
+        },
+        TaskOptions {
+            target_range: Some([1000.0, 1400.0]),
+            preset: "B".into(),
+            ..Default::default()
+        },
+    ] {
+        let t = task(TickOptions {
+            task: o,
+            ..Default::default()
+        });
+        assert!(!t.caches_approach());
+    }
+}

@@ -69,6 +69,7 @@ pub struct World {
     explicit_spring: Option<bool>,
 }
 
+#[derive(Clone)]
 struct HammerParts {
     /// Body that carries the face collider (link7 when rigid).
     body: RigidBodyHandle,
@@ -79,6 +80,7 @@ struct HammerParts {
     radius: f64,
 }
 
+#[derive(Clone)]
 struct CellParts {
     params: LoadCellParams,
     mb: MultibodyIndex,
@@ -511,4 +513,36 @@ pub fn forward_dynamics(
     let h = 1e-7;
     world.step(tau, h);
     Ok((world.qd() - qd) / h)
+}
+
+impl Clone for World {
+    /// A copy of the whole state (bodies, colliders, joints, contacts, islands) with fresh
+    /// pipelines: rapier's pipelines hold only per-step scratch buffers (and are not `Clone`).
+    fn clone(&self) -> Self {
+        let p = &self.physics;
+        Self {
+            physics: PhysicsWorld {
+                gravity: p.gravity,
+                integration_parameters: p.integration_parameters,
+                physics_pipeline: Default::default(),
+                collision_pipeline: Default::default(),
+                islands: p.islands.clone(),
+                broad_phase: p.broad_phase.clone(),
+                narrow_phase: p.narrow_phase.clone(),
+                bodies: p.bodies.clone(),
+                colliders: p.colliders.clone(),
+                impulse_joints: p.impulse_joints.clone(),
+                multibody_joints: p.multibody_joints.clone(),
+                soft_bodies: p.soft_bodies.clone(),
+                ccd_solver: p.ccd_solver.clone(),
+            },
+            links: self.links,
+            link_ids: self.link_ids,
+            arm: self.arm,
+            axes: self.axes,
+            hammer: self.hammer.clone(),
+            cell: self.cell.clone(),
+            explicit_spring: self.explicit_spring,
+        }
+    }
 }
