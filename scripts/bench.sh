@@ -13,7 +13,7 @@ ref=${MUJOCO_REF:-../shared/tools/mujoco_ref}
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$root/target}
 mkdir -p "$CARGO_TARGET_DIR"
 [ -x .venv-bench/bin/python ] || python3 -m venv .venv-bench
-.venv-bench/bin/python -m pip install --quiet mujoco numpy "gymnasium>=1.2,<1.5" "maturin>=1.16,<2"
+.venv-bench/bin/python -m pip install --quiet mujoco numpy "gymnasium[mujoco]>=1.2,<1.5" "maturin>=1.16,<2"
 if [ "${BENCH_ENV_ONLY:-0}" != 1 ]; then
 echo "== hammer-gym (criterion, release)"
 cargo bench -p hammer-env --bench strike --bench gearbox 2>&1 | grep -E "^[a-z_/0-9]+ *(time:)?|time:" | tee "$CARGO_TARGET_DIR/bench-hammer.txt"

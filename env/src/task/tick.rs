@@ -308,6 +308,8 @@ impl TickTask {
             Some(c) => {
                 let mut e = TickEpisode::clone(c);
                 e.ep.seed = seed;
+                // A clone keeps no spare capacity: give the whole window's back.
+                e.actions = Vec::with_capacity(self.max_steps);
                 Ok(e)
             }
             None => self.simulate_approach(seed),
