@@ -63,13 +63,15 @@ def _vector(env_id: str, n: int, seconds: float, **kwargs: Any) -> float:
     return n * calls / wall
 
 
-def _reset_and_window(seconds: float) -> tuple[float, float]:
-    """FR3Hammer-v0's reset time (ms) and its steps/s within the window (resets excluded)."""
+def _reset_and_window(seconds: float) -> tuple[float, float, float, float]:
+    """FR3Hammer-v0's reset time (ms), its steps/s within the window (resets excluded), steps
+    and finely stepped ticks per episode."""
     env = gym.make("hammer_gym/FR3Hammer-v0").unwrapped
     zero = np.zeros(1, dtype=np.float32)
     reset_s = step_s = 0.0
     steps = 0
     episodes = 0
+    fine_ticks = 0
     start = time.perf_counter()
     while time.perf_counter() - start < seconds:
         t0 = time.perf_counter()
@@ -77,13 +79,14 @@ def _reset_and_window(seconds: float) -> tuple[float, float]:
         t1 = time.perf_counter()
         done = False
         while not done:
-            done = env.step(zero)[2]
+            _, _, done, _, info = env.step(zero)
             steps += 1
+        fine_ticks += info["physics_steps"]["fine_ticks"]
         t2 = time.perf_counter()
         reset_s += t1 - t0
         step_s += t2 - t1
         episodes += 1
-    return 1e3 * reset_s / episodes, steps / step_s
+    return 1e3 * reset_s / episodes, steps / step_s, steps / episodes, fine_ticks / episodes
 
 
 def main() -> None:
@@ -122,11 +125,12 @@ def main() -> None:
     print("|---|---|---|---|")
     for label, envs, run in rows:
         print(f"| {label} | {envs} | {run()} |", flush=True)
-    reset_ms, window = _reset_and_window(t)
+    reset_ms, window, length, fine = _reset_and_window(t)
     print()
     print(
-        f"FR3Hammer-v0 alone (zero actions): reset (the approach) {reset_ms:.1f} ms, "
-        f"{window:,.0f} steps/s within the window (resets excluded)"
+        f"FR3Hammer-v0 alone (zero actions): reset {reset_ms:.2f} ms (a clone of the cached "
+        f"window start), {window:,.0f} steps/s within the window (resets excluded), "
+        f"{length:.0f} steps and {fine:.0f} finely stepped ticks per episode"
     )
 
 

@@ -281,6 +281,13 @@ impl TickEnvCore {
             info.set_item("contact_time_s", m.contact_time_s)?;
             info.set_item("t_switch_s", m.t_switch_s)?;
             info.set_item("episode_steps", m.steps)?;
+            let c = PyDict::new(py);
+            c.set_item("flight", m.counts.flight)?;
+            c.set_item("coarse", m.counts.coarse)?;
+            c.set_item("fine", m.counts.fine)?;
+            c.set_item("fine_ticks", m.counts.fine_ticks)?;
+            c.set_item("contact", m.counts.contact)?;
+            info.set_item("physics_steps", c)?;
         }
         let reward = s.reward.total().into_pyobject(py)?.into_any();
         let terminated = s.terminated.into_pyobject(py)?.to_owned().into_any();

@@ -15,7 +15,7 @@ use crate::config::ConfigSource;
 use crate::error::{Error, Result};
 use crate::experiment::{ExpRow, Experiment, Variant};
 use crate::model::DOF;
-use crate::sim::PULSE_THRESHOLD_N;
+use crate::sim::{PULSE_THRESHOLD_N, StepCounts};
 use crate::trial::Trial;
 
 use super::options::{Episode, TargetKind, TaskOptions, TaskSetup};
@@ -122,6 +122,8 @@ pub struct TickMetrics {
     pub t_switch_s: Option<f64>,
     /// Steps of the episode.
     pub steps: usize,
+    /// Physics work of the whole strike (approach included).
+    pub counts: StepCounts,
 }
 
 /// What one [`TickTask::step`] produced (the observation is written into the caller's buffer).
@@ -450,6 +452,7 @@ impl TickTask {
                 contact_time_s: e.trial.contact_time(),
                 t_switch_s: e.trial.controller_state().t_switch,
                 steps: e.steps,
+                counts: e.trial.sim().counts(),
             });
         }
         if !reward.total().is_finite() {

@@ -124,9 +124,10 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     Every step: ``reward_tau``, ``reward_force`` (or ``reward_impulse``), ``tau7_extra_Nm``,
     ``t_s`` (time of the next tick). The last step adds the episode's figures ``peak_tau_Nm``
     (7 floats, N m), ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
-    if absent) and ``episode_steps``. ``reset`` returns the episode's draw: ``seed``,
-    ``target_force_N`` (or ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``,
-    ``inclination_offset_deg``, ``t_s``.
+    if absent), ``episode_steps`` and ``physics_steps`` (the strike's physics work: ``flight``,
+    ``coarse``, ``fine``, ``contact`` steps and ``fine_ticks``, approach included). ``reset``
+    returns the episode's draw: ``seed``, ``target_force_N`` (or ``target_impulse_Ns``),
+    ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``, ``t_s``.
 
     ## Arguments
 
