@@ -123,6 +123,7 @@ pub struct TickMetrics {
     /// Steps of the episode.
     pub steps: usize,
     /// Physics work of the whole strike (approach included).
+    #[serde(skip)]
     pub counts: StepCounts,
 }
 
