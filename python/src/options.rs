@@ -2,6 +2,7 @@
 //! `hammer_env::task` options. Unknown keys and wrong types are errors that name the key, what
 //! was expected and what was found.
 
+use hammer_env::Error;
 use hammer_env::task::{TargetKind, TaskOptions, TickOptions};
 use pyo3::conversion::FromPyObjectOwned;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -141,4 +142,37 @@ pub fn parse(
         task.target_range = force_range.map(|(a, b)| [a, b]);
     }
     Ok(task)
+}
+
+/// The Python keyword name of an option named by `hammer_env::task`'s validation.
+fn python_name(what: &str) -> &str {
+    match what {
+        "target_force_n" => "target_force_N",
+        "target_impulse_ns" => "target_impulse_Ns",
+        "target_force_range_n" => "target_force_range_N",
+        "target_impulse_range_ns" => "target_impulse_range_Ns",
+        "tau7_max_nm" => "tau7_max_Nm",
+        "reward.w_tau" => "tau_weight",
+        "reward.w_target" => "target_weight",
+        "randomization.height_offset_m" => "height_offset_m",
+        "randomization.inclination_deg" => "inclination_deg",
+        "randomization.stiffness_scale" => "stiffness_scale_range",
+        other => other,
+    }
+}
+
+/// `e` with the option it names spelled as the Python keyword argument.
+pub fn with_python_names(e: Error) -> Error {
+    match e {
+        Error::InvalidArgument { what, message } => Error::InvalidArgument {
+            what: python_name(&what).to_string(),
+            message,
+        },
+        Error::NonFinite { what, index, value } => Error::NonFinite {
+            what: python_name(&what).to_string(),
+            index,
+            value,
+        },
+        other => other,
+    }
 }

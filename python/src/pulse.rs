@@ -79,7 +79,10 @@ impl PulseEnvCore {
     fn new(py: Python<'_>, options: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
         let defaults = PulseOptions::default();
         let task = crate::options::parse(options.as_ref(), defaults.task.clone(), None)?;
-        let task = catch(|| PulseTask::new(PulseOptions { task, ..defaults }))?;
+        let task = catch(|| {
+            PulseTask::new(PulseOptions { task, ..defaults })
+                .map_err(crate::options::with_python_names)
+        })?;
         let options = match options {
             Some(d) => d.copy()?.unbind(),
             None => PyDict::new(py).unbind(),
@@ -201,7 +204,7 @@ impl PulseEnvCore {
         let ep = self.episode.ok_or_else(|| {
             PyRuntimeError::new_err("render() before reset(): call reset() first")
         })?;
-        let pts = self.task.render_points(&ep);
+        let pts = catch(|| Ok(self.task.render_points(&ep)))?;
         Ok(PyArray2::from_vec2(
             py,
             &pts.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),

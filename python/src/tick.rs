@@ -25,7 +25,9 @@ fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<TickTask> {
     let mut tick = TickOptions::default();
     let task = crate::options::parse(options, tick.task.clone(), Some(&mut tick))?;
     tick.task = task;
-    Ok(catch(|| TickTask::new(tick))?)
+    Ok(catch(|| {
+        TickTask::new(tick).map_err(crate::options::with_python_names)
+    })?)
 }
 
 fn target_key(kind: TargetKind) -> &'static str {
@@ -301,7 +303,7 @@ impl TickEnvCore {
         let e = self.episode.as_ref().ok_or_else(|| {
             PyRuntimeError::new_err("render() before reset(): call reset() first")
         })?;
-        let pts = self.task.render_points(e);
+        let pts = catch(|| Ok(self.task.render_points(e)))?;
         Ok(PyArray2::from_vec2(
             py,
             &pts.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),

@@ -131,7 +131,7 @@ def test_bad_actions_raise(action: Any, message: str) -> None:
 
 def test_bad_arguments_raise() -> None:
     with pytest.raises(
-        ValueError, match=r"target_force_n: expected a positive value in N, found -1"
+        ValueError, match=r"^target_force_N: expected a positive value in N, found -1$"
     ):
         FR3HammerPulseEnv(target_force_N=-1.0)
     with pytest.raises(TypeError, match=r"unknown option\(s\) \['nope'\]: expected"):
@@ -215,7 +215,7 @@ def test_target_force_range() -> None:
     assert info["reward_force"] == pytest.approx(force, rel=1e-12)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.step(np.zeros(5, dtype=np.float32))[1] == reward
-    with pytest.raises(ValueError, match="target_force_range_n"):
+    with pytest.raises(ValueError, match=r"^target_force_range_N: expected 0 < lo <= hi in N"):
         FR3HammerPulseEnv(target_force_range_N=(10.0, 5.0))
 
 

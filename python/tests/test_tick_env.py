@@ -190,13 +190,16 @@ def test_bad_options_and_calls_raise() -> None:
         FR3HammerEnv(nope=1)
     with pytest.raises(TypeError, match=r"unknown option \"nope\": expected one of"):
         TickEnvCore({"nope": 1})
-    with pytest.raises(ValueError, match=r"tau7_max_nm: expected a torque in \[0, 12\] N m"):
+    limit = r"^tau7_max_Nm: expected a torque in \[0, 12\] N m \(joint 7's limit\), found 20$"
+    with pytest.raises(ValueError, match=limit):
         FR3HammerEnv(tau7_max_Nm=20.0)
     with pytest.raises(ValueError, match=r"window_before_s: expected a time in"):
         FR3HammerEnv(window_before_s=0.5)
     with pytest.raises(ValueError, match="reward_joints"):
         FR3HammerEnv(reward_joints=[9])
-    with pytest.raises(ValueError, match=r"randomization.stiffness_scale: expected 0 < lo <= hi"):
+    with pytest.raises(
+        ValueError, match=r"^stiffness_scale_range: expected 0 < lo <= hi, found \[2, 1\]$"
+    ):
         FR3HammerEnv(stiffness_scale_range=(2.0, 1.0))
     with pytest.raises(ValueError, match="preset"):
         FR3HammerEnv(preset="nope")
