@@ -144,6 +144,7 @@ impl StepKind {
 /// The physics behind the ticks. (One per simulator, built at reset and never moved in the hot
 /// path, so the reduced world's few hundred bytes stay inline.)
 #[allow(clippy::large_enum_variant)]
+#[derive(Clone)]
 enum Physics {
     /// The rapier world. `flight` holds the arm's (q, qd) while the free-flight path integrates
     /// it (RK4 on the model, rigid mount, plate at rest); `None` while rapier does.
