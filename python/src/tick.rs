@@ -371,6 +371,55 @@ pub struct TickVecCore {
     options: Py<PyDict>,
     autoreset: String,
     actions: Vec<f64>,
+    out: OutBuffers,
+}
+
+/// The batch's output buffers (reused; each step copies them into fresh numpy arrays).
+struct OutBuffers {
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    /// reward, reward_tau, reward_target (3 x N).
+    rewards: Vec<f64>,
+    /// terminated, reset (2 x N).
+    flags: Vec<bool>,
+    peak_tau: Vec<f64>,
+    /// peak force, impulse (2 x N).
+    figures: Vec<f64>,
+    steps: Vec<u64>,
+}
+
+impl OutBuffers {
+    fn new(n: usize, d: usize) -> Self {
+        Self {
+            obs: vec![0.0; n * d],
+            final_obs: vec![0.0; n * d],
+            rewards: vec![0.0; 3 * n],
+            flags: vec![false; 2 * n],
+            peak_tau: vec![0.0; n * DOF],
+            figures: vec![0.0; 2 * n],
+            steps: vec![0; n],
+        }
+    }
+}
+
+/// A fresh numpy array of shape `shape` holding `data`.
+fn fresh<'py, T: numpy::Element + Copy>(
+    py: Python<'py>,
+    data: &[T],
+    shape: [usize; 2],
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = PyArray2::<T>::zeros(py, shape, false);
+    a.readwrite().as_slice_mut()?.copy_from_slice(data);
+    Ok(a.into_any())
+}
+
+fn fresh1<'py, T: numpy::Element + Copy>(
+    py: Python<'py>,
+    data: &[T],
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = PyArray1::<T>::zeros(py, data.len(), false);
+    a.readwrite().as_slice_mut()?.copy_from_slice(data);
+    Ok(a.into_any())
 }
 
 #[pymethods]
@@ -394,6 +443,7 @@ impl TickVecCore {
         };
         let task = build_task(options.as_ref())?;
         let vec = catch(|| VecTickTask::new(task, num_envs, mode))?;
+        let out = OutBuffers::new(num_envs, vec.task().obs_dim());
         let options = match options {
             Some(d) => d.copy()?.unbind(),
             None => PyDict::new(py).unbind(),
@@ -403,6 +453,7 @@ impl TickVecCore {
             options,
             autoreset: autoreset.to_string(),
             actions: vec![0.0; num_envs],
+            out,
         })
     }
 
@@ -447,10 +498,11 @@ impl TickVecCore {
     }
 
     /// Steps every environment (actions of shape (N, 1) or (N,), finite) in parallel with the
-    /// GIL released. Returns fresh arrays ``(obs (N, D) float32, reward (N,), terminated (N,)
-    /// bool, reset (N,) bool, reward_tau (N,), reward_target (N,), final_obs (N, D) float32,
-    /// peak_tau_Nm (N, 7), peak_force_N (N,), impulse_Ns (N,), episode_steps (N,) uint64)``;
-    /// the ``final_*``, peak and impulse entries hold where ``terminated``.
+    /// GIL released. Returns fresh arrays ``(obs (N, D) float32, rewards (3, N) float64: reward,
+    /// reward_tau, reward_target; flags (2, N) bool: terminated, reset; final)`` where ``final``
+    /// is None unless an episode ended, else ``(final_obs (N, D) float32, peak_tau_Nm (N, 7),
+    /// figures (2, N): peak_force_N, impulse_Ns; episode_steps (N,) uint64)``, valid where
+    /// terminated.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -463,56 +515,51 @@ impl TickVecCore {
                 "step() called before reset(): call reset() first",
             ));
         }
-        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
-        let final_obs = PyArray2::<f32>::zeros(py, [n, d], false);
-        let peak_tau = PyArray2::<f64>::zeros(py, [n, DOF], false);
-        let f64s = || PyArray1::<f64>::zeros(py, n, false);
-        let (reward, reward_tau, reward_target) = (f64s(), f64s(), f64s());
-        let (peak_force, impulse) = (f64s(), f64s());
-        let terminated = PyArray1::<bool>::zeros(py, n, false);
-        let reset = PyArray1::<bool>::zeros(py, n, false);
-        let steps = PyArray1::<u64>::zeros(py, n, false);
         {
-            let (mut w_obs, mut w_final) = (obs.readwrite(), final_obs.readwrite());
-            let mut w_peak = peak_tau.readwrite();
-            let (mut w_r, mut w_rt, mut w_rg) = (
-                reward.readwrite(),
-                reward_tau.readwrite(),
-                reward_target.readwrite(),
-            );
-            let (mut w_pf, mut w_imp) = (peak_force.readwrite(), impulse.readwrite());
-            let (mut w_term, mut w_reset) = (terminated.readwrite(), reset.readwrite());
-            let mut w_steps = steps.readwrite();
+            let o = &mut self.out;
+            let (reward, rest) = o.rewards.split_at_mut(n);
+            let (reward_tau, reward_target) = rest.split_at_mut(n);
+            let (terminated, reset) = o.flags.split_at_mut(n);
+            let (peak_force_n, impulse_ns) = o.figures.split_at_mut(n);
             let out = VecOutput {
-                obs: w_obs.as_slice_mut()?,
-                reward: w_r.as_slice_mut()?,
-                reward_tau: w_rt.as_slice_mut()?,
-                reward_target: w_rg.as_slice_mut()?,
-                terminated: w_term.as_slice_mut()?,
-                reset: w_reset.as_slice_mut()?,
-                final_obs: w_final.as_slice_mut()?,
-                peak_tau_nm: w_peak.as_slice_mut()?,
-                peak_force_n: w_pf.as_slice_mut()?,
-                impulse_ns: w_imp.as_slice_mut()?,
-                episode_steps: w_steps.as_slice_mut()?,
+                obs: &mut o.obs,
+                reward,
+                reward_tau,
+                reward_target,
+                terminated,
+                reset,
+                final_obs: &mut o.final_obs,
+                peak_tau_nm: &mut o.peak_tau,
+                peak_force_n,
+                impulse_ns,
+                episode_steps: &mut o.steps,
             };
             let (v, a) = (&mut self.vec, &self.actions);
             py.detach(|| catch(|| v.step(a, out)))?;
         }
+        let o = &self.out;
+        let ended = o.flags[..n].iter().any(|&t| t);
+        let last = if ended {
+            PyTuple::new(
+                py,
+                [
+                    fresh(py, &o.final_obs, [n, d])?,
+                    fresh(py, &o.peak_tau, [n, DOF])?,
+                    fresh(py, &o.figures, [2, n])?,
+                    fresh1(py, &o.steps)?,
+                ],
+            )?
+            .into_any()
+        } else {
+            py.None().into_bound(py)
+        };
         PyTuple::new(
             py,
             [
-                obs.into_any(),
-                reward.into_any(),
-                terminated.into_any(),
-                reset.into_any(),
-                reward_tau.into_any(),
-                reward_target.into_any(),
-                final_obs.into_any(),
-                peak_tau.into_any(),
-                peak_force.into_any(),
-                impulse.into_any(),
-                steps.into_any(),
+                fresh(py, &o.obs, [n, d])?,
+                fresh(py, &o.rewards, [3, n])?,
+                fresh(py, &o.flags, [2, n])?,
+                last,
             ],
         )
     }

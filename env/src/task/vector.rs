@@ -198,10 +198,15 @@ impl VecTickTask {
             }
         }
         let task = &self.task;
-        self.slots
-            .par_iter_mut()
-            .map(|s| s.start(task))
-            .collect::<Result<()>>()?;
+        if self.slots.len() == 1 {
+            // One environment: on the calling thread (no hand-over to the pool).
+            self.slots[0].start(task)?;
+        } else {
+            self.slots
+                .par_iter_mut()
+                .map(|s| s.start(task))
+                .collect::<Result<()>>()?;
+        }
         for (slot, o) in self.slots.iter().zip(obs.chunks_exact_mut(d)) {
             o.copy_from_slice(&slot.obs);
         }
@@ -255,11 +260,16 @@ impl VecTickTask {
         Self::check_len("reset buffer", out.reset, n)?;
         Self::check_len("episode_steps buffer", out.episode_steps, n)?;
         let (task, mode) = (&self.task, self.mode);
-        self.slots
-            .par_iter_mut()
-            .zip(actions.par_iter())
-            .map(|(s, &a)| s.step(task, a, mode))
-            .collect::<Result<()>>()?;
+        if n == 1 {
+            // One environment: on the calling thread (a pool hand-over costs more than a tick).
+            self.slots[0].step(task, actions[0], mode)?;
+        } else {
+            self.slots
+                .par_iter_mut()
+                .zip(actions.par_iter())
+                .map(|(s, &a)| s.step(task, a, mode))
+                .collect::<Result<()>>()?;
+        }
         for (i, s) in self.slots.iter().enumerate() {
             out.obs[i * d..(i + 1) * d].copy_from_slice(&s.obs);
             out.reward_tau[i] = s.reward_tau;

@@ -145,19 +145,8 @@ class TickEnvCore:
     def __getstate__(self) -> _TickState: ...
     def __setstate__(self, state: _TickState) -> None: ...
 
-_VecStep: TypeAlias = tuple[
-    _Array32,
-    _Array,
-    npt.NDArray[np.bool_],
-    npt.NDArray[np.bool_],
-    _Array,
-    _Array,
-    _Array32,
-    _Array,
-    _Array,
-    _Array,
-    npt.NDArray[np.uint64],
-]
+_VecFinal: TypeAlias = tuple[_Array32, _Array, _Array, npt.NDArray[np.uint64]]
+_VecStep: TypeAlias = tuple[_Array32, _Array, npt.NDArray[np.bool_], _VecFinal | None]
 
 @final
 class TickVecCore:
@@ -178,8 +167,9 @@ class TickVecCore:
     def reset(self, seeds: list[int] | None = None) -> _Array32:
         """Resets every environment; returns the observations (N, D)."""
     def step(self, actions: npt.ArrayLike) -> _VecStep:
-        """Steps every environment: (obs, reward, terminated, reset, reward_tau, reward_target,
-        final_obs, peak_tau_Nm, peak_force_N, impulse_Ns, episode_steps)."""
+        """Steps every environment: (obs (N, D), rewards (3, N): reward, reward_tau,
+        reward_target; flags (2, N): terminated, reset; None or (final_obs, peak_tau_Nm (N, 7),
+        figures (2, N): peak_force_N, impulse_Ns; episode_steps))."""
     def __getnewargs__(self) -> tuple[int, dict[str, Any], str]: ...
     def __getstate__(self) -> list[tuple[int, int]]: ...
     def __setstate__(self, state: list[tuple[int, int]]) -> None: ...

@@ -83,23 +83,24 @@ class HammerVecEnv(VecEnv):
         self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 1)
 
     def step_wait(self) -> VecEnvStepReturn:
-        (obs, reward, terminated, _reset, r_tau, r_target, final_obs, peak_tau, peak_force,
-         impulse, steps) = self._core.step(self._actions)  # fmt: skip
-        infos: list[dict[str, Any]] = []
-        for i in range(self.num_envs):
-            info: dict[str, Any] = {
-                "reward_tau": float(r_tau[i]),
-                self._target_key: float(r_target[i]),
-            }
-            if terminated[i]:
+        obs, rewards, flags, last = self._core.step(self._actions)
+        terminated = flags[0]
+        r_tau, r_target = rewards[1].tolist(), rewards[2].tolist()
+        infos: list[dict[str, Any]] = [
+            {"reward_tau": r_tau[i], self._target_key: r_target[i]} for i in range(self.num_envs)
+        ]
+        if last is not None:
+            final_obs, peak_tau, figures, steps = last
+            for i in np.flatnonzero(terminated):
+                info = infos[i]
                 info["terminal_observation"] = final_obs[i]
                 info["TimeLimit.truncated"] = False
                 info["peak_tau_Nm"] = peak_tau[i].tolist()
-                info["peak_force_N"] = float(peak_force[i])
-                info["impulse_Ns"] = float(impulse[i])
+                info["peak_force_N"] = float(figures[0, i])
+                info["impulse_Ns"] = float(figures[1, i])
                 info["episode_steps"] = int(steps[i])
-            infos.append(info)
-        return obs, reward.astype(np.float32), terminated, infos
+        reward = rewards[0].astype(np.float32)
+        return obs, reward, terminated.copy(), infos
 
     def close(self) -> None:
         pass

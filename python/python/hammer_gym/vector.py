@@ -150,20 +150,21 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
         npt.NDArray[np.bool_],
         dict[str, Any],
     ]:
-        (obs, reward, terminated, _reset, r_tau, r_target, final_obs, peak_tau, peak_force,
-         impulse, steps) = self._core.step(actions)  # fmt: skip
+        obs, rewards, flags, last = self._core.step(actions)
+        reward, terminated = rewards[0], flags[0]
         everywhere = np.ones(self.num_envs, dtype=np.bool_)
         info: dict[str, Any] = {
-            "reward_tau": r_tau,
+            "reward_tau": rewards[1],
             "_reward_tau": everywhere,
-            self._target_key: r_target,
+            self._target_key: rewards[2],
             f"_{self._target_key}": everywhere.copy(),
         }
-        if terminated.any():
+        if last is not None:
+            final_obs, peak_tau, figures, steps = last
             episode = {
                 "peak_tau_Nm": peak_tau,
-                "peak_force_N": peak_force,
-                "impulse_Ns": impulse,
+                "peak_force_N": figures[0],
+                "impulse_Ns": figures[1],
                 "episode_steps": steps,
             }
             for k, v in episode.items():
