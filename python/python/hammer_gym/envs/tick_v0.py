@@ -52,8 +52,10 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     torque on joint 7 every control tick (1 kHz): from ``window_before_s`` (40 ms) before ``T_h``
     through the contact until it has settled. This is the environment for learning the *shape*
     of the pre-impact pulse (the paper's Eq. 14 is one such shape, tried by
-    ``FR3HammerPulse-v0``). ``reset`` simulates the approach (1.2 s of positioning, backswing
-    and strike at about 11 us a tick, GIL released) up to the window's start.
+    ``FR3HammerPulse-v0``). ``reset`` simulates the approach (positioning, backswing and strike
+    up to the window's start, GIL released) or, when nothing is drawn per episode (no
+    randomization, sensor noise or target range), clones the cached state at the window's start
+    (bit-identical).
 
     ## Action Space
 
