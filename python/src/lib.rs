@@ -2,15 +2,19 @@
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
-//! ([`simulate`]), the pulse task's core ([`pulse`]) and the tuner ([`tune`]). The public Python API is `hammer_gym` and `hammer_gym.fr3`; the hand-written
+//! ([`simulate`]), the pulse task's core ([`pulse`]), the tick task's single and batched cores
+//! ([`tick`]), their options dict ([`options`]) and the tuner ([`tune`]). The public Python API
+//! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
 #![warn(missing_docs)]
 
 pub mod convert;
 pub mod errors;
 pub mod fr3;
+pub mod options;
 pub mod pulse;
 pub mod simulate;
+pub mod tick;
 pub mod tune;
 
 use pyo3::prelude::*;
@@ -27,6 +31,8 @@ mod _core {
     use crate::pulse::PulseEnvCore;
     #[pymodule_export]
     use crate::simulate::simulate;
+    #[pymodule_export]
+    use crate::tick::{TickEnvCore, TickVecCore};
     #[pymodule_export]
     use crate::tune::tune;
     use pyo3::prelude::*;

@@ -5,9 +5,14 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :mod:`hammer_gym.fr3`: the FR3 model on numpy arrays (kinematics, Jacobian, dynamics).
 - :func:`simulate`: the simple PD strike of ``hammer simulate``, returning a
   :class:`StrikeSummary` dict.
-- :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``
-  (``gymnasium.make("hammer_gym/FR3HammerPulse-v0")`` after ``import hammer_gym``): one
-  decision per episode, the five parameters of the paper's controller for one strike.
+- :class:`hammer_gym.envs.FR3HammerEnv`, registered as ``hammer_gym/FR3Hammer-v0``
+  (``gymnasium.make("hammer_gym/FR3Hammer-v0")`` after ``import hammer_gym``): an extra
+  joint-7 torque every 1 kHz control tick around the impact, on top of the paper's controller.
+  ``gymnasium.make_vec("hammer_gym/FR3Hammer-v0", num_envs=N)`` gives the native batch
+  :class:`hammer_gym.vector.FR3HammerVectorEnv` (Rust, all cores); for Stable-Baselines3,
+  :class:`hammer_gym.sb3.HammerVecEnv` (imports SB3).
+- :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
+  one decision per episode, the five parameters of the paper's controller for one strike.
 - :func:`tune`: ``hammer tune`` (CMA-ES, then the QP refinement of a free-form pulse) for a
   target force or impulse, returning the :class:`TuneReport` dict.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
@@ -25,11 +30,19 @@ from hammer_gym._core import (
     HammerError,
     PulseEnvCore,
     SimulationError,
+    TickEnvCore,
+    TickVecCore,
     simulate,
     tune,
 )
 from hammer_gym._types import StrikeSummary, TuneCandidate, TuneReport
 
+if "hammer_gym/FR3Hammer-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3Hammer-v0",
+        entry_point="hammer_gym.envs.tick_v0:FR3HammerEnv",
+        vector_entry_point="hammer_gym.vector:FR3HammerVectorEnv",
+    )
 if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3HammerPulse-v0",
@@ -43,6 +56,8 @@ __all__ = [
     "PulseEnvCore",
     "SimulationError",
     "StrikeSummary",
+    "TickEnvCore",
+    "TickVecCore",
     "TuneCandidate",
     "TuneReport",
     "envs",
