@@ -34,7 +34,9 @@ pub struct Args {
     config: Option<PathBuf>,
     /// Output directory: report.json, tuned.toml (the preset [tuned], for `hammer simulate
     /// --controller` and `hammer experiment --controller`), controllers.toml (every preset plus
-    /// [tuned], for `--config OUT`), cmaes_state.json.
+    /// [tuned], for `--config OUT`), cmaes_state.json. A path ending in `.json` names the final
+    /// report itself; the other files (and the best-so-far report) go to that path without
+    /// its extension.
     #[arg(long, default_value = "out/tune")]
     out: PathBuf,
     /// Continue from OUT/cmaes_state.json.
@@ -89,12 +91,17 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         (None, None) => return Err("give --target-force N or --target-impulse N_s".into()),
         _ => return Err("the target must be a positive finite number".into()),
     };
+    let (dir, report_file) = if a.out.extension().is_some_and(|e| e == "json") {
+        (a.out.with_extension(""), Some(a.out.clone()))
+    } else {
+        (a.out.clone(), None)
+    };
     let req = TuneRequest {
         source,
         config: cfg.clone(),
         target,
         weights: parse_weights(&a.joints)?,
-        out: Some(a.out.clone()),
+        out: Some(dir.clone()),
         resume: a.resume,
     };
     let budget = cfg.search.budget;
@@ -172,7 +179,11 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         r["cmaes"]["evaluations"],
         r["refine"]["strikes"].as_u64().unwrap_or(0),
         r["wall_s"].as_f64().unwrap_or(0.0),
-        a.out.display()
+        dir.display()
     );
+    if let Some(file) = report_file {
+        hammer_env::trace::write_json(&file, r)?;
+        println!("wrote {}", file.display());
+    }
     Ok(())
 }

@@ -94,3 +94,40 @@ fn tune_writes_report_and_preset_and_resumes() {
     assert_eq!(report(&dir)["best"], r["best"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// DESIGN.md's form `hammer tune ... --out FILE.json`: the final report at that path, the other
+/// files beside it in `FILE/`.
+#[test]
+fn an_out_path_ending_in_json_is_the_report() {
+    let base = std::env::temp_dir().join(format!("hammer-tune-json-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let file = base.join("t900.json");
+    let file_str = file.to_str().unwrap();
+    hammer(
+        &[
+            "tune",
+            "--target-force",
+            "900",
+            "--budget",
+            "6",
+            "--refine-iterations",
+            "0",
+        ],
+        Path::new(file_str),
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    for key in [
+        "target_force_N",
+        "best",
+        "baseline",
+        "evaluations",
+        "wall_s",
+    ] {
+        assert!(r.get(key).is_some(), "{key} missing");
+    }
+    assert_eq!(r["target_force_N"].as_f64().unwrap(), 900.0);
+    assert!(base.join("t900/tuned.toml").exists());
+    assert_eq!(report(&base.join("t900")), r, "the same final report");
+    let _ = std::fs::remove_dir_all(&base);
+}
