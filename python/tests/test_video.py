@@ -26,7 +26,7 @@ def test_record_video_writes_an_episode(tmp_path: Path, env_id: str) -> None:
     while not done:
         _, _, terminated, truncated, _ = env.step(env.action_space.sample())
         done = terminated or truncated
-    env.close()
+    env.close()  # type: ignore[no-untyped-call]  # RecordVideo.close is untyped
     videos = list(tmp_path.glob("*.mp4"))
     assert len(videos) == 1, videos
     assert videos[0].stat().st_size > 1000
