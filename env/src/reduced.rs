@@ -164,7 +164,7 @@ pub struct ContactTerms {
     pub crown: Vector3<f64>,
     /// Its 3x7 translational Jacobian (m/rad).
     pub crown_jacobian: nalgebra::SMatrix<f64, 3, 7>,
-    /// The contact's normal row `J_n` (m/rad), `M^-1 J_n^T` and `W_arm = J_n M^-1 J_n^T` (1/kg).
+    /// The contact's normal row `J_n = n^T J_c` (m/rad).
     pub jn: JointVec,
     /// `M^-1 J_n^T` (rad/(N s)).
     pub minv_jn: JointVec,
