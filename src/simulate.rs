@@ -10,7 +10,7 @@ use hammer_env::controller::{ControllerParams, parse_presets};
 use hammer_env::experiment::{Experiment, Variant, write_trace};
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::Integrator;
-use hammer_env::strike::{self, StrikeParams, StrikePlan};
+use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};
 use hammer_env::trace;
 
 /// Options of `hammer simulate`.
@@ -98,17 +98,7 @@ fn run_controller(
     );
     println!("  peak load-cell force   {:10.2} N", m.peak_force_n);
     println!("  impulse, 5 ms window   {:10.4} N s", r.impulse_ns);
-    if let Some(t) = m.contact_time_s {
-        println!("  first contact          {:10.4} s", t);
-    }
-    println!(
-        "  peak |tau_J - g| (N m) {}",
-        m.peak_tau_nm
-            .iter()
-            .map(|v| format!("{v:7.2}"))
-            .collect::<Vec<_>>()
-            .join(" ")
-    );
+    print_contact_and_peaks(m);
     if let Some(dir) = &a.out {
         write_trace(&dir.join("trace.csv"), &r.rows)?;
         let mut summary = trace::summary_json(m, wall);
@@ -121,6 +111,21 @@ fn run_controller(
         println!("wrote {}/trace.csv and summary.json", dir.display());
     }
     Ok(())
+}
+
+/// The first-contact time and the per-joint peaks of `m`, as both strikes print them.
+fn print_contact_and_peaks(m: &StrikeMetrics) {
+    if let Some(t) = m.contact_time_s {
+        println!("  first contact          {:10.4} s", t);
+    }
+    println!(
+        "  peak |tau_J - g| (N m) {}",
+        m.peak_tau_nm
+            .iter()
+            .map(|v| format!("{v:7.2}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
@@ -157,17 +162,7 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     println!("  peak load-cell force   {:10.2} N", m.peak_force_n);
     println!("  impulse, first pulse   {:10.4} N s", m.impulse_ns);
     println!("  impulse, whole strike  {:10.4} N s", m.impulse_total_ns);
-    if let Some(t) = m.contact_time_s {
-        println!("  first contact          {:10.4} s", t);
-    }
-    println!(
-        "  peak |tau_J - g| (N m) {}",
-        m.peak_tau_nm
-            .iter()
-            .map(|v| format!("{v:7.2}"))
-            .collect::<Vec<_>>()
-            .join(" ")
-    );
+    print_contact_and_peaks(&m);
     if let Some(dir) = a.out {
         trace::write_trace_csv(&dir.join("trace.csv"), &rows)?;
         trace::write_json(&dir.join("summary.json"), &trace::summary_json(&m, wall))?;

@@ -141,6 +141,27 @@ impl StepKind {
     }
 }
 
+/// `tau_J` (N m) of every joint after one gear step of `dt` (s) under the motor torques `tau_m`
+/// (N m) at the link state (`q`, `qd`).
+fn gear_step(
+    gears: &GearboxSet,
+    states: &mut [GearState; 7],
+    tau_m: &[f64; 7],
+    q: &JointVec,
+    qd: &JointVec,
+    dt: f64,
+) -> JointVec {
+    JointVec::from(gears.step_all(states, tau_m, &(*q).into(), &(*qd).into(), dt))
+}
+
+/// The error of a mass matrix that lost positive definiteness at `time_s` (s).
+fn lost_definiteness(time_s: f64) -> Error {
+    Error::Diverged {
+        time_s,
+        detail: "the mass matrix lost positive definiteness".into(),
+    }
+}
+
 /// The physics behind the ticks. (One per simulator, built at reset and never moved in the hot
 /// path, so the reduced world's few hundred bytes stay inline.)
 #[allow(clippy::large_enum_variant)]
@@ -445,7 +466,7 @@ impl Sim {
         let (kind, tau_j) = if matches!(self.physics, Physics::Reduced { .. }) {
             self.tick_reduced(kind, &tau_m, &mut out)?
         } else {
-            (kind, self.tick_rapier(kind, &tau_m, &mut out))
+            (kind, self.tick_rapier(kind, &tau_m, &mut out)?)
         };
         let n = (self.cfg.sim.control.period / kind.dt(&self.cfg.sim.stepping)).round() as u64;
         out.fine = kind == StepKind::Fine;
@@ -489,13 +510,6 @@ impl Sim {
         Ok(out)
     }
 
-    fn lost_definiteness(&self) -> Error {
-        Error::Diverged {
-            time_s: self.time,
-            detail: "the mass matrix lost positive definiteness".into(),
-        }
-    }
-
     /// A tick of the reduced world. A coarse tick runs the flight integrator; if it ends with the
     /// crown below the plate (a contact the lookahead missed), it is undone and redone with fine
     /// impulse steps. Returns the kind of step that ran and the last `tau_J`.
@@ -505,7 +519,7 @@ impl Sim {
         tau_m: &[f64; 7],
         out: &mut TickOutput,
     ) -> Result<(StepKind, JointVec)> {
-        let period = self.cfg.sim.control.period;
+        let (period, time) = (self.cfg.sim.control.period, self.time);
         let stepping = self.cfg.sim.stepping;
         let f0 = self.loadcell_force();
         let Physics::Reduced {
@@ -525,26 +539,19 @@ impl Sim {
                 pulse: &mut self.pulse,
                 f_prev: f0,
             };
-            let mut ok = true;
             for _ in 0..(period / dt).round() as u32 {
-                tau_j = JointVec::from(self.gears.step_all(
+                tau_j = gear_step(
+                    &self.gears,
                     &mut self.gear_states,
                     tau_m,
-                    &state.q.into(),
-                    &state.qd.into(),
+                    &state.q,
+                    &state.qd,
                     dt,
-                ));
-                if state
+                );
+                state
                     .step_flight(&self.loaded, geometry, &flows[0], &tau_j, dt)
-                    .is_none()
-                {
-                    ok = false;
-                    break;
-                }
+                    .ok_or_else(|| lost_definiteness(time))?;
                 tally.add(state.loadcell_force(geometry), dt);
-            }
-            if !ok {
-                return Err(self.lost_definiteness());
             }
             if !state.penetrates(&self.loaded, geometry) {
                 self.flying = true;
@@ -572,19 +579,18 @@ impl Sim {
         let hold = ((stepping.terms_dt / dt).round() as u32).max(1);
         let mut terms = None;
         for i in 0..(period / dt).round() as u32 {
-            tau_j = JointVec::from(self.gears.step_all(
+            tau_j = gear_step(
+                &self.gears,
                 &mut self.gear_states,
                 tau_m,
-                &state.q.into(),
-                &state.qd.into(),
+                &state.q,
+                &state.qd,
                 dt,
-            ));
+            );
             if i % hold == 0 {
                 terms = ContactTerms::new(&self.loaded, geometry, state);
             }
-            let Some(terms) = terms.as_ref() else {
-                return Err(self.lost_definiteness());
-            };
+            let terms = terms.as_ref().ok_or_else(|| lost_definiteness(time))?;
             state.step_impulse_held(terms, geometry, flow, &tau_j, dt);
             tally.add(state.loadcell_force(geometry), dt);
         }
@@ -592,7 +598,13 @@ impl Sim {
     }
 
     /// A tick of the rapier world (with its free-flight path). Returns the last `tau_J`.
-    fn tick_rapier(&mut self, kind: StepKind, tau_m: &[f64; 7], out: &mut TickOutput) -> JointVec {
+    fn tick_rapier(
+        &mut self,
+        kind: StepKind,
+        tau_m: &[f64; 7],
+        out: &mut TickOutput,
+    ) -> Result<JointVec> {
+        let time = self.time;
         let dt = kind.dt(&self.cfg.sim.stepping);
         let n = (self.cfg.sim.control.period / dt).round() as u32;
         let f0 = self.loadcell_force();
@@ -615,21 +627,12 @@ impl Sim {
         self.flying = false;
         if let Some((q, qd)) = flight.as_mut() {
             for _ in 0..n {
-                tau_j = JointVec::from(self.gears.step_all(
-                    &mut self.gear_states,
-                    tau_m,
-                    &(*q).into(),
-                    &(*qd).into(),
-                    dt,
-                ));
-                match rk4_arm(&self.loaded, q, qd, &tau_j, dt) {
-                    Some(next) => (*q, *qd) = next,
-                    // Caught as a non-finite state at the end of the tick.
-                    None => *q = JointVec::repeat(f64::NAN),
-                }
+                tau_j = gear_step(&self.gears, &mut self.gear_states, tau_m, q, qd, dt);
+                (*q, *qd) = rk4_arm(&self.loaded, q, qd, &tau_j, dt)
+                    .ok_or_else(|| lost_definiteness(time))?;
             }
             self.flying = true;
-            return tau_j;
+            return Ok(tau_j);
         }
         let mut tally = ForceTally {
             out,
@@ -638,16 +641,10 @@ impl Sim {
         };
         for _ in 0..n {
             let (q, qd) = (world.q(), world.qd());
-            tau_j = JointVec::from(self.gears.step_all(
-                &mut self.gear_states,
-                tau_m,
-                &q.into(),
-                &qd.into(),
-                dt,
-            ));
+            tau_j = gear_step(&self.gears, &mut self.gear_states, tau_m, &q, &qd, dt);
             world.step(&tau_j, dt);
             tally.add(world.loadcell_force(), dt);
         }
-        tau_j
+        Ok(tau_j)
     }
 }

@@ -3,19 +3,16 @@
 
 use std::sync::Arc;
 
-use hammer_env::config::{ConfigFile, ConfigSource};
+use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, Variant};
 use hammer_env::model::{self, JointVec, Kinematics};
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::{Integrator, TransmissionModel};
-use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};
+use hammer_env::strike::StrikeMetrics;
 
-fn figures(cfg: SimConfig) -> StrikeMetrics {
-    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
-    let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
-    let mut sim = Sim::new(cfg).unwrap();
-    strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap()
-}
+#[path = "common/figures.rs"]
+mod figures;
+use figures::{assert_same_figures, figures};
 
 fn rel(x: f64, y: f64) -> f64 {
     (x - y).abs() / y.abs().max(1e-9)
@@ -38,33 +35,15 @@ fn assert_worlds_agree(cfg: SimConfig) {
         b.impulse_total_ns,
         b.peak_tau_nm
     );
-    assert!(
-        a.peak_force_n > 500.0,
-        "a real impact: {} N",
-        a.peak_force_n
-    );
+    assert_same_figures(&a, &b);
     assert_eq!(
         a.contact_time_s, b.contact_time_s,
         "first contact in the same tick"
-    );
-    assert!(rel(a.peak_force_n, b.peak_force_n) < 0.01, "peak force");
-    assert!(
-        rel(a.impulse_ns, b.impulse_ns) < 0.01,
-        "first-pulse impulse"
     );
     assert!(
         rel(a.impulse_total_ns, b.impulse_total_ns) < 0.02,
         "whole-strike impulse"
     );
-    for i in 0..7 {
-        assert!(
-            rel(a.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.01,
-            "joint {}: {} vs {} N m",
-            i + 1,
-            a.peak_tau_nm[i],
-            b.peak_tau_nm[i]
-        );
-    }
 }
 
 #[test]
