@@ -26,6 +26,7 @@ fn experiment_writes_summary_traces_and_figure() {
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("P1/B"), "{stdout}");
+    assert!(stdout.contains("reaction: peak"), "{stdout}");
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["experiment"], "exp2");
@@ -34,6 +35,12 @@ fn experiment_writes_summary_traces_and_figure() {
         let s = &v["controllers"][c];
         assert_eq!(s["peak_tau_Nm"]["mean"].as_array().unwrap().len(), 7);
         assert_eq!(s["peak_tau_Nm"]["std"].as_array().unwrap().len(), 7);
+        let whole = s["peak_tau_Nm"]["mean"].as_array().unwrap();
+        let reaction = s["peak_tau_reaction_Nm"]["mean"].as_array().unwrap();
+        for (r, w) in reaction.iter().zip(whole) {
+            let (r, w) = (r.as_f64().unwrap(), w.as_f64().unwrap());
+            assert!(r > 0.0 && r <= w, "reaction peak {r} vs whole {w}");
+        }
         assert!(s["peak_force_N"]["mean"].as_f64().unwrap() > 100.0);
         assert!(s["peak_force_N"]["std"].is_f64());
         assert!(s["impulse_Ns"]["mean"].as_f64().unwrap() > 0.0);

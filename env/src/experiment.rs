@@ -181,6 +181,10 @@ pub struct TrialResult {
     pub metrics: StrikeMetrics,
     /// Peak `|tau_ext_hat|` per joint over M2 and M3 (N m).
     pub peak_tau_ext_nm: [f64; DOF],
+    /// Peak `|tau_J - g(q)|` per joint over the [`REACTION_WINDOW_S`] from the first contact
+    /// tick (N m): the reaction to the impact, without the strike's tracking torques of M2 and
+    /// most of M3's return (zero if there was no contact).
+    pub peak_tau_reaction_nm: [f64; DOF],
     /// The M2 -> M3 switch time (s).
     pub t_switch: Option<f64>,
     /// Delivered impulse: the load-cell impulse over [`IMPULSE_WINDOW_S`] from the first contact
@@ -195,6 +199,11 @@ pub struct TrialResult {
 
 /// Window of the delivered impulse after the first contact tick (s).
 pub const IMPULSE_WINDOW_S: f64 = 0.005;
+
+/// Window of the reaction peaks ([`TrialResult::peak_tau_reaction_nm`]) after the first contact
+/// tick (s): the impact, the hammer's rebound and the first lift, as in the paper's figures'
+/// post-impact part, before Eq. (25)'s ramped return to `q_ini` carries most of the command.
+pub const REACTION_WINDOW_S: f64 = 0.05;
 
 /// A loaded experiment: constant setup, plan and presets.
 #[derive(Clone, Debug)]
@@ -485,6 +494,10 @@ pub struct PresetStats {
     pub contact_ms: f64,
     /// Mean peak `|tau_ext_hat|` per joint (N m).
     pub tau_ext_mean: [f64; DOF],
+    /// Mean and std of the reaction peak per joint ([`TrialResult::peak_tau_reaction_nm`], N m).
+    pub reaction_mean: [f64; DOF],
+    /// Its standard deviation (N m).
+    pub reaction_std: [f64; DOF],
     /// Mean delay of the M3 switch after the first contact tick (ms), over the trials with both.
     pub switch_delay_ms: Option<f64>,
     /// Trials whose M3 switch fired.
@@ -519,9 +532,12 @@ impl Comparison {
                 let mut tau_mean = [0.0; DOF];
                 let mut tau_std = [0.0; DOF];
                 let mut tau_ext_mean = [0.0; DOF];
+                let (mut reaction_mean, mut reaction_std) = ([0.0; DOF], [0.0; DOF]);
                 for i in 0..DOF {
                     (tau_mean[i], tau_std[i]) = mean_std(&col(&|t| t.metrics.peak_tau_nm[i]));
                     tau_ext_mean[i] = mean_std(&col(&|t| t.peak_tau_ext_nm[i])).0;
+                    (reaction_mean[i], reaction_std[i]) =
+                        mean_std(&col(&|t| t.peak_tau_reaction_nm[i]));
                 }
                 let delays: Vec<f64> = trials
                     .iter()
@@ -541,6 +557,8 @@ impl Comparison {
                         }))
                         .0,
                         tau_ext_mean,
+                        reaction_mean,
+                        reaction_std,
                         switch_delay_ms: (!delays.is_empty()).then(|| mean_std(&delays).0),
                         switched: trials.iter().filter(|t| t.t_switch.is_some()).count(),
                     },
@@ -550,7 +568,7 @@ impl Comparison {
     }
 
     /// `summary.json` (DESIGN.md, "Interfaces", plus `seed`, `variant`, per preset
-    /// `peak_tau_ext_Nm` and `switch_delay_ms`).
+    /// `peak_tau_ext_Nm`, `peak_tau_reaction_Nm` and `switch_delay_ms`).
     pub fn summary_json(&self) -> Value {
         let trials = self.results.first().map(|r| r.1.len()).unwrap_or(0);
         let mut ctrls = serde_json::Map::new();
@@ -562,6 +580,7 @@ impl Comparison {
                     "peak_force_N": {"mean": s.force.0, "std": s.force.1},
                     "impulse_Ns": {"mean": s.impulse.0, "std": s.impulse.1},
                     "peak_tau_ext_Nm": {"mean": s.tau_ext_mean},
+                    "peak_tau_reaction_Nm": {"mean": s.reaction_mean, "std": s.reaction_std},
                     "switch_delay_ms": s.switch_delay_ms,
                     "contact_after_T_h_ms": s.contact_ms,
                 }),
@@ -577,7 +596,8 @@ impl Comparison {
     }
 
     /// The human-readable table: joints 2, 4, 7, force and impulse (mean ± std), then the
-    /// relative change of each preset against the first.
+    /// relative change of each preset against the first; then the reaction peaks
+    /// ([`TrialResult::peak_tau_reaction_nm`]) of joints 2, 4, 7 and their relative changes.
     pub fn table(&self) -> String {
         let stats = self.stats();
         let base_len = stats.first().map_or(0, |(b, _)| b.len() + 1);
@@ -629,6 +649,31 @@ impl Comparison {
                     rel(st.tau_mean[6], b.tau_mean[6]),
                     rel(st.force.0, b.force.0),
                     rel(st.impulse.0, b.impulse.0),
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "reaction: peak |tau_J - g| within {:.0} ms of the first contact",
+            REACTION_WINDOW_S * 1e3
+        );
+        for (name, st) in &stats {
+            let pm = |i: usize| format!("{:.2} ± {:.2}", st.reaction_mean[i], st.reaction_std[i]);
+            let _ = writeln!(s, "{:<w$} {:>15} {:>15} {:>15}", name, pm(1), pm(3), pm(6));
+        }
+        if let Some((base, b)) = stats.first() {
+            for (name, st) in stats.iter().skip(1) {
+                let rel = |i: usize| {
+                    let (x, r) = (st.reaction_mean[i], b.reaction_mean[i]);
+                    format!("{:+.1} %", 100.0 * (x - r) / r)
+                };
+                let _ = writeln!(
+                    s,
+                    "{:<w$} {:>15} {:>15} {:>15}",
+                    format!("{name}/{base}"),
+                    rel(1),
+                    rel(3),
+                    rel(6)
                 );
             }
         }

@@ -13,7 +13,8 @@ use rand_distr::{Distribution, Normal};
 use crate::controller::{Controller, ControllerParams, ControllerState, Mode};
 use crate::error::Result;
 use crate::experiment::{
-    ExpRow, Experiment, IMPULSE_WINDOW_S, TrialResult, Variant, Variation, apply_variant,
+    ExpRow, Experiment, IMPULSE_WINDOW_S, REACTION_WINDOW_S, TrialResult, Variant, Variation,
+    apply_variant,
 };
 use crate::model::{DOF, JointVec};
 use crate::sim::Sim;
@@ -34,6 +35,7 @@ pub struct Trial {
     qd_s: JointVec,
     acc: MetricsAccumulator,
     peak_ext: [f64; DOF],
+    peak_reaction: [f64; DOF],
     tau_ext_7: f64,
     impulse: f64,
     t_contact: Option<f64>,
@@ -85,6 +87,7 @@ impl Trial {
             qd_s: JointVec::zeros(),
             acc: MetricsAccumulator::default(),
             peak_ext: [0.0; DOF],
+            peak_reaction: [0.0; DOF],
             tau_ext_7: 0.0,
             impulse: 0.0,
             t_contact: None,
@@ -132,11 +135,15 @@ impl Trial {
         if self.t_contact.is_none() && out.force_peak > crate::strike::PULSE_THRESHOLD_N {
             self.t_contact = Some(t);
         }
-        if self
-            .t_contact
-            .is_some_and(|tc| t < tc + IMPULSE_WINDOW_S - 0.5 * self.period)
-        {
+        let since_contact = self.t_contact.map(|tc| t - tc + 0.5 * self.period);
+        if since_contact.is_some_and(|s| s < IMPULSE_WINDOW_S) {
             self.impulse += out.impulse;
+        }
+        if since_contact.is_some_and(|s| s < REACTION_WINDOW_S) {
+            for i in 0..DOF {
+                let r = (out.tau_j[i] - out.gravity[i]).abs();
+                self.peak_reaction[i] = self.peak_reaction[i].max(r);
+            }
         }
         if counts {
             for (p, e) in self.peak_ext.iter_mut().zip(out.tau_ext.iter()) {
@@ -230,6 +237,7 @@ impl Trial {
         TrialResult {
             metrics: self.acc.finish(self.sim.counts()),
             peak_tau_ext_nm: self.peak_ext,
+            peak_tau_reaction_nm: self.peak_reaction,
             t_switch: self.st.t_switch,
             impulse_ns: self.impulse,
             target_error: self.err,

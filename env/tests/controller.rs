@@ -396,3 +396,41 @@ fn trials_are_seeded_and_reproducible() {
     assert_ne!(a1.target_error, c.target_error);
     assert!(a1.target_error.iter().all(|v| v.abs() < 0.005));
 }
+
+#[test]
+fn reaction_peaks_are_the_trace_peaks_of_the_window_after_contact() {
+    use hammer_env::experiment::REACTION_WINDOW_S;
+    let e = exp("exp1");
+    for p in &e.presets {
+        let r = e.run_trial(p, 0, 3, &Variant::nominal(), true).unwrap();
+        let contact = r.metrics.contact_time_s.expect("the hammer hits the cell");
+        let period = r.rows[1].t - r.rows[0].t;
+        let window: Vec<_> = r
+            .rows
+            .iter()
+            .filter(|row| {
+                row.t >= contact - 1e-9 && row.t < contact + REACTION_WINDOW_S - 0.5 * period
+            })
+            .collect();
+        assert_eq!(window.len(), (REACTION_WINDOW_S / period).round() as usize);
+        for i in 0..7 {
+            let expected = window
+                .iter()
+                .map(|row| (row.out.tau_j[i] - row.out.gravity[i]).abs())
+                .fold(0.0, f64::max);
+            assert_eq!(
+                r.peak_tau_reaction_nm[i],
+                expected,
+                "{} joint {}",
+                p.name,
+                i + 1
+            );
+            // The window lies in M2 and M3, so it never exceeds the whole peak.
+            assert!(
+                r.peak_tau_reaction_nm[i] <= r.metrics.peak_tau_nm[i],
+                "{}",
+                p.name
+            );
+        }
+    }
+}
