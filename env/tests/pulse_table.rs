@@ -1,7 +1,7 @@
 //! The free-form joint-7 pulse (`pulse = { kind = "table", ... }` in a preset): it parses, is
 //! refused with file and key when malformed, round-trips through `preset_file`, acts only in its
-//! window, and the command the robot receives keeps the rate and torque limits even when the
-//! table itself does not. A preset's own strike speed replans the experiment.
+//! window, adds to Eq. (14)'s pulse, and the command the robot receives keeps the rate and
+//! torque limits even when the table itself does not. A preset's own strike speed replans the experiment.
 
 use std::path::Path;
 
@@ -41,10 +41,6 @@ fn table_presets_parse_round_trip_and_bad_ones_are_refused() {
     assert_eq!(again["T"], p);
     let err = |text: &str| parse_presets(f, text).unwrap_err().to_string();
     let head = "[T]\nbeta = 0.0\ngamma = 0.0\nzeta = 0.0\n";
-    let e = err(&format!(
-        "{head}alpha = 2.0\npulse = {{ kind = \"table\", t0 = 0.8, values = [1.0] }}\n"
-    ));
-    assert!(e.contains("my/controllers.toml: T.alpha"), "{e}");
     let e = err(&format!(
         "{head}alpha = 0.0\npulse = {{ kind = \"table\", t0 = 0.8, values = [] }}\n"
     ));
@@ -129,4 +125,21 @@ fn a_preset_speed_replans_the_strike() {
     );
     p.speed = Some(-1.0);
     assert!(e.for_preset(&p).is_err());
+}
+
+#[test]
+fn a_table_adds_to_the_exponential_pulse() {
+    let e = exp2();
+    let p1 = e.presets.iter().find(|p| p.name == "P1").unwrap().clone();
+    assert!(p1.alpha > 0.0);
+    let t0 = 0.84;
+    let mut both = p1.clone();
+    both.pulse_table = Some(PulseTable::new(t0, 0.001, vec![0.5, -0.25]).unwrap());
+    let c1 = Controller::new(p1, e.plan.clone(), &e.sim.robot, &e.sim.hammer);
+    let c2 = Controller::new(both, e.plan.clone(), &e.sim.robot, &e.sim.hammer);
+    let s = c1.lift_sign_7;
+    assert_eq!(c2.pulse(t0 - 0.001), c1.pulse(t0 - 0.001));
+    assert_eq!(c2.pulse(t0), c1.pulse(t0) + s * 0.5);
+    assert_eq!(c2.pulse(t0 + 0.001), c1.pulse(t0 + 0.001) - s * 0.25);
+    assert_eq!(c2.pulse(t0 + 0.002), c1.pulse(t0 + 0.002));
 }

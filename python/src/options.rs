@@ -2,7 +2,10 @@
 //! `hammer_env::task` options. Unknown keys and wrong types are errors that name the key, what
 //! was expected and what was found.
 
+use std::path::PathBuf;
+
 use hammer_env::Error;
+use hammer_env::config::ConfigSource;
 use hammer_env::task::{TargetKind, TaskOptions, TickOptions};
 use pyo3::conversion::FromPyObjectOwned;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -10,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Keys both environments take.
-pub const TASK_KEYS: [&str; 16] = [
+pub const TASK_KEYS: [&str; 17] = [
     "target_force_N",
     "target_impulse_Ns",
     "target_force_range_N",
@@ -27,6 +30,7 @@ pub const TASK_KEYS: [&str; 16] = [
     "privileged_obs",
     "preset",
     "experiment",
+    "config_dir",
 ];
 
 /// Keys only `FR3Hammer-v0` takes.
@@ -54,15 +58,18 @@ fn get<'py, T: FromPyObjectOwned<'py>>(
 }
 
 /// Parses `dict` into the shared options (starting from `defaults`) and, for the tick
-/// environment (`tick = Some(..)`), its own options. Keys of the other environment and unknown
-/// keys raise `TypeError` with the accepted keys.
+/// environment (`tick = Some(..)`), its own options; returns them with the config source
+/// (`config_dir`: a directory of config files overriding the embedded ones, file by file; the
+/// embedded defaults without it). Keys of the other environment and unknown keys raise
+/// `TypeError` with the accepted keys.
 pub fn parse(
     dict: Option<&Bound<'_, PyDict>>,
     mut task: TaskOptions,
     mut tick: Option<&mut TickOptions>,
-) -> PyResult<TaskOptions> {
+) -> PyResult<(TaskOptions, ConfigSource)> {
+    let mut source = ConfigSource::embedded();
     let Some(d) = dict else {
-        return Ok(task);
+        return Ok((task, source));
     };
     let (mut force, mut impulse) = (None::<f64>, None::<f64>);
     let (mut force_range, mut impulse_range) = (None::<(f64, f64)>, None::<(f64, f64)>);
@@ -104,6 +111,16 @@ pub fn parse(
             "privileged_obs" => task.privileged_obs = get(k, &v, "a bool")?,
             "preset" => task.preset = get(k, &v, "a preset name (str)")?,
             "experiment" => task.experiment = get(k, &v, "an experiment name (str)")?,
+            "config_dir" => {
+                let dir: PathBuf = get(k, &v, "a directory path (str or os.PathLike)")?;
+                if !dir.is_dir() {
+                    return Err(PyValueError::new_err(format!(
+                        "config_dir: expected a directory of config files, found {}",
+                        dir.display()
+                    )));
+                }
+                source = ConfigSource::dir(dir);
+            }
             _ => {
                 let Some(t) = tick.as_deref_mut().filter(|_| TICK_KEYS.contains(&k)) else {
                     let mut keys: Vec<&str> = TASK_KEYS.to_vec();
@@ -141,7 +158,7 @@ pub fn parse(
         }
         task.target_range = force_range.map(|(a, b)| [a, b]);
     }
-    Ok(task)
+    Ok((task, source))
 }
 
 /// The Python keyword name of an option named by `hammer_env::task`'s validation.

@@ -78,9 +78,9 @@ impl PulseEnvCore {
     #[pyo3(signature = (options = None))]
     fn new(py: Python<'_>, options: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
         let defaults = PulseOptions::default();
-        let task = crate::options::parse(options.as_ref(), defaults.task.clone(), None)?;
+        let (task, source) = crate::options::parse(options.as_ref(), defaults.task.clone(), None)?;
         let task = catch(|| {
-            PulseTask::new(PulseOptions { task, ..defaults })
+            PulseTask::with_source(&source, PulseOptions { task, ..defaults })
                 .map_err(crate::options::with_python_names)
         })?;
         let options = match options {

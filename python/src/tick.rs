@@ -7,6 +7,8 @@
 //! options dict, the seed streams and, for a running episode, its seed and actions, replayed on
 //! load: an episode is a function of both).
 
+use std::path::PathBuf;
+
 use hammer_env::model::DOF;
 use hammer_env::task::{
     Autoreset, EpisodeSeeds, TICK_OBS_NAMES, TICK_PRIVILEGED_NAMES, TargetKind, TickEpisode,
@@ -23,10 +25,10 @@ use crate::errors::catch;
 /// Builds the task of an options dict.
 fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<TickTask> {
     let mut tick = TickOptions::default();
-    let task = crate::options::parse(options, tick.task.clone(), Some(&mut tick))?;
+    let (task, source) = crate::options::parse(options, tick.task.clone(), Some(&mut tick))?;
     tick.task = task;
     Ok(catch(|| {
-        TickTask::new(tick).map_err(crate::options::with_python_names)
+        TickTask::with_source(&source, tick).map_err(crate::options::with_python_names)
     })?)
 }
 
@@ -308,6 +310,45 @@ impl TickEnvCore {
             py,
             &pts.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
         )?)
+    }
+
+    /// Writes the current episode's extra joint-7 torques as controller preset `name` to
+    /// `path` (a `controllers.toml` with one table, written atomically): the environment's
+    /// preset with a table pulse, for `hammer compare` and `hammer experiment --controller`.
+    ///
+    /// Raises:
+    ///     RuntimeError: no episode, or an episode without a step yet.
+    ///     OSError: the file could not be written.
+    #[pyo3(signature = (path, name = "learned"))]
+    fn write_pulse_preset(&self, py: Python<'_>, path: PathBuf, name: &str) -> PyResult<()> {
+        let e = self
+            .episode
+            .as_ref()
+            .ok_or_else(|| PyRuntimeError::new_err("no episode: call reset() and step() first"))?;
+        if e.steps() == 0 {
+            return Err(PyRuntimeError::new_err(
+                "the episode has taken no step: there is no pulse to export",
+            ));
+        }
+        let task = &self.task;
+        py.detach(|| {
+            catch(|| {
+                let p = task.pulse_preset(e, name)?;
+                let ep = e.episode();
+                let comment = format!(
+                    "Exported from hammer_gym/FR3Hammer-v0: the extra joint-7 torques of episode\n\
+                     seed {} (load-cell height offset {} m, inclination offset {} deg, stiffness\n\
+                     x {}) as a table pulse on top of preset {:?}.",
+                    ep.seed,
+                    ep.height_offset_m,
+                    ep.inclination_offset_deg,
+                    ep.stiffness_scale,
+                    task.setup().base().name
+                );
+                hammer_env::trace::write_atomic(&path, p.preset_file(name, &comment).as_bytes())
+            })
+        })?;
+        Ok(())
     }
 
     fn __getnewargs__<'py>(&self, py: Python<'py>) -> (Bound<'py, PyDict>,) {

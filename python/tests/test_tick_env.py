@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import copy
 import pickle
+from pathlib import Path
 from typing import Any
 
 import gymnasium
 import numpy as np
 import pytest
+import tomllib
 from gymnasium.utils.env_checker import check_env
 
-from hammer_gym import TickEnvCore
+from hammer_gym import ConfigError, TickEnvCore
 from hammer_gym.envs import FR3HammerEnv, FR3HammerPulseEnv
 
 ENV_ID = "hammer_gym/FR3Hammer-v0"
@@ -251,3 +253,62 @@ def test_render_rgb_array() -> None:
     frame = pulse.render()
     assert isinstance(frame, np.ndarray) and frame.shape == (240, 320, 3)
     assert (frame != frame[0, 0]).any()
+
+
+def test_export_pulse_writes_a_preset_of_the_episode(tmp_path: Path) -> None:
+    env = FR3HammerEnv(preset="P1")
+    with pytest.raises(RuntimeError, match="reset"):
+        env.export_pulse(tmp_path / "none.toml")
+    env.reset(seed=3)
+    with pytest.raises(RuntimeError, match="no step"):
+        env.export_pulse(tmp_path / "none.toml")
+    actions: list[float] = []
+    done = False
+    while not done:
+        a = np.array([0.4 * np.sin(0.3 * len(actions))], dtype=np.float32)
+        actions.append(float(a[0]))
+        _, _, done, _, _ = env.step(a)
+    path = env.export_pulse(tmp_path / "sub" / "learned.toml", name="mine")
+    assert path == tmp_path / "sub" / "learned.toml"
+    text = path.read_text()
+    assert text.startswith("# Exported from hammer_gym/FR3Hammer-v0"), text
+    preset = tomllib.loads(text)["mine"]
+    # P1's own Eq. (14) pulse stays; the table adds the agent's torques (N m, lifting positive).
+    assert (preset["alpha"], preset["beta"], preset["gamma"], preset["zeta"]) == (10, 60, 420, 100)
+    table = preset["pulse"]
+    assert table["kind"] == "table" and table["dt"] == 0.001
+    assert table["t0"] == pytest.approx(0.85 - 0.04, abs=1e-12)
+    values = np.array(table["values"])
+    assert len(values) == len(actions)
+    np.testing.assert_allclose(np.abs(values), 12.0 * np.abs(np.array(actions, dtype=np.float32)), rtol=1e-6)
+    with pytest.raises(OSError):
+        env.export_pulse(path / "below_a_file.toml")
+
+
+CALIBRATED = Path(__file__).resolve().parents[2] / "configs" / "calibrated"
+
+
+def _final_info(env: gymnasium.Env[Any, Any]) -> dict[str, Any]:
+    env.reset(seed=0)
+    while True:
+        shape = env.action_space.shape
+        assert shape is not None
+        _, _, done, _, info = env.step(np.zeros(shape, dtype=np.float32))
+        if done:
+            return info
+
+
+@pytest.mark.parametrize("env_id", ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3HammerPulse-v0"])
+def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
+    default = _final_info(gymnasium.make(env_id))
+    calibrated = gymnasium.make(env_id, config_dir=CALIBRATED)
+    info = _final_info(calibrated)
+    # configs/calibrated's joint-7 sensor spring: about 11 N m at joint 7 instead of about 60.
+    assert info["peak_tau_Nm"][6] < 0.5 * default["peak_tau_Nm"][6]
+    again = pickle.loads(pickle.dumps(calibrated.unwrapped))
+    assert _final_info(again)["peak_tau_Nm"] == info["peak_tau_Nm"]
+    with pytest.raises(ValueError, match="config_dir: expected a directory"):
+        gymnasium.make(env_id, config_dir=tmp_path / "missing")
+    (tmp_path / "gearbox.toml").write_text("[joint7]\nstiffness = -1.0\n")
+    with pytest.raises(ConfigError, match=r"gearbox\.toml"):
+        gymnasium.make(env_id, config_dir=tmp_path)

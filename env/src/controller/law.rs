@@ -42,8 +42,9 @@ pub struct PresetToml {
     /// M3's command: "lift" (Eq. 25) or "zero" (controller A). Default "lift".
     #[serde(default = "default_m3")]
     pub m3: M3Law,
-    /// A free-form joint-7 pulse replacing Eq. (14) (`alpha` must then be 0):
-    /// `{ kind = "table", t0, dt, values }` ([`PulseTable`]).
+    /// A free-form joint-7 pulse added to Eq. (14)'s: `{ kind = "table", t0, dt, values }`
+    /// ([`PulseTable`]). `hammer tune` writes it with `alpha = 0` (the table is the whole
+    /// pulse); a pulse learned on `FR3Hammer-v0` is exported on top of the environment's preset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pulse: Option<PulseToml>,
     /// Hammer-face speed at the planned impact (m/s), overriding the experiment's `|v_t|` (its
@@ -82,7 +83,7 @@ pub struct ControllerParams {
     pub pulse_after_switch: bool,
     /// M2 -> M3 threshold on `|tau_ext,7|` (N m). Paper: 0.1.
     pub trigger_nm: f64,
-    /// A free-form joint-7 pulse used instead of Eq. (14) (None: Eq. 14).
+    /// A free-form joint-7 pulse added to Eq. (14)'s (None: Eq. 14 alone).
     pub pulse_table: Option<PulseTable>,
     /// Face speed at the planned impact (m/s) overriding the experiment's (None: the
     /// experiment's `|v_t|`); see [`crate::experiment::Experiment::for_preset`].
@@ -101,18 +102,7 @@ impl ControllerParams {
             c.positive(&format!("{name}.speed"), v, "m/s")?;
         }
         let pulse_table = match &p.pulse {
-            Some(t) => {
-                if p.alpha != 0.0 {
-                    return Err(c.fail(
-                        &format!("{name}.alpha"),
-                        format!(
-                            "expected 0 with a table pulse (it replaces Eq. 14), found {}",
-                            p.alpha
-                        ),
-                    ));
-                }
-                Some(PulseTable::from_toml(name, t, file)?)
-            }
+            Some(t) => Some(PulseTable::from_toml(name, t, file)?),
             None => None,
         };
         if p.alpha > 0.0 && p.gamma == 0.0 {
@@ -253,18 +243,36 @@ impl Controller {
         }
     }
 
-    /// The joint-7 pulse in the tick starting at `t` (N m, signed: lifting direction): Eq. (14),
-    /// or the preset's table.
+    /// The joint-7 pulse in the tick starting at `t` (N m, signed: lifting direction): Eq. (14)
+    /// plus the preset's table, if any.
     pub fn pulse(&self, t: f64) -> f64 {
+        self.exponential_pulse(t) + self.table_pulse(t)
+    }
+
+    /// Eq. (14)'s term alone (N m, signed).
+    fn exponential_pulse(&self, t: f64) -> f64 {
         let p = &self.params;
-        if let Some(table) = &p.pulse_table {
-            return self.lift_sign_7 * table.value(t);
-        }
         if p.alpha == 0.0 {
             return 0.0;
         }
         let t_peak = self.plan.timing.t_h - p.t_margin;
         self.lift_sign_7 * p.alpha * (-p.gamma * (t - t_peak).abs()).exp()
+    }
+
+    /// The table's term alone (N m, signed; zero without a table or outside its window).
+    fn table_pulse(&self, t: f64) -> f64 {
+        self.params
+            .pulse_table
+            .as_ref()
+            .map_or(0.0, |table| self.lift_sign_7 * table.value(t))
+    }
+
+    /// Adds the pulse to joint 7's command: Eq. (14)'s term, then the table's, in that order,
+    /// so that a table holding an episode's extra torques replays it bit for bit
+    /// ([`crate::task::TickTask::pulse_preset`]).
+    fn add_pulse(&self, tau: &mut JointVec, t: f64) {
+        tau[6] += self.exponential_pulse(t);
+        tau[6] += self.table_pulse(t);
     }
 
     /// The command `tau_m` (N m, without gravity) at the start of the tick at time `t` (s),
@@ -305,7 +313,7 @@ impl Controller {
                 let (q_d, qd_d) = self.plan.desired(t);
                 let mut tau =
                     self.kp.component_mul(&(q_d - q_s)) + self.kd.component_mul(&(qd_d - qd_s));
-                tau[6] += self.pulse(t);
+                self.add_pulse(&mut tau, t);
                 tau
             }
             Mode::M3 => {
@@ -332,7 +340,7 @@ impl Controller {
                     }
                 };
                 if p.pulse_after_switch {
-                    tau[6] += self.pulse(t);
+                    self.add_pulse(&mut tau, t);
                 }
                 tau
             }

@@ -12,6 +12,7 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use crate::config::ConfigSource;
+use crate::controller::{ControllerParams, PulseTable};
 use crate::error::{Error, Result};
 use crate::experiment::{ExpRow, Experiment, Variant};
 use crate::model::DOF;
@@ -194,6 +195,11 @@ impl TickEpisode {
     /// The actions taken so far, in order.
     pub fn actions(&self) -> &[f64] {
         &self.actions
+    }
+
+    /// The last tick's row (at the window's start: the approach's last tick).
+    pub fn last_row(&self) -> &ExpRow {
+        &self.last
     }
 }
 
@@ -390,6 +396,41 @@ impl TickTask {
     /// The extra joint-7 torque of `action` (clipped to [-1, 1], N m).
     pub fn action_to_torque(&self, action: f64) -> f64 {
         action.clamp(-1.0, 1.0) * self.options.tau7_max_nm
+    }
+
+    /// The episode's extra joint-7 torques as a controller preset named `name`: the task's base
+    /// preset with a table pulse (`t0` the window's start, one value per tick taken) holding
+    /// them, and the task's strike speed if the options set one. Run by `hammer compare` or
+    /// `hammer experiment --controller`, it applies the same torques open loop; on the
+    /// episode's own experiment and seed it replays the episode bit for bit (a test), and on an
+    /// experiment's trials it shows how the learned pulse does against the analytic ones.
+    ///
+    /// Errors if the episode has taken no step.
+    pub fn pulse_preset(&self, e: &TickEpisode, name: &str) -> Result<ControllerParams> {
+        if e.actions.is_empty() {
+            return Err(Error::InvalidArgument {
+                what: "pulse_preset".into(),
+                message: "expected an episode with at least one step, found none".into(),
+            });
+        }
+        let sign = e.trial.controller().lift_sign_7;
+        let values = e
+            .actions
+            .iter()
+            .map(|&a| sign * self.action_to_torque(a))
+            .collect();
+        let period = e.trial.period();
+        let table = PulseTable::new(self.approach_ticks as f64 * period, period, values).map_err(
+            |message| Error::InvalidArgument {
+                what: "pulse_preset".into(),
+                message,
+            },
+        )?;
+        let mut p = self.setup.base().clone();
+        p.name = name.to_string();
+        p.pulse_table = Some(table);
+        p.speed = self.setup.options().strike_speed_m_s;
+        Ok(p)
     }
 
     /// One control tick with the extra joint-7 torque of `action` (finite; clipped to [-1, 1]

@@ -349,3 +349,74 @@ fn cached_start_equals_the_simulated_approach() {
         assert!(!t.caches_approach());
     }
 }
+
+/// The exported preset replays the episode bit for bit: the same rows on the episode's
+/// experiment and seed, with the learned torques as a table pulse on top of the base preset
+/// (here P1, whose Eq. 14 pulse stays), also with a strike speed and randomization.
+#[test]
+fn the_pulse_preset_replays_the_episode() {
+    let policy = |k: usize| 0.6 * ((k as f64) * 0.37).sin() - 0.2;
+    for options in [
+        TickOptions::default(),
+        TickOptions {
+            task: TaskOptions {
+                strike_speed_m_s: Some(0.6),
+                randomize: true,
+                sensor_noise: true,
+                ..TaskOptions::default()
+            },
+            ..TickOptions::default()
+        },
+    ] {
+        let t = task(options);
+        let seed = 9;
+        let mut e = t.reset(seed).unwrap();
+        let mut obs = vec![0.0f32; t.obs_dim()];
+        let mut rows = Vec::new();
+        while !e.is_done() {
+            let a = policy(e.steps());
+            t.step(&mut e, a, &mut obs).unwrap();
+            rows.push(*e.last_row());
+        }
+        let p = t.pulse_preset(&e, "learned").unwrap();
+        assert_eq!(p.alpha, t.setup().base().alpha);
+        assert_eq!(p.pulse_table.as_ref().unwrap().values.len(), e.steps());
+        // Through the preset file and back, as `hammer compare` reads it.
+        let text = p.preset_file("learned", "exported");
+        let p = crate::controller::parse_presets(std::path::Path::new("learned.toml"), &text)
+            .unwrap()
+            .remove("learned")
+            .unwrap();
+        let exp = t.setup().episode_experiment(&t.setup().new_episode(seed));
+        let exp = exp.for_preset(&p).unwrap();
+        let replay = exp
+            .run_trial(&p, 0, seed, &Variant::nominal(), true)
+            .unwrap();
+        let k0 = replay
+            .rows
+            .iter()
+            .position(|r| r.t >= rows[0].t - 1e-9)
+            .unwrap();
+        for (a, b) in rows.iter().zip(&replay.rows[k0..]) {
+            assert_eq!(a.t.to_bits(), b.t.to_bits());
+            for i in 0..DOF {
+                assert_eq!(
+                    a.out.tau_cmd[i].to_bits(),
+                    b.out.tau_cmd[i].to_bits(),
+                    "t {}",
+                    a.t
+                );
+                assert_eq!(
+                    a.out.tau_j[i].to_bits(),
+                    b.out.tau_j[i].to_bits(),
+                    "t {}",
+                    a.t
+                );
+            }
+            assert_eq!(a.out.force_peak.to_bits(), b.out.force_peak.to_bits());
+        }
+    }
+    let t = task(TickOptions::default());
+    let e = t.reset(0).unwrap();
+    assert!(t.pulse_preset(&e, "x").is_err());
+}

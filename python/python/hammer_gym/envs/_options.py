@@ -6,6 +6,7 @@ only maps the Python arguments onto the dict's keys and refuses unknown keyword 
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,6 +27,7 @@ SHARED_KEYS = (
     "stiffness_scale_range",
     "sensor_noise",
     "privileged_obs",
+    "config_dir",
 )
 
 # The rows of the shared arguments for the envs' "Arguments" tables.
@@ -43,7 +45,8 @@ SHARED_DOC = """\
 | ``inclination_deg`` | float | 2.0 | half-width of the plate tilt offset (deg, about x) |
 | ``stiffness_scale_range`` | (float, float) | (0.8, 1.25) | range of the cell stiffness scale |
 | ``sensor_noise`` | bool | False | noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
-| ``privileged_obs`` | bool | False | append privileged entries to the observation |"""
+| ``privileged_obs`` | bool | False | append privileged entries to the observation |
+| ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |"""
 
 
 def task_options(
@@ -62,6 +65,7 @@ def task_options(
     stiffness_scale_range: tuple[float, float],
     sensor_noise: bool,
     privileged_obs: bool,
+    config_dir: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """The options dict of the shared arguments (None entries are left out)."""
     d: dict[str, Any] = {
@@ -79,6 +83,7 @@ def task_options(
         "stiffness_scale_range": tuple(stiffness_scale_range),
         "sensor_noise": sensor_noise,
         "privileged_obs": privileged_obs,
+        "config_dir": None if config_dir is None else os.fspath(config_dir),
     }
     return {k: v for k, v in d.items() if v is not None}
 

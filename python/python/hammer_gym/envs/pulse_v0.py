@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -145,6 +146,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
         sensor_noise: bool = False,
         privileged_obs: bool = False,
+        config_dir: str | os.PathLike[str] | None = None,
         preset: str = "P1",
         render_mode: str | None = None,
         **unknown: Any,
@@ -168,6 +170,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
             stiffness_scale_range=stiffness_scale_range,
             sensor_noise=sensor_noise,
             privileged_obs=privileged_obs,
+            config_dir=config_dir,
         )
         options["preset"] = preset
         self._core = PulseEnvCore(options)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -166,6 +168,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
         stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
         sensor_noise: bool = False,
         privileged_obs: bool = False,
+        config_dir: str | os.PathLike[str] | None = None,
         window_before_s: float = 0.04,
         max_after_s: float = 0.1,
         settle_ticks: int = 3,
@@ -193,6 +196,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
             stiffness_scale_range=stiffness_scale_range,
             sensor_noise=sensor_noise,
             privileged_obs=privileged_obs,
+            config_dir=config_dir,
         )
         options.update(
             window_before_s=window_before_s,
@@ -247,6 +251,21 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
         if self.render_mode != "rgb_array":
             return None
         return draw_scene(self._core.render_points())
+
+    def export_pulse(self, path: str | os.PathLike[str], name: str = "learned") -> Path:
+        """Writes the extra joint-7 torques of the current (or just finished) episode as a
+        controller preset: ``preset`` (this environment's) with ``pulse = { kind = "table",
+        t0, dt, values }`` holding them, in a ``controllers.toml`` with the one table ``name``,
+        written atomically. ``hammer compare PATH --presets B,P1`` then runs it open loop against
+        the analytic pulses on the experiment's trials; on this episode's own load cell and seed
+        it reproduces the episode bit for bit. Returns the path.
+
+        Raises:
+            RuntimeError: no episode yet, or one without a step.
+            OSError: the file could not be written.
+        """
+        self._core.write_pulse_preset(path, name)
+        return Path(path)
 
 
 FR3HammerEnv.__doc__ = expand_shared_doc(FR3HammerEnv.__doc__)

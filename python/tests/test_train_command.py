@@ -1,0 +1,67 @@
+"""``python -m hammer_gym.train``: PPO on the native batch, the best-so-far on disk, resume, and
+the learned pulse exported as a preset that replays the evaluation episode."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomllib
+
+from hammer_gym.envs import FR3HammerEnv
+from hammer_gym.train import evaluate, main
+
+SMALL = ["--num-envs", "2", "--n-steps", "64", "--eval-every", "256"]
+
+
+@pytest.fixture(autouse=True)
+def _one_torch_thread() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def test_train_writes_the_best_so_far_and_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["--steps", "512", "--out", str(out), *SMALL]) == 0
+    for name in ("model.zip", "best_model.zip", "learned.toml", "report.json"):
+        assert (out / name).is_file(), name
+    report = json.loads((out / "report.json").read_text())
+    assert report["timesteps"] == 512
+    assert [h["timesteps"] for h in report["history"]] == [256, 512]
+    best = report["best"]
+    assert best["return"] == max(h["return"] for h in report["history"])
+    assert report["baseline"]["peak_force_N"] > 100.0
+
+    # The exported preset is the best evaluation's torques on top of preset B.
+    preset = tomllib.loads((out / "learned.toml").read_text())["learned"]
+    assert preset["alpha"] == 0.0 and preset["beta"] == 60.0
+    assert preset["pulse"]["kind"] == "table"
+
+    # The same seed gives the same run.
+    again = tmp_path / "again"
+    assert main(["--steps", "512", "--out", str(again), *SMALL]) == 0
+    assert (again / "learned.toml").read_text() == (out / "learned.toml").read_text()
+
+    # Resume continues from the checkpoint to the new total.
+    assert main(["--steps", "768", "--out", str(out), "--resume", *SMALL]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["timesteps"] == 768
+    assert [h["timesteps"] for h in report["history"]] == [256, 512, 768]
+
+
+def test_bad_arguments_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--steps", "0", "--out", str(tmp_path)]) == 2
+    assert "--steps: expected a positive integer, found 0" in capsys.readouterr().out
+    assert main(["--resume", "--out", str(tmp_path / "none"), *SMALL]) == 2
+    assert "expected a checkpoint" in capsys.readouterr().out
+
+
+def test_evaluate_without_a_policy_is_the_preset_alone() -> None:
+    env = FR3HammerEnv()
+    ret, info = evaluate(env, None, 0)
+    ret2, info2 = evaluate(env, None, 0)
+    assert ret == ret2 and np.isfinite(ret)
+    assert info["peak_tau_Nm"] == info2["peak_tau_Nm"]
