@@ -280,7 +280,9 @@ def test_export_pulse_writes_a_preset_of_the_episode(tmp_path: Path) -> None:
     assert table["t0"] == pytest.approx(0.85 - 0.04, abs=1e-12)
     values = np.array(table["values"])
     assert len(values) == len(actions)
-    np.testing.assert_allclose(np.abs(values), 12.0 * np.abs(np.array(actions, dtype=np.float32)), rtol=1e-6)
+    np.testing.assert_allclose(
+        np.abs(values), 12.0 * np.abs(np.array(actions, dtype=np.float32)), rtol=1e-6
+    )
     with pytest.raises(OSError):
         env.export_pulse(path / "below_a_file.toml")
 

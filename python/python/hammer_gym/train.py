@@ -91,6 +91,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--target-force", type=float, default=1200.0, help="target peak force, N")
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
+    p.add_argument(
+        "--log-std-init", type=float, default=0.0, help="initial log std of the Gaussian policy"
+    )
     p.add_argument("--resume", action="store_true", help="continue from OUT/model.zip")
     return p
 
@@ -154,6 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             batch_size=min(256, args.n_steps * args.num_envs),
             seed=args.seed,
             device="cpu",
+            policy_kwargs={"log_std_init": args.log_std_init},
         )
     model.set_logger(configure(str(out / "logs"), ["csv"]))
     start = time.perf_counter()
