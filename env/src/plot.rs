@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 /// One line.
 #[derive(Clone, Debug)]
 pub struct Series {
-    /// Legend label.
+    /// Legend label (empty: drawn but left out of the legend).
     pub label: String,
     /// x values.
     pub x: Vec<f64>,
@@ -179,7 +179,8 @@ impl Panel {
             oy + PH / 2.0,
             esc(&self.ylabel)
         );
-        for (i, r) in self.series.iter().enumerate() {
+        let mut entries = 0;
+        for r in &self.series {
             let color = PALETTE[r.color % PALETTE.len()];
             let mut d = String::new();
             for (k, (x, y)) in
@@ -205,7 +206,11 @@ impl Panel {
                 s,
                 r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.3"{dash}/>"#
             );
-            let ly = oy + 12.0 + 13.0 * i as f64;
+            if r.label.is_empty() {
+                continue; // drawn, not listed in the legend
+            }
+            let ly = oy + 12.0 + 13.0 * entries as f64;
+            entries += 1;
             let _ = writeln!(
                 s,
                 r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="1.5"{dash}/><text x="{}" y="{}">{}</text>"#,
