@@ -68,35 +68,7 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         }
         exp.spec.trials = n;
     }
-    if !a.presets.is_empty() {
-        let library = hammer_env::controller::load_presets(&source)?;
-        let mut kept = Vec::with_capacity(a.presets.len());
-        for name in &a.presets {
-            let p = exp
-                .presets
-                .iter()
-                .find(|q| &q.name == name)
-                .or_else(|| library.get(name))
-                .ok_or_else(|| hammer_env::Error::InvalidArgument {
-                    what: "--presets".into(),
-                    message: format!(
-                        "expected presets of controllers.toml ({}), found {name:?}",
-                        library.keys().cloned().collect::<Vec<_>>().join(", ")
-                    ),
-                })?;
-            kept.push(p.clone());
-        }
-        exp.presets = kept;
-    }
-    for file in &a.controller {
-        let text = std::fs::read_to_string(file).map_err(|e| hammer_env::Error::io(file, e))?;
-        for (name, p) in hammer_env::controller::parse_presets(file, &text)? {
-            match exp.presets.iter_mut().find(|q| q.name == name) {
-                Some(q) => *q = p,
-                None => exp.presets.push(p),
-            }
-        }
-    }
+    let exp = exp.with_presets(&source, &a.presets, &a.controller)?;
     let seed = a.seed.unwrap_or(exp.spec.seed);
     let dir = a
         .out

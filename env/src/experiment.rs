@@ -403,6 +403,49 @@ impl Experiment {
         Ok(t.finish())
     }
 
+    /// The experiment with other controllers: its presets replaced by `names` in that order
+    /// (each the experiment's own or one of `source`'s `controllers.toml`; empty: kept), then
+    /// every preset of each file of `files` (a `controllers.toml`-style file, e.g. a tuned or
+    /// learned pulse) added, replacing a preset of the same name. The first is the baseline of
+    /// the comparison's relative changes.
+    pub fn with_presets(
+        mut self,
+        source: &ConfigSource,
+        names: &[String],
+        files: &[PathBuf],
+    ) -> Result<Self> {
+        if !names.is_empty() {
+            let library = crate::controller::load_presets(source)?;
+            let mut kept = Vec::with_capacity(names.len());
+            for name in names {
+                let p = self
+                    .presets
+                    .iter()
+                    .find(|q| &q.name == name)
+                    .or_else(|| library.get(name))
+                    .ok_or_else(|| Error::InvalidArgument {
+                        what: "presets".into(),
+                        message: format!(
+                            "expected presets of controllers.toml ({}), found {name:?}",
+                            library.keys().cloned().collect::<Vec<_>>().join(", ")
+                        ),
+                    })?;
+                kept.push(p.clone());
+            }
+            self.presets = kept;
+        }
+        for file in files {
+            let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
+            for (name, p) in crate::controller::parse_presets(file, &text)? {
+                match self.presets.iter_mut().find(|q| q.name == name) {
+                    Some(q) => *q = p,
+                    None => self.presets.push(p),
+                }
+            }
+        }
+        Ok(self)
+    }
+
     /// Runs every preset's trials under `variant`; `progress(done, total)` after each trial.
     pub fn run(
         &self,

@@ -3,13 +3,15 @@
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
 //! ([`simulate`]), the pulse task's core ([`pulse`]), the tick task's single and batched cores
-//! ([`tick`]), their options dict ([`options`]) and the tuner ([`tune`]). The public Python API
+//! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]) and the tuner
+//! ([`tune`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
 #![warn(missing_docs)]
 
 pub mod convert;
 pub mod errors;
+pub mod experiment;
 pub mod fr3;
 pub mod options;
 pub mod pulse;
@@ -22,6 +24,8 @@ use pyo3::prelude::*;
 /// The extension module `hammer_gym._core`.
 #[pymodule(gil_used = false)]
 mod _core {
+    #[pymodule_export]
+    use crate::experiment::experiment;
     #[pymodule_export]
     use crate::fr3::{
         coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian,

@@ -8,7 +8,7 @@ use hammer_env::Error;
 use hammer_env::config::ConfigSource;
 use hammer_env::task::{TargetKind, TaskOptions, TickOptions};
 use pyo3::conversion::FromPyObjectOwned;
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -40,6 +40,19 @@ pub const TICK_KEYS: [&str; 4] = [
     "settle_ticks",
     "tau7_max_Nm",
 ];
+
+/// The config source of a `config_dir` argument: the embedded defaults, or a directory whose
+/// files override them file by file (`FileNotFoundError` if it is not a directory).
+pub fn config_source(config_dir: Option<PathBuf>) -> PyResult<ConfigSource> {
+    match config_dir {
+        None => Ok(ConfigSource::embedded()),
+        Some(dir) if dir.is_dir() => Ok(ConfigSource::dir(dir)),
+        Some(dir) => Err(PyFileNotFoundError::new_err(format!(
+            "config_dir: no such directory: {}",
+            dir.display()
+        ))),
+    }
+}
 
 fn get<'py, T: FromPyObjectOwned<'py>>(
     key: &str,
@@ -113,13 +126,7 @@ pub fn parse(
             "experiment" => task.experiment = get(k, &v, "an experiment name (str)")?,
             "config_dir" => {
                 let dir: PathBuf = get(k, &v, "a directory path (str or os.PathLike)")?;
-                if !dir.is_dir() {
-                    return Err(PyValueError::new_err(format!(
-                        "config_dir: expected a directory of config files, found {}",
-                        dir.display()
-                    )));
-                }
-                source = ConfigSource::dir(dir);
+                source = config_source(Some(dir))?;
             }
             _ => {
                 let Some(t) = tick.as_deref_mut().filter(|_| TICK_KEYS.contains(&k)) else {

@@ -8,7 +8,7 @@ use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};
-use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -71,16 +71,7 @@ pub fn simulate<'py>(
     config_dir: Option<PathBuf>,
     fine_dt: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let source = match config_dir {
-        None => ConfigSource::embedded(),
-        Some(dir) if dir.is_dir() => ConfigSource::dir(dir),
-        Some(dir) => {
-            return Err(PyFileNotFoundError::new_err(format!(
-                "config_dir: no such directory: {}",
-                dir.display()
-            )));
-        }
-    };
+    let source = crate::options::config_source(config_dir)?;
     if let Some(dt) = fine_dt {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(PyValueError::new_err(format!(

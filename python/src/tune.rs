@@ -4,10 +4,9 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use hammer_env::config::ConfigSource;
 use hammer_optimize::session::{self, TuneRequest};
 use hammer_optimize::tune::{Target, TuneConfig};
-use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::errors::{Failure, HammerError, SimulationError, catch};
@@ -102,16 +101,7 @@ pub fn tune<'py>(
     if budget == Some(0) {
         return Err(PyValueError::new_err("budget: expected at least 1 strike"));
     }
-    let source = match config_dir {
-        None => ConfigSource::embedded(),
-        Some(dir) if dir.is_dir() => ConfigSource::dir(dir),
-        Some(dir) => {
-            return Err(PyFileNotFoundError::new_err(format!(
-                "config_dir: no such directory: {}",
-                dir.display()
-            )));
-        }
-    };
+    let source = crate::options::config_source(config_dir)?;
     // The configs are read here first, so a malformed file is a ConfigError naming file and key.
     let config = py
         .detach(|| {

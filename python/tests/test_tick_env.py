@@ -309,7 +309,7 @@ def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
     assert info["peak_tau_Nm"][6] < 0.5 * default["peak_tau_Nm"][6]
     again = pickle.loads(pickle.dumps(calibrated.unwrapped))
     assert _final_info(again)["peak_tau_Nm"] == info["peak_tau_Nm"]
-    with pytest.raises(ValueError, match="config_dir: expected a directory"):
+    with pytest.raises(FileNotFoundError, match="config_dir: no such directory"):
         gymnasium.make(env_id, config_dir=tmp_path / "missing")
     (tmp_path / "gearbox.toml").write_text("[joint7]\nstiffness = -1.0\n")
     with pytest.raises(ConfigError, match=r"gearbox\.toml"):

@@ -34,6 +34,8 @@ def test_train_writes_the_best_so_far_and_resumes(tmp_path: Path) -> None:
     best = report["best"]
     assert best["return"] == max(h["return"] for h in report["history"])
     assert report["baseline"]["peak_force_N"] > 100.0
+    assert list(report["comparison"]["controllers"]) == ["B", "P1", "learned"]
+    assert (out / "compare" / "summary.json").is_file()
 
     # The exported preset is the best evaluation's torques on top of preset B.
     preset = tomllib.loads((out / "learned.toml").read_text())["learned"]

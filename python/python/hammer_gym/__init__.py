@@ -13,6 +13,9 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
   :class:`hammer_gym.sb3.HammerVecEnv` (imports SB3).
 - :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
   one decision per episode, the five parameters of the paper's controller for one strike.
+- :func:`experiment`: ``hammer experiment`` and ``hammer compare`` (the paper's experiments,
+  or preset files such as a tuned or learned pulse against the built-in presets), returning the
+  summary dict with the printed table.
 - :func:`tune`: ``hammer tune`` (CMA-ES, then the QP refinement of a free-form pulse) for a
   target force or impulse, returning the :class:`TuneReport` dict.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
@@ -32,6 +35,7 @@ from hammer_gym._core import (
     SimulationError,
     TickEnvCore,
     TickVecCore,
+    experiment,
     simulate,
     tune,
 )
@@ -61,6 +65,7 @@ __all__ = [
     "TuneCandidate",
     "TuneReport",
     "envs",
+    "experiment",
     "fr3",
     "simulate",
     "tune",

@@ -1,6 +1,7 @@
 """Stubs of the compiled module hammer_gym._core (hand-written; checked by mypy.stubtest)."""
 
 import os
+from collections.abc import Sequence
 from typing import Any, Final, TypeAlias
 
 import numpy as np
@@ -18,6 +19,7 @@ __all__ = [
     "TickEnvCore",
     "TickVecCore",
     "coriolis",
+    "experiment",
     "forward_dynamics",
     "forward_kinematics",
     "gravity",
@@ -88,6 +90,17 @@ def tune(
     resume: bool = False,
 ) -> TuneReport:
     """Tune the controller for a target impact (``hammer tune``); return the report."""
+
+def experiment(
+    name: str = "exp2",
+    presets: Sequence[str] | None = None,
+    controllers: Sequence[str | os.PathLike[str]] | None = None,
+    config_dir: str | os.PathLike[str] | None = None,
+    trials: int | None = None,
+    seed: int | None = None,
+    out: str | os.PathLike[str] | None = None,
+) -> dict[str, Any]:
+    """Run an experiment or comparison (``hammer experiment``/``compare``); return the summary."""
 
 @final
 class PulseEnvCore:

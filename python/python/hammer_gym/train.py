@@ -11,7 +11,9 @@ written atomically:
   environment's preset plus a table pulse, :meth:`FR3HammerEnv.export_pulse`), for
   ``hammer compare OUT/learned.toml --presets B,P1``;
 - ``OUT/report.json``: the options, the preset alone (zero extra torque) and the best
-  evaluation (return, peak torques, force, impulse), and the evaluation history.
+  evaluation (return, peak torques, force, impulse), the evaluation history and, at the end,
+  ``comparison``: the learned pulse open loop on Exp 2's trials beside the preset and P1
+  (:func:`hammer_gym.experiment`; traces and figure in ``OUT/compare``), whose table is printed.
 
 Interrupted (Ctrl-C), it saves the checkpoint and keeps the best so far. The same seed gives the
 same run (one torch thread, CPU); a resumed run continues from the checkpoint but not bit for
@@ -31,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from hammer_gym._core import experiment
 from hammer_gym.envs import FR3HammerEnv
 
 __all__ = ["evaluate", "main"]
@@ -209,14 +212,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"interrupted: checkpoint and best so far in {out}", file=sys.stderr)
         return 130
     checkpoint(model.num_timesteps)
+    # The best policy's pulse, open loop, on Exp 2's trials beside the preset and P1.
+    presets = list(dict.fromkeys([args.preset, "P1"]))
+    comparison = experiment(
+        "exp2",
+        presets=presets,
+        controllers=[out / "learned.toml"],
+        config_dir=args.config_dir,
+        out=out / "compare",
+    )
+    report["comparison"] = {k: v for k, v in comparison.items() if k != "table"}
+    _write_json(report_path, report)
+    print(comparison["table"], end="")
     b = report["best"]
     print(
         f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "
         f"{b['peak_tau_Nm'][6]:.2f} N m (preset {args.preset} alone "
         f"{baseline['peak_tau_Nm'][6]:.2f}), force {b['peak_force_N']:.1f} N; wrote "
-        f"{out / 'learned.toml'}, {report_path}\n"
-        f"compare: cargo run --release -- compare {out / 'learned.toml'} --presets B,P1"
-        + (f" --config {args.config_dir}" if args.config_dir is not None else "")
+        f"{out / 'learned.toml'}, {report_path} and {out / 'compare'} (Exp 2's trials, above)"
     )
     return 0
 
