@@ -314,3 +314,11 @@ def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
     (tmp_path / "gearbox.toml").write_text("[joint7]\nstiffness = -1.0\n")
     with pytest.raises(ConfigError, match=r"gearbox\.toml"):
         gymnasium.make(env_id, config_dir=tmp_path)
+
+
+def test_experiment_option_selects_the_setting() -> None:
+    exp2 = _final_info(gymnasium.make(ENV_ID))
+    exp3 = _final_info(gymnasium.make(ENV_ID, experiment="exp3"))
+    assert exp3["peak_force_N"] != exp2["peak_force_N"]
+    with pytest.raises(ConfigError, match="no_such"):
+        gymnasium.make(ENV_ID, experiment="no_such")

@@ -12,7 +12,7 @@ written atomically:
   ``hammer compare OUT/learned.toml --presets B,P1``;
 - ``OUT/report.json``: the options, the preset alone (zero extra torque) and the best
   evaluation (return, peak torques, force, impulse), the evaluation history and, at the end,
-  ``comparison``: the learned pulse open loop on Exp 2's trials beside the preset and P1
+  ``comparison``: the learned pulse open loop on the experiment's trials beside the preset and P1
   (:func:`hammer_gym.experiment`; traces and figure in ``OUT/compare``), whose table is printed.
 
 Interrupted (Ctrl-C), it saves the checkpoint and keeps the best so far. The same seed gives the
@@ -91,6 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-every", type=int, default=8192, help="steps between evaluations")
     p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation episode")
     p.add_argument("--preset", default="B", help="controller preset the pulse is added to")
+    p.add_argument("--experiment", default="exp2", help="the setting (exp1, exp2, exp3, a .toml)")
     p.add_argument("--target-force", type=float, default=1200.0, help="target peak force, N")
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
@@ -124,6 +125,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     options: dict[str, Any] = {
         "preset": args.preset,
+        "experiment": args.experiment,
         "target_force_N": args.target_force,
         "randomize": args.randomize,
         "config_dir": None if args.config_dir is None else os.fspath(args.config_dir),
@@ -212,10 +214,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"interrupted: checkpoint and best so far in {out}", file=sys.stderr)
         return 130
     checkpoint(model.num_timesteps)
-    # The best policy's pulse, open loop, on Exp 2's trials beside the preset and P1.
+    # The best policy's pulse, open loop, on the experiment's trials beside the preset and P1.
     presets = list(dict.fromkeys([args.preset, "P1"]))
     comparison = experiment(
-        "exp2",
+        args.experiment,
         presets=presets,
         controllers=[out / "learned.toml"],
         config_dir=args.config_dir,
@@ -229,7 +231,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "
         f"{b['peak_tau_Nm'][6]:.2f} N m (preset {args.preset} alone "
         f"{baseline['peak_tau_Nm'][6]:.2f}), force {b['peak_force_N']:.1f} N; wrote "
-        f"{out / 'learned.toml'}, {report_path} and {out / 'compare'} (Exp 2's trials, above)"
+        f"{out / 'learned.toml'}, {report_path} and {out / 'compare'} "
+        f"({args.experiment}'s trials, above)"
     )
     return 0
 

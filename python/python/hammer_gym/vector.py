@@ -54,6 +54,7 @@ def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
         "stiffness_scale_range": (0.8, 1.25),
         "sensor_noise": False,
         "privileged_obs": False,
+        "experiment": "exp2",
         "config_dir": None,
     }
     shared.update({k: v for k, v in kwargs.items() if k in SHARED_KEYS})

@@ -27,6 +27,7 @@ SHARED_KEYS = (
     "stiffness_scale_range",
     "sensor_noise",
     "privileged_obs",
+    "experiment",
     "config_dir",
 )
 
@@ -46,6 +47,7 @@ SHARED_DOC = """\
 | ``stiffness_scale_range`` | (float, float) | (0.8, 1.25) | range of the cell stiffness scale |
 | ``sensor_noise`` | bool | False | noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |
+| ``experiment`` | str | "exp2" | the setting: ``"exp1"``-``"exp3"`` or an experiment file |
 | ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |"""
 
 
@@ -65,6 +67,7 @@ def task_options(
     stiffness_scale_range: tuple[float, float],
     sensor_noise: bool,
     privileged_obs: bool,
+    experiment: str = "exp2",
     config_dir: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """The options dict of the shared arguments (None entries are left out)."""
@@ -83,6 +86,7 @@ def task_options(
         "stiffness_scale_range": tuple(stiffness_scale_range),
         "sensor_noise": sensor_noise,
         "privileged_obs": privileged_obs,
+        "experiment": experiment,
         "config_dir": None if config_dir is None else os.fspath(config_dir),
     }
     return {k: v for k, v in d.items() if v is not None}

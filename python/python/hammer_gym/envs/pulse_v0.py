@@ -146,6 +146,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
         sensor_noise: bool = False,
         privileged_obs: bool = False,
+        experiment: str = "exp2",
         config_dir: str | os.PathLike[str] | None = None,
         preset: str = "P1",
         render_mode: str | None = None,
@@ -170,6 +171,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
             stiffness_scale_range=stiffness_scale_range,
             sensor_noise=sensor_noise,
             privileged_obs=privileged_obs,
+            experiment=experiment,
             config_dir=config_dir,
         )
         options["preset"] = preset

@@ -168,6 +168,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
         stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
         sensor_noise: bool = False,
         privileged_obs: bool = False,
+        experiment: str = "exp2",
         config_dir: str | os.PathLike[str] | None = None,
         window_before_s: float = 0.04,
         max_after_s: float = 0.1,
@@ -196,6 +197,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
             stiffness_scale_range=stiffness_scale_range,
             sensor_noise=sensor_noise,
             privileged_obs=privileged_obs,
+            experiment=experiment,
             config_dir=config_dir,
         )
         options.update(
