@@ -336,9 +336,10 @@ impl TickEnvCore {
                 let p = task.pulse_preset(e, name)?;
                 let ep = e.episode();
                 let comment = format!(
-                    "Exported from hammer_gym/FR3Hammer-v0: the extra joint-7 torques of episode\n\
-                     seed {} (load-cell height offset {} m, inclination offset {} deg, stiffness\n\
-                     x {}) as a table pulse on top of preset {:?}.",
+                    "Exported from hammer_gym/FR3Hammer-v0 ({}): the extra joint-7 torques of\n\
+                     episode seed {} (load-cell height offset {} m, inclination offset {} deg,\n\
+                     stiffness x {}) as a table pulse on top of preset {:?}.",
+                    task.experiment().name,
                     ep.seed,
                     ep.height_offset_m,
                     ep.inclination_offset_deg,

@@ -405,12 +405,22 @@ impl TickTask {
     /// episode's own experiment and seed it replays the episode bit for bit (a test), and on an
     /// experiment's trials it shows how the learned pulse does against the analytic ones.
     ///
-    /// Errors if the episode has taken no step.
+    /// Errors if the episode has taken no step, or if the base preset has a table pulse of its
+    /// own (one table per preset: the export would drop it).
     pub fn pulse_preset(&self, e: &TickEpisode, name: &str) -> Result<ControllerParams> {
         if e.actions.is_empty() {
             return Err(Error::InvalidArgument {
                 what: "pulse_preset".into(),
                 message: "expected an episode with at least one step, found none".into(),
+            });
+        }
+        if self.setup.base().pulse_table.is_some() {
+            return Err(Error::InvalidArgument {
+                what: "pulse_preset".into(),
+                message: format!(
+                    "expected a base preset without a table pulse, found one in {:?}",
+                    self.setup.base().name
+                ),
             });
         }
         let sign = e.trial.controller().lift_sign_7;

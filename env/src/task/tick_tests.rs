@@ -419,4 +419,28 @@ fn the_pulse_preset_replays_the_episode() {
     let t = task(TickOptions::default());
     let e = t.reset(0).unwrap();
     assert!(t.pulse_preset(&e, "x").is_err());
+
+    // A base preset with a table of its own is refused (the export would drop it).
+    let dir = std::env::temp_dir().join(format!("hammer_pulse_preset_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (_, text) = crate::config::ConfigSource::embedded()
+        .read("controllers.toml")
+        .unwrap();
+    let table = "\n[T]\nalpha = 0.0\nbeta = 60.0\ngamma = 0.0\nzeta = 100.0\n\
+                 pulse = { kind = \"table\", t0 = 0.82, values = [1.0] }\n";
+    std::fs::write(dir.join("controllers.toml"), text + table).unwrap();
+    let options = TickOptions {
+        task: TaskOptions {
+            preset: "T".into(),
+            ..TaskOptions::default()
+        },
+        ..TickOptions::default()
+    };
+    let t = TickTask::with_source(&crate::config::ConfigSource::dir(&dir), options).unwrap();
+    let mut e = t.reset(0).unwrap();
+    let mut obs = vec![0.0f32; t.obs_dim()];
+    t.step(&mut e, 0.5, &mut obs).unwrap();
+    let err = t.pulse_preset(&e, "x").unwrap_err().to_string();
+    assert!(err.contains("without a table pulse"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
