@@ -1,34 +1,26 @@
 //! `hammer experiment`: runs with no arguments beyond the name and writes the documented files.
 
-use std::process::Command;
+#[path = "common/cli.rs"]
+mod cli;
+
+use cli::{hammer, hammer_fails, json, scratch};
 
 #[test]
 fn experiment_writes_summary_traces_and_figure() {
-    let dir = std::env::temp_dir().join(format!("hammer-exp-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_hammer"))
-        .args([
-            "experiment",
-            "exp2",
-            "--trials",
-            "2",
-            "--seed",
-            "9",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .expect("run hammer");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let dir = scratch("exp-cli");
+    let stdout = hammer(&[
+        &"experiment",
+        &"exp2",
+        &"--trials",
+        &"2",
+        &"--seed",
+        &"9",
+        &"--out",
+        &dir,
+    ]);
     assert!(stdout.contains("P1/B"), "{stdout}");
     assert!(stdout.contains("reaction: peak"), "{stdout}");
-    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = json(&dir.join("summary.json"));
     assert_eq!(v["experiment"], "exp2");
     assert_eq!(v["trials"], 2);
     for c in ["B", "P1"] {
@@ -52,11 +44,6 @@ fn experiment_writes_summary_traces_and_figure() {
     let svg = std::fs::read_to_string(dir.join("figure.svg")).unwrap();
     assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"));
     // An unknown experiment is a clear error.
-    let bad = Command::new(env!("CARGO_BIN_EXE_hammer"))
-        .args(["experiment", "exp9"])
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("exp9"));
+    assert!(hammer_fails(&[&"experiment", &"exp9"]).contains("exp9"));
     let _ = std::fs::remove_dir_all(&dir);
 }

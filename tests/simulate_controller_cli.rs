@@ -2,11 +2,14 @@
 //! table pulse with its own strike speed, as `hammer tune` writes), end to end; the same strike
 //! as the library's experiment trial; a missing preset is a clear error.
 
-use std::process::Command;
+#[path = "common/cli.rs"]
+mod cli;
 
 use hammer_env::config::ConfigSource;
 use hammer_env::controller::parse_presets;
 use hammer_env::experiment::{Experiment, Variant};
+
+use cli::{hammer, hammer_fails, json, scratch};
 
 const PRESET: &str = "# a tuned-style preset\n[tuned]\nalpha = 0.0\nbeta = 60.0\ngamma = 0.0\n\
     zeta = 100.0\nspeed = 0.62\n\
@@ -14,27 +17,18 @@ const PRESET: &str = "# a tuned-style preset\n[tuned]\nalpha = 0.0\nbeta = 60.0\
 
 #[test]
 fn simulate_with_a_controller_file_writes_the_summary_of_that_strike() {
-    let dir = std::env::temp_dir().join(format!("hammer-sim-ctrl-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("sim-ctrl");
     let file = dir.join("tuned.toml");
     std::fs::write(&file, PRESET).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_hammer"))
-        .args(["simulate", "--controller"])
-        .arg(&file)
-        .arg("--out")
-        .arg(dir.join("run"))
-        .output()
-        .expect("run hammer");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = hammer(&[
+        &"simulate",
+        &"--controller",
+        &file,
+        &"--out",
+        &dir.join("run"),
+    ]);
     assert!(stdout.contains("preset [tuned]"), "{stdout}");
-    let text = std::fs::read_to_string(dir.join("run/summary.json")).unwrap();
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = json(&dir.join("run/summary.json"));
     assert_eq!(v["preset"], "tuned");
     assert_eq!(v["experiment"], "exp2");
     assert_eq!(v["peak_tau_Nm"].as_array().unwrap().len(), 7);
@@ -60,13 +54,7 @@ fn simulate_with_a_controller_file_writes_the_summary_of_that_strike() {
     }
     assert_eq!(v["impulse_Ns"].as_f64().unwrap(), r.impulse_ns);
     // A file with several presets needs --preset unless it has [tuned]; a missing one is named.
-    let bad = Command::new(env!("CARGO_BIN_EXE_hammer"))
-        .args(["simulate", "--preset", "P9", "--controller"])
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    let err = String::from_utf8_lossy(&bad.stderr);
+    let err = hammer_fails(&[&"simulate", &"--preset", &"P9", &"--controller", &file]);
     assert!(err.contains("P9") && err.contains("tuned"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

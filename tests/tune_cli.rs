@@ -2,32 +2,26 @@
 //! that `hammer simulate --controller` accepts and reproduces, and `--resume` of a finished run
 //! giving the same result.
 
-use std::path::Path;
-use std::process::Command;
+#[path = "common/cli.rs"]
+mod cli;
 
+use std::ffi::OsStr;
+use std::path::Path;
+
+/// `hammer ARGS --out DIR`'s stdout (it must succeed).
 fn hammer(args: &[&str], dir: &Path) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_hammer"))
-        .args(args)
-        .arg("--out")
-        .arg(dir)
-        .output()
-        .expect("run hammer");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    let mut all: Vec<&dyn AsRef<OsStr>> = args.iter().map(|a| a as &dyn AsRef<OsStr>).collect();
+    all.extend([&"--out" as &dyn AsRef<OsStr>, &dir]);
+    cli::hammer(&all)
 }
 
 fn report(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+    cli::json(&dir.join("report.json"))
 }
 
 #[test]
 fn tune_writes_report_and_preset_and_resumes() {
-    let dir = std::env::temp_dir().join(format!("hammer-tune-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = cli::scratch("tune-cli");
     // P1's own force in the tuned setting, from a one-generation run's baseline.
     hammer(
         &[
@@ -99,8 +93,7 @@ fn tune_writes_report_and_preset_and_resumes() {
 /// files beside it in `FILE/`.
 #[test]
 fn an_out_path_ending_in_json_is_the_report() {
-    let base = std::env::temp_dir().join(format!("hammer-tune-json-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
+    let base = cli::scratch("tune-json");
     let file = base.join("t900.json");
     let file_str = file.to_str().unwrap();
     hammer(

@@ -1,0 +1,46 @@
+//! The CLI tests' shared pieces: a fresh scratch directory and the `hammer` binary run with
+//! arguments, succeeding (its stdout) or failing (its stderr).
+
+#![allow(dead_code)] // each test crate uses its own subset
+
+use std::ffi::OsStr;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// An empty directory `hammer-NAME-PID` in the system temp folder.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hammer-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn run(args: &[&dyn AsRef<OsStr>]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hammer"))
+        .args(args.iter().map(|a| a.as_ref()))
+        .output()
+        .expect("run hammer")
+}
+
+/// Runs `hammer ARGS`, asserts it succeeds and returns its stdout.
+pub fn hammer(args: &[&dyn AsRef<OsStr>]) -> String {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Runs `hammer ARGS`, asserts it fails and returns its stderr.
+pub fn hammer_fails(args: &[&dyn AsRef<OsStr>]) -> String {
+    let out = run(args);
+    assert!(!out.status.success(), "expected a failure");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The JSON file at `path`.
+pub fn json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
