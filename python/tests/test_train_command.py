@@ -59,6 +59,7 @@ def test_bad_arguments_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture
     assert "--steps: expected a positive integer, found 0" in capsys.readouterr().out
     assert main(["--resume", "--out", str(tmp_path / "none"), *SMALL]) == 2
     assert "expected a checkpoint" in capsys.readouterr().out
+    assert not (tmp_path / "none").exists(), "a refused resume writes nothing"
 
 
 def test_evaluate_without_a_policy_is_the_preset_alone() -> None:

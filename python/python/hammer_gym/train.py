@@ -120,8 +120,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if value <= 0:
             print(f"--{name.replace('_', '-')}: expected a positive integer, found {value}")
             return 2
-    torch.set_num_threads(1)
     out: Path = args.out
+    report_path, model_path = out / "report.json", out / "model.zip"
+    if args.resume and not model_path.exists():
+        print(f"--resume: expected a checkpoint at {model_path}, found none")
+        return 2
+    torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)
     options: dict[str, Any] = {
         "preset": args.preset,
@@ -135,7 +139,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     eval_env = FR3HammerEnv(**options)
     baseline = _figures(*evaluate(eval_env, None, args.eval_seed))
 
-    report_path, model_path = out / "report.json", out / "model.zip"
     report: dict[str, Any] = {
         "env": "hammer_gym/FR3Hammer-v0",
         "options": options,
@@ -148,9 +151,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         "wall_s": 0.0,
     }
     if args.resume:
-        if not model_path.exists():
-            print(f"--resume: expected a checkpoint at {model_path}, found none")
-            return 2
         model = PPO.load(model_path, env=venv, device="cpu")
         if report_path.exists():
             report = json.loads(report_path.read_text())
