@@ -1,0 +1,101 @@
+//! The calibrated model (`configs/calibrated`): it is the embedded model but for joint 7's
+//! sensor spring, its experiments converge in the physics step, and its baselines and effects
+//! hold what the README reports (issue 4's criteria).
+
+use hammer_env::config::ConfigSource;
+use hammer_env::experiment::{Experiment, TrialResult, Variant};
+use hammer_env::gearbox::{GearboxConfig, Transmission};
+
+fn calibrated() -> ConfigSource {
+    ConfigSource::dir(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../configs/calibrated"
+    ))
+}
+
+/// Guards against drift: when `configs/gearbox.toml` changes, the calibrated copy must follow
+/// (it once kept an old, nearly undamped sensor damping on joints 1-6, which is what kept the
+/// calibrated strike from converging in the step).
+#[test]
+fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
+    let (_, nominal) = ConfigSource::embedded()
+        .load::<GearboxConfig>("gearbox.toml")
+        .unwrap();
+    let (_, cal) = calibrated().load::<GearboxConfig>("gearbox.toml").unwrap();
+    let (nominal, cal) = (nominal.per_joint().unwrap(), cal.per_joint().unwrap());
+    for i in 0..6 {
+        assert_eq!(nominal[i], cal[i], "joint {}", i + 1);
+    }
+    let (Transmission::Geared(n7), Transmission::Geared(c7)) = (nominal[6], cal[6]) else {
+        panic!("joint 7 is geared in both");
+    };
+    assert_eq!(c7.stiffness, 325.0);
+    assert_eq!(c7.damping, 1.0);
+    let mut c7_else = c7;
+    c7_else.stiffness = n7.stiffness;
+    c7_else.damping = n7.damping;
+    assert_eq!(c7_else, n7, "joint 7 differs only in the spring");
+}
+
+/// Trial 0 (seed 1) of every preset of experiment `name` on `source`, with every physics step
+/// divided by `refine`.
+fn trials(name: &str, refine: f64) -> Vec<(String, TrialResult)> {
+    let mut e = Experiment::load(&calibrated(), name).unwrap();
+    let s = &mut e.sim.sim.stepping;
+    s.coarse_dt /= refine;
+    s.contact_dt /= refine;
+    s.fine_dt /= refine;
+    s.terms_dt /= refine;
+    e.presets
+        .iter()
+        .map(|p| {
+            let r = e.run_trial(p, 0, 1, &Variant::nominal(), false).unwrap();
+            (p.name.clone(), r)
+        })
+        .collect()
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Halving every step (coarse 1 ms to 0.5 ms, contact and fine steps too) moves the calibrated
+/// experiments' peak force and joint-7 peak by under 2 %, joints 2 and 4 by under 5 %, and the
+/// M3 switch not at all.
+#[test]
+fn calibrated_experiments_converge_in_the_step() {
+    for name in ["exp1", "exp2"] {
+        for ((p, a), (_, b)) in trials(name, 1.0).iter().zip(&trials(name, 2.0)) {
+            let (ma, mb) = (&a.metrics, &b.metrics);
+            let tag = format!("{name} {p}");
+            assert!(
+                rel(ma.peak_force_n, mb.peak_force_n) < 0.02,
+                "{tag}: force {} vs {} N",
+                ma.peak_force_n,
+                mb.peak_force_n
+            );
+            for (j, tol) in [(1, 0.05), (3, 0.05), (6, 0.02)] {
+                for (what, x, y) in [
+                    ("peak", ma.peak_tau_nm[j], mb.peak_tau_nm[j]),
+                    (
+                        "reaction",
+                        a.peak_tau_reaction_nm[j],
+                        b.peak_tau_reaction_nm[j],
+                    ),
+                ] {
+                    assert!(
+                        rel(x, y) < tol,
+                        "{tag}: joint {} {what} {x} vs {y} N m",
+                        j + 1
+                    );
+                }
+            }
+            let (sa, sb) = (a.t_switch.unwrap(), b.t_switch.unwrap());
+            let (ca, cb) = (ma.contact_time_s.unwrap(), mb.contact_time_s.unwrap());
+            assert!(
+                (sa - ca - 1e-3).abs() < 1e-9 && (sb - cb - 1e-3).abs() < 1e-9,
+                "{tag}: M3 one tick after contact ({sa} vs {ca}, {sb} vs {cb})"
+            );
+        }
+    }
+}
