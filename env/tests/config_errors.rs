@@ -9,7 +9,9 @@ fn with_file(name: &str, edit: impl Fn(&str) -> String) -> String {
     let dir = tempdir(name);
     let (_, text) = hammer_env::config::embedded(name).unwrap();
     std::fs::write(dir.join(name), edit(&text)).unwrap();
-    match SimConfig::load(&ConfigSource::dir(&dir)) {
+    let loaded = SimConfig::load(&ConfigSource::dir(&dir));
+    let _ = std::fs::remove_dir_all(&dir);
+    match loaded {
         Ok(_) => panic!("{name}: the edited config was accepted"),
         Err(e) => e.to_string(),
     }
