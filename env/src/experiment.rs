@@ -333,9 +333,11 @@ impl Experiment {
             &spec.plan.strike_joints,
         )?;
         let plan = Plan::new(spec.timing, q_t, qd_t)?;
-        sim.robot.check_position_limits(&plan.q_ini).map_err(|e| {
-            Error::Infeasible(format!("the initial posture q_ini leaves the limits: {e}"))
-        })?;
+        if let Some(m) = sim.robot.position_limit_violation(&plan.q_ini) {
+            return Err(Error::Infeasible(format!(
+                "the initial posture q_ini leaves the limits: {m}"
+            )));
+        }
         Ok(Self {
             name,
             file,

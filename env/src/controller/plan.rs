@@ -262,9 +262,11 @@ pub fn solve_ik(
             eo.norm()
         )));
     }
-    robot.check_position_limits(&q).map_err(|e| {
-        Error::Infeasible(format!("the impact posture leaves the joint limits: {e}"))
-    })?;
+    if let Some(m) = robot.position_limit_violation(&q) {
+        return Err(Error::Infeasible(format!(
+            "the impact posture leaves the joint limits: {m}"
+        )));
+    }
     Ok(q)
 }
 

@@ -220,15 +220,21 @@ impl RobotModel {
 
     /// Checks that `q` is within the position limits; names the first joint outside.
     pub fn check_position_limits(&self, q: &JointVec) -> Result<()> {
-        for (i, j) in self.joints.iter().enumerate() {
-            if q[i] < j.q_min || q[i] > j.q_max {
-                return Err(Error::Infeasible(format!(
+        self.position_limit_violation(q)
+            .map_or(Ok(()), |m| Err(Error::Infeasible(m)))
+    }
+
+    /// The first joint of `q` outside its position limits, as "joint6 at 4.9685 rad is outside
+    /// its limits [0.5445, 4.5169]"; `None` if all are within.
+    pub fn position_limit_violation(&self, q: &JointVec) -> Option<String> {
+        self.joints.iter().enumerate().find_map(|(i, j)| {
+            (q[i] < j.q_min || q[i] > j.q_max).then(|| {
+                format!(
                     "{} at {:.4} rad is outside its limits [{:.4}, {:.4}]",
                     j.name, q[i], j.q_min, j.q_max
-                )));
-            }
-        }
-        Ok(())
+                )
+            })
+        })
     }
 }
 
