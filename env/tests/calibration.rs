@@ -39,8 +39,8 @@ fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
 
 /// Trial 0 (seed 1) of every preset of experiment `name` on `source`, with every physics step
 /// divided by `refine`.
-fn trials(name: &str, refine: f64) -> Vec<(String, TrialResult)> {
-    let mut e = Experiment::load(&calibrated(), name).unwrap();
+fn trials(source: &ConfigSource, name: &str, refine: f64) -> Vec<(String, TrialResult)> {
+    let mut e = Experiment::load(source, name).unwrap();
     let s = &mut e.sim.sim.stepping;
     s.coarse_dt /= refine;
     s.contact_dt /= refine;
@@ -59,43 +59,48 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
-/// Halving every step (coarse 1 ms to 0.5 ms, contact and fine steps too) moves the calibrated
+/// Halving every step (coarse 1 ms to 0.5 ms, contact and fine steps too) moves the
 /// experiments' peak force and joint-7 peak by under 2 %, joints 2 and 4 by under 5 %, and the
-/// M3 switch not at all.
+/// M3 switch not at all, on the calibrated and on the embedded configs.
 #[test]
-fn calibrated_experiments_converge_in_the_step() {
-    for name in ["exp1", "exp2"] {
-        for ((p, a), (_, b)) in trials(name, 1.0).iter().zip(&trials(name, 2.0)) {
-            let (ma, mb) = (&a.metrics, &b.metrics);
-            let tag = format!("{name} {p}");
-            assert!(
-                rel(ma.peak_force_n, mb.peak_force_n) < 0.02,
-                "{tag}: force {} vs {} N",
-                ma.peak_force_n,
-                mb.peak_force_n
-            );
-            for (j, tol) in [(1, 0.05), (3, 0.05), (6, 0.02)] {
-                for (what, x, y) in [
-                    ("peak", ma.peak_tau_nm[j], mb.peak_tau_nm[j]),
-                    (
-                        "reaction",
-                        a.peak_tau_reaction_nm[j],
-                        b.peak_tau_reaction_nm[j],
-                    ),
-                ] {
-                    assert!(
-                        rel(x, y) < tol,
-                        "{tag}: joint {} {what} {x} vs {y} N m",
-                        j + 1
-                    );
-                }
+fn experiments_converge_in_the_step() {
+    for (config, source) in [
+        ("calibrated", calibrated()),
+        ("embedded", ConfigSource::embedded()),
+    ] {
+        for name in ["exp1", "exp2", "exp3"] {
+            let (coarse, fine) = (trials(&source, name, 1.0), trials(&source, name, 2.0));
+            for ((p, a), (_, b)) in coarse.iter().zip(&fine) {
+                check(&format!("{config} {name} {p}"), a, b);
             }
-            let (sa, sb) = (a.t_switch.unwrap(), b.t_switch.unwrap());
-            let (ca, cb) = (ma.contact_time_s.unwrap(), mb.contact_time_s.unwrap());
+        }
+    }
+}
+
+/// The figures of trials `a` and `b` (the same trial at two steps) agree.
+fn check(tag: &str, a: &TrialResult, b: &TrialResult) {
+    let (ma, mb) = (&a.metrics, &b.metrics);
+    assert!(
+        rel(ma.peak_force_n, mb.peak_force_n) < 0.02,
+        "{tag}: force {} vs {} N",
+        ma.peak_force_n,
+        mb.peak_force_n
+    );
+    for (j, tol) in [(1, 0.05), (3, 0.05), (6, 0.02)] {
+        let reaction = (a.peak_tau_reaction_nm[j], b.peak_tau_reaction_nm[j]);
+        let whole = (ma.peak_tau_nm[j], mb.peak_tau_nm[j]);
+        for (what, (x, y)) in [("peak", whole), ("reaction", reaction)] {
             assert!(
-                (sa - ca - 1e-3).abs() < 1e-9 && (sb - cb - 1e-3).abs() < 1e-9,
-                "{tag}: M3 one tick after contact ({sa} vs {ca}, {sb} vs {cb})"
+                rel(x, y) < tol,
+                "{tag}: joint {} {what} {x} vs {y} N m",
+                j + 1
             );
         }
     }
+    let (sa, sb) = (a.t_switch.unwrap(), b.t_switch.unwrap());
+    let (ca, cb) = (ma.contact_time_s.unwrap(), mb.contact_time_s.unwrap());
+    assert!(
+        (sa - ca - 1e-3).abs() < 1e-9 && (sb - cb - 1e-3).abs() < 1e-9,
+        "{tag}: M3 one tick after contact ({sa} vs {ca}, {sb} vs {cb})"
+    );
 }
