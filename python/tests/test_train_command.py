@@ -60,6 +60,16 @@ def test_bad_arguments_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture
     assert main(["--resume", "--out", str(tmp_path / "none"), *SMALL]) == 2
     assert "expected a checkpoint" in capsys.readouterr().out
     assert not (tmp_path / "none").exists(), "a refused resume writes nothing"
+    # A bad environment option or config is the environment's own message, and writes nothing.
+    bad = tmp_path / "bad"
+    for args, message in [
+        (["--target-weight", "-1"], "target_weight: expected a finite weight >= 0, found -1"),
+        (["--target-force", "-5"], "target_force_N: expected a positive value in N, found -5"),
+        (["--config-dir", str(tmp_path / "missing")], "config_dir: no such directory"),
+    ]:
+        assert main(["--out", str(bad), *args, *SMALL]) == 2
+        assert message in capsys.readouterr().out
+        assert not bad.exists()
 
 
 def test_evaluate_without_a_policy_is_the_preset_alone() -> None:

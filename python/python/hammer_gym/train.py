@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from hammer_gym._core import experiment
+from hammer_gym._core import HammerError, experiment
 from hammer_gym.envs import FR3HammerEnv
 
 __all__ = ["evaluate", "main"]
@@ -93,6 +93,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", default="B", help="controller preset the pulse is added to")
     p.add_argument("--experiment", default="exp2", help="the setting (exp1, exp2, exp3, a .toml)")
     p.add_argument("--target-force", type=float, default=1200.0, help="target peak force, N")
+    p.add_argument(
+        "--target-weight",
+        type=float,
+        default=1.0,
+        help="weight of the force term of the reward (the env's target_weight)",
+    )
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
     p.add_argument(
@@ -126,17 +132,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"--resume: expected a checkpoint at {model_path}, found none")
         return 2
     torch.set_num_threads(1)
-    out.mkdir(parents=True, exist_ok=True)
     options: dict[str, Any] = {
         "preset": args.preset,
         "experiment": args.experiment,
         "target_force_N": args.target_force,
+        "target_weight": args.target_weight,
         "randomize": args.randomize,
         "config_dir": None if args.config_dir is None else os.fspath(args.config_dir),
     }
-    venv = HammerVecEnv(args.num_envs, **options)
+    try:
+        venv = HammerVecEnv(args.num_envs, **options)
+        eval_env = FR3HammerEnv(**options)
+    except (ValueError, FileNotFoundError, HammerError) as e:
+        # A bad option or config: the environment's own message names it; nothing is written.
+        print(f"hammer_gym.train: {e}")
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
     venv.seed(args.seed)
-    eval_env = FR3HammerEnv(**options)
     baseline = _figures(*evaluate(eval_env, None, args.eval_seed))
 
     report: dict[str, Any] = {
