@@ -18,23 +18,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from _hammer import ROOT, add_hammer_argument, check_hammer, experiment, write_json
+
 TARGETS = {"exp1 A": 13.0, "exp1 B": 11.0, "exp2 B": 12.0}
 
 
 def run(hammer: Path, exp: str, cfg: Path, out: Path, trials: int) -> dict:
-    cmd = [str(hammer), "experiment", exp, "--config", str(cfg), "--out", str(out)]
-    cmd += ["--trials", str(trials)]
-    r = subprocess.run(cmd, check=False, capture_output=True, text=True)
+    r = experiment(hammer, exp, cfg, out, trials)
     if r.returncode != 0:
-        sys.exit(f"{' '.join(cmd)} failed:\n{r.stderr}")
+        sys.exit(f"hammer experiment {exp} --config {cfg} failed:\n{r.stderr}")
     return json.loads((out / "summary.json").read_text())["controllers"]
 
 
@@ -46,11 +42,10 @@ def main() -> None:
         help="comma-separated k7 values (N m/rad)",
     )
     ap.add_argument("--trials", type=int, default=3, help="trials per controller")
-    ap.add_argument("--hammer", type=Path, default=ROOT / "target/release/hammer")
+    add_hammer_argument(ap)
     ap.add_argument("--out", type=Path, default=ROOT / "out/calibrate_joint7")
     args = ap.parse_args()
-    if not args.hammer.exists():
-        sys.exit(f"{args.hammer} not found: run `cargo build --release` first")
+    check_hammer(args.hammer)
     base = (ROOT / "configs/calibrated/gearbox.toml").read_text()
     pattern = re.compile(r"^stiffness = 325\.0", re.MULTILINE)
     if len(pattern.findall(base)) != 1:
@@ -94,10 +89,7 @@ def main() -> None:
         "points": rows,
         "best": best,
     }
-    fd, tmp = tempfile.mkstemp(dir=args.out, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(report, f, indent=2)
-    os.replace(tmp, args.out / "sweep.json")
+    write_json(args.out / "sweep.json", report)
     print(f"wrote {args.out / 'sweep.json'}")
 
 

@@ -20,14 +20,11 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import os
 import re
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from _hammer import ROOT, add_hammer_argument, check_hammer, experiment, write_json
 
 
 def vector(text: str, name: str) -> list[float]:
@@ -43,11 +40,10 @@ def main() -> None:
     ap.add_argument("--z", default="0.10,0.20,0.27,0.35,0.45", help="m, comma-separated")
     ap.add_argument("--trials", type=int, default=2, help="trials per controller")
     ap.add_argument("--config", type=Path, default=ROOT / "configs/calibrated")
-    ap.add_argument("--hammer", type=Path, default=ROOT / "target/release/hammer")
+    add_hammer_argument(ap)
     ap.add_argument("--out", type=Path, default=ROOT / "out/joint4_posture")
     args = ap.parse_args()
-    if not args.hammer.exists():
-        sys.exit(f"{args.hammer} not found: run `cargo build --release` first")
+    check_hammer(args.hammer)
     base = (ROOT / "configs/experiments/exp1.toml").read_text()
     target = re.compile(r"^surface_center = \[[^\]]*\]", re.MULTILINE)
     if len(target.findall(base)) != 1 or "ik_joints = [2, 4, 7]" not in base:
@@ -67,9 +63,7 @@ def main() -> None:
         d.mkdir(parents=True, exist_ok=True)
         spec = d / "exp1.toml"
         spec.write_text(target.sub(f"surface_center = [{x!r}, -0.25, {z!r}]", base))
-        cmd = [str(args.hammer), "experiment", str(spec), "--config", str(args.config)]
-        cmd += ["--out", str(d), "--trials", str(args.trials)]
-        r = subprocess.run(cmd, check=False, capture_output=True, text=True)
+        r = experiment(args.hammer, str(spec), args.config, d, args.trials)
         if r.returncode != 0:
             reason = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "failed"
             print(f"{x:>5.2f} {z:>5.2f} | {reason}", flush=True)
@@ -97,12 +91,8 @@ def main() -> None:
             f" {'':>9} {row['backswing_rad']['q2']:>+6.3f} {row['backswing_rad']['q4']:>+6.3f}",
             flush=True,
         )
-    fd, tmp = tempfile.mkstemp(dir=args.out, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(
-            {"config": str(args.config), "trials": args.trials, "points": points}, f, indent=2
-        )
-    os.replace(tmp, args.out / "sweep.json")
+    report = {"config": str(args.config), "trials": args.trials, "points": points}
+    write_json(args.out / "sweep.json", report)
     print(f"wrote {args.out / 'sweep.json'}")
 
 
