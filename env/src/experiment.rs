@@ -751,8 +751,10 @@ impl Comparison {
                     let rows: Vec<&ExpRow> =
                         tr.rows.iter().filter(|r| r.t >= t0 && r.t <= t1).collect();
                     let x: Vec<f64> = rows.iter().map(|r| r.t).collect();
+                    // One legend entry per line style; the trials differ by colour.
+                    let label = |what: &str| if k == 0 { what.into() } else { String::new() };
                     series.push(Series {
-                        label: format!("trial {} measured", k + 1),
+                        label: label("measured"),
                         x: x.clone(),
                         y: rows
                             .iter()
@@ -762,7 +764,7 @@ impl Comparison {
                         color: k,
                     });
                     series.push(Series {
-                        label: format!("trial {} command", k + 1),
+                        label: label("command"),
                         x,
                         y: rows.iter().map(|r| r.out.tau_cmd[j]).collect(),
                         dashed: true,
@@ -800,7 +802,7 @@ impl Comparison {
         });
         Figure {
             title: format!(
-                "{}: {} ({} trials overlaid)",
+                "{}: {} ({} trials overlaid, one colour each)",
                 self.experiment,
                 self.results
                     .iter()
