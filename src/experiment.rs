@@ -120,6 +120,11 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
             let label = v.name.clone();
             runs.push(exp.run(seed, &v, false, &mut progress(&label))?);
         }
+        // "Simply a softer hit": the reference struck at the compared preset's force.
+        if exp.presets.len() > 1 {
+            let matched = exp.at_matched_force(seed, &runs[0], 0.005, &mut progress("matched"))?;
+            runs.push(matched);
+        }
         let (table, json) = ablation_table(&runs);
         println!("ablations (ref = first controller, cmp = last; d = cmp vs ref):");
         print!("{table}");

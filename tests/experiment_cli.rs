@@ -47,3 +47,56 @@ fn experiment_writes_summary_traces_and_figure() {
     assert!(hammer_fails(&[&"experiment", &"exp9"]).contains("exp9"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--ablate`: every variant's row in `ablation.json`, the locked joint-7 gear leaving nothing of
+/// the pulse, and the reference struck at the compared preset's force within 0.5 %, beside the
+/// compared preset's nominal trials.
+#[test]
+fn ablate_writes_every_variant_and_a_force_matched_reference() {
+    let dir = scratch("exp-ablate");
+    let stdout = hammer(&[
+        &"experiment",
+        &"exp2",
+        &"--ablate",
+        &"--trials",
+        &"2",
+        &"--out",
+        &dir,
+    ]);
+    assert!(stdout.contains("ablations"), "{stdout}");
+    let v = json(&dir.join("ablation.json"));
+    let rows = v["ablations"].as_array().unwrap();
+    let names: Vec<&str> = rows
+        .iter()
+        .map(|r| r["variant"].as_str().unwrap())
+        .collect();
+    for n in [
+        "nominal",
+        "frictionless gear",
+        "joint-7 gear locked",
+        "rate limiter off",
+        "pulse cut at contact",
+    ] {
+        assert!(names.contains(&n), "{names:?}");
+    }
+    let row = |prefix: &str| {
+        rows.iter()
+            .find(|r| r["variant"].as_str().unwrap().starts_with(prefix))
+            .unwrap_or_else(|| panic!("no {prefix} row in {names:?}"))
+    };
+    let f = |r: &serde_json::Value, k: &str, i: usize| r[k][i].as_f64().unwrap();
+    let locked = row("joint-7 gear locked");
+    assert_eq!(f(locked, "peak_tau7_Nm", 0), f(locked, "peak_tau7_Nm", 1));
+    let (nominal, matched) = (row("nominal"), row("B at P1's force ("));
+    assert!(matched["change_force_pct"].as_f64().unwrap().abs() <= 0.5);
+    assert_eq!(
+        f(matched, "peak_tau7_Nm", 1),
+        f(nominal, "peak_tau7_Nm", 1),
+        "the compared preset's trials are the nominal ones"
+    );
+    assert!(
+        f(matched, "peak_force_N", 0) < f(nominal, "peak_force_N", 0),
+        "B is struck slower to meet P1's lower force"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

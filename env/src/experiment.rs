@@ -387,6 +387,51 @@ impl Experiment {
         Ok(std::borrow::Cow::Owned(e))
     }
 
+    /// The first preset struck at the speed where it delivers the last preset's mean peak force
+    /// (within `tolerance`, relative; up to four proportional corrections of the speed, the peak
+    /// force growing nearly linearly with it), beside the last preset, on the same seeded
+    /// trials: the compared preset's effect at equal force, and the first preset's from the
+    /// softer (or harder) hit alone. `nominal` is this experiment's nominal comparison; the
+    /// result's variant is named with the speed found.
+    pub fn at_matched_force(
+        &self,
+        seed: u64,
+        nominal: &Comparison,
+        tolerance: f64,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Comparison> {
+        let stats = nominal.stats();
+        let (Some((_, first)), Some((_, last))) = (stats.first(), stats.last()) else {
+            return Err(Error::InvalidArgument {
+                what: "at_matched_force".into(),
+                message: "expected a comparison with presets".into(),
+            });
+        };
+        let (reference, compared) = (&self.presets[0], &self.presets[self.presets.len() - 1]);
+        let v = &self.spec.plan.v_t;
+        let planned = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let (target, mut force) = (last.force.0, first.force.0);
+        let mut speed = reference.speed.unwrap_or(planned);
+        let mut exp = self.clone();
+        let mut run = nominal.clone();
+        for _ in 0..4 {
+            if (force / target - 1.0).abs() <= tolerance {
+                break;
+            }
+            speed *= target / force;
+            let mut slow = reference.clone();
+            slow.speed = Some(speed);
+            exp.presets = vec![slow, compared.clone()];
+            run = exp.run(seed, &Variant::nominal(), false, progress)?;
+            force = run.stats()[0].1.force.0;
+        }
+        run.variant.name = format!(
+            "{} at {}'s force ({speed:.3} m/s)",
+            reference.name, compared.name
+        );
+        Ok(run)
+    }
+
     /// Runs trial `trial` of `params` under `variant` with base seed `seed`; keeps the trace if
     /// `keep_trace`. The plan is this experiment's: see [`Self::for_preset`] for a preset with
     /// its own strike speed.
@@ -864,7 +909,7 @@ pub fn ablation_table(runs: &[Comparison]) -> (String, Value) {
     let mut rows = Vec::new();
     let _ = writeln!(
         s,
-        "{:<22} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9} {:>9} {:>9}",
+        "{:<30} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9} {:>9} {:>9}",
         "variant",
         "ref tau7",
         "cmp tau7",
@@ -883,7 +928,7 @@ pub fn ablation_table(runs: &[Comparison]) -> (String, Value) {
         let rel = |x: f64, y: f64| 100.0 * (x - y) / y;
         let _ = writeln!(
             s,
-            "{:<22} {:>10.2} {:>10.2} {:>8.1}% {:>10.2} {:>10.2} {:>8.1}% {:>8.1}% {:>8.1}%",
+            "{:<30} {:>10.2} {:>10.2} {:>8.1}% {:>10.2} {:>10.2} {:>8.1}% {:>8.1}% {:>8.1}%",
             run.variant.name,
             r.tau_mean[6],
             c.tau_mean[6],
