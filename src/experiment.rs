@@ -26,7 +26,8 @@ pub struct Args {
     #[arg(long)]
     pub trials: Option<usize>,
     /// Also rerun the comparison with the gear frictionless, the joint-7 gear locked, the rate
-    /// limiter off and the pulse cut at contact, and tabulate each effect.
+    /// limiter off and the pulse cut at contact, and with the first preset struck at the last
+    /// one's force, and tabulate each effect.
     #[arg(long)]
     pub ablate: bool,
     /// Keep only these of the experiment's own presets, in this order (comma-separated, e.g.
