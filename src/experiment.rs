@@ -41,20 +41,23 @@ pub struct Args {
     pub controller: Vec<PathBuf>,
 }
 
-fn progress(label: &str) -> impl FnMut(usize, usize) + '_ {
-    move |done, total| {
-        let width = 30;
-        let filled = done * width / total.max(1);
-        eprint!(
-            "\r{label:<24} [{}{}] {done}/{total}",
-            "#".repeat(filled),
-            ".".repeat(width - filled)
-        );
-        if done == total {
-            eprintln!();
-        }
-        let _ = std::io::stderr().flush();
+/// A progress bar on stderr: `label [####....] done/total`, ended at `total`.
+fn bar(label: &str, done: usize, total: usize) {
+    let width = 30;
+    let filled = done * width / total.max(1);
+    eprint!(
+        "\r{label:<24} [{}{}] {done}/{total}",
+        "#".repeat(filled),
+        ".".repeat(width - filled)
+    );
+    if done == total {
+        eprintln!();
     }
+    let _ = std::io::stderr().flush();
+}
+
+fn progress(label: &str) -> impl FnMut(usize, usize) + '_ {
+    move |done, total| bar(label, done, total)
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
@@ -105,27 +108,7 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         cmp.results.iter().map(|r| r.1.len()).sum::<usize>()
     );
     if a.ablate {
-        // The contact comes later than T_h (PD lag); one more variant moves the pulse by the
-        // reference controller's mean delay so that it peaks T_margin before the actual contact.
-        let delay_ms = cmp.stats().first().map(|s| s.1.contact_ms).unwrap_or(0.0);
-        let mut variants = Variant::ablations();
-        if delay_ms.is_finite() {
-            variants.push(Variant {
-                name: format!("pulse delayed {delay_ms:+.1} ms"),
-                pulse_delay_s: delay_ms * 1e-3,
-                ..Variant::nominal()
-            });
-        }
-        let mut runs = vec![cmp];
-        for v in variants.into_iter().skip(1) {
-            let label = v.name.clone();
-            runs.push(exp.run(seed, &v, false, &mut progress(&label))?);
-        }
-        // "Simply a softer hit": the reference struck at the compared preset's force.
-        if exp.presets.len() > 1 {
-            let matched = exp.at_matched_force(seed, &runs[0], 0.005, &mut progress("matched"))?;
-            runs.push(matched);
-        }
+        let runs = exp.ablate(seed, cmp, &mut bar)?;
         let (table, json) = ablation_table(&runs);
         println!("ablations (ref = first controller, cmp = last; d = cmp vs ref):");
         print!("{table}");

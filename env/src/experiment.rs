@@ -387,6 +387,40 @@ impl Experiment {
         Ok(std::borrow::Cow::Owned(e))
     }
 
+    /// The ablations of `hammer experiment --ablate` after the nominal comparison `nominal`:
+    /// each of [`Variant::ablations`] but the nominal, the pulse delayed by the first preset's
+    /// mean contact delay after `T_h` (the contact comes later than planned: the PD lags), and,
+    /// with two presets or more, the first struck at the last one's force
+    /// ([`Self::at_matched_force`], within 0.5 %). Returns the runs, `nominal` first, for
+    /// [`ablation_table`]; `progress(label, done, total)` reports on each run.
+    pub fn ablate(
+        &self,
+        seed: u64,
+        nominal: Comparison,
+        progress: &mut dyn FnMut(&str, usize, usize),
+    ) -> Result<Vec<Comparison>> {
+        let delay_ms = nominal.stats().first().map_or(0.0, |s| s.1.contact_ms);
+        let mut variants = Variant::ablations();
+        if delay_ms.is_finite() {
+            variants.push(Variant {
+                name: format!("pulse delayed {delay_ms:+.1} ms"),
+                pulse_delay_s: delay_ms * 1e-3,
+                ..Variant::nominal()
+            });
+        }
+        let mut runs = vec![nominal];
+        for v in variants.into_iter().skip(1) {
+            let label = v.name.clone();
+            runs.push(self.run(seed, &v, false, &mut |d, t| progress(&label, d, t))?);
+        }
+        if self.presets.len() > 1 {
+            let matched = self
+                .at_matched_force(seed, &runs[0], 0.005, &mut |d, t| progress("matched", d, t))?;
+            runs.push(matched);
+        }
+        Ok(runs)
+    }
+
     /// The first preset struck at the speed where it delivers the last preset's mean peak force
     /// (within `tolerance`, relative; up to four proportional corrections of the speed, the peak
     /// force growing nearly linearly with it), beside the last preset, on the same seeded

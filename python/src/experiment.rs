@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use hammer_env::experiment::{Experiment, Variant};
+use hammer_env::experiment::{Experiment, Variant, ablation_table};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -25,14 +25,19 @@ use crate::errors::catch;
 ///     trials: trials per controller (None: the experiment file's).
 ///     seed: base seed (None: the experiment file's).
 ///     out: directory for ``summary.json``, the per-trial traces and ``figure.svg`` (None:
-///         nothing is written).
+///         nothing is written); with ``ablate``, also ``ablation.json``.
+///     ablate: also rerun with the gears frictionless, joint 7's gear locked, the rate limiter
+///         off, the pulse cut at contact and delayed to the actual contact, and the first preset
+///         struck at the last one's force (``hammer experiment --ablate``).
 ///
 /// Returns:
 ///     dict: ``summary.json``'s content: ``experiment``, ``trials``, ``seed``, and per controller
 ///     ``peak_tau_Nm`` (``mean``, ``std``: 7 peaks of ``|tau_J - g|`` over M2 and M3, N m),
 ///     ``peak_tau_reaction_Nm`` (the same within 50 ms of contact), ``peak_tau_ext_Nm``,
 ///     ``peak_force_N``, ``impulse_Ns``, ``switch_delay_ms``, ``contact_after_T_h_ms``; plus
-///     ``table``, the text ``hammer experiment`` prints.
+///     ``table``, the text ``hammer experiment`` prints. With ``ablate``: ``ablations``
+///     (``ablation.json``'s rows: per variant the first and last presets' joint-7 and joint-4
+///     peaks, forces, impulses and their changes) and ``ablation_table`` (its text).
 ///
 /// Raises:
 ///     ValueError: an unknown preset, ``trials = 0``.
@@ -40,7 +45,7 @@ use crate::errors::catch;
 ///     ConfigError: a config or controllers file is malformed (file and key in the message).
 ///     SimulationError: the plan is infeasible or a simulation diverged.
 #[pyfunction]
-#[pyo3(signature = (name = "exp2", presets = None, controllers = None, config_dir = None, trials = None, seed = None, out = None))]
+#[pyo3(signature = (name = "exp2", presets = None, controllers = None, config_dir = None, trials = None, seed = None, out = None, ablate = false))]
 #[allow(clippy::too_many_arguments)] // keyword arguments of one Python function
 pub fn experiment<'py>(
     py: Python<'py>,
@@ -51,6 +56,7 @@ pub fn experiment<'py>(
     trials: Option<usize>,
     seed: Option<u64>,
     out: Option<PathBuf>,
+    ablate: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == Some(0) {
         return Err(PyValueError::new_err(
@@ -73,6 +79,15 @@ pub fn experiment<'py>(
             }
             let mut summary = cmp.summary_json();
             summary["table"] = cmp.table().into();
+            if ablate {
+                let runs = exp.ablate(seed, cmp, &mut |_, _, _| {})?;
+                let (table, json) = ablation_table(&runs);
+                if let Some(dir) = &out {
+                    hammer_env::trace::write_json(&dir.join("ablation.json"), &json)?;
+                }
+                summary["ablations"] = json["ablations"].clone();
+                summary["ablation_table"] = table.into();
+            }
             Ok(summary.to_string())
         })
     })?;

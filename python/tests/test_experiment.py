@@ -70,3 +70,22 @@ def test_bad_arguments(tmp_path: Path) -> None:
         hammer_gym.experiment(controllers=[bad], trials=1)
     with pytest.raises(ConfigError):
         hammer_gym.experiment("no_such_experiment")
+
+
+def test_ablate_adds_the_ablation_rows(tmp_path: Path) -> None:
+    s = hammer_gym.experiment("exp2", trials=1, out=tmp_path, ablate=True)
+    names = [r["variant"] for r in s["ablations"]]
+    assert names[:5] == [
+        "nominal",
+        "frictionless gear",
+        "joint-7 gear locked",
+        "rate limiter off",
+        "pulse cut at contact",
+    ]
+    assert names[-1].startswith("B at P1's force (")
+    assert abs(s["ablations"][-1]["change_force_pct"]) <= 0.5
+    assert "frictionless gear" in s["ablation_table"]
+    on_disk = json.loads((tmp_path / "ablation.json").read_text())
+    assert on_disk["ablations"] == s["ablations"]
+    plain = hammer_gym.experiment("exp2", trials=1)
+    assert "ablations" not in plain and plain["controllers"] == s["controllers"]

@@ -99,6 +99,7 @@ def experiment(
     trials: int | None = None,
     seed: int | None = None,
     out: str | os.PathLike[str] | None = None,
+    ablate: bool = False,
 ) -> dict[str, Any]:
     """Run an experiment or comparison (``hammer experiment``/``compare``); return the summary."""
 
