@@ -51,6 +51,8 @@ const ML: f64 = 62.0;
 const MR: f64 = 14.0;
 const MT: f64 = 30.0;
 const MB: f64 = 42.0;
+/// Legend box width (px).
+const LEGEND_W: f64 = 124.0;
 
 fn nice_step(span: f64) -> f64 {
     let raw = span / 5.0;
@@ -179,7 +181,7 @@ impl Panel {
             oy + PH / 2.0,
             esc(&self.ylabel)
         );
-        let mut entries = 0;
+        let mut legend = Vec::new();
         for r in &self.series {
             let color = PALETTE[r.color % PALETTE.len()];
             let mut d = String::new();
@@ -206,19 +208,51 @@ impl Panel {
                 s,
                 r#"<path d="{d}" fill="none" stroke="{color}" stroke-width="1.3"{dash}/>"#
             );
-            if r.label.is_empty() {
-                continue; // drawn, not listed in the legend
+            if !r.label.is_empty() {
+                legend.push((r.label.as_str(), color, dash)); // empty: drawn, not listed
             }
-            let ly = oy + 12.0 + 13.0 * entries as f64;
-            entries += 1;
+        }
+        if legend.is_empty() {
+            return;
+        }
+        // The legend goes in the corner its box covers the fewest data points in.
+        let (lw, lh) = (LEGEND_W, 13.0 * legend.len() as f64 + 6.0);
+        let corners = [
+            (ox + PW - lw - 4.0, oy + 4.0),
+            (ox + 4.0, oy + 4.0),
+            (ox + PW - lw - 4.0, oy + PH - lh - 4.0),
+            (ox + 4.0, oy + PH - lh - 4.0),
+        ];
+        let covered = |&(bx, by): &(f64, f64)| {
+            self.series
+                .iter()
+                .flat_map(|r| r.x.iter().zip(&r.y))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .filter(|(x, y)| {
+                    let (u, v) = (px(**x), py(**y));
+                    u >= bx && u <= bx + lw && v >= by && v <= by + lh
+                })
+                .count()
+        };
+        let (bx, by) = corners
+            .iter()
+            .copied()
+            .min_by_key(|c| covered(c))
+            .unwrap_or(corners[0]);
+        let _ = writeln!(
+            s,
+            r#"<rect x="{bx}" y="{by}" width="{lw}" height="{lh}" fill="white" fill-opacity="0.8"/>"#
+        );
+        for (i, (label, color, dash)) in legend.iter().enumerate() {
+            let ly = by + 9.0 + 13.0 * i as f64;
             let _ = writeln!(
                 s,
                 r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{color}" stroke-width="1.5"{dash}/><text x="{}" y="{}">{}</text>"#,
-                ox + PW - 120.0,
-                ox + PW - 100.0,
-                ox + PW - 96.0,
+                bx + 4.0,
+                bx + 24.0,
+                bx + 28.0,
                 ly + 4.0,
-                esc(&r.label)
+                esc(label)
             );
         }
     }
@@ -259,5 +293,36 @@ mod tests {
         assert_eq!(svg.matches("<path").count(), 2);
         assert!(svg.contains("a &lt; b") && svg.contains("stroke-dasharray"));
         assert!(!svg.contains("NaN"));
+    }
+
+    /// The legend avoids the data: a line through the top-right corner puts it elsewhere.
+    #[test]
+    fn legend_goes_to_the_emptiest_corner() {
+        let panel = |y: Vec<f64>| Figure {
+            title: String::new(),
+            columns: 1,
+            panels: vec![Panel {
+                series: vec![Series {
+                    label: "measured".into(),
+                    x: (0..=100).map(f64::from).collect(),
+                    y,
+                    dashed: false,
+                    color: 0,
+                }],
+                ..Default::default()
+            }],
+        };
+        // x of the legend's background, the one translucent rect.
+        let legend_x = |svg: &str| -> f64 {
+            let j = svg.find("fill-opacity").unwrap();
+            let rect = &svg[svg[..j].rfind("<rect").unwrap()..j];
+            rect.split('"').nth(1).unwrap().parse().unwrap()
+        };
+        // Rising to the top right: the legend moves left.
+        let rising = panel((0..=100).map(f64::from).collect());
+        assert!(legend_x(&rising.to_svg()) < ML + PW / 2.0);
+        // Falling from the top left: it stays at the right.
+        let falling = panel((0..=100).map(|k| f64::from(100 - k)).collect());
+        assert!(legend_x(&falling.to_svg()) > ML + PW / 2.0);
     }
 }
