@@ -46,6 +46,14 @@ pub struct PlanToml {
     pub handle: [f64; 3],
 }
 
+impl PlanToml {
+    /// The planned face speed at impact, `|v_t|` of its linear part (m/s).
+    pub fn face_speed(&self) -> f64 {
+        let v = &self.v_t;
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+    }
+}
+
 /// `[target]`: the load cell's planned top-surface pose; the face center goes there at `T_h`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -354,8 +362,7 @@ impl Experiment {
         let Some(speed) = params.speed else {
             return Ok(std::borrow::Cow::Borrowed(self));
         };
-        let v = &self.spec.plan.v_t;
-        let base = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let base = self.spec.plan.face_speed();
         if !(speed > 0.0 && speed.is_finite() && base > 0.0) {
             return Err(Error::InvalidArgument {
                 what: format!("{}.speed", params.name),
@@ -442,10 +449,8 @@ impl Experiment {
             });
         };
         let (reference, compared) = (&self.presets[0], &self.presets[self.presets.len() - 1]);
-        let v = &self.spec.plan.v_t;
-        let planned = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         let (target, mut force) = (last.force.0, first.force.0);
-        let mut speed = reference.speed.unwrap_or(planned);
+        let mut speed = reference.speed.unwrap_or(self.spec.plan.face_speed());
         let mut exp = self.clone();
         let mut run = nominal.clone();
         for _ in 0..4 {

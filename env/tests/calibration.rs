@@ -1,9 +1,9 @@
 //! The calibrated model (`configs/calibrated`): it is the embedded model but for joint 7's
-//! sensor spring, its experiments converge in the physics step, and its baselines and effects
-//! hold what the README reports (issue 4's criteria).
+//! sensor spring, its joint-7 baselines and effects hold issue 4's criteria, and its experiments
+//! (like the embedded ones) converge in the physics step.
 
 use hammer_env::config::ConfigSource;
-use hammer_env::experiment::{Experiment, TrialResult, Variant};
+use hammer_env::experiment::{Experiment, PresetStats, TrialResult, Variant};
 use hammer_env::gearbox::{GearboxConfig, Transmission};
 
 fn calibrated() -> ConfigSource {
@@ -35,6 +35,53 @@ fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
     c7_else.stiffness = n7.stiffness;
     c7_else.damping = n7.damping;
     assert_eq!(c7_else, n7, "joint 7 differs only in the spring");
+}
+
+/// The statistics of experiment `name` on the calibrated configs (2 trials, the file's seed).
+fn calibrated_stats(name: &str) -> Vec<(String, PresetStats)> {
+    let mut e = Experiment::load(&calibrated(), name).unwrap();
+    e.spec.trials = 2;
+    let cmp = e
+        .run(e.spec.seed, &Variant::nominal(), false, &mut |_, _| {})
+        .unwrap();
+    cmp.stats()
+}
+
+/// Issue 4's criteria that the calibration meets: the joint-7 baselines within 30 % of the
+/// paper's (Exp 1 A 13, B 11; Exp 2 B 12 N m), B below A at joint 7 and, within 50 ms of
+/// contact, at joint 4, and P1 below B at joint 7 with the peak force changing by under 10 %.
+#[test]
+fn calibrated_baselines_and_effects_hold_the_paper_s_direction() {
+    let within = |x: f64, paper: f64| (x / paper - 1.0).abs() <= 0.3;
+    let e1 = calibrated_stats("exp1");
+    let (a, b) = (&e1[0].1, &e1[1].1);
+    assert_eq!((e1[0].0.as_str(), e1[1].0.as_str()), ("A", "B"));
+    assert!(
+        within(a.tau_mean[6], 13.0),
+        "Exp 1 A joint 7 {}",
+        a.tau_mean[6]
+    );
+    assert!(
+        within(b.tau_mean[6], 11.0),
+        "Exp 1 B joint 7 {}",
+        b.tau_mean[6]
+    );
+    assert!(b.tau_mean[6] < a.tau_mean[6]);
+    assert!(
+        b.reaction_mean[3] < a.reaction_mean[3],
+        "joint 4 within 50 ms"
+    );
+    assert!(rel(b.force.0, a.force.0) < 0.1);
+    let e2 = calibrated_stats("exp2");
+    let (b, p1) = (&e2[0].1, &e2[1].1);
+    assert_eq!((e2[0].0.as_str(), e2[1].0.as_str()), ("B", "P1"));
+    assert!(
+        within(b.tau_mean[6], 12.0),
+        "Exp 2 B joint 7 {}",
+        b.tau_mean[6]
+    );
+    assert!(p1.tau_mean[6] < b.tau_mean[6]);
+    assert!(rel(p1.force.0, b.force.0) < 0.1);
 }
 
 /// Trial 0 (seed 1) of every preset of experiment `name` on `source`, with every physics step

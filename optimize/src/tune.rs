@@ -167,8 +167,7 @@ impl Problem {
                     name: "search.base",
                     reason: format!("no preset {:?} in controllers.toml", cfg.search.base),
                 })?;
-        let v = exp.spec.plan.v_t;
-        let base_speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let base_speed = exp.spec.plan.face_speed();
         if base_speed.is_nan() || base_speed <= 0.0 || weights.iter().all(|w| *w <= 0.0) {
             return Err(Error::InvalidParameter {
                 name: "weights",

@@ -212,8 +212,7 @@ impl TaskSetup {
         options.validate()?;
         let mut experiment = Experiment::load(source, &options.experiment)?;
         if let Some(speed) = options.strike_speed_m_s {
-            let v = &experiment.spec.plan.v_t;
-            let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let norm = experiment.spec.plan.face_speed();
             if norm <= 0.0 {
                 return Err(bad(
                     "strike_speed_m_s",
