@@ -47,7 +47,8 @@ def set_key(text: str, key: str, value: str, where: str) -> str:
     else:
         sys.exit(f"{where}: expected KEY as key, table.key or array.N.key, found {key!r}")
     lines = text.splitlines(keepends=True)
-    # Blocks: (header line number or -1 for the top level, table name, is array, end).
+    # Blocks: (header line, or -1 for the top level; table name; is an array entry), each
+    # ending where the next begins.
     starts = [(-1, None, False)]
     for i, line in enumerate(lines):
         m = HEADER.match(line)
