@@ -1,5 +1,6 @@
 //! `hammer`: the hammer-gym command line.
 
+mod calibrate;
 mod compare;
 mod experiment;
 mod gearbox_demo;
@@ -30,6 +31,8 @@ enum Command {
     Compare(compare::Args),
     /// CMA-ES over full strikes: the pulse and lift-up that deliver a target with the least torque.
     Tune(tune::Args),
+    /// System identification: CMA-ES over config keys to fit target figures of the experiments.
+    Calibrate(calibrate::Args),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Experiment(a) => experiment::run(a).map_err(Into::into),
         Command::GearboxDemo(a) => gearbox_demo::run(a).map_err(Into::into),
         Command::Tune(a) => tune::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
         Command::Compare(a) => compare::run(a).map_err(Into::into),
     };
     match result {

@@ -94,8 +94,10 @@ fn ablate_writes_every_variant_and_a_force_matched_reference() {
         f(nominal, "peak_tau7_Nm", 1),
         "the compared preset's trials are the nominal ones"
     );
+    // P1 strikes no harder than B, so B is struck no faster to meet its force (not at all when
+    // the forces already agree within the tolerance).
     assert!(
-        f(matched, "peak_force_N", 0) < f(nominal, "peak_force_N", 0),
+        f(matched, "peak_force_N", 0) <= f(nominal, "peak_force_N", 0),
         "B is struck slower to meet P1's lower force"
     );
     let _ = std::fs::remove_dir_all(&dir);

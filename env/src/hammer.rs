@@ -37,7 +37,9 @@ pub struct Head {
 pub enum MountKind {
     /// Welded to link7.
     Rigid,
-    /// A revolute joint about the flange z axis with a torsional spring and damper.
+    /// Held in a gripper: a revolute joint about the flange z axis (joint 7's axis) with a
+    /// torsional spring and damper in series with a Coulomb slider ([`Mount::slip_torque`]).
+    #[serde(alias = "grip")]
     Compliant,
 }
 
@@ -51,6 +53,10 @@ pub struct Mount {
     pub stiffness: f64,
     /// Torsional damping (N m s/rad), compliant mount only.
     pub damping: f64,
+    /// Slip torque (N m) of the grip, compliant mount only: the most the gripper's friction holds
+    /// about the flange axis before the hammer turns in it. Absent: it never slips.
+    #[serde(default)]
+    pub slip_torque: Option<f64>,
 }
 
 /// The hammer (`configs/hammer.toml`).
@@ -93,6 +99,9 @@ impl ConfigFile for HammerParams {
         if self.mount.kind == MountKind::Compliant {
             c.positive("mount.stiffness", self.mount.stiffness, "N m/rad")?;
             c.non_negative("mount.damping", self.mount.damping, "N m s/rad")?;
+            if let Some(t) = self.mount.slip_torque {
+                c.positive("mount.slip_torque", t, "N m")?;
+            }
         }
         Ok(())
     }

@@ -10,7 +10,9 @@ use crate::gearbox::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxCo
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, Kinematics, RobotModel};
-use crate::reduced::{ContactGeometry, ContactTerms, PlateFlow, ReducedWorld, rk4_arm};
+use crate::reduced::{
+    ContactGeometry, GripModel, GripWorld, PlateFlow, ReducedDynamics, ReducedWorld, rk4_arm,
+};
 use crate::sim_params::{Integrator, SimParams, Stepping, TransmissionModel};
 use crate::torque_interface::{TorqueInterface, TorqueInterfaceState};
 use crate::world::{ContactProbe, World};
@@ -180,6 +182,14 @@ enum Physics {
         geometry: ContactGeometry,
         flows: [PlateFlow; 3],
     },
+    /// The gripped hammer in reduced coordinates ([`crate::reduced::GripWorld`]): the arm plus the
+    /// grip angle, with the plate's flows.
+    Grip {
+        state: GripWorld,
+        model: Arc<GripModel>,
+        geometry: ContactGeometry,
+        flows: [PlateFlow; 3],
+    },
 }
 
 /// The running tally of the load-cell signal over one tick.
@@ -264,32 +274,52 @@ impl Sim {
         })
     }
 
-    /// The physics for `cfg` at (`q`, `qd`), plate at rest: the reduced world for a rigid mount
-    /// unless `sim.toml` asks for rapier; rapier for a compliant mount.
+    /// The physics for `cfg` at (`q`, `qd`), plate at rest: the reduced world (rigid or gripped
+    /// hammer) unless `sim.toml` asks for rapier.
     fn build_physics(
         cfg: &SimConfig,
         loaded: &RobotModel,
         q: &JointVec,
         qd: &JointVec,
     ) -> Result<Physics> {
-        let reduced = cfg.sim.stepping.integrator == Integrator::Reduced
-            && cfg.hammer.mount.kind == MountKind::Rigid;
-        if reduced {
+        let rigid = cfg.hammer.mount.kind == MountKind::Rigid;
+        if cfg.sim.stepping.integrator == Integrator::Reduced {
             let geometry = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &loaded.gravity);
             let s = &cfg.sim.stepping;
-            Ok(Physics::Reduced {
-                state: ReducedWorld::new(&geometry, q, qd),
-                flows: [s.coarse_dt, s.contact_dt, s.fine_dt].map(|dt| geometry.flow(dt)),
+            let flows = [s.coarse_dt, s.contact_dt, s.fine_dt].map(|dt| geometry.flow(dt));
+            if rigid {
+                return Ok(Physics::Reduced {
+                    state: ReducedWorld::new(&geometry, q, qd),
+                    flows,
+                    geometry,
+                });
+            }
+            let model = Arc::new(GripModel::new(
+                &cfg.robot,
+                &cfg.hammer,
+                &cfg.transmissions(),
+            ));
+            return Ok(Physics::Grip {
+                state: GripWorld::new(&model, &geometry, q, qd),
+                model,
+                flows,
                 geometry,
-            })
-        } else {
-            let mut world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
-            world.set_arm_state(q, qd);
-            Ok(Physics::Rapier {
-                world: Box::new(world),
-                flight: None,
-            })
+            });
         }
+        if cfg.hammer.mount.slip_torque.is_some() && !rigid {
+            return Err(Error::config(
+                "hammer.toml",
+                "mount.slip_torque",
+                "the rapier world has no slipping grip: remove slip_torque, or use \
+                 integrator = \"reduced\" in sim.toml",
+            ));
+        }
+        let mut world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
+        world.set_arm_state(q, qd);
+        Ok(Physics::Rapier {
+            world: Box::new(world),
+            flight: None,
+        })
     }
 
     /// The configuration.
@@ -302,11 +332,10 @@ impl Sim {
         &self.loaded
     }
 
-    /// Which integrator runs this simulator: the reduced world, or rapier (a compliant mount
-    /// always runs on rapier).
+    /// Which integrator runs this simulator: a reduced world (rigid or gripped hammer), or rapier.
     pub fn integrator(&self) -> Integrator {
         match self.physics {
-            Physics::Reduced { .. } => Integrator::Reduced,
+            Physics::Reduced { .. } | Physics::Grip { .. } => Integrator::Reduced,
             Physics::Rapier { .. } => Integrator::Rapier,
         }
     }
@@ -360,6 +389,7 @@ impl Sim {
         match &self.physics {
             Physics::Rapier { world, flight } => flight.map_or_else(|| world.q(), |(q, _)| q),
             Physics::Reduced { state, .. } => state.q,
+            Physics::Grip { state, .. } => state.q,
         }
     }
 
@@ -368,6 +398,7 @@ impl Sim {
         match &self.physics {
             Physics::Rapier { world, flight } => flight.map_or_else(|| world.qd(), |(_, qd)| qd),
             Physics::Reduced { state, .. } => state.qd,
+            Physics::Grip { state, .. } => state.qd,
         }
     }
 
@@ -376,6 +407,15 @@ impl Sim {
         match &self.physics {
             Physics::Rapier { world, .. } => world.mount_state(),
             Physics::Reduced { .. } => (0.0, 0.0),
+            Physics::Grip { state, .. } => (state.phi, state.phid),
+        }
+    }
+
+    /// How far the hammer has slipped in the gripper (rad); zero for a rigid mount and in rapier.
+    pub fn mount_slip(&self) -> f64 {
+        match &self.physics {
+            Physics::Grip { state, .. } => state.slip,
+            _ => 0.0,
         }
     }
 
@@ -384,6 +424,9 @@ impl Sim {
         match &self.physics {
             Physics::Rapier { world, .. } => world.loadcell_force(),
             Physics::Reduced {
+                state, geometry, ..
+            } => state.loadcell_force(geometry),
+            Physics::Grip {
                 state, geometry, ..
             } => state.loadcell_force(geometry),
         }
@@ -402,6 +445,12 @@ impl Sim {
             Physics::Reduced {
                 state, geometry, ..
             } => Some(state.probe(&self.loaded, geometry)),
+            Physics::Grip {
+                state,
+                model,
+                geometry,
+                ..
+            } => Some(state.probe(model, geometry)),
             Physics::Rapier { world, flight } => match flight {
                 None => world.contact_probe(),
                 Some((q, qd)) => {
@@ -463,10 +512,10 @@ impl Sim {
             ..Default::default()
         };
         let tau_m: [f64; 7] = tau.into();
-        let (kind, tau_j) = if matches!(self.physics, Physics::Reduced { .. }) {
-            self.tick_reduced(kind, &tau_m, &mut out)?
-        } else {
+        let (kind, tau_j) = if matches!(self.physics, Physics::Rapier { .. }) {
             (kind, self.tick_rapier(kind, &tau_m, &mut out)?)
+        } else {
+            self.tick_reduced(kind, &tau_m, &mut out)?
         };
         let n = (self.cfg.sim.control.period / kind.dt(&self.cfg.sim.stepping)).round() as u64;
         out.fine = kind == StepKind::Fine;
@@ -495,6 +544,7 @@ impl Sim {
                     && flight.is_none_or(|(q, qd)| q.iter().chain(qd.iter()).all(|v| v.is_finite()))
             }
             Physics::Reduced { state, .. } => state.is_finite(),
+            Physics::Grip { state, .. } => state.is_finite(),
         };
         let gears_finite = tau_j.iter().all(|v| v.is_finite())
             && self
@@ -510,91 +560,42 @@ impl Sim {
         Ok(out)
     }
 
-    /// A tick of the reduced world. A coarse tick runs the flight integrator; if it ends with the
-    /// crown below the plate (a contact the lookahead missed), it is undone and redone with fine
-    /// impulse steps. Returns the kind of step that ran and the last `tau_J`.
+    /// A tick of a reduced world (see [`reduced_tick`]). Returns the kind of step that ran and
+    /// the last `tau_J`.
     fn tick_reduced(
         &mut self,
         kind: StepKind,
         tau_m: &[f64; 7],
         out: &mut TickOutput,
     ) -> Result<(StepKind, JointVec)> {
-        let (period, time) = (self.cfg.sim.control.period, self.time);
-        let stepping = self.cfg.sim.stepping;
-        let f0 = self.loadcell_force();
-        let Physics::Reduced {
-            state,
-            geometry,
-            flows,
-        } = &mut self.physics
-        else {
-            unreachable!("tick_reduced on the reduced world");
-        };
-        let mut tau_j = JointVec::zeros();
-        if kind == StepKind::Coarse {
-            let saved = (*state, self.gear_states, self.pulse);
-            let dt = stepping.coarse_dt;
-            let mut tally = ForceTally {
-                out: &mut *out,
-                pulse: &mut self.pulse,
-                f_prev: f0,
-            };
-            for _ in 0..(period / dt).round() as u32 {
-                tau_j = gear_step(
-                    &self.gears,
-                    &mut self.gear_states,
-                    tau_m,
-                    &state.q,
-                    &state.qd,
-                    dt,
-                );
-                state
-                    .step_flight(&self.loaded, geometry, &flows[0], &tau_j, dt)
-                    .ok_or_else(|| lost_definiteness(time))?;
-                tally.add(state.loadcell_force(geometry), dt);
-            }
-            if !state.penetrates(&self.loaded, geometry) {
-                self.flying = true;
-                return Ok((kind, tau_j));
-            }
-            (*state, self.gear_states, self.pulse) = saved;
-            *out = TickOutput {
-                tau_cmd: out.tau_cmd,
-                gravity: out.gravity,
-                ..Default::default()
-            };
-            self.fine_hold = stepping.hold_ticks;
-            return self.tick_reduced(StepKind::Fine, tau_m, out);
-        }
-        self.flying = false;
-        let (dt, flow) = match kind {
-            StepKind::Contact => (stepping.contact_dt, &flows[1]),
-            _ => (stepping.fine_dt, &flows[2]),
-        };
-        let mut tally = ForceTally {
-            out,
+        let mut ctx = TickContext {
+            gears: &self.gears,
+            gear_states: &mut self.gear_states,
             pulse: &mut self.pulse,
-            f_prev: f0,
+            stepping: self.cfg.sim.stepping,
+            period: self.cfg.sim.control.period,
+            time: self.time,
+            tau_m,
         };
-        let hold = ((stepping.terms_dt / dt).round() as u32).max(1);
-        let mut terms = None;
-        for i in 0..(period / dt).round() as u32 {
-            tau_j = gear_step(
-                &self.gears,
-                &mut self.gear_states,
-                tau_m,
-                &state.q,
-                &state.qd,
-                dt,
-            );
-            if i % hold == 0 {
-                terms = ContactTerms::new(&self.loaded, geometry, state);
-            }
-            let terms = terms.as_ref().ok_or_else(|| lost_definiteness(time))?;
-            state.step_impulse_held(terms, geometry, flow, &tau_j, dt);
-            tally.add(state.loadcell_force(geometry), dt);
+        let r = match &mut self.physics {
+            Physics::Reduced {
+                state,
+                geometry,
+                flows,
+            } => reduced_tick(state, &self.loaded, geometry, flows, &mut ctx, kind, out)?,
+            Physics::Grip {
+                state,
+                model,
+                geometry,
+                flows,
+            } => reduced_tick(state, model, geometry, flows, &mut ctx, kind, out)?,
+            Physics::Rapier { .. } => unreachable!("tick_reduced on a reduced world"),
+        };
+        self.flying = r.flying;
+        if r.redone {
+            self.fine_hold = self.cfg.sim.stepping.hold_ticks;
         }
-        Ok((kind, tau_j))
+        Ok((r.kind, r.tau_j))
     }
 
     /// A tick of the rapier world (with its free-flight path). Returns the last `tau_J`.
@@ -647,4 +648,102 @@ impl Sim {
         }
         Ok(tau_j)
     }
+}
+
+/// What a reduced-world tick borrows of the simulator.
+struct TickContext<'a> {
+    gears: &'a GearboxSet,
+    gear_states: &'a mut [GearState; 7],
+    pulse: &'a mut Pulse,
+    stepping: Stepping,
+    period: f64,
+    time: f64,
+    tau_m: &'a [f64; 7],
+}
+
+/// What a reduced-world tick did.
+struct ReducedTick {
+    kind: StepKind,
+    tau_j: JointVec,
+    /// It ran on the flight integrator.
+    flying: bool,
+    /// A coarse tick ended below the plate and was redone finely.
+    redone: bool,
+}
+
+/// A tick of a reduced world. A coarse tick runs the flight integrator; if it ends with the crown
+/// below the plate (a contact the lookahead missed), it is undone and redone with fine impulse
+/// steps.
+fn reduced_tick<W: ReducedDynamics>(
+    state: &mut W,
+    model: &W::Model,
+    geometry: &ContactGeometry,
+    flows: &[PlateFlow; 3],
+    ctx: &mut TickContext<'_>,
+    kind: StepKind,
+    out: &mut TickOutput,
+) -> Result<ReducedTick> {
+    let (period, time, stepping) = (ctx.period, ctx.time, ctx.stepping);
+    let f0 = state.force(geometry);
+    let mut tau_j = JointVec::zeros();
+    if kind == StepKind::Coarse {
+        let saved = (*state, *ctx.gear_states, *ctx.pulse);
+        let dt = stepping.coarse_dt;
+        let mut tally = ForceTally {
+            out: &mut *out,
+            pulse: &mut *ctx.pulse,
+            f_prev: f0,
+        };
+        for _ in 0..(period / dt).round() as u32 {
+            let (q, qd) = state.arm();
+            tau_j = gear_step(ctx.gears, ctx.gear_states, ctx.tau_m, &q, &qd, dt);
+            state
+                .flight(model, geometry, &flows[0], &tau_j, dt)
+                .ok_or_else(|| lost_definiteness(time))?;
+            tally.add(state.force(geometry), dt);
+        }
+        if !state.below_plate(model, geometry) {
+            return Ok(ReducedTick {
+                kind,
+                tau_j,
+                flying: true,
+                redone: false,
+            });
+        }
+        (*state, *ctx.gear_states, *ctx.pulse) = saved;
+        *out = TickOutput {
+            tau_cmd: out.tau_cmd,
+            gravity: out.gravity,
+            ..Default::default()
+        };
+        let r = reduced_tick(state, model, geometry, flows, ctx, StepKind::Fine, out)?;
+        return Ok(ReducedTick { redone: true, ..r });
+    }
+    let (dt, flow) = match kind {
+        StepKind::Contact => (stepping.contact_dt, &flows[1]),
+        _ => (stepping.fine_dt, &flows[2]),
+    };
+    let mut tally = ForceTally {
+        out,
+        pulse: &mut *ctx.pulse,
+        f_prev: f0,
+    };
+    let hold = ((stepping.terms_dt / dt).round() as u32).max(1);
+    let mut terms = None;
+    for i in 0..(period / dt).round() as u32 {
+        let (q, qd) = state.arm();
+        tau_j = gear_step(ctx.gears, ctx.gear_states, ctx.tau_m, &q, &qd, dt);
+        if i % hold == 0 {
+            terms = state.terms(model, geometry, dt);
+        }
+        let terms = terms.as_ref().ok_or_else(|| lost_definiteness(time))?;
+        state.impulse(terms, model, geometry, flow, &tau_j, dt);
+        tally.add(state.force(geometry), dt);
+    }
+    Ok(ReducedTick {
+        kind,
+        tau_j,
+        flying: false,
+        redone: false,
+    })
 }

@@ -1,45 +1,31 @@
-//! The calibrated model (`configs/calibrated`): it is the embedded model but for joint 7's
-//! sensor spring, its joint-7 baselines and effects hold issue 4's criteria, and its experiments
-//! (like the embedded ones) converge in the physics step.
+//! The model fitted to the paper's Experiments 1 and 2 (`configs/fitted`, from `hammer calibrate
+//! configs/calibration/paper.toml --config configs/fitted`, docs/calibration.md): its figures
+//! over the documented reaction window hold the criteria it was fitted to, and its experiments
+//! (like the embedded stiff-sensor model's) converge in the physics step.
 
 use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, PresetStats, TrialResult, Variant};
-use hammer_env::gearbox::{GearboxConfig, Transmission};
+use hammer_env::hammer::MountKind;
+use hammer_env::sim::SimConfig;
 
-fn calibrated() -> ConfigSource {
-    ConfigSource::dir(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../configs/calibrated"
-    ))
+fn fitted() -> ConfigSource {
+    ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"))
 }
 
-/// Guards against drift: when `configs/gearbox.toml` changes, the calibrated copy must follow
-/// (it once kept an old, nearly undamped sensor damping on joints 1-6, which is what kept the
-/// calibrated strike from converging in the step).
+/// The fitted model holds the hammer in the gripper; the embedded one is the rigid hammer on the
+/// stiff sensor.
 #[test]
-fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
-    let (_, nominal) = ConfigSource::embedded()
-        .load::<GearboxConfig>("gearbox.toml")
-        .unwrap();
-    let (_, cal) = calibrated().load::<GearboxConfig>("gearbox.toml").unwrap();
-    let (nominal, cal) = (nominal.per_joint().unwrap(), cal.per_joint().unwrap());
-    for i in 0..6 {
-        assert_eq!(nominal[i], cal[i], "joint {}", i + 1);
-    }
-    let (Transmission::Geared(n7), Transmission::Geared(c7)) = (nominal[6], cal[6]) else {
-        panic!("joint 7 is geared in both");
-    };
-    assert_eq!(c7.stiffness, 325.0);
-    assert_eq!(c7.damping, 1.0);
-    let mut c7_else = c7;
-    c7_else.stiffness = n7.stiffness;
-    c7_else.damping = n7.damping;
-    assert_eq!(c7_else, n7, "joint 7 differs only in the spring");
+fn the_fitted_model_grips_the_hammer() {
+    let d = SimConfig::load(&fitted()).unwrap();
+    assert_eq!(d.hammer.mount.kind, MountKind::Compliant);
+    assert_eq!(d.hammer.mount.slip_torque, None);
+    let s = SimConfig::embedded();
+    assert_eq!(s.hammer.mount.kind, MountKind::Rigid);
 }
 
-/// The statistics of experiment `name` on the calibrated configs (2 trials, the file's seed).
-fn calibrated_stats(name: &str) -> Vec<(String, PresetStats)> {
-    let mut e = Experiment::load(&calibrated(), name).unwrap();
+/// The statistics of experiment `name` on `source` (2 trials, the file's seed).
+fn stats(source: &ConfigSource, name: &str) -> Vec<(String, PresetStats)> {
+    let mut e = Experiment::load(source, name).unwrap();
     e.spec.trials = 2;
     let cmp = e
         .run(e.spec.seed, &Variant::nominal(), false, &mut |_, _| {})
@@ -47,40 +33,39 @@ fn calibrated_stats(name: &str) -> Vec<(String, PresetStats)> {
     cmp.stats()
 }
 
-/// Issue 4's criteria that the calibration meets: the joint-7 baselines within 30 % of the
-/// paper's (Exp 1 A 13, B 11; Exp 2 B 12 N m), B below A at joint 7 and, within 50 ms of
-/// contact, at joint 4, and P1 below B at joint 7 with the peak force changing by under 10 %.
+/// The issue's criteria on the fitted model over the reaction window (50 ms from the first
+/// contact, fixed before the comparison): Exp 1 A (joint 7) and B (joint 7), Exp 2 B (joint 7)
+/// within 30 % of the paper's; B below A at joints 4 and 7, P1 below B at joint 7, with the peak
+/// force within 10 %. (Exp 1 A at joint 4 is not within 30 %: 7.7 against 12 N m, docs/calibration.md.)
 #[test]
-fn calibrated_baselines_and_effects_hold_the_paper_s_direction() {
+fn the_fitted_model_reproduces_the_paper_s_baselines_and_directions() {
     let within = |x: f64, paper: f64| (x / paper - 1.0).abs() <= 0.3;
-    let e1 = calibrated_stats("exp1");
+    let source = fitted();
+    let e1 = stats(&source, "exp1");
     let (a, b) = (&e1[0].1, &e1[1].1);
     assert_eq!((e1[0].0.as_str(), e1[1].0.as_str()), ("A", "B"));
-    assert!(
-        within(a.tau_mean[6], 13.0),
-        "Exp 1 A joint 7 {}",
-        a.tau_mean[6]
+    let (a7, b7, a4, b4) = (
+        a.reaction_mean[6],
+        b.reaction_mean[6],
+        a.reaction_mean[3],
+        b.reaction_mean[3],
     );
+    assert!(within(a7, 13.0), "Exp 1 A joint 7 {a7}");
+    assert!(within(b7, 11.0), "Exp 1 B joint 7 {b7}");
     assert!(
-        within(b.tau_mean[6], 11.0),
-        "Exp 1 B joint 7 {}",
-        b.tau_mean[6]
-    );
-    assert!(b.tau_mean[6] < a.tau_mean[6]);
-    assert!(
-        b.reaction_mean[3] < a.reaction_mean[3],
-        "joint 4 within 50 ms"
+        b7 < a7 && b4 < a4,
+        "B below A: joint 7 {b7} vs {a7}, joint 4 {b4} vs {a4}"
     );
     assert!(rel(b.force.0, a.force.0) < 0.1);
-    let e2 = calibrated_stats("exp2");
+    let e2 = stats(&source, "exp2");
     let (b, p1) = (&e2[0].1, &e2[1].1);
     assert_eq!((e2[0].0.as_str(), e2[1].0.as_str()), ("B", "P1"));
     assert!(
-        within(b.tau_mean[6], 12.0),
+        within(b.reaction_mean[6], 12.0),
         "Exp 2 B joint 7 {}",
-        b.tau_mean[6]
+        b.reaction_mean[6]
     );
-    assert!(p1.tau_mean[6] < b.tau_mean[6]);
+    assert!(p1.reaction_mean[6] < b.reaction_mean[6]);
     assert!(rel(p1.force.0, b.force.0) < 0.1);
 }
 
@@ -108,13 +93,10 @@ fn rel(a: f64, b: f64) -> f64 {
 
 /// Halving every step (coarse 1 ms to 0.5 ms, contact and fine steps too) moves the
 /// experiments' peak force and joint-7 peak by under 2 %, joints 2 and 4 by under 5 %, and the
-/// M3 switch not at all, on the calibrated and on the embedded configs.
+/// M3 switch not at all, on the fitted (gripped) and on the embedded (stiff) configs.
 #[test]
 fn experiments_converge_in_the_step() {
-    for (config, source) in [
-        ("calibrated", calibrated()),
-        ("embedded", ConfigSource::embedded()),
-    ] {
+    for (config, source) in [("fitted", fitted()), ("embedded", ConfigSource::embedded())] {
         for name in ["exp1", "exp2", "exp3"] {
             let (coarse, fine) = (trials(&source, name, 1.0), trials(&source, name, 2.0));
             for ((p, a), (_, b)) in coarse.iter().zip(&fine) {

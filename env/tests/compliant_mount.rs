@@ -12,6 +12,7 @@ fn a_compliant_mount_starts_at_rest_at_its_static_deflection() {
     let mut cfg = SimConfig::embedded();
     cfg.hammer.mount.kind = MountKind::Compliant;
     cfg.sim.joints.transmission = TransmissionModel::Rigid;
+    cfg.sim.stepping.integrator = Integrator::Rapier;
     let q = JointVec::from_column_slice(&[0.0, 0.5914, 0.0, -1.8954, 0.0, 4.1868, 0.0]);
     let mut sim = Sim::new(cfg).unwrap();
     assert_eq!(

@@ -9,6 +9,7 @@
 //!   Python's entry point.
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod cmaes;
 mod error;
 pub mod refine;

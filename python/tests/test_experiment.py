@@ -48,11 +48,11 @@ def test_a_learned_pulse_against_the_presets(tmp_path: Path) -> None:
     assert learned["peak_tau_Nm"]["mean"][6] != b["peak_tau_Nm"]["mean"][6]
 
 
-def test_calibrated_config_dir() -> None:
+def test_fitted_config_dir() -> None:
     root = Path(__file__).resolve().parents[2]
-    s = hammer_gym.experiment("exp1", trials=1, config_dir=root / "configs" / "calibrated")
+    s = hammer_gym.experiment("exp1", trials=1, config_dir=root / "configs" / "fitted")
     a = s["controllers"]["A"]["peak_tau_Nm"]["mean"][6]
-    assert 10.0 < a < 17.0  # the calibration's 13.7 N m (paper 13), not the defaults' ~59
+    assert 10.0 < a < 17.0  # the fitted model's 13.5 N m (paper 13), not the defaults' ~59
 
 
 def test_bad_arguments(tmp_path: Path) -> None:

@@ -50,23 +50,50 @@ const EMBEDDED: &[(&str, &str)] = &[
 #[derive(Clone, Debug, Default)]
 pub struct ConfigSource {
     dir: Option<PathBuf>,
+    /// Files given as text (name, text), read before the directory: a calibration's candidate
+    /// configs, edited in memory.
+    texts: std::sync::Arc<Vec<(String, String)>>,
 }
 
 impl ConfigSource {
     /// The embedded defaults only.
     pub fn embedded() -> Self {
-        Self { dir: None }
+        Self::default()
     }
 
     /// Files in `dir` override the embedded defaults of the same name.
     pub fn dir(dir: impl Into<PathBuf>) -> Self {
         Self {
             dir: Some(dir.into()),
+            texts: Default::default(),
         }
+    }
+
+    /// This source with the file `name` replaced by `text` (labelled `<memory>/name` in errors).
+    pub fn with_text(&self, name: &str, text: String) -> Self {
+        let mut texts: Vec<(String, String)> = self
+            .texts
+            .iter()
+            .filter(|(n, _)| n != name)
+            .cloned()
+            .collect();
+        texts.push((name.to_string(), text));
+        Self {
+            dir: self.dir.clone(),
+            texts: std::sync::Arc::new(texts),
+        }
+    }
+
+    /// The directory this source reads first, if any.
+    pub fn directory(&self) -> Option<&Path> {
+        self.dir.as_deref()
     }
 
     /// The text of config file `name` and the label used in error messages.
     pub fn read(&self, name: &str) -> Result<(PathBuf, String)> {
+        if let Some((_, text)) = self.texts.iter().find(|(n, _)| n == name) {
+            return Ok((Path::new("<memory>").join(name), text.clone()));
+        }
         if let Some(dir) = &self.dir {
             let path = dir.join(name);
             if path.exists() {

@@ -51,6 +51,17 @@ pub struct PresetToml {
     /// direction kept): a tuned preset carries the speed it was tuned with.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
+    /// M2 -> M3 threshold on `|tau_ext,7|` (N m). Default the paper's 0.1; a gripped hammer
+    /// rings the estimate above that in the swing and needs more (`docs/model.md`, "The trigger").
+    #[serde(default = "default_trigger")]
+    pub trigger_nm: f64,
+}
+
+/// The paper's M2 -> M3 threshold on `|tau_ext,7|` (N m).
+pub const PAPER_TRIGGER_NM: f64 = 0.1;
+
+fn default_trigger() -> f64 {
+    PAPER_TRIGGER_NM
 }
 
 fn default_margin() -> f64 {
@@ -101,6 +112,7 @@ impl ControllerParams {
         if let Some(v) = p.speed {
             c.positive(&format!("{name}.speed"), v, "m/s")?;
         }
+        c.positive(&format!("{name}.trigger_nm"), p.trigger_nm, "N m")?;
         let pulse_table = match &p.pulse {
             Some(t) => Some(PulseTable::from_toml(name, t, file)?),
             None => None,
@@ -120,7 +132,7 @@ impl ControllerParams {
             t_margin: p.t_margin,
             m3: p.m3,
             pulse_after_switch: true,
-            trigger_nm: 0.1,
+            trigger_nm: p.trigger_nm,
             pulse_table,
             speed: p.speed,
         })
@@ -137,6 +149,7 @@ impl ControllerParams {
             m3: self.m3,
             pulse: self.pulse_table.as_ref().map(PulseTable::to_toml),
             speed: self.speed,
+            trigger_nm: self.trigger_nm,
         }
     }
 

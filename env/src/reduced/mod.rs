@@ -28,6 +28,10 @@
 //! The plate's flow `exp(A dt)` of `m_p y'' + d y' + k y = 0` (`y = x - x_rest`, gravity in the
 //! rest offset) is exact at any step, so a ringing plate never limits the coarse step.
 
+mod grip;
+
+pub use grip::{GripModel, GripTerms, GripWorld};
+
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::hammer::HammerParams;
@@ -146,6 +150,20 @@ impl ContactGeometry {
     pub fn flow(&self, dt: f64) -> PlateFlow {
         PlateFlow::new(self.stiffness, self.damping, self.plate_mass, dt)
     }
+
+    /// Signed gap (m) from the crown centered at `crown` (m, world) to the plate surface at plate
+    /// coordinate `x` (m), along the normal; `+inf` where the crown is not over the plate's face
+    /// or already past its thickness (no contact possible).
+    pub fn gap(&self, crown: &Vector3<f64>, x: f64) -> f64 {
+        let d = crown - self.surface - self.normal * x;
+        let over = (0..2).all(|i| d.dot(&self.tangents[i]).abs() <= self.half_extent[i]);
+        let gap = d.dot(&self.normal) - self.radius;
+        if over && gap > -self.thickness {
+            gap
+        } else {
+            f64::INFINITY
+        }
+    }
 }
 
 /// The arm's dynamics and contact kinematics at one state, held over a few short impulse steps
@@ -235,14 +253,7 @@ impl ReducedWorld {
     /// Signed gap from the crown to the plate surface along the normal (m); `+inf` where the
     /// crown is not over the plate's face or already past its thickness (no contact possible).
     fn gap(&self, crown: &Vector3<f64>, g: &ContactGeometry) -> f64 {
-        let d = crown - g.surface - g.normal * self.x;
-        let over = (0..2).all(|i| d.dot(&g.tangents[i]).abs() <= g.half_extent[i]);
-        let gap = d.dot(&g.normal) - g.radius;
-        if over && gap > -g.thickness {
-            gap
-        } else {
-            f64::INFINITY
-        }
+        g.gap(crown, self.x)
     }
 
     /// Gap, closing speed and plate speed (the adaptive stepping's probe).
@@ -351,6 +362,119 @@ impl ReducedWorld {
         self.q.iter().chain(self.qd.iter()).all(|v| v.is_finite())
             && self.x.is_finite()
             && self.v.is_finite()
+    }
+}
+
+/// What the simulator's adaptive stepping needs of a reduced-coordinate world: a flight step
+/// (no contact), the dynamics held over short steps, an impulse step on them, and the probes.
+/// Implemented by the rigid-mount [`ReducedWorld`] and the gripped [`GripWorld`].
+pub trait ReducedDynamics: Copy {
+    /// The constant model the world is integrated on.
+    type Model;
+    /// The dynamics held over a few short steps.
+    type Terms;
+    /// The held terms for steps of `dt` (s); `None` if the mass matrix is not positive definite.
+    fn terms(&self, model: &Self::Model, g: &ContactGeometry, dt: f64) -> Option<Self::Terms>;
+    /// One flight step of `dt` (s) under the joint torques `tau` (N m); `None` as [`Self::terms`].
+    fn flight(
+        &mut self,
+        model: &Self::Model,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        dt: f64,
+    ) -> Option<()>;
+    /// One impulse step of `dt` (s) on `terms` (for that `dt`); returns the impulse (N s).
+    fn impulse(
+        &mut self,
+        terms: &Self::Terms,
+        model: &Self::Model,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        dt: f64,
+    ) -> f64;
+    /// Whether the crown is below the plate surface.
+    fn below_plate(&self, model: &Self::Model, g: &ContactGeometry) -> bool;
+    /// Load-cell reading (N).
+    fn force(&self, g: &ContactGeometry) -> f64;
+    /// Joint positions (rad) and velocities (rad/s) of the arm.
+    fn arm(&self) -> (JointVec, JointVec);
+}
+
+impl ReducedDynamics for ReducedWorld {
+    type Model = RobotModel;
+    type Terms = ContactTerms;
+    fn terms(&self, model: &RobotModel, g: &ContactGeometry, _dt: f64) -> Option<ContactTerms> {
+        ContactTerms::new(model, g, self)
+    }
+    fn flight(
+        &mut self,
+        model: &RobotModel,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        dt: f64,
+    ) -> Option<()> {
+        self.step_flight(model, g, flow, tau, dt)
+    }
+    fn impulse(
+        &mut self,
+        terms: &ContactTerms,
+        _model: &RobotModel,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        dt: f64,
+    ) -> f64 {
+        self.step_impulse_held(terms, g, flow, tau, dt)
+    }
+    fn below_plate(&self, model: &RobotModel, g: &ContactGeometry) -> bool {
+        self.penetrates(model, g)
+    }
+    fn force(&self, g: &ContactGeometry) -> f64 {
+        self.loadcell_force(g)
+    }
+    fn arm(&self) -> (JointVec, JointVec) {
+        (self.q, self.qd)
+    }
+}
+
+impl ReducedDynamics for GripWorld {
+    type Model = GripModel;
+    type Terms = GripTerms;
+    fn terms(&self, model: &GripModel, g: &ContactGeometry, dt: f64) -> Option<GripTerms> {
+        GripTerms::new(model, g, self, dt)
+    }
+    fn flight(
+        &mut self,
+        model: &GripModel,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        dt: f64,
+    ) -> Option<()> {
+        self.step_flight(model, g, flow, tau, dt)
+    }
+    fn impulse(
+        &mut self,
+        terms: &GripTerms,
+        model: &GripModel,
+        g: &ContactGeometry,
+        flow: &PlateFlow,
+        tau: &JointVec,
+        _dt: f64,
+    ) -> f64 {
+        self.step_impulse_held(terms, model, g, flow, tau)
+    }
+    fn below_plate(&self, model: &GripModel, g: &ContactGeometry) -> bool {
+        self.penetrates(model, g)
+    }
+    fn force(&self, g: &ContactGeometry) -> f64 {
+        self.loadcell_force(g)
+    }
+    fn arm(&self) -> (JointVec, JointVec) {
+        (self.q, self.qd)
     }
 }
 

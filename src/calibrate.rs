@@ -1,0 +1,66 @@
+//! `hammer calibrate FILE`: fits config keys to target figures of the experiments with CMA-ES
+//! (hammer_optimize::calibrate). Writes, atomically after every generation, the best-so-far
+//! report, the fitted config files and the optimizer's state; `--resume` continues from it.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use hammer_env::config::ConfigSource;
+use hammer_optimize::calibrate::{self, CalibrateRequest};
+
+/// Options of `hammer calibrate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The calibration file: [[parameter]]s (config keys with bounds), [[target]]s (the figures
+    /// to fit or predict) and [search] (configs/calibration/paper.toml, with --config
+    /// configs/fitted, is the paper's).
+    file: PathBuf,
+    /// Directory of config files the parameters edit (default: the embedded configs).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Evaluations at most (overrides the file's [search].budget).
+    #[arg(long)]
+    budget: Option<usize>,
+    /// Output directory: report.json, config/ (the fitted files: use with --config), cmaes_state.json.
+    #[arg(long, default_value = "out/calibrate")]
+    out: PathBuf,
+    /// Continue from OUT/cmaes_state.json.
+    #[arg(long)]
+    resume: bool,
+}
+
+pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
+    let source = match a.config {
+        Some(d) if !d.is_dir() => {
+            return Err(format!("--config {}: not a directory", d.display()).into());
+        }
+        Some(d) => ConfigSource::dir(d),
+        None => ConfigSource::embedded(),
+    };
+    let spec_text =
+        std::fs::read_to_string(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
+    let req = CalibrateRequest {
+        source,
+        spec_text,
+        spec_file: a.file.clone(),
+        budget: a.budget,
+        out: Some(a.out.clone()),
+        resume: a.resume,
+    };
+    let outcome = calibrate::calibrate(&req, |p| {
+        eprint!(
+            "\rcalibrate: {} evaluations, generation {}, best objective {:.5}   ",
+            p.evaluations, p.generation, p.best_f
+        );
+        let _ = std::io::stderr().flush();
+    })?;
+    eprintln!();
+    print!("{}", calibrate::table(&outcome.report));
+    println!(
+        "wrote {}/report.json and {}/config/ ({} files)",
+        a.out.display(),
+        a.out.display(),
+        outcome.files.len()
+    );
+    Ok(())
+}
