@@ -244,7 +244,11 @@ impl CalibrationSpec {
                 ));
             }
         }
-        if spec.search.budget == 0 || spec.search.trials == 0 || !(spec.search.sigma > 0.0) {
+        if spec.search.budget == 0
+            || spec.search.trials == 0
+            || spec.search.sigma.is_nan()
+            || spec.search.sigma <= 0.0
+        {
             return Err(fail(
                 "search".into(),
                 "expected budget > 0, trials > 0 and sigma > 0".into(),
@@ -368,7 +372,7 @@ pub fn edited_files(
     let mut docs: BTreeMap<String, toml::Value> = BTreeMap::new();
     for (p, &v) in spec.parameter.iter().zip(values) {
         for key in &p.keys {
-            let kp = KeyPath::parse(key).map_err(|m| Error::Sim(m))?;
+            let kp = KeyPath::parse(key).map_err(Error::Sim)?;
             if !docs.contains_key(&kp.file) {
                 let (label, text) = base.read(&kp.file)?;
                 let doc: toml::Value = hammer_env::config::parse(&label, &text)?;
