@@ -10,10 +10,7 @@ use hammer_optimize::tune::{Problem, Target, TuneConfig};
 
 #[test]
 fn the_tuned_controller_beats_p1_by_ten_percent_at_p1s_force() {
-    let source = ConfigSource::dir(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../configs/fitted"
-    ));
+    let source = ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"));
     let (_, config) = source.load::<TuneConfig>("tune.toml").unwrap();
     let mut weights = [0.0; 7];
     weights[6] = 1.0;
