@@ -661,8 +661,8 @@ pub fn report(
         dn[j] = (best[j] - h).max(0.0);
         let ru = residuals(spec, &figures(spec, base, &spec.values(&up))?);
         let rd = residuals(spec, &figures(spec, base, &spec.values(&dn))?);
-        for i in 0..r0.len() {
-            jac[i][j] = (ru[i] - rd[i]) / (up[j] - dn[j]);
+        for (row, (u, d)) in jac.iter_mut().zip(ru.iter().zip(&rd)) {
+            row[j] = (u - d) / (up[j] - dn[j]);
         }
     }
     let fisher = nalgebra::DMatrix::from_fn(n, n, |a, b| {

@@ -80,10 +80,9 @@ impl GripModel {
         let only = only.with_payload(&hammer.inertial());
         let mut k = JointVec::zeros();
         let mut d = JointVec::zeros();
-        for i in 0..DOF {
+        for (i, (k, d)) in k.iter_mut().zip(d.iter_mut()).enumerate() {
             if let Transmission::Geared(p) = gears.transmission(i) {
-                k[i] = p.stiffness;
-                d[i] = p.damping;
+                (*k, *d) = (p.stiffness, p.damping);
             }
         }
         Self {
@@ -101,9 +100,8 @@ impl GripModel {
     /// The implicit step's damping-like matrix `C` (diagonal, N m s/rad) for a step of `dt` (s).
     fn compliance(&self, dt: f64) -> GripVec {
         let mut c = GripVec::zeros();
-        for i in 0..DOF {
-            c[i] = self.sensor_stiffness[i] * dt + self.sensor_damping[i];
-        }
+        c.fixed_rows_mut::<7>(0)
+            .copy_from(&(self.sensor_stiffness * dt + self.sensor_damping));
         c[DOF] = self.stiffness * dt + self.damping;
         c
     }
