@@ -233,8 +233,7 @@ impl CalibrationSpec {
                     ),
                 ));
             }
-            if !(t.value.is_finite() && t.value > 0.0) || !(t.weight.is_finite() && t.weight >= 0.0)
-            {
+            if !(t.value.is_finite() && t.value > 0.0 && t.weight.is_finite() && t.weight >= 0.0) {
                 return Err(fail(
                     format!("target[{i}].value"),
                     format!(
