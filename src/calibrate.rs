@@ -21,7 +21,8 @@ pub struct Args {
     /// Evaluations at most (overrides the file's [search].budget).
     #[arg(long)]
     budget: Option<usize>,
-    /// Output directory: report.json, config/ (the fitted files: use with --config), cmaes_state.json.
+    /// Output directory: report.json, config/ (every config file, the fitted ones edited: use it
+    /// with --config), cmaes_state.json.
     #[arg(long, default_value = "out/calibrate")]
     out: PathBuf,
     /// Continue from OUT/cmaes_state.json.
@@ -57,7 +58,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     eprintln!();
     print!("{}", calibrate::table(&outcome.report));
     println!(
-        "wrote {}/report.json and {}/config/ ({} files)",
+        "wrote {}/report.json and {}/config/ (the whole fitted model; {} files edited)",
         a.out.display(),
         a.out.display(),
         outcome.files.len()

@@ -9,7 +9,7 @@ listed as infeasible.
 
     cargo build --release
     python3 tools/joint4_posture.py                                  # the README's grid
-    python3 tools/joint4_posture.py --x 0.6,0.65 --z 0.27
+    python3 tools/joint4_posture.py --x 0.6,0.65 --z 0.27 --config configs/calibrated
 
 Writes OUT/x<x>_z<z>/ (the experiment file and its output) and OUT/sweep.json (atomically).
 Standard library only.
@@ -39,7 +39,7 @@ def main() -> None:
     ap.add_argument("--x", default="0.40,0.50,0.60,0.65,0.70", help="m, comma-separated")
     ap.add_argument("--z", default="0.10,0.20,0.27,0.35,0.45", help="m, comma-separated")
     ap.add_argument("--trials", type=int, default=2, help="trials per controller")
-    ap.add_argument("--config", type=Path, default=ROOT / "configs/fitted")
+    ap.add_argument("--config", type=Path, default=ROOT / "configs/calibrated")
     add_hammer_argument(ap)
     ap.add_argument("--out", type=Path, default=ROOT / "out/joint4_posture")
     args = ap.parse_args()

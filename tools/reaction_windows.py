@@ -6,7 +6,7 @@ tabulates the mean peak of joints 2, 4 and 7 per controller for windows of other
 the last controller's change against the first. That shows when after the impact an effect
 appears: the lift-up's, or a later peak from Eq. (25)'s ramped return.
 
-    cargo run --release -- experiment exp1 --out out/exp1_cal
+    cargo run --release -- experiment exp1 --config configs/calibrated --out out/exp1_cal
     python3 tools/reaction_windows.py out/exp1_cal
     python3 tools/reaction_windows.py out/exp2_cal --windows 10,20,50 --joints 7
 

@@ -2,7 +2,7 @@
 
 Each `--set FILE:KEY=V1,V2,...` names a config file, a key in it and the values to try; the tool
 runs `hammer experiment` for every combination on a copy of the configs (`--base`, default
-the embedded `configs/`), and prints per experiment and controller the
+`configs/calibrated`, over the embedded `configs/`), and prints per experiment and controller the
 peak |tau_J - g| of joints 4 and 7 over M2 and M3 and within 50 ms of contact, the peak force,
 and the last controller's change against the first at joint 7.
 
@@ -88,7 +88,7 @@ def main() -> None:
     ap.add_argument(
         "--base",
         type=Path,
-        default=ROOT / "configs/fitted",
+        default=ROOT / "configs/calibrated",
         help="config directory over the embedded configs",
     )
     ap.add_argument("--experiments", default="exp1,exp2,exp3", help="comma-separated")
@@ -110,7 +110,7 @@ def main() -> None:
     configs = {p.name: p.read_text() for p in args.base.glob("*.toml")}
     for file, _, _ in axes:
         if file not in configs:
-            embedded = ROOT / "configs/fitted" / file
+            embedded = ROOT / "configs" / file
             if not embedded.exists():
                 sys.exit(f"--set: no config file {file!r} in configs/")
             configs[file] = embedded.read_text()

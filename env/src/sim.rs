@@ -428,7 +428,7 @@ impl Sim {
             } => state.loadcell_force(geometry),
             Physics::Grip {
                 state, geometry, ..
-            } => state.loadcell_force(geometry),
+            } => state.force(geometry),
         }
     }
 

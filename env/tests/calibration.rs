@@ -5,11 +5,43 @@
 
 use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, PresetStats, TrialResult, Variant};
+use hammer_env::gearbox::{GearboxConfig, Transmission};
 use hammer_env::hammer::MountKind;
 use hammer_env::sim::SimConfig;
 
 fn fitted() -> ConfigSource {
     ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"))
+}
+
+fn calibrated() -> ConfigSource {
+    ConfigSource::dir(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../configs/calibrated"
+    ))
+}
+
+/// The superseded `configs/calibrated` (kept for the earlier figures) guards against drift: when `configs/gearbox.toml` changes, the calibrated copy must follow
+/// (it once kept an old, nearly undamped sensor damping on joints 1-6, which is what kept the
+/// calibrated strike from converging in the step).
+#[test]
+fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
+    let (_, nominal) = ConfigSource::embedded()
+        .load::<GearboxConfig>("gearbox.toml")
+        .unwrap();
+    let (_, cal) = calibrated().load::<GearboxConfig>("gearbox.toml").unwrap();
+    let (nominal, cal) = (nominal.per_joint().unwrap(), cal.per_joint().unwrap());
+    for i in 0..6 {
+        assert_eq!(nominal[i], cal[i], "joint {}", i + 1);
+    }
+    let (Transmission::Geared(n7), Transmission::Geared(c7)) = (nominal[6], cal[6]) else {
+        panic!("joint 7 is geared in both");
+    };
+    assert_eq!(c7.stiffness, 325.0);
+    assert_eq!(c7.damping, 1.0);
+    let mut c7_else = c7;
+    c7_else.stiffness = n7.stiffness;
+    c7_else.damping = n7.damping;
+    assert_eq!(c7_else, n7, "joint 7 differs only in the spring");
 }
 
 /// The fitted model holds the hammer in the gripper; the embedded one is the rigid hammer on the
@@ -131,5 +163,37 @@ fn check(tag: &str, a: &TrialResult, b: &TrialResult) {
     assert!(
         (sa - ca - 1e-3).abs() < 1e-9 && (sb - cb - 1e-3).abs() < 1e-9,
         "{tag}: M3 one tick after contact ({sa} vs {ca}, {sb} vs {cb})"
+    );
+}
+
+/// The M3 trigger on the gripped hammer (docs/calibration.md, "The M3 trigger"): the rigid-load
+/// estimate `|tau_ext_hat_7|` rings above the paper's 0.1 N m in the swing but stays below the
+/// fitted presets' 1 N m, so with 0.1 the switch fires before the hammer reaches the plate.
+#[test]
+fn the_grip_needs_a_trigger_above_the_paper_s() {
+    let e = Experiment::load(&fitted(), "exp1").unwrap();
+    let mut a = e.presets[0].clone();
+    assert_eq!(a.trigger_nm, 1.0);
+    a.trigger_nm = f64::INFINITY;
+    let r = e.run_trial(&a, 0, 1, &Variant::nominal(), true).unwrap();
+    let contact = r.metrics.contact_time_s.unwrap();
+    let swing = r
+        .rows
+        .iter()
+        .filter(|row| row.t < contact)
+        .map(|row| row.out.tau_ext[6].abs())
+        .fold(0.0, f64::max);
+    eprintln!("largest |tau_ext_hat_7| before contact: {swing:.3} N m");
+    assert!(swing > 0.1 && swing < 1.0, "{swing} N m");
+    a.trigger_nm = 0.1;
+    let r = e.run_trial(&a, 0, 1, &Variant::nominal(), false).unwrap();
+    let early = r.t_switch.unwrap();
+    eprintln!(
+        "with 0.1 N m: switch {:.1} ms before contact",
+        (contact - early) * 1e3
+    );
+    assert!(
+        early < contact - 0.01,
+        "switch {early} s, contact {contact} s"
     );
 }

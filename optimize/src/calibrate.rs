@@ -402,15 +402,18 @@ pub fn source_at(
 }
 
 /// Every target's model figure at `values` (NaN where a preset had no contact), or the error
-/// that made the setup fail (an infeasible posture, a diverged strike).
+/// that made the setup fail (an infeasible posture, a diverged strike). With `fitted_only`, the
+/// predictions are not run (NaN): the search needs only the fitted targets' experiments.
 pub fn figures(
     spec: &CalibrationSpec,
     base: &ConfigSource,
     values: &[f64],
+    fitted_only: bool,
 ) -> Result<Vec<f64>, Error> {
     let source = source_at(spec, base, values)?;
+    let wanted = |t: &TargetFigure| t.fit || !fitted_only;
     let mut by_exp: BTreeMap<&str, Vec<String>> = BTreeMap::new();
-    for t in &spec.target {
+    for t in spec.target.iter().filter(|t| wanted(t)) {
         let names = by_exp.entry(t.experiment.as_str()).or_default();
         for c in std::iter::once(&t.controller).chain(t.relative_to.iter()) {
             if !names.contains(c) {
@@ -445,6 +448,9 @@ pub fn figures(
         .target
         .iter()
         .map(|t| {
+            if !wanted(t) {
+                return f64::NAN;
+            }
             let f = figure(t, &t.controller);
             match &t.relative_to {
                 Some(r) => f / figure(t, r),
@@ -522,7 +528,7 @@ pub fn calibrate(
         spec.search.budget = b;
     }
     let n = spec.parameter.len();
-    // The base configs' own values as the start, where a key holds one inside the bounds.
+    // The search starts at the center of the normalized box, whatever the base configs hold.
     let x0 = vec![0.5; n];
     let options = Options {
         seed: spec.search.seed,
@@ -557,7 +563,7 @@ pub fn calibrate(
         std::fs::create_dir_all(dir).map_err(|e| hammer_env::Error::io(dir, e))?;
     }
     let mut write_error = None;
-    let f = |u: &[f64]| objective(&spec, &figures(&spec, &req.source, &spec.values(u)));
+    let f = |u: &[f64]| objective(&spec, &figures(&spec, &req.source, &spec.values(u), true));
     es.run(f, |p| {
         progress(p);
         if let (Some(dir), Some(sp)) = (&req.out, &state_path) {
@@ -619,21 +625,24 @@ fn named(spec: &CalibrationSpec, values: &[f64]) -> Value {
         .into()
 }
 
-/// Writes the fitted config files into `dir/config/`.
+/// Writes the fitted configs into `dir/config/`: every config file of `base`, the edited ones
+/// with the fitted values, so that the directory is the whole fitted model whatever `base` was.
 fn write_config(
     dir: &Path,
     spec: &CalibrationSpec,
     base: &ConfigSource,
     values: &[f64],
 ) -> Result<(), Error> {
-    for (name, text) in edited_files(spec, base, values)? {
-        let header = "# Written by `hammer calibrate` (report.json beside this directory): the base\n\
-                      # config with the fitted parameters. Use: --config DIR (missing files are the\n\
-                      # embedded defaults).\n";
-        write_atomic(
-            &dir.join("config").join(&name),
-            format!("{header}{text}").as_bytes(),
-        )?;
+    let edited = edited_files(spec, base, values)?;
+    for name in hammer_env::config::file_names() {
+        let text = match edited.get(name) {
+            Some(t) => format!(
+                "# Written by `hammer calibrate` (report.json beside this directory): the base\n\
+                 # config with the fitted parameters.\n{t}"
+            ),
+            None => base.read(name)?.1,
+        };
+        write_atomic(&dir.join("config").join(name), text.as_bytes())?;
     }
     Ok(())
 }
@@ -648,7 +657,7 @@ pub fn report(
     wall_s: f64,
 ) -> Result<Value, Error> {
     let values = spec.values(best);
-    let figs = figures(spec, base, &values)?;
+    let figs = figures(spec, base, &values, false)?;
     let r0 = residuals(spec, &figs);
     // Central differences of the residuals in the normalized coordinates (one-sided at a bound).
     let h = 0.02;
@@ -658,8 +667,8 @@ pub fn report(
         let (mut up, mut dn) = (best.to_vec(), best.to_vec());
         up[j] = (best[j] + h).min(1.0);
         dn[j] = (best[j] - h).max(0.0);
-        let ru = residuals(spec, &figures(spec, base, &spec.values(&up))?);
-        let rd = residuals(spec, &figures(spec, base, &spec.values(&dn))?);
+        let ru = residuals(spec, &figures(spec, base, &spec.values(&up), true)?);
+        let rd = residuals(spec, &figures(spec, base, &spec.values(&dn), true)?);
         for (row, (u, d)) in jac.iter_mut().zip(ru.iter().zip(&rd)) {
             row[j] = (u - d) / (up[j] - dn[j]);
         }

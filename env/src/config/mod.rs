@@ -112,6 +112,11 @@ impl ConfigSource {
     }
 }
 
+/// The names of every config file (relative to a config directory, e.g. `experiments/exp1.toml`).
+pub fn file_names() -> impl Iterator<Item = &'static str> {
+    EMBEDDED.iter().map(|(n, _)| *n)
+}
+
 /// The embedded default of config file `name`.
 pub fn embedded(name: &str) -> Result<(PathBuf, String)> {
     EMBEDDED

@@ -52,7 +52,7 @@ pub struct PresetToml {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
     /// M2 -> M3 threshold on `|tau_ext,7|` (N m). Default the paper's 0.1; a gripped hammer
-    /// rings the estimate above that in the swing and needs more (`docs/model.md`, "The trigger").
+    /// rings the estimate above that in the swing and needs more (`docs/calibration.md`, "The M3 trigger").
     #[serde(default = "default_trigger")]
     pub trigger_nm: f64,
 }

@@ -1,7 +1,8 @@
 //! The gripped hammer in reduced coordinates: the arm's seven joints plus the **grip angle**
 //! `phi`, the hammer's rotation in the gripper about the flange z axis (which is joint 7's axis),
 //! with a torsional spring `k_g`, a damper `d_g` and a Coulomb slip torque `T_s`
-//! (`configs/hammer.toml`, `[mount]`; `docs/model.md`, "The grip").
+//! (`configs/fitted/hammer.toml`, `[mount]`; `docs/calibration.md`, "The grip as its own
+//! coordinate").
 //!
 //! # Coordinates and dynamics
 //!
@@ -269,11 +270,6 @@ impl GripWorld {
         -(model.stiffness * (self.phi - self.slip) + model.damping * self.phid)
     }
 
-    /// Load-cell reading (N): the tared spring force, positive in compression.
-    pub fn loadcell_force(&self, g: &ContactGeometry) -> f64 {
-        -(g.stiffness * (self.x - g.x_rest) + g.damping * self.v)
-    }
-
     /// Gap, closing speed and plate speed (the adaptive stepping's probe).
     pub fn probe(&self, model: &GripModel, g: &ContactGeometry) -> ContactProbe {
         let (qh, qhd) = self.hammer_joints();
@@ -293,42 +289,11 @@ impl GripWorld {
         }
     }
 
-    /// Whether the crown is below the plate surface (a flight step went too far).
-    pub fn penetrates(&self, model: &GripModel, g: &ContactGeometry) -> bool {
-        self.probe(model, g).gap < 0.0
-    }
-
-    /// One flight step (no contact) of `dt` (s) under the sensor torques `tau_j` (N m) from the
-    /// gear step: the dynamics evaluated now. `None` if `M` lost positive definiteness.
-    pub fn step_flight(
-        &mut self,
-        model: &GripModel,
-        g: &ContactGeometry,
-        flow: &PlateFlow,
-        tau_j: &JointVec,
-        dt: f64,
-    ) -> Option<()> {
-        let terms = GripTerms::new(model, g, self, dt)?;
-        self.step_held(&terms, model, g, flow, tau_j, false);
-        Some(())
-    }
-
-    /// One impulse step with `terms` evaluated at most a few steps ago, for their step length:
-    /// the linearly implicit Euler step of the arm and grip under `tau_j` (N m), the plate's exact
-    /// flow or, in contact, its semi-implicit step with the head, and the speculative contact
-    /// impulse (N s, returned).
-    pub fn step_impulse_held(
-        &mut self,
-        terms: &GripTerms,
-        model: &GripModel,
-        g: &ContactGeometry,
-        flow: &PlateFlow,
-        tau_j: &JointVec,
-    ) -> f64 {
-        self.step_held(terms, model, g, flow, tau_j, true)
-    }
-
-    fn step_held(
+    /// One step on `terms` (evaluated at most a few steps ago, for their step length): the
+    /// linearly implicit Euler step of the arm and grip under the sensor torques `tau_j` (N m)
+    /// from the gear step, the plate's exact flow or, in contact, its semi-implicit step with the
+    /// head, and, if `contact`, the speculative contact impulse (N s, returned).
+    pub fn step(
         &mut self,
         terms: &GripTerms,
         model: &GripModel,
@@ -346,20 +311,7 @@ impl GripWorld {
         f.fixed_rows_mut::<7>(0).copy_from(tau_j);
         f[DOF] = -kg * elastic - (kg * dt + dg) * self.phid;
         let dv_free = terms.eff.solve(&((f - terms.bias) * dt));
-        // The plate, as in the rigid-mount world.
-        let (k, d, m) = (g.stiffness, g.damping, g.plate_mass);
-        let y = self.x - g.x_rest;
-        let big_d = if (k / m).sqrt() * dt < 1.0 {
-            1.0
-        } else {
-            1.0 + d / m * dt + k / m * dt * dt
-        };
-        let v_free = if big_d == 1.0 {
-            self.v - (k * y + d * self.v) / m * dt
-        } else {
-            (self.v - k * y / m * dt) / big_d
-        };
-        let m_apparent = m * big_d;
+        let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.coordinates() - terms.x);
         let gap = if contact {
             g.gap(&crown, self.x)
@@ -367,9 +319,9 @@ impl GripWorld {
             f64::INFINITY
         };
         let impulse_for = |dv: &GripVec, minv_jn: &GripVec, w_arm: f64| -> (f64, GripVec) {
-            let u_free = terms.jn.dot(&(v0 + dv)) - v_free;
+            let u_free = terms.jn.dot(&(v0 + dv)) - plate.v;
             let lambda = if gap.is_finite() {
-                ((-gap / dt - u_free) / (w_arm + 1.0 / m_apparent)).max(0.0)
+                ((-gap / dt - u_free) / (w_arm + 1.0 / plate.mass)).max(0.0)
             } else {
                 0.0
             };
@@ -394,13 +346,7 @@ impl GripWorld {
                 self.slip = phi1 - e1;
             }
         }
-        if impulse > 0.0 {
-            self.v = v_free - impulse / m_apparent;
-            self.x += self.v * dt;
-        } else {
-            let (y, v) = flow.apply(self.x - g.x_rest, self.v);
-            (self.x, self.v) = (y + g.x_rest, v);
-        }
+        (self.x, self.v) = g.plate_end(flow, (self.x, self.v), plate, impulse, dt);
         self.qd = v1.fixed_rows::<7>(0).into_owned();
         self.phid = v1[DOF];
         self.q += self.qd * dt;
@@ -453,6 +399,7 @@ mod tests {
     use crate::config::{ConfigFile, ConfigSource};
     use crate::loadcell::LoadCellParams;
     use crate::model::mass_matrix;
+    use crate::reduced::ReducedDynamics;
 
     fn setup() -> (GripModel, ContactGeometry, RobotModel, HammerParams) {
         let robot = RobotModel::fr3();
@@ -512,8 +459,7 @@ mod tests {
         let (mut t, mut crossings) = (0.0, Vec::new());
         let mut prev = w.phi;
         while crossings.len() < 2 {
-            w.step_flight(&model, &g, &flow, &JointVec::zeros(), dt)
-                .unwrap();
+            w.flight(&model, &g, &flow, &JointVec::zeros(), dt).unwrap();
             t += dt;
             if prev > 0.0 && w.phi <= 0.0 {
                 crossings.push(t - dt * w.phi / (w.phi - prev));
@@ -533,8 +479,7 @@ mod tests {
             w.phi = 1e-3;
             let flow = g.flow(dt);
             for _ in 0..(4.0e-3 / dt).round() as usize {
-                w.step_flight(&model, &g, &flow, &JointVec::zeros(), dt)
-                    .unwrap();
+                w.flight(&model, &g, &flow, &JointVec::zeros(), dt).unwrap();
             }
             1.0 - w.energy(&model) / e0
         };
@@ -560,8 +505,7 @@ mod tests {
         let flow = g.flow(dt);
         let mut peak = 0.0f64;
         for _ in 0..2000 {
-            w.step_flight(&model, &g, &flow, &JointVec::zeros(), dt)
-                .unwrap();
+            w.flight(&model, &g, &flow, &JointVec::zeros(), dt).unwrap();
             peak = peak.max(w.grip_torque(&model).abs());
         }
         assert!(

@@ -1,8 +1,9 @@
 //! The rigid-mount world in reduced coordinates: the arm integrated by its own model (CRBA + RNEA),
 //! the load-cell plate by the exact flow of its linear spring-damper, and the head-plate contact
-//! by speculative impulses. It is the default integrator of [`crate::sim::Sim`] for a rigidly
-//! mounted hammer; the rapier [`crate::world::World`] is the reference it is tested against
-//! (`env/tests/reduced.rs`) and the world of the compliant mount.
+//! by speculative impulses. It is the default integrator of [`crate::sim::Sim`]; the rapier
+//! [`crate::world::World`] is the reference it is tested against (`env/tests/reduced.rs`). A
+//! hammer held in the gripper runs on [`GripWorld`] (`grip.rs`), the same world with the grip as
+//! an eighth coordinate; both implement [`ReducedDynamics`], which the simulator steps.
 //!
 //! Why it is exact enough, and cheap: with a rigid mount the hammer is part of link 7, the head's
 //! striking face is a sphere (the crown) and the plate a plane moving along its normal `n`, so the
@@ -99,6 +100,15 @@ pub fn rk4_arm(
     Some((q_next, qd_next))
 }
 
+/// The plate's free velocity over a step and its apparent mass ([`ContactGeometry::plate_free`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PlateFree {
+    /// Velocity along the normal after the step without contact (m/s).
+    pub v: f64,
+    /// Apparent mass for the contact impulse (kg).
+    pub mass: f64,
+}
+
 /// The constant geometry and parameters of the contact: crown, plate, spring.
 #[derive(Clone, Copy, Debug)]
 pub struct ContactGeometry {
@@ -149,6 +159,55 @@ impl ContactGeometry {
     /// The plate's flow over `dt` (s).
     pub fn flow(&self, dt: f64) -> PlateFlow {
         PlateFlow::new(self.stiffness, self.damping, self.plate_mass, dt)
+    }
+
+    /// Load-cell reading (N) at plate coordinate `x` (m) and velocity `v` (m/s): the tared
+    /// spring force, positive in compression.
+    pub fn reading(&self, x: f64, v: f64) -> f64 {
+        -(self.stiffness * (x - self.x_rest) + self.damping * v)
+    }
+
+    /// The plate's velocity after a step of `dt` (s) under its spring alone, and its apparent
+    /// mass for the contact impulse (as one body with the head while they touch: the impulse
+    /// shares it with the arm). Explicit on short steps (`omega dt < 1`: the ringing resolved, no
+    /// numerical damping), backward Euler on long ones (stable at rest), which divides the plate's
+    /// response by `D = 1 + d dt / m + k dt^2 / m` (the impulse's too: the spring reacts within
+    /// the step): a plate of apparent mass `m D`.
+    pub fn plate_free(&self, x: f64, v: f64, dt: f64) -> PlateFree {
+        let (k, d, m) = (self.stiffness, self.damping, self.plate_mass);
+        let y = x - self.x_rest;
+        if (k / m).sqrt() * dt < 1.0 {
+            PlateFree {
+                v: v - (k * y + d * v) / m * dt,
+                mass: m,
+            }
+        } else {
+            let big_d = 1.0 + d / m * dt + k / m * dt * dt;
+            PlateFree {
+                v: (v - k * y / m * dt) / big_d,
+                mass: m * big_d,
+            }
+        }
+    }
+
+    /// The plate `(x, v)` at the end of a step of `dt` (s) that began at `(x, v)`: under the
+    /// contact impulse `impulse` (N s), semi-implicit Euler of head and plate together from
+    /// `free`; without one, the plate's exact `flow`.
+    pub fn plate_end(
+        &self,
+        flow: &PlateFlow,
+        (x, v): (f64, f64),
+        free: PlateFree,
+        impulse: f64,
+        dt: f64,
+    ) -> (f64, f64) {
+        if impulse > 0.0 {
+            let v1 = free.v - impulse / free.mass;
+            (x + v1 * dt, v1)
+        } else {
+            let (y, v1) = flow.apply(x - self.x_rest, v);
+            (y + self.x_rest, v1)
+        }
     }
 
     /// Signed gap (m) from the crown centered at `crown` (m, world) to the plate surface at plate
@@ -239,7 +298,7 @@ impl ReducedWorld {
 
     /// Load-cell reading (N): the tared spring force, positive in compression.
     pub fn loadcell_force(&self, g: &ContactGeometry) -> f64 {
-        -(g.stiffness * (self.x - g.x_rest) + g.damping * self.v)
+        g.reading(self.x, self.v)
     }
 
     /// Crown center (m, world) and the normal row `J_n = n^T J_c` of the contact (m/rad).
@@ -250,18 +309,12 @@ impl ReducedWorld {
         (crown, jn)
     }
 
-    /// Signed gap from the crown to the plate surface along the normal (m); `+inf` where the
-    /// crown is not over the plate's face or already past its thickness (no contact possible).
-    fn gap(&self, crown: &Vector3<f64>, g: &ContactGeometry) -> f64 {
-        g.gap(crown, self.x)
-    }
-
     /// Gap, closing speed and plate speed (the adaptive stepping's probe).
     pub fn probe(&self, model: &RobotModel, g: &ContactGeometry) -> ContactProbe {
         let kin = Kinematics::new(model, &self.q);
         let (crown, jn) = self.contact_row(&kin, g);
         ContactProbe {
-            gap: self.gap(&crown, g),
+            gap: g.gap(&crown, self.x),
             closing_speed: -(jn.dot(&self.qd) - self.v),
             plate_speed: self.v,
         }
@@ -281,11 +334,6 @@ impl ReducedWorld {
         let (y, v) = flow.apply(self.x - g.x_rest, self.v);
         (self.x, self.v) = (y + g.x_rest, v);
         Some(())
-    }
-
-    /// Whether the crown is below the plate surface (m; a flight step went too far).
-    pub fn penetrates(&self, model: &RobotModel, g: &ContactGeometry) -> bool {
-        self.probe(model, g).gap < 0.0
     }
 
     /// One impulse step with the dynamics evaluated now (see [`ReducedWorld::step_impulse_held`]).
@@ -315,44 +363,19 @@ impl ReducedWorld {
         dt: f64,
     ) -> f64 {
         let qd_free = self.qd + terms.mass.solve(&(tau - terms.bias)) * dt;
-        // The plate's velocity under its spring (as one body with the head while they touch: the
-        // impulse below shares it with the arm). Explicit on short steps (`omega dt < 1`: the
-        // ringing resolved, no numerical damping), backward Euler on long ones (stable at rest).
-        let (k, d, m) = (g.stiffness, g.damping, g.plate_mass);
-        let y = self.x - g.x_rest;
-        // Backward Euler divides the plate's response by `D = 1 + d dt / m + k dt^2 / m` (the
-        // impulse's too: the spring reacts within the step): a plate of apparent mass `m D`.
-        let big_d = if (k / m).sqrt() * dt < 1.0 {
-            1.0
-        } else {
-            1.0 + d / m * dt + k / m * dt * dt
-        };
-        let v_free = if big_d == 1.0 {
-            self.v - (k * y + d * self.v) / m * dt
-        } else {
-            (self.v - k * y / m * dt) / big_d
-        };
-        let m_apparent = m * big_d;
+        let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.q - terms.q);
-        let gap = self.gap(&crown, g);
+        let gap = g.gap(&crown, self.x);
         // Normal separation speed over the step without contact (m/s; < 0 closing).
-        let u_free = terms.jn.dot(&qd_free) - v_free;
-        let delassus = terms.w_arm + 1.0 / m_apparent;
+        let u_free = terms.jn.dot(&qd_free) - plate.v;
+        let delassus = terms.w_arm + 1.0 / plate.mass;
         let impulse = if gap.is_finite() {
             ((-gap / dt - u_free) / delassus).max(0.0)
         } else {
             0.0
         };
         self.qd = qd_free + terms.minv_jn * impulse;
-        if impulse > 0.0 {
-            // Semi-implicit Euler of head and plate together.
-            self.v = v_free - impulse / m_apparent;
-            self.x += self.v * dt;
-        } else {
-            // A free plate: its exact flow.
-            let (y, v) = flow.apply(self.x - g.x_rest, self.v);
-            (self.x, self.v) = (y + g.x_rest, v);
-        }
+        (self.x, self.v) = g.plate_end(flow, (self.x, self.v), plate, impulse, dt);
         self.q += self.qd * dt;
         impulse
     }
@@ -394,12 +417,21 @@ pub trait ReducedDynamics: Copy {
         tau: &JointVec,
         dt: f64,
     ) -> f64;
-    /// Whether the crown is below the plate surface.
-    fn below_plate(&self, model: &Self::Model, g: &ContactGeometry) -> bool;
-    /// Load-cell reading (N).
-    fn force(&self, g: &ContactGeometry) -> f64;
+    /// Gap, closing speed and plate speed (the adaptive stepping's probe).
+    fn probe(&self, model: &Self::Model, g: &ContactGeometry) -> ContactProbe;
     /// Joint positions (rad) and velocities (rad/s) of the arm.
     fn arm(&self) -> (JointVec, JointVec);
+    /// Plate coordinate (m) and velocity (m/s) along the normal.
+    fn plate(&self) -> (f64, f64);
+    /// Whether the crown is below the plate surface (a flight step went too far).
+    fn below_plate(&self, model: &Self::Model, g: &ContactGeometry) -> bool {
+        self.probe(model, g).gap < 0.0
+    }
+    /// Load-cell reading (N).
+    fn force(&self, g: &ContactGeometry) -> f64 {
+        let (x, v) = self.plate();
+        g.reading(x, v)
+    }
 }
 
 impl ReducedDynamics for ReducedWorld {
@@ -429,14 +461,14 @@ impl ReducedDynamics for ReducedWorld {
     ) -> f64 {
         self.step_impulse_held(terms, g, flow, tau, dt)
     }
-    fn below_plate(&self, model: &RobotModel, g: &ContactGeometry) -> bool {
-        self.penetrates(model, g)
-    }
-    fn force(&self, g: &ContactGeometry) -> f64 {
-        self.loadcell_force(g)
+    fn probe(&self, model: &RobotModel, g: &ContactGeometry) -> ContactProbe {
+        ReducedWorld::probe(self, model, g)
     }
     fn arm(&self) -> (JointVec, JointVec) {
         (self.q, self.qd)
+    }
+    fn plate(&self) -> (f64, f64) {
+        (self.x, self.v)
     }
 }
 
@@ -446,6 +478,7 @@ impl ReducedDynamics for GripWorld {
     fn terms(&self, model: &GripModel, g: &ContactGeometry, dt: f64) -> Option<GripTerms> {
         GripTerms::new(model, g, self, dt)
     }
+    /// The dynamics evaluated now, no contact.
     fn flight(
         &mut self,
         model: &GripModel,
@@ -454,8 +487,11 @@ impl ReducedDynamics for GripWorld {
         tau: &JointVec,
         dt: f64,
     ) -> Option<()> {
-        self.step_flight(model, g, flow, tau, dt)
+        let terms = GripTerms::new(model, g, self, dt)?;
+        self.step(&terms, model, g, flow, tau, false);
+        Some(())
     }
+    /// `terms` carry their own step length.
     fn impulse(
         &mut self,
         terms: &GripTerms,
@@ -465,16 +501,16 @@ impl ReducedDynamics for GripWorld {
         tau: &JointVec,
         _dt: f64,
     ) -> f64 {
-        self.step_impulse_held(terms, model, g, flow, tau)
+        self.step(terms, model, g, flow, tau, true)
     }
-    fn below_plate(&self, model: &GripModel, g: &ContactGeometry) -> bool {
-        self.penetrates(model, g)
-    }
-    fn force(&self, g: &ContactGeometry) -> f64 {
-        self.loadcell_force(g)
+    fn probe(&self, model: &GripModel, g: &ContactGeometry) -> ContactProbe {
+        GripWorld::probe(self, model, g)
     }
     fn arm(&self) -> (JointVec, JointVec) {
         (self.q, self.qd)
+    }
+    fn plate(&self) -> (f64, f64) {
+        (self.x, self.v)
     }
 }
 

@@ -1,0 +1,171 @@
+//! `hammer calibrate`'s library: config keys edited as declared, a parameter recovered from
+//! figures simulated at a known value, the files it writes read back, and a resume from another
+//! calibration file refused.
+
+use std::path::{Path, PathBuf};
+
+use hammer_env::config::ConfigSource;
+use hammer_optimize::calibrate::{
+    CalibrateRequest, CalibrationSpec, calibrate, edited_files, figures,
+};
+
+fn fitted() -> ConfigSource {
+    ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"))
+}
+
+/// A calibration of the grip stiffness against Exp 2 B's joint-7 peak `value`, with a second
+/// parameter the target cannot see (Exp 3's plate).
+fn spec_text(value: f64, budget: usize) -> String {
+    format!(
+        r#"
+[search]
+seed = 3
+budget = {budget}
+sigma = 0.3
+
+[[parameter]]
+name = "k_g"
+keys = ["hammer.toml:mount.stiffness"]
+lower = 200.0
+upper = 800.0
+log = true
+
+[[parameter]]
+name = "Exp 3 plate reach"
+keys = ["experiments/exp3.toml:target.surface_center[0]"]
+lower = -0.01
+upper = 0.01
+mode = "offset"
+
+[[target]]
+name = "Exp 2 B joint 7"
+experiment = "exp2"
+controller = "B"
+quantity = "tau"
+joint = 7
+value = {value}
+"#
+    )
+}
+
+fn parse(text: &str) -> CalibrationSpec {
+    CalibrationSpec::parse(Path::new("test.toml"), text).unwrap()
+}
+
+fn tmp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hammer-calibrate-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn keys_are_set_offset_and_inserted_as_declared() {
+    let spec = parse(
+        r#"
+[search]
+budget = 1
+
+[[parameter]]
+name = "slip"
+keys = ["hammer.toml:mount.slip_torque", "gearbox.toml:joint[6].stiffness"]
+lower = 1.0
+upper = 10.0
+
+[[parameter]]
+name = "height"
+keys = ["experiments/exp1.toml:target.surface_center[2]"]
+lower = -0.1
+upper = 0.1
+mode = "offset"
+
+[[target]]
+name = "f"
+experiment = "exp1"
+controller = "A"
+quantity = "force"
+value = 1000.0
+"#,
+    );
+    let files = edited_files(&spec, &fitted(), &[4.0, 0.01]).unwrap();
+    let value = |f: &str| -> toml::Value { toml::from_str(&files[f]).unwrap() };
+    let h = value("hammer.toml");
+    assert_eq!(h["mount"]["slip_torque"].as_float(), Some(4.0), "inserted");
+    assert_eq!(h["mount"]["stiffness"].as_float(), Some(325.0), "untouched");
+    let g = value("gearbox.toml");
+    assert_eq!(g["joint"][6]["stiffness"].as_float(), Some(4.0));
+    let e = value("experiments/exp1.toml");
+    let z = e["target"]["surface_center"][2].as_float().unwrap();
+    assert!(
+        (z - (0.3159 + 0.01)).abs() < 1e-12,
+        "offset from the base: {z}"
+    );
+    // A key that names no table or index is an error naming it.
+    let bad = spec_text(10.0, 1).replace("mount.stiffness", "mount.stiffness[3]");
+    let err = edited_files(&parse(&bad), &fitted(), &[300.0, 0.0]).unwrap_err();
+    assert!(err.to_string().contains("stiffness"), "{err}");
+    let err = CalibrationSpec::parse(
+        Path::new("bad.toml"),
+        &spec_text(10.0, 1).replace("lower = 200.0", "lower = 900.0"),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("parameter[0].lower"), "{err}");
+}
+
+/// Figures simulated at k_g = 450 N m/rad: the calibration recovers it within 5 %, identifies
+/// it, names the parameter the data do not touch as not identified, writes its report and fitted config (read back here), and refuses to resume its state for
+/// another calibration file.
+#[test]
+fn a_parameter_is_recovered_from_figures_simulated_at_a_known_value() {
+    let truth = 450.0;
+    let probe = parse(&spec_text(10.0, 1));
+    let value = figures(&probe, &fitted(), &[truth, 0.0], false).unwrap()[0];
+    assert!(value.is_finite() && value > 1.0, "{value}");
+    let out = tmp_dir("recover");
+    let text = spec_text(value, 60);
+    let req = CalibrateRequest {
+        source: fitted(),
+        spec_text: text.clone(),
+        spec_file: PathBuf::from("recover.toml"),
+        budget: None,
+        out: Some(out.clone()),
+        resume: false,
+    };
+    let mut generations = 0;
+    let outcome = calibrate(&req, |_| generations += 1).unwrap();
+    assert!(generations > 0);
+    let k = outcome.values[0];
+    assert!(
+        (k / truth - 1.0).abs() < 0.05,
+        "recovered {k} against {truth}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["partial"], false);
+    assert_eq!(report["parameters"][0]["identified"], true, "{report}");
+    assert_eq!(report["parameters"][0]["value"].as_f64(), Some(k));
+    assert_eq!(report["parameters"][1]["identified"], false, "{report}");
+    let hammer = std::fs::read_to_string(out.join("config/hammer.toml")).unwrap();
+    let hammer: toml::Value = toml::from_str(&hammer).unwrap();
+    assert_eq!(hammer["mount"]["stiffness"].as_float(), Some(k));
+    // The fitted directory runs as a config directory and gives the fitted figure.
+    let again = figures(
+        &probe,
+        &ConfigSource::dir(out.join("config")),
+        &[k, 0.0],
+        false,
+    )
+    .unwrap();
+    assert_eq!(again[0], report["targets"][0]["model"].as_f64().unwrap());
+    // Resuming with another calibration file is refused.
+    let other = CalibrateRequest {
+        spec_text: spec_text(value * 1.1, 60),
+        resume: true,
+        ..req.clone()
+    };
+    let err = calibrate(&other, |_| {}).unwrap_err();
+    assert!(
+        err.to_string().contains("another calibration file"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
