@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The docs' figures: the paper's Fig. 5 and 6 reproduced on the fitted model (configs/fitted) and
+# The docs' figures: the paper's Fig. 5 and 6 reproduced on the fitted model (the embedded default) and
 # on the earlier calibrated one
 # (`hammer experiment exp1|exp2 --config configs/calibrated`, 5 seeded trials each), copied to
 # docs/figures/. Deterministic: rerunning on an unchanged tree gives the same files.
@@ -12,7 +12,7 @@ for e in exp1 exp2 exp3; do
     cp "out/${e}_cal/figure.svg" "docs/figures/${e}_calibrated.svg"
 done
 for e in exp1 exp2 exp3; do
-    ./target/release/hammer experiment "$e" --config configs/fitted --out "out/${e}_fitted" >/dev/null 2>&1
+    ./target/release/hammer experiment "$e" --out "out/${e}_fitted" >/dev/null 2>&1
     cp "out/${e}_fitted/figure.svg" "docs/figures/${e}_fitted.svg"
 done
 echo "wrote docs/figures/exp{1,2,3}_calibrated.svg and exp{1,2,3}_fitted.svg"

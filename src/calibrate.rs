@@ -12,8 +12,7 @@ use hammer_optimize::calibrate::{self, CalibrateRequest};
 #[derive(clap::Args)]
 pub struct Args {
     /// The calibration file: [[parameter]]s (config keys with bounds), [[target]]s (the figures
-    /// to fit or predict) and [search] (configs/calibration/paper.toml, with --config
-    /// configs/fitted, is the paper's).
+    /// to fit or predict) and [search] (configs/calibration/paper.toml is the paper's).
     file: PathBuf,
     /// Directory of config files the parameters edit (default: the embedded configs).
     #[arg(long)]

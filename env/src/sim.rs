@@ -286,11 +286,11 @@ impl Sim {
         if cfg.sim.stepping.integrator == Integrator::Reduced {
             let geometry = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &loaded.gravity);
             let s = &cfg.sim.stepping;
-            let flows = [s.coarse_dt, s.contact_dt, s.fine_dt].map(|dt| geometry.flow(dt));
+            let flows = |coarse: f64| [coarse, s.contact_dt, s.fine_dt].map(|dt| geometry.flow(dt));
             if rigid {
                 return Ok(Physics::Reduced {
                     state: ReducedWorld::new(&geometry, q, qd),
-                    flows,
+                    flows: flows(s.coarse_dt / f64::from(ReducedWorld::FLIGHT_SUBSTEPS)),
                     geometry,
                 });
             }
@@ -302,7 +302,7 @@ impl Sim {
             return Ok(Physics::Grip {
                 state: GripWorld::new(&model, &geometry, q, qd),
                 model,
-                flows,
+                flows: flows(s.coarse_dt / f64::from(GripWorld::FLIGHT_SUBSTEPS)),
                 geometry,
             });
         }
@@ -688,7 +688,7 @@ fn reduced_tick<W: ReducedDynamics>(
     let mut tau_j = JointVec::zeros();
     if kind == StepKind::Coarse {
         let saved = (*state, *ctx.gear_states, *ctx.pulse);
-        let dt = stepping.coarse_dt;
+        let dt = stepping.coarse_dt / f64::from(W::FLIGHT_SUBSTEPS);
         let mut tally = ForceTally {
             out: &mut *out,
             pulse: &mut *ctx.pulse,

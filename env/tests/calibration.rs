@@ -1,7 +1,7 @@
-//! The model fitted to the paper's Experiments 1 and 2 (`configs/fitted`, from `hammer calibrate
-//! configs/calibration/paper.toml --config configs/fitted`, docs/calibration.md): its figures
-//! over the documented reaction window hold the criteria it was fitted to, and its experiments
-//! (like the embedded stiff-sensor model's) converge in the physics step.
+//! The embedded default is the model fitted to the paper's Experiments 1 and 2 (`hammer calibrate
+//! configs/calibration/paper.toml`, docs/calibration.md): its figures over the documented
+//! reaction window hold the criteria it was fitted to, and its experiments (like those of the
+//! earlier stiff-sensor model, `configs/stiff`) converge in the physics step.
 
 use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, PresetStats, TrialResult, Variant};
@@ -10,7 +10,11 @@ use hammer_env::hammer::MountKind;
 use hammer_env::sim::SimConfig;
 
 fn fitted() -> ConfigSource {
-    ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"))
+    ConfigSource::embedded()
+}
+
+fn stiff() -> ConfigSource {
+    ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/stiff"))
 }
 
 fn calibrated() -> ConfigSource {
@@ -20,14 +24,35 @@ fn calibrated() -> ConfigSource {
     ))
 }
 
-/// The superseded `configs/calibrated` (kept for the earlier figures) guards against drift: when `configs/gearbox.toml` changes, the calibrated copy must follow
-/// (it once kept an old, nearly undamped sensor damping on joints 1-6, which is what kept the
-/// calibrated strike from converging in the step).
+/// The superseded `configs/calibrated` (kept for the earlier figures) is `configs/stiff` but for
+/// joint 7's spring. Guards against drift: when the stiff gearbox changes, the calibrated copy
+/// must follow (it once kept an old, nearly undamped sensor damping on joints 1-6, which is what
+/// kept the calibrated strike from converging in the step), and its other files are the stiff
+/// ones.
 #[test]
-fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
-    let (_, nominal) = ConfigSource::embedded()
-        .load::<GearboxConfig>("gearbox.toml")
-        .unwrap();
+fn calibrated_differs_from_stiff_only_in_joint_7s_spring() {
+    let dir = |d: &str| {
+        std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs")).join(d)
+    };
+    for f in [
+        "loadcell.toml",
+        "controllers.toml",
+        "hammer.toml",
+        "experiments/exp1.toml",
+        "experiments/exp2.toml",
+        "experiments/exp3.toml",
+    ] {
+        let text = |d: &str| std::fs::read_to_string(dir(d).join(f)).unwrap();
+        let (cal, stiff) = (text("calibrated"), text("stiff"));
+        let body = |t: &str| {
+            t.lines()
+                .filter(|l| !l.starts_with('#'))
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        assert_eq!(body(&cal), body(&stiff), "{f}");
+    }
+    let (_, nominal) = stiff().load::<GearboxConfig>("gearbox.toml").unwrap();
     let (_, cal) = calibrated().load::<GearboxConfig>("gearbox.toml").unwrap();
     let (nominal, cal) = (nominal.per_joint().unwrap(), cal.per_joint().unwrap());
     for i in 0..6 {
@@ -44,14 +69,14 @@ fn calibrated_gearbox_differs_from_the_default_only_in_joint_7s_spring() {
     assert_eq!(c7_else, n7, "joint 7 differs only in the spring");
 }
 
-/// The fitted model holds the hammer in the gripper; the embedded one is the rigid hammer on the
-/// stiff sensor.
+/// The default holds the hammer in the gripper; `configs/stiff` is the rigid hammer on the stiff
+/// sensor of before.
 #[test]
-fn the_fitted_model_grips_the_hammer() {
-    let d = SimConfig::load(&fitted()).unwrap();
+fn the_default_grips_the_hammer_and_stiff_keeps_the_old_model() {
+    let d = SimConfig::embedded();
     assert_eq!(d.hammer.mount.kind, MountKind::Compliant);
     assert_eq!(d.hammer.mount.slip_torque, None);
-    let s = SimConfig::embedded();
+    let s = SimConfig::load(&stiff()).unwrap();
     assert_eq!(s.hammer.mount.kind, MountKind::Rigid);
 }
 
@@ -65,7 +90,7 @@ fn stats(source: &ConfigSource, name: &str) -> Vec<(String, PresetStats)> {
     cmp.stats()
 }
 
-/// The criteria on the fitted model over the reaction window (50 ms from the first
+/// The criteria on the embedded (fitted) model over the reaction window (50 ms from the first
 /// contact, fixed before the comparison): Exp 1 A (joint 7) and B (joint 7), Exp 2 B (joint 7)
 /// within 30 % of the paper's; B below A at joints 4 and 7, P1 below B at joint 7, with the peak
 /// force within 10 %. (Exp 1 A at joint 4 is not within 30 %: 7.7 against 12 N m, docs/calibration.md.)
@@ -125,21 +150,22 @@ fn rel(a: f64, b: f64) -> f64 {
 
 /// Halving every step (coarse 1 ms to 0.5 ms, contact and fine steps too) moves the
 /// experiments' peak force and joint-7 peak by under 2 %, joints 2 and 4 by under 5 %, and the
-/// M3 switch not at all, on the fitted (gripped) and on the embedded (stiff) configs.
+/// M3 switch not at all on the stiff config (one tick after contact at both steps); on the
+/// embedded (gripped) one, M3 fires within 2 ticks of contact and moves by a tick at most.
 #[test]
 fn experiments_converge_in_the_step() {
-    for (config, source) in [("fitted", fitted()), ("embedded", ConfigSource::embedded())] {
+    for (config, source) in [("embedded", fitted()), ("stiff", stiff())] {
         for name in ["exp1", "exp2", "exp3"] {
             let (coarse, fine) = (trials(&source, name, 1.0), trials(&source, name, 2.0));
             for ((p, a), (_, b)) in coarse.iter().zip(&fine) {
-                check(&format!("{config} {name} {p}"), a, b);
+                check(&format!("{config} {name} {p}"), config == "embedded", a, b);
             }
         }
     }
 }
 
 /// The figures of trials `a` and `b` (the same trial at two steps) agree.
-fn check(tag: &str, a: &TrialResult, b: &TrialResult) {
+fn check(tag: &str, gripped: bool, a: &TrialResult, b: &TrialResult) {
     let (ma, mb) = (&a.metrics, &b.metrics);
     assert!(
         rel(ma.peak_force_n, mb.peak_force_n) < 0.02,
@@ -160,10 +186,23 @@ fn check(tag: &str, a: &TrialResult, b: &TrialResult) {
     }
     let (sa, sb) = (a.t_switch.unwrap(), b.t_switch.unwrap());
     let (ca, cb) = (ma.contact_time_s.unwrap(), mb.contact_time_s.unwrap());
-    assert!(
-        (sa - ca - 1e-3).abs() < 1e-9 && (sb - cb - 1e-3).abs() < 1e-9,
-        "{tag}: M3 one tick after contact ({sa} vs {ca}, {sb} vs {cb})"
-    );
+    let ticks = |s: f64, c: f64| ((s - c) / 1e-3).round() as i64;
+    if gripped {
+        // The criterion: within 2 ticks of contact at both steps. The first touch of
+        // the gripped head (Exp 3's inclined plate) may land a tick earlier at the finer step,
+        // and the switch with it: by one tick at most.
+        assert!(
+            (1..=2).contains(&ticks(sa, ca))
+                && (1..=2).contains(&ticks(sb, cb))
+                && ticks(sa, sb).abs() <= 1,
+            "{tag}: M3 within 2 ticks of contact, moving a tick at most ({sa} vs {ca}, {sb} vs {cb})"
+        );
+    } else {
+        assert!(
+            (sa - ca - 1e-3).abs() < 1e-9 && (sb - cb - 1e-3).abs() < 1e-9,
+            "{tag}: M3 one tick after contact ({sa} vs {ca}, {sb} vs {cb})"
+        );
+    }
 }
 
 /// The M3 trigger on the gripped hammer (docs/calibration.md, "The M3 trigger"): the rigid-load

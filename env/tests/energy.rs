@@ -5,10 +5,13 @@
 #![allow(clippy::needless_range_loop)] // index loops read best for matrix comparisons
 
 use hammer_env::config::ConfigFile;
-use hammer_env::config::ConfigSource;
 use hammer_env::hammer::HammerParams;
 use hammer_env::model::{self, JointVec, Kinematics, RobotModel};
 use hammer_env::world::World;
+
+#[path = "common/stiff.rs"]
+mod stiff;
+use stiff::{stiff, stiff_config};
 
 fn energy(m: &RobotModel, q: &JointVec, qd: &JointVec) -> f64 {
     let kinetic = 0.5 * (qd.transpose() * model::mass_matrix(m, q) * qd)[(0, 0)];
@@ -26,7 +29,7 @@ fn energy(m: &RobotModel, q: &JointVec, qd: &JointVec) -> f64 {
 /// at any step (J), and the largest kinetic energy reached (J).
 fn swing(dt: f64) -> (f64, f64, f64) {
     // The arm with the rigidly mounted hammer (its energy is that of the loaded link7).
-    let hammer = HammerParams::load(&ConfigSource::embedded()).unwrap();
+    let hammer = HammerParams::load(&stiff()).unwrap();
     let m = RobotModel::fr3().with_payload(&hammer.inertial());
     let mut w = World::new(&RobotModel::fr3(), Some(&hammer), None).unwrap();
     // A bent pose: the arm falls and swings through large velocities.
@@ -86,9 +89,9 @@ fn free_swing_never_gains_energy_and_converges() {
 /// The simulator's own coarse path: in free flight the arm is integrated by the analytic model
 /// (semi-implicit Euler on CRBA + RNEA), rigid joints, no gravity compensation, zero command.
 fn sim_swing(dt: f64) -> (f64, f64, f64) {
-    use hammer_env::sim::{Sim, SimConfig};
+    use hammer_env::sim::Sim;
     use hammer_env::sim_params::TransmissionModel;
-    let mut cfg = SimConfig::embedded();
+    let mut cfg = stiff_config();
     cfg.sim.joints.transmission = TransmissionModel::Rigid;
     cfg.sim.torque_interface.gravity_compensation = false;
     cfg.sim.stepping.coarse_dt = dt;

@@ -8,6 +8,9 @@ use hammer_env::gearbox::{
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// `configs/stiff/gearbox.toml`: the nominal gear without the fitted mesh friction.
+const STIFF_TOML: &str = include_str!("../../configs/stiff/gearbox.toml");
+
 const J_H: f64 = 0.5 * 0.25 * 0.25;
 
 fn nominal() -> GearParams {
@@ -434,7 +437,9 @@ fn estimator_is_an_exact_first_order_low_pass() {
 
 #[test]
 fn default_config_parses_with_fr3_rotor_inertias() {
-    let cfg = GearboxConfig::from_toml_str(hammer_env::gearbox::DEFAULT_TOML).unwrap();
+    // configs/stiff's file: the nominal gear (mu 0.124, 78 % both ways); the embedded one has
+    // the fitted mu (docs/calibration.md).
+    let cfg = GearboxConfig::from_toml_str(STIFF_TOML).unwrap();
     cfg.validate().unwrap();
     let tr = cfg.per_joint().unwrap();
     let expect = [0.6057, 0.6057, 0.4625, 0.4625, 0.2055, 0.2055, 0.2055];
@@ -453,7 +458,7 @@ fn default_config_parses_with_fr3_rotor_inertias() {
 
 #[test]
 fn config_errors_name_the_key() {
-    let base = hammer_env::gearbox::DEFAULT_TOML;
+    let base = STIFF_TOML;
     let bad = base.replace(
         "[[joint]]\nindex = 7\n",
         "[[joint]]\nindex = 7\nstiffness = -1.0\n",

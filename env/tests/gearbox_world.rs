@@ -11,11 +11,15 @@ use hammer_env::sim_params::TransmissionModel;
 
 /// The default configs with the gearbox switched on.
 fn geared() -> SimConfig {
-    let mut cfg = SimConfig::embedded();
+    let mut cfg = stiff_config();
     cfg.sim.joints.transmission = TransmissionModel::Gearbox;
     cfg
 }
 use hammer_env::strike::{self, StrikeParams, StrikePlan, TraceRow};
+
+#[path = "common/stiff.rs"]
+mod stiff;
+use stiff::stiff_config;
 
 fn plan(cfg: &SimConfig) -> (StrikePlan, f64) {
     let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();

@@ -3,7 +3,6 @@
 
 use std::sync::Arc;
 
-use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, Variant};
 use hammer_env::model::{self, JointVec, Kinematics};
 use hammer_env::sim::{Sim, SimConfig};
@@ -13,6 +12,10 @@ use hammer_env::strike::StrikeMetrics;
 #[path = "common/figures.rs"]
 mod figures;
 use figures::{assert_same_figures, figures};
+
+#[path = "common/stiff.rs"]
+mod stiff;
+use stiff::{stiff, stiff_config};
 
 fn rel(x: f64, y: f64) -> f64 {
     (x - y).abs() / y.abs().max(1e-9)
@@ -48,13 +51,13 @@ fn assert_worlds_agree(cfg: SimConfig) {
 
 #[test]
 fn reduced_world_matches_rapier_with_gearboxes() {
-    assert_worlds_agree(SimConfig::embedded());
+    assert_worlds_agree(stiff_config());
 }
 
 /// Rigid joints, no torque limits and no rate limiter (the MuJoCo reference strike's setting).
 #[test]
 fn reduced_world_matches_rapier_with_rigid_joints() {
-    let mut cfg = SimConfig::embedded();
+    let mut cfg = stiff_config();
     cfg.sim.joints.transmission = TransmissionModel::Rigid;
     cfg.sim.torque_interface.torque_limits = false;
     cfg.sim.torque_interface.rate_limiter = false;
@@ -65,7 +68,7 @@ fn reduced_world_matches_rapier_with_rigid_joints() {
 /// first trial of every preset on both worlds.
 #[test]
 fn reduced_world_matches_rapier_in_experiment_3() {
-    let mut e = Experiment::load(&ConfigSource::embedded(), "exp3").unwrap();
+    let mut e = Experiment::load(&stiff(), "exp3").unwrap();
     let runs = |e: &Experiment| -> Vec<StrikeMetrics> {
         e.presets
             .iter()

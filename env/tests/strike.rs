@@ -55,15 +55,30 @@ fn identical_inputs_give_bit_identical_strikes() {
 mod figures;
 use figures::{assert_same_figures, figures};
 
-/// Halving the fine step alone, rigid and geared joints.
+#[path = "common/stiff.rs"]
+mod stiff;
+use stiff::stiff_config;
+
+/// Halving the fine step alone: rigid and geared joints on the rigid hammer, geared ones on the
+/// gripped hammer (the default).
 #[test]
 fn peaks_converge_when_the_fine_step_is_halved() {
-    for transmission in [TransmissionModel::Rigid, TransmissionModel::Gearbox] {
-        let mut base = SimConfig::embedded();
-        base.sim.joints.transmission = transmission;
-        let mut half = base.clone();
-        half.sim.stepping.fine_dt /= 2.0;
-        assert_same_figures(&figures(base), &figures(half));
+    // Rigid joints only on the rigid hammer: with the grip, a rigid transmission leaves link 7's
+    // own 6e-5 kg m^2 under the 1 kHz joint-7 PD, which saturates it at 12 N m (no rotor inertia,
+    // no sensor spring: not a robot).
+    let cases = [
+        (stiff_config(), TransmissionModel::Rigid),
+        (stiff_config(), TransmissionModel::Gearbox),
+        (SimConfig::embedded(), TransmissionModel::Gearbox),
+    ];
+    {
+        for (model, transmission) in cases {
+            let mut base = model.clone();
+            base.sim.joints.transmission = transmission;
+            let mut half = base.clone();
+            half.sim.stepping.fine_dt /= 2.0;
+            assert_same_figures(&figures(base), &figures(half));
+        }
     }
 }
 
@@ -71,12 +86,13 @@ fn peaks_converge_when_the_fine_step_is_halved() {
 /// impact 50 us to 25 us): the default (geared) strike's figures move by under 1 %.
 #[test]
 fn peaks_converge_when_every_step_is_halved() {
-    let base = SimConfig::embedded();
-    let mut half = base.clone();
-    half.sim.stepping.coarse_dt /= 2.0;
-    half.sim.stepping.contact_dt /= 2.0;
-    half.sim.stepping.fine_dt /= 2.0;
-    assert_same_figures(&figures(base), &figures(half));
+    for base in [SimConfig::embedded(), stiff_config()] {
+        let mut half = base.clone();
+        half.sim.stepping.coarse_dt /= 2.0;
+        half.sim.stepping.contact_dt /= 2.0;
+        half.sim.stepping.fine_dt /= 2.0;
+        assert_same_figures(&figures(base), &figures(half));
+    }
 }
 
 #[test]
@@ -134,7 +150,7 @@ fn plan_matches_the_mujoco_reference_strike() {
 /// step is the less accurate of the two: it loses 3.9 % of the energy of a fast swing.)
 #[test]
 fn free_flight_path_matches_rapier_stepped_finely() {
-    let mut fast = SimConfig::embedded();
+    let mut fast = stiff_config();
     fast.sim.joints.transmission = TransmissionModel::Rigid;
     fast.sim.stepping.integrator = Integrator::Rapier;
     let mut fine = fast.clone();

@@ -59,6 +59,11 @@ pub struct Parameter {
     /// value in the base configs.
     #[serde(default)]
     pub mode: Mode,
+    /// A constant added to the value for each key, in the order of `keys` (default none): one
+    /// parameter for related keys that differ by a known amount (Exp 3's plate 6.4 cm below
+    /// Exp 1's).
+    #[serde(default)]
+    pub key_offsets: Vec<f64>,
     /// Where the bounds come from (kept in the report).
     #[serde(default)]
     pub source: String,
@@ -204,6 +209,18 @@ impl CalibrationSpec {
                     format!(
                         "expected positive bounds with log = true, found {}",
                         p.lower
+                    ),
+                ));
+            }
+            if !(p.key_offsets.is_empty() || p.key_offsets.len() == p.keys.len())
+                || p.key_offsets.iter().any(|o| !o.is_finite())
+            {
+                return Err(fail(
+                    format!("parameter[{i}].key_offsets"),
+                    format!(
+                        "expected none or one finite offset per key ({}), found {:?}",
+                        p.keys.len(),
+                        p.key_offsets
                     ),
                 ));
             }
@@ -370,7 +387,8 @@ pub fn edited_files(
 ) -> Result<BTreeMap<String, String>, Error> {
     let mut docs: BTreeMap<String, toml::Value> = BTreeMap::new();
     for (p, &v) in spec.parameter.iter().zip(values) {
-        for key in &p.keys {
+        for (i, key) in p.keys.iter().enumerate() {
+            let v = v + p.key_offsets.get(i).copied().unwrap_or(0.0);
             let kp = KeyPath::parse(key).map_err(Error::Sim)?;
             if !docs.contains_key(&kp.file) {
                 let (label, text) = base.read(&kp.file)?;

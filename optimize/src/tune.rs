@@ -393,7 +393,8 @@ impl Problem {
         }
     }
 
-    /// Runs (or, from `resume`, continues) the search; `progress` sees every generation.
+    /// Runs (or, from `resume`, continues) the search; `progress` sees every generation. Returns
+    /// the better of CMA-ES's best and the start (which CMA-ES samples around, never evaluates).
     pub fn run(
         &self,
         resume: Option<Snapshot>,
@@ -411,10 +412,16 @@ impl Problem {
                 ControlFlow::Continue(())
             },
         )?;
-        Ok((
-            self.evaluate_params(&self.decode(&outcome.x)),
-            outcome.evaluations,
-        ))
+        // CMA-ES samples around its start without evaluating it: the search's result is the
+        // better of its best and the start itself, so that tuning never returns a worse pulse.
+        let searched = self.evaluate_params(&self.decode(&outcome.x));
+        let start = self.evaluate_params(&self.start_params());
+        let best = if start.objective < searched.objective {
+            start
+        } else {
+            searched
+        };
+        Ok((best, outcome.evaluations))
     }
 }
 

@@ -10,7 +10,7 @@ use hammer_optimize::calibrate::{
 };
 
 fn fitted() -> ConfigSource {
-    ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"))
+    ConfigSource::embedded()
 }
 
 /// A calibration of the grip stiffness against Exp 2 B's joint-7 peak `value`, with a second
@@ -78,6 +78,13 @@ lower = -0.1
 upper = 0.1
 mode = "offset"
 
+[[parameter]]
+name = "reach"
+keys = ["experiments/exp1.toml:target.surface_center[0]", "experiments/exp3.toml:target.surface_center[0]"]
+key_offsets = [0.0, -0.05]
+lower = 0.5
+upper = 0.8
+
 [[target]]
 name = "f"
 experiment = "exp1"
@@ -86,19 +93,30 @@ quantity = "force"
 value = 1000.0
 "#,
     );
-    let files = edited_files(&spec, &fitted(), &[4.0, 0.01]).unwrap();
+    let files = edited_files(&spec, &fitted(), &[4.0, 0.01, 0.7]).unwrap();
     let value = |f: &str| -> toml::Value { toml::from_str(&files[f]).unwrap() };
     let h = value("hammer.toml");
     assert_eq!(h["mount"]["slip_torque"].as_float(), Some(4.0), "inserted");
-    assert_eq!(h["mount"]["stiffness"].as_float(), Some(325.0), "untouched");
+    let base: toml::Value = toml::from_str(&fitted().read("hammer.toml").unwrap().1).unwrap();
+    assert_eq!(
+        h["mount"]["stiffness"], base["mount"]["stiffness"],
+        "untouched"
+    );
     let g = value("gearbox.toml");
     assert_eq!(g["joint"][6]["stiffness"].as_float(), Some(4.0));
     let e = value("experiments/exp1.toml");
     let z = e["target"]["surface_center"][2].as_float().unwrap();
+    let base: toml::Value =
+        toml::from_str(&fitted().read("experiments/exp1.toml").unwrap().1).unwrap();
+    let z0 = base["target"]["surface_center"][2].as_float().unwrap();
     assert!(
-        (z - (0.3159 + 0.01)).abs() < 1e-12,
-        "offset from the base: {z}"
+        (z - (z0 + 0.01)).abs() < 1e-12,
+        "offset from the base: {z} vs {z0}"
     );
+    assert_eq!(e["target"]["surface_center"][0].as_float(), Some(0.7));
+    let e3 = value("experiments/exp3.toml");
+    let x3 = e3["target"]["surface_center"][0].as_float();
+    assert_eq!(x3, Some(0.7 - 0.05), "key offset");
     // A key that names no table or index is an error naming it.
     let bad = spec_text(10.0, 1).replace("mount.stiffness", "mount.stiffness[3]");
     let err = edited_files(&parse(&bad), &fitted(), &[300.0, 0.0]).unwrap_err();

@@ -1,5 +1,5 @@
 //! Issue 6's criterion, end to end at the default budget: in the Experiment 2 setting with the
-//! fitted gripped model (`configs/fitted`), with the target set to the peak force
+//! fitted gripped model (the embedded default), with the target set to the peak force
 //! that P1 delivers, the tuned controller delivers that force within 2 % and its peak joint-7
 //! torque is at least 10 % below P1's. (On the uncalibrated defaults the stiff sensor spring sets
 //! joint 7's peak and the tuner reaches about -3 %: see the README, "Tuning".)
@@ -10,7 +10,7 @@ use hammer_optimize::tune::{Problem, Target, TuneConfig};
 
 #[test]
 fn the_tuned_controller_beats_p1_by_ten_percent_at_p1s_force() {
-    let source = ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/fitted"));
+    let source = ConfigSource::embedded();
     let (_, config) = source.load::<TuneConfig>("tune.toml").unwrap();
     let mut weights = [0.0; 7];
     weights[6] = 1.0;

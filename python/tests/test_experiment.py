@@ -48,11 +48,13 @@ def test_a_learned_pulse_against_the_presets(tmp_path: Path) -> None:
     assert learned["peak_tau_Nm"]["mean"][6] != b["peak_tau_Nm"]["mean"][6]
 
 
-def test_fitted_config_dir() -> None:
+def test_config_dir_selects_the_model() -> None:
     root = Path(__file__).resolve().parents[2]
-    s = hammer_gym.experiment("exp1", trials=1, config_dir=root / "configs" / "fitted")
-    a = s["controllers"]["A"]["peak_tau_Nm"]["mean"][6]
-    assert 10.0 < a < 17.0  # the fitted model's 13.5 N m (paper 13), not the defaults' ~59
+    fitted = hammer_gym.experiment("exp1", trials=1)["controllers"]["A"]["peak_tau_Nm"]["mean"][6]
+    s = hammer_gym.experiment("exp1", trials=1, config_dir=root / "configs" / "stiff")
+    stiff = s["controllers"]["A"]["peak_tau_Nm"]["mean"][6]
+    assert 10.0 < fitted < 17.0  # the fitted default's 13.5 N m (paper 13)
+    assert stiff > 3.0 * fitted  # the rigid hammer on the stiff sensor: about 60
 
 
 def test_bad_arguments(tmp_path: Path) -> None:

@@ -287,7 +287,7 @@ def test_export_pulse_writes_a_preset_of_the_episode(tmp_path: Path) -> None:
         env.export_pulse(path / "below_a_file.toml")
 
 
-FITTED = Path(__file__).resolve().parents[2] / "configs" / "fitted"
+STIFF = Path(__file__).resolve().parents[2] / "configs" / "stiff"
 
 
 def _final_info(env: gymnasium.Env[Any, Any]) -> dict[str, Any]:
@@ -303,10 +303,11 @@ def _final_info(env: gymnasium.Env[Any, Any]) -> dict[str, Any]:
 @pytest.mark.parametrize("env_id", ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3HammerPulse-v0"])
 def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
     default = _final_info(gymnasium.make(env_id))
-    calibrated = gymnasium.make(env_id, config_dir=FITTED)
+    calibrated = gymnasium.make(env_id, config_dir=STIFF)
     info = _final_info(calibrated)
-    # configs/fitted's gripped hammer: about 13 N m at joint 7 instead of about 60.
-    assert info["peak_tau_Nm"][6] < 0.5 * default["peak_tau_Nm"][6]
+    # configs/stiff's rigid hammer on the stiff sensor rings joint 7 far above the fitted
+    # default's gripped hammer.
+    assert info["peak_tau_Nm"][6] > 2.0 * default["peak_tau_Nm"][6]
     again = pickle.loads(pickle.dumps(calibrated.unwrapped))
     assert _final_info(again)["peak_tau_Nm"] == info["peak_tau_Nm"]
     with pytest.raises(FileNotFoundError, match="config_dir: no such directory"):

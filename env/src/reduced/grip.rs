@@ -1,7 +1,7 @@
 //! The gripped hammer in reduced coordinates: the arm's seven joints plus the **grip angle**
 //! `phi`, the hammer's rotation in the gripper about the flange z axis (which is joint 7's axis),
 //! with a torsional spring `k_g`, a damper `d_g` and a Coulomb slip torque `T_s`
-//! (`configs/fitted/hammer.toml`, `[mount]`; `docs/calibration.md`, "The grip as its own
+//! (`configs/hammer.toml`, `[mount]`; `docs/calibration.md`, "The grip as its own
 //! coordinate").
 //!
 //! # Coordinates and dynamics
@@ -33,7 +33,8 @@
 //! with the same speculative contact impulse `Lambda` as the rigid-mount world. The step is
 //! unconditionally stable in those springs, first order, and cheaper than the rigid world's RK4
 //! flight step (one evaluation of `M` and `h` instead of four). Convergence as the steps shrink is
-//! tested (`env/tests/grip.rs`). A slipping step is solved again with the grip torque at `T_s`
+//! tested (`env/tests/calibration.rs`, `env/tests/strike.rs`); being first order, it flies at
+//! [`FLIGHT_SUBSTEPS`] steps per coarse step. A slipping step is solved again with the grip torque at `T_s`
 //! and the slip advanced by the elastic element's own backward-Euler step.
 
 use nalgebra::{Cholesky, Const, SMatrix, SVector, Vector3};
@@ -43,6 +44,12 @@ use crate::gearbox::{GearboxSet, Transmission};
 use crate::hammer::HammerParams;
 use crate::model::{DOF, Inertial, JointVec, Kinematics, RobotModel, mass_matrix_at, rnea_at};
 use crate::world::ContactProbe;
+
+/// Flight steps per coarse step: the linearly implicit Euler step is first order, and at the 1 ms
+/// coarse step the swing's joint-4 peak of `hammer simulate` moves by 1.6 % when the step is
+/// halved; two steps of 0.5 ms (still half the dynamics evaluations of the rigid world's RK4
+/// step) bring that under 1 %.
+pub const FLIGHT_SUBSTEPS: u32 = 2;
 
 /// A vector over the eight coordinates `(q_1..q_7, phi)`.
 pub type GripVec = SVector<f64, 8>;
@@ -291,8 +298,9 @@ impl GripWorld {
 
     /// One step on `terms` (evaluated at most a few steps ago, for their step length): the
     /// linearly implicit Euler step of the arm and grip under the sensor torques `tau_j` (N m)
-    /// from the gear step, the plate's exact flow or, in contact, its semi-implicit step with the
-    /// head, and, if `contact`, the speculative contact impulse (N s, returned).
+    /// from the gear step and, if `contact`, the speculative contact impulse (N s, returned) and
+    /// the plate's step (its exact `flow`, or its semi-implicit step with the head). Without
+    /// `contact` the plate is left to the caller.
     pub fn step(
         &mut self,
         terms: &GripTerms,
@@ -346,7 +354,9 @@ impl GripWorld {
                 self.slip = phi1 - e1;
             }
         }
-        (self.x, self.v) = g.plate_end(flow, (self.x, self.v), plate, impulse, dt);
+        if contact {
+            (self.x, self.v) = g.plate_end(flow, (self.x, self.v), plate, impulse, dt);
+        }
         self.qd = v1.fixed_rows::<7>(0).into_owned();
         self.phid = v1[DOF];
         self.q += self.qd * dt;

@@ -396,6 +396,8 @@ pub trait ReducedDynamics: Copy {
     type Model;
     /// The dynamics held over a few short steps.
     type Terms;
+    /// Flight steps per coarse step (`stepping.coarse_dt`): what the integrator's order needs.
+    const FLIGHT_SUBSTEPS: u32;
     /// The held terms for steps of `dt` (s); `None` if the mass matrix is not positive definite.
     fn terms(&self, model: &Self::Model, g: &ContactGeometry, dt: f64) -> Option<Self::Terms>;
     /// One flight step of `dt` (s) under the joint torques `tau` (N m); `None` as [`Self::terms`].
@@ -437,6 +439,7 @@ pub trait ReducedDynamics: Copy {
 impl ReducedDynamics for ReducedWorld {
     type Model = RobotModel;
     type Terms = ContactTerms;
+    const FLIGHT_SUBSTEPS: u32 = 1;
     fn terms(&self, model: &RobotModel, g: &ContactGeometry, _dt: f64) -> Option<ContactTerms> {
         ContactTerms::new(model, g, self)
     }
@@ -475,10 +478,11 @@ impl ReducedDynamics for ReducedWorld {
 impl ReducedDynamics for GripWorld {
     type Model = GripModel;
     type Terms = GripTerms;
+    const FLIGHT_SUBSTEPS: u32 = grip::FLIGHT_SUBSTEPS;
     fn terms(&self, model: &GripModel, g: &ContactGeometry, dt: f64) -> Option<GripTerms> {
         GripTerms::new(model, g, self, dt)
     }
-    /// The dynamics evaluated now, no contact.
+    /// The dynamics evaluated now, no contact; the plate's exact flow.
     fn flight(
         &mut self,
         model: &GripModel,
@@ -489,6 +493,8 @@ impl ReducedDynamics for GripWorld {
     ) -> Option<()> {
         let terms = GripTerms::new(model, g, self, dt)?;
         self.step(&terms, model, g, flow, tau, false);
+        let (y, v) = flow.apply(self.x - g.x_rest, self.v);
+        (self.x, self.v) = (y + g.x_rest, v);
         Some(())
     }
     /// `terms` carry their own step length.

@@ -25,7 +25,10 @@ fn action_bounds_map_to_the_parameter_bounds() {
     );
     // The rest of the base preset P1 is kept.
     assert!(p.pulse_after_switch);
-    assert_eq!(p.trigger_nm, 0.1);
+    assert_eq!(
+        p.trigger_nm, 1.0,
+        "P1's trigger in configs/controllers.toml"
+    );
 }
 
 #[test]
