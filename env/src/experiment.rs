@@ -930,7 +930,7 @@ pub fn write_trace(path: &Path, rows: &[ExpRow]) -> Result<()> {
                 .chain(r.out.gravity.iter())
                 .chain(r.out.tau_ext.iter())
         {
-            let _ = write!(s, ",{v:.9e}");
+            let _ = write!(s, ",{v:e}"); // shortest round-trip: a reader recomputes the figures exactly
         }
         let _ = writeln!(
             s,

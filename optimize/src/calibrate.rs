@@ -182,11 +182,11 @@ pub struct CalibrationSpec {
 }
 
 impl CalibrationSpec {
-    /// Parses and checks a calibration file's text (`file` names it in errors).
-    pub fn parse(file: &Path, text: &str) -> Result<Self, Error> {
+    /// Parses and checks a calibration file's text (`file` names it in errors, configuration
+    /// errors that name the key).
+    pub fn parse(file: &Path, text: &str) -> hammer_env::Result<Self> {
         let spec: Self = hammer_env::config::parse(file, text)?;
-        let fail =
-            |key: String, m: String| Error::from(hammer_env::Error::config(file, key.as_str(), m));
+        let fail = |key: String, m: String| hammer_env::Error::config(file, key.as_str(), m);
         if spec.parameter.is_empty() {
             return Err(fail(
                 "parameter".into(),

@@ -3,12 +3,13 @@
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
 //! ([`simulate`]), the pulse task's core ([`pulse`]), the tick task's single and batched cores
-//! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]) and the tuner
-//! ([`tune`]). The public Python API
+//! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
+//! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod convert;
 pub mod errors;
 pub mod experiment;
@@ -24,6 +25,8 @@ use pyo3::prelude::*;
 /// The extension module `hammer_gym._core`.
 #[pymodule(gil_used = false)]
 mod _core {
+    #[pymodule_export]
+    use crate::calibrate::calibrate;
     #[pymodule_export]
     use crate::experiment::experiment;
     #[pymodule_export]

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Keys both environments take.
-pub const TASK_KEYS: [&str; 17] = [
+pub const TASK_KEYS: [&str; 18] = [
     "target_force_N",
     "target_impulse_Ns",
     "target_force_range_N",
@@ -31,6 +31,7 @@ pub const TASK_KEYS: [&str; 17] = [
     "preset",
     "experiment",
     "config_dir",
+    "model",
 ];
 
 /// Keys only `FR3Hammer-v0` takes.
@@ -72,8 +73,8 @@ fn get<'py, T: FromPyObjectOwned<'py>>(
 
 /// Parses `dict` into the shared options (starting from `defaults`) and, for the tick
 /// environment (`tick = Some(..)`), its own options; returns them with the config source
-/// (`config_dir`: a directory of config files overriding the embedded ones, file by file; the
-/// embedded defaults without it). Keys of the other environment and unknown keys raise
+/// (`model`: the embedded model, "fitted" by default or "stiff"; `config_dir`: a directory of
+/// config files overriding it, file by file). Keys of the other environment and unknown keys raise
 /// `TypeError` with the accepted keys.
 pub fn parse(
     dict: Option<&Bound<'_, PyDict>>,
@@ -81,6 +82,7 @@ pub fn parse(
     mut tick: Option<&mut TickOptions>,
 ) -> PyResult<(TaskOptions, ConfigSource)> {
     let mut source = ConfigSource::embedded();
+    let mut model = None::<String>;
     let Some(d) = dict else {
         return Ok((task, source));
     };
@@ -128,6 +130,7 @@ pub fn parse(
                 let dir: PathBuf = get(k, &v, "a directory path (str or os.PathLike)")?;
                 source = config_source(Some(dir))?;
             }
+            "model" => model = Some(get(k, &v, "a model name (str)")?),
             _ => {
                 let Some(t) = tick.as_deref_mut().filter(|_| TICK_KEYS.contains(&k)) else {
                     let mut keys: Vec<&str> = TASK_KEYS.to_vec();
@@ -146,6 +149,11 @@ pub fn parse(
                 }
             }
         }
+    }
+    if let Some(m) = model {
+        source = source
+            .with_model(&m)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
     }
     if (force.is_some() || force_range.is_some()) && (impulse.is_some() || impulse_range.is_some())
     {

@@ -13,7 +13,7 @@ use crate::errors::{Failure, HammerError, SimulationError, catch};
 
 /// The one mapping of the optimizer's errors: bad arguments are `ValueError`, the rest
 /// `SimulationError` (a simulator failure) or `HammerError`.
-fn optimize_err(e: hammer_optimize::Error) -> PyErr {
+pub(crate) fn optimize_err(e: hammer_optimize::Error) -> PyErr {
     use hammer_optimize::Error as E;
     match e {
         E::InvalidParameter { .. } | E::DimensionMismatch { .. } => {

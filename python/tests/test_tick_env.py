@@ -287,7 +287,7 @@ def test_export_pulse_writes_a_preset_of_the_episode(tmp_path: Path) -> None:
         env.export_pulse(path / "below_a_file.toml")
 
 
-STIFF = Path(__file__).resolve().parents[2] / "configs" / "stiff"
+CALIBRATED = Path(__file__).resolve().parents[2] / "configs" / "calibrated"
 
 
 def _final_info(env: gymnasium.Env[Any, Any]) -> dict[str, Any]:
@@ -303,11 +303,10 @@ def _final_info(env: gymnasium.Env[Any, Any]) -> dict[str, Any]:
 @pytest.mark.parametrize("env_id", ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3HammerPulse-v0"])
 def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
     default = _final_info(gymnasium.make(env_id))
-    calibrated = gymnasium.make(env_id, config_dir=STIFF)
+    calibrated = gymnasium.make(env_id, config_dir=CALIBRATED)
     info = _final_info(calibrated)
-    # configs/stiff's rigid hammer on the stiff sensor rings joint 7 far above the fitted
-    # default's gripped hammer.
-    assert info["peak_tau_Nm"][6] > 2.0 * default["peak_tau_Nm"][6]
+    # configs/calibrated's joint-7 sensor spring: about 11 N m at joint 7 instead of about 60.
+    assert info["peak_tau_Nm"][6] < 0.5 * default["peak_tau_Nm"][6]
     again = pickle.loads(pickle.dumps(calibrated.unwrapped))
     assert _final_info(again)["peak_tau_Nm"] == info["peak_tau_Nm"]
     with pytest.raises(FileNotFoundError, match="config_dir: no such directory"):
@@ -315,6 +314,28 @@ def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
     (tmp_path / "gearbox.toml").write_text("[joint7]\nstiffness = -1.0\n")
     with pytest.raises(ConfigError, match=r"gearbox\.toml"):
         gymnasium.make(env_id, config_dir=tmp_path)
+
+
+@pytest.mark.parametrize("name", ["FR3Hammer", "FR3HammerPulse"])
+def test_v1_is_the_fitted_model_and_v0_the_stiff_one(name: str) -> None:
+    v0 = _final_info(gymnasium.make(f"hammer_gym/{name}-v0"))
+    v1 = _final_info(gymnasium.make(f"hammer_gym/{name}-v1"))
+    # The gripped hammer of the fitted model: paper-scale joint-7 torques, not about 60 N m.
+    assert 5.0 < v1["peak_tau_Nm"][6] < 0.5 * v0["peak_tau_Nm"][6]
+    # v0 is model="stiff" exactly; v1 is model="fitted".
+    stiff = _final_info(gymnasium.make(f"hammer_gym/{name}-v1", model="stiff"))
+    assert stiff["peak_tau_Nm"] == v0["peak_tau_Nm"]
+    with pytest.raises(ValueError, match="model"):
+        gymnasium.make(f"hammer_gym/{name}-v1", model="rubber")
+
+
+def test_v1_runs_on_the_native_batch_with_the_fitted_model() -> None:
+    vec = gymnasium.make_vec("hammer_gym/FR3Hammer-v1", num_envs=2)
+    single = gymnasium.make("hammer_gym/FR3Hammer-v1")
+    obs_vec, _ = vec.reset(seed=0)
+    obs_single, _ = single.reset(seed=0)
+    np.testing.assert_array_equal(obs_vec[0], obs_single)
+    vec.close()
 
 
 def test_experiment_option_selects_the_setting() -> None:

@@ -46,10 +46,49 @@ const EMBEDDED: &[(&str, &str)] = &[
     ),
 ];
 
-/// Where configuration files are read from.
+/// `configs/stiff`, embedded: the earlier default model (the hammer rigid on link 7, the stiff
+/// joint-7 sensor, the paper's trigger), for `hammer_gym`'s `-v0` environments.
+const STIFF: &[(&str, &str)] = &[
+    (
+        "hammer.toml",
+        include_str!("../../../configs/stiff/hammer.toml"),
+    ),
+    (
+        "gearbox.toml",
+        include_str!("../../../configs/stiff/gearbox.toml"),
+    ),
+    (
+        "controllers.toml",
+        include_str!("../../../configs/stiff/controllers.toml"),
+    ),
+    (
+        "loadcell.toml",
+        include_str!("../../../configs/stiff/loadcell.toml"),
+    ),
+    (
+        "experiments/exp1.toml",
+        include_str!("../../../configs/stiff/experiments/exp1.toml"),
+    ),
+    (
+        "experiments/exp2.toml",
+        include_str!("../../../configs/stiff/experiments/exp2.toml"),
+    ),
+    (
+        "experiments/exp3.toml",
+        include_str!("../../../configs/stiff/experiments/exp3.toml"),
+    ),
+];
+
+/// The embedded models by name: `"fitted"` (the default) and `"stiff"` (`configs/stiff`).
+pub const MODELS: [&str; 2] = ["fitted", "stiff"];
+
+/// Where configuration files are read from: in-memory texts, then a directory, then an embedded
+/// model's files, then the embedded defaults, file by file.
 #[derive(Clone, Debug, Default)]
 pub struct ConfigSource {
     dir: Option<PathBuf>,
+    /// The embedded model's files over the defaults (`None`: the fitted default's).
+    model: Option<&'static [(&'static str, &'static str)]>,
     /// Files given as text (name, text), read before the directory: a calibration's candidate
     /// configs, edited in memory.
     texts: std::sync::Arc<Vec<(String, String)>>,
@@ -65,8 +104,23 @@ impl ConfigSource {
     pub fn dir(dir: impl Into<PathBuf>) -> Self {
         Self {
             dir: Some(dir.into()),
-            texts: Default::default(),
+            ..Self::default()
         }
+    }
+
+    /// The embedded model `name` (one of [`MODELS`]) under this source's directory and texts.
+    pub fn with_model(mut self, name: &str) -> Result<Self> {
+        self.model = match name {
+            "fitted" => None,
+            "stiff" => Some(STIFF),
+            _ => {
+                return Err(Error::InvalidArgument {
+                    what: "model".into(),
+                    message: format!("expected one of {MODELS:?}, found {name:?}"),
+                });
+            }
+        };
+        Ok(self)
     }
 
     /// This source with the file `name` replaced by `text` (labelled `<memory>/name` in errors).
@@ -79,14 +133,9 @@ impl ConfigSource {
             .collect();
         texts.push((name.to_string(), text));
         Self {
-            dir: self.dir.clone(),
             texts: std::sync::Arc::new(texts),
+            ..self.clone()
         }
-    }
-
-    /// The directory this source reads first, if any.
-    pub fn directory(&self) -> Option<&Path> {
-        self.dir.as_deref()
     }
 
     /// The text of config file `name` and the label used in error messages.
@@ -100,6 +149,12 @@ impl ConfigSource {
                 let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
                 return Ok((path, text));
             }
+        }
+        if let Some((n, text)) = self.model.and_then(|m| m.iter().find(|(n, _)| *n == name)) {
+            return Ok((
+                Path::new("<embedded>/configs/stiff").join(n),
+                text.to_string(),
+            ));
         }
         embedded(name)
     }

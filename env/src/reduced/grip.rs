@@ -272,7 +272,8 @@ impl GripWorld {
         (qh, qhd)
     }
 
-    /// The grip torque (N m) the gripper exerts on the hammer's rotation, `-tau_g`.
+    /// The grip torque (N m) the gripper exerts on the hammer's rotation, `-tau_g`, with the
+    /// damper at the grip rate (exact while the grip holds; while slipping it is `T_s`).
     pub fn grip_torque(&self, model: &GripModel) -> f64 {
         -(model.stiffness * (self.phi - self.slip) + model.damping * self.phid)
     }

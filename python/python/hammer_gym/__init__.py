@@ -16,6 +16,8 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :func:`experiment`: ``hammer experiment`` and ``hammer compare`` (the paper's experiments,
   or preset files such as a tuned or learned pulse against the built-in presets), returning the
   summary dict with the printed table.
+- :func:`calibrate`: ``hammer calibrate`` (config keys fitted to experiment figures by CMA-ES),
+  returning the report dict.
 - :func:`tune`: ``hammer tune`` (CMA-ES, then the QP refinement of a free-form pulse) for a
   target force or impulse, returning the :class:`TuneReport` dict.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
@@ -35,6 +37,7 @@ from hammer_gym._core import (
     SimulationError,
     TickEnvCore,
     TickVecCore,
+    calibrate,
     experiment,
     simulate,
     tune,
@@ -53,6 +56,21 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
         max_episode_steps=1,
     )
+# v1: the same environments on the model fitted to the paper (the embedded default).
+if "hammer_gym/FR3Hammer-v1" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3Hammer-v1",
+        entry_point="hammer_gym.envs.tick_v0:FR3HammerEnv",
+        vector_entry_point="hammer_gym.vector:FR3HammerVectorEnv",
+        kwargs={"model": "fitted"},
+    )
+if "hammer_gym/FR3HammerPulse-v1" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3HammerPulse-v1",
+        entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
+        max_episode_steps=1,
+        kwargs={"model": "fitted"},
+    )
 
 __all__ = [
     "ConfigError",
@@ -64,6 +82,7 @@ __all__ = [
     "TickVecCore",
     "TuneCandidate",
     "TuneReport",
+    "calibrate",
     "envs",
     "experiment",
     "fr3",

@@ -18,6 +18,7 @@ __all__ = [
     "SimulationError",
     "TickEnvCore",
     "TickVecCore",
+    "calibrate",
     "coriolis",
     "experiment",
     "forward_dynamics",
@@ -90,6 +91,15 @@ def tune(
     resume: bool = False,
 ) -> TuneReport:
     """Tune the controller for a target impact (``hammer tune``); return the report."""
+
+def calibrate(
+    file: str | os.PathLike[str],
+    config_dir: str | os.PathLike[str] | None = None,
+    budget: int | None = None,
+    out: str | os.PathLike[str] | None = None,
+    resume: bool = False,
+) -> dict[str, Any]:
+    """Fit config keys to experiment figures (``hammer calibrate``); return the report."""
 
 def experiment(
     name: str = "exp2",

@@ -56,6 +56,7 @@ def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
         "privileged_obs": False,
         "experiment": "exp2",
         "config_dir": None,
+        "model": "stiff",
     }
     shared.update({k: v for k, v in kwargs.items() if k in SHARED_KEYS})
     options = task_options(**shared)

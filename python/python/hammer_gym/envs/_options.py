@@ -29,6 +29,7 @@ SHARED_KEYS = (
     "privileged_obs",
     "experiment",
     "config_dir",
+    "model",
 )
 
 # The rows of the shared arguments for the envs' "Arguments" tables.
@@ -48,7 +49,8 @@ SHARED_DOC = """\
 | ``sensor_noise`` | bool | False | noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |
 | ``experiment`` | str | "exp2" | the setting: ``"exp1"``-``"exp3"`` or an experiment file |
-| ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |"""
+| ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |
+| ``model`` | str | "stiff" (v0), "fitted" (v1) | the embedded model under ``config_dir`` |"""
 
 
 def task_options(
@@ -69,6 +71,7 @@ def task_options(
     privileged_obs: bool,
     experiment: str = "exp2",
     config_dir: str | os.PathLike[str] | None = None,
+    model: str | None = None,
 ) -> dict[str, Any]:
     """The options dict of the shared arguments (None entries are left out)."""
     d: dict[str, Any] = {
@@ -88,6 +91,7 @@ def task_options(
         "privileged_obs": privileged_obs,
         "experiment": experiment,
         "config_dir": None if config_dir is None else os.fspath(config_dir),
+        "model": model,
     }
     return {k: v for k, v in d.items() if v is not None}
 

@@ -125,7 +125,13 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     ## Version History
 
-    - v0: initial version.
+    - v1: the dynamics of the model fitted to the paper (``model="fitted"``, the embedded
+      default of the CLI): the hammer held in the gripper as an eighth coordinate, joint 7's
+      sensor at 8,940 N m/rad, the fitted strike posture and the 1 N m M3 trigger
+      (``docs/calibration.md``). Spaces and reward unchanged.
+    - v0: initial version; the hammer rigid on link 7 on the stiff sensor (``model="stiff"``,
+      ``configs/stiff``), which this class keeps as its default.
+      ``hammer_gym/FR3HammerPulse-v0`` keeps the earlier dynamics.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}  # noqa: RUF012 (an instance variable of Env)
@@ -148,6 +154,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         privileged_obs: bool = False,
         experiment: str = "exp2",
         config_dir: str | os.PathLike[str] | None = None,
+        model: str = "stiff",
         preset: str = "P1",
         render_mode: str | None = None,
         **unknown: Any,
@@ -173,6 +180,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
             privileged_obs=privileged_obs,
             experiment=experiment,
             config_dir=config_dir,
+            model=model,
         )
         options["preset"] = preset
         self._core = PulseEnvCore(options)

@@ -147,7 +147,13 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
 
     ## Version History
 
-    - v0: initial version.
+    - v1: the dynamics of the model fitted to the paper (``model="fitted"``, the embedded
+      default of the CLI): the hammer held in the gripper as an eighth coordinate, joint 7's
+      sensor at 8,940 N m/rad, the fitted strike posture and the 1 N m M3 trigger
+      (``docs/calibration.md``). Spaces and reward unchanged.
+    - v0: initial version; the hammer rigid on link 7 on the stiff sensor (``model="stiff"``,
+      ``configs/stiff``), which this class keeps as its default: ``hammer_gym/FR3Hammer-v0``
+      keeps the earlier dynamics.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}  # noqa: RUF012 (Env's)
@@ -170,6 +176,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
         privileged_obs: bool = False,
         experiment: str = "exp2",
         config_dir: str | os.PathLike[str] | None = None,
+        model: str = "stiff",
         window_before_s: float = 0.04,
         max_after_s: float = 0.1,
         settle_ticks: int = 3,
@@ -199,6 +206,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
             privileged_obs=privileged_obs,
             experiment=experiment,
             config_dir=config_dir,
+            model=model,
         )
         options.update(
             window_before_s=window_before_s,
