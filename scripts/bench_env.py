@@ -107,10 +107,11 @@ def main() -> None:
         rows.append((label, f"{n} (make_vec, {kw.get('vectorization_mode', 'native')})",
                      lambda: f"{_vector(env_id, n, t, **kw):,.0f} | -"))  # fmt: skip
 
-    single("hammer_gym/FR3Hammer-v0", "FR3Hammer-v0")
-    for n in (1, 2, 8):
-        vector("hammer_gym/FR3Hammer-v0", "FR3Hammer-v0", n)
-    single("hammer_gym/FR3HammerPulse-v0", "FR3HammerPulse-v0 (a step = a strike)")
+    for v in ("v1", "v0"):  # v1: the fitted (gripped) model; v0: the rigid hammer
+        single(f"hammer_gym/FR3Hammer-{v}", f"FR3Hammer-{v}")
+        for n in (1, 2, 8):
+            vector(f"hammer_gym/FR3Hammer-{v}", f"FR3Hammer-{v}", n)
+        single(f"hammer_gym/FR3HammerPulse-{v}", f"FR3HammerPulse-{v} (a step = a strike)")
     single("Pusher-v5", "MuJoCo Pusher-v5")
     for n in (1, 2, 8):
         vector("Pusher-v5", "MuJoCo Pusher-v5", n, vectorization_mode="sync")

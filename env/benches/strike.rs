@@ -18,9 +18,19 @@ use hammer_env::sim_params::Integrator;
 use hammer_env::strike::{self, StrikeParams, StrikePlan};
 use hammer_env::world::World;
 
+/// The rigid hammer on the stiff sensor (`configs/stiff`, embedded): the world the step benches
+/// measure (the rapier world has no gripped hammer yet).
+fn stiff() -> ConfigSource {
+    ConfigSource::embedded().with_model("stiff").unwrap()
+}
+
 fn setup() -> (SimConfig, StrikePlan, f64) {
-    let cfg = SimConfig::embedded();
-    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    setup_on(&stiff())
+}
+
+fn setup_on(source: &ConfigSource) -> (SimConfig, StrikePlan, f64) {
+    let cfg = SimConfig::load(source).unwrap();
+    let p = StrikeParams::load(source).unwrap();
     let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
     (cfg, plan, p.t_end)
 }
@@ -91,11 +101,24 @@ fn control_tick(c: &mut Criterion) {
 fn whole_strike(c: &mut Criterion) {
     let mut g = c.benchmark_group("strike");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
-    for (name, integrator) in [
-        ("whole_strike_1p15s_reduced", Integrator::Reduced),
-        ("whole_strike_1p15s_rapier", Integrator::Rapier),
+    for (name, source, integrator) in [
+        (
+            "whole_strike_1p15s_reduced_grip_default",
+            ConfigSource::embedded(),
+            Integrator::Reduced,
+        ),
+        (
+            "whole_strike_1p15s_reduced_stiff",
+            stiff(),
+            Integrator::Reduced,
+        ),
+        (
+            "whole_strike_1p15s_rapier_stiff",
+            stiff(),
+            Integrator::Rapier,
+        ),
     ] {
-        let (mut cfg, plan, t_end) = setup();
+        let (mut cfg, plan, t_end) = setup_on(&source);
         cfg.sim.stepping.integrator = integrator;
         let mut sim = Sim::new(cfg).unwrap();
         g.bench_function(name, |b| {
