@@ -1,6 +1,7 @@
 //! Throughput of the simulator: one physics step of each world (rapier: coarse in free flight, fine
 //! in contact; reduced: RK4 flight, impulse step in contact), one control tick, and one whole
-//! strike (1.15 s simulated, converged peak force) on each world.
+//! strike (1.15 s simulated, converged peak force) on each world, and one episode of the tick task
+//! on each model.
 //!
 //! `cargo bench -p hammer-env --bench strike`; `scripts/bench.sh` runs it beside the MuJoCo
 //! reference strike (`shared/tools/mujoco_ref/strike_bench.py --quick`) for a ratio in one run.
@@ -128,11 +129,36 @@ fn whole_strike(c: &mut Criterion) {
     g.finish();
 }
 
+/// One episode of the tick task (`FR3Hammer`'s core, without Python) with zero actions, from its
+/// cached window start, on the fitted default (`-v1`) and on `configs/stiff` (`-v0`).
+fn tick_episode(c: &mut Criterion) {
+    use hammer_env::task::{TickOptions, TickTask};
+    let mut g = c.benchmark_group("tick_env");
+    for (name, source) in [
+        ("tick_episode_fitted_v1", ConfigSource::embedded()),
+        ("tick_episode_stiff_v0", stiff()),
+    ] {
+        let task = TickTask::with_source(&source, TickOptions::default()).unwrap();
+        let mut obs = vec![0f32; task.obs_dim()];
+        let mut seed = 0;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                seed += 1;
+                let mut e = task.reset(seed).unwrap();
+                while !task.step(&mut e, 0.0, &mut obs).unwrap().terminated {}
+                black_box(e.steps())
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     physics_step,
     reduced_step,
     control_tick,
-    whole_strike
+    whole_strike,
+    tick_episode
 );
 criterion_main!(benches);

@@ -5,10 +5,10 @@
 //! origin); joint `i`'s motion subspace is `S_i = [a_i; o_i x a_i]` (world axis `a_i` through
 //! `o_i`); the composite inertia `I^c_j` of links `j..7` gives `M_ij = S_i^T I^c_max(i,j) S_j`.
 
-use nalgebra::{Matrix3, Matrix6, Vector6};
+use nalgebra::{Isometry3, Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 
 use super::kinematics::Kinematics;
-use super::{DOF, JointMat, JointVec, RobotModel};
+use super::{DOF, Inertial, JointMat, JointVec, RobotModel};
 
 fn skew(v: &nalgebra::Vector3<f64>) -> Matrix3<f64> {
     v.cross_matrix()
@@ -21,16 +21,30 @@ pub fn mass_matrix(model: &RobotModel, q: &JointVec) -> JointMat {
 
 /// [`mass_matrix`] at the configuration whose kinematics `k` are already computed.
 pub fn mass_matrix_at(model: &RobotModel, k: &Kinematics) -> JointMat {
-    let mut s = [Vector6::zeros(); DOF];
-    let mut composite = [Matrix6::zeros(); DOF];
-    for i in 0..DOF {
-        let a = k.axes[i];
-        let o = k.links[i].translation.vector;
+    let origins: [Vector3<f64>; DOF] = std::array::from_fn(|i| k.links[i].translation.vector);
+    chain_mass_matrix(&k.links, &k.axes, &origins, &model.links)
+}
+
+/// The mass matrix of a serial chain of `N` revolute joints (kg m^2): joint `i` turns body `i`
+/// and everything after it about the world axis `axes[i]` through `origins[i]` (m); body `i`
+/// (`bodies[i]`, in its own frame) sits at the world pose `poses[i]`. Two joints may share an
+/// axis (the gripped hammer's grip turns about joint 7's).
+pub(crate) fn chain_mass_matrix<const N: usize>(
+    poses: &[Isometry3<f64>; N],
+    axes: &[Vector3<f64>; N],
+    origins: &[Vector3<f64>; N],
+    bodies: &[Inertial; N],
+) -> SMatrix<f64, N, N> {
+    let mut s = [Vector6::zeros(); N];
+    let mut composite = [Matrix6::zeros(); N];
+    for i in 0..N {
+        let a = axes[i];
+        let o = origins[i];
         s[i] = Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0);
         s[i].fixed_rows_mut::<3>(3).copy_from(&o.cross(&a));
-        let link = &model.links[i];
-        let r = *k.links[i].rotation.to_rotation_matrix().matrix();
-        let c = k.links[i].transform_point(&link.com.into()).coords;
+        let link = &bodies[i];
+        let r = *poses[i].rotation.to_rotation_matrix().matrix();
+        let c = poses[i].transform_point(&link.com.into()).coords;
         let ic = r * link.inertia * r.transpose();
         let cx = skew(&c);
         let m = link.mass;
@@ -44,12 +58,12 @@ pub fn mass_matrix_at(model: &RobotModel, k: &Kinematics) -> JointMat {
             .copy_from(&(Matrix3::identity() * m));
         composite[i] = sp;
     }
-    for i in (0..DOF - 1).rev() {
+    for i in (0..N - 1).rev() {
         let child = composite[i + 1];
         composite[i] += child;
     }
-    let mut mm = JointMat::zeros();
-    for j in 0..DOF {
+    let mut mm = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
         let f = composite[j] * s[j];
         for i in 0..=j {
             let v = s[i].dot(&f);

@@ -17,10 +17,12 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+pub(crate) use crba::chain_mass_matrix;
 pub use crba::{mass_matrix, mass_matrix_at};
 pub use forward_dynamics::{DynamicsTerms, forward_dynamics};
 pub use inertial::Inertial;
 pub use kinematics::{FlangePose, Kinematics, flange_jacobian, forward_kinematics};
+pub(crate) use rnea::chain_rnea;
 pub use rnea::{coriolis, gravity, rnea, rnea_at};
 
 use crate::config::{Check, ConfigSource};

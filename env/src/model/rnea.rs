@@ -5,10 +5,10 @@
 //! acceleration `dw`, linear acceleration `dv` of the frame origin (gravity entered as a base
 //! acceleration `-g`), then forces backward.
 
-use nalgebra::{Isometry3, Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, SVector, Vector3};
 
 use super::kinematics::{Kinematics, joint_transform};
-use super::{DOF, JointVec, RobotModel};
+use super::{DOF, Inertial, JointVec, RobotModel};
 
 /// Inverse dynamics at (`q`, `qd`, `qdd`) with gravity `g_world` (m/s^2, world frame).
 pub fn rnea_with_gravity(
@@ -35,48 +35,59 @@ fn rnea_local(
     qdd: &JointVec,
     g_world: &Vector3<f64>,
 ) -> JointVec {
-    let mut rot = [Matrix3::identity(); DOF]; // R_{i-1 <- i}
-    let mut pos = [Vector3::zeros(); DOF]; // origin of frame i in frame i-1
-    let mut w = [Vector3::zeros(); DOF];
-    let mut dw = [Vector3::zeros(); DOF];
-    let mut f = [Vector3::zeros(); DOF];
-    let mut n = [Vector3::zeros(); DOF];
+    let axes: [Vector3<f64>; DOF] = std::array::from_fn(|i| model.joints[i].axis);
+    chain_rnea(local, &axes, &model.links, qd, qdd, g_world)
+}
+
+/// Inverse dynamics of a serial chain of `N` revolute joints (N m): `local[i]` is body `i`'s
+/// frame in body `i - 1`'s (the base's for `i = 0`) at the joint angle, `axes[i]` joint `i`'s
+/// axis in body `i`'s frame, `bodies[i]` its inertial; gravity `g_world` (m/s^2) in the base
+/// frame.
+pub(crate) fn chain_rnea<const N: usize>(
+    local: &[Isometry3<f64>; N],
+    axes: &[Vector3<f64>; N],
+    bodies: &[Inertial; N],
+    qd: &SVector<f64, N>,
+    qdd: &SVector<f64, N>,
+    g_world: &Vector3<f64>,
+) -> SVector<f64, N> {
+    let mut rot = [Matrix3::identity(); N]; // R_{i-1 <- i}
+    let mut pos = [Vector3::zeros(); N]; // origin of frame i in frame i-1
+    let mut f = [Vector3::zeros(); N];
+    let mut n = [Vector3::zeros(); N];
     let (mut w_p, mut dw_p, mut dv_p) = (Vector3::zeros(), Vector3::zeros(), -g_world);
-    for i in 0..DOF {
+    for i in 0..N {
         let t = &local[i];
         let r = *t.rotation.to_rotation_matrix().matrix();
         let p = t.translation.vector;
         let rt = r.transpose();
-        let z = model.joints[i].axis;
+        let z = axes[i];
         let wi = rt * w_p + z * qd[i];
         let dwi = rt * dw_p + (rt * w_p).cross(&(z * qd[i])) + z * qdd[i];
         let dvi = rt * (dv_p + dw_p.cross(&p) + w_p.cross(&w_p.cross(&p)));
-        let link = &model.links[i];
+        let link = &bodies[i];
         let c = link.com;
         let dvc = dvi + dwi.cross(&c) + wi.cross(&wi.cross(&c));
         f[i] = dvc * link.mass;
         n[i] = link.inertia * dwi + wi.cross(&(link.inertia * wi));
         rot[i] = r;
         pos[i] = p;
-        w[i] = wi;
-        dw[i] = dwi;
         (w_p, dw_p, dv_p) = (wi, dwi, dvi);
     }
-    let mut tau = JointVec::zeros();
+    let mut tau = SVector::<f64, N>::zeros();
     let (mut f_c, mut n_c) = (Vector3::zeros(), Vector3::zeros()); // from child i+1, in frame i+1
-    for i in (0..DOF).rev() {
-        let (r_c, p_c) = if i + 1 < DOF {
+    for i in (0..N).rev() {
+        let (r_c, p_c) = if i + 1 < N {
             (rot[i + 1], pos[i + 1])
         } else {
             (Matrix3::identity(), Vector3::zeros())
         };
         let f_child = r_c * f_c;
         let fi = f[i] + f_child;
-        let ni = n[i] + r_c * n_c + model.links[i].com.cross(&f[i]) + p_c.cross(&f_child);
-        tau[i] = ni.dot(&model.joints[i].axis);
+        let ni = n[i] + r_c * n_c + bodies[i].com.cross(&f[i]) + p_c.cross(&f_child);
+        tau[i] = ni.dot(&axes[i]);
         (f_c, n_c) = (fi, ni);
     }
-    let _ = (&w, &dw);
     tau
 }
 

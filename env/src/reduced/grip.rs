@@ -37,12 +37,16 @@
 //! [`FLIGHT_SUBSTEPS`] steps per coarse step. A slipping step is solved again with the grip torque at `T_s`
 //! and the slip advanced by the elastic element's own backward-Euler step.
 
-use nalgebra::{Cholesky, Const, SMatrix, SVector, Vector3};
+use nalgebra::{
+    Cholesky, Const, Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3,
+};
 
 use super::{ContactGeometry, PlateFlow};
 use crate::gearbox::{GearboxSet, Transmission};
 use crate::hammer::HammerParams;
-use crate::model::{DOF, Inertial, JointVec, Kinematics, RobotModel, mass_matrix_at, rnea_at};
+use crate::model::{
+    DOF, Inertial, JointVec, Kinematics, RobotModel, chain_mass_matrix, chain_rnea,
+};
 use crate::world::ContactProbe;
 
 /// Flight steps per coarse step: the linearly implicit Euler step is first order, and at the 1 ms
@@ -64,6 +68,8 @@ pub struct GripModel {
     pub arm: RobotModel,
     /// A model whose links are massless but link 7, which carries the hammer rigidly.
     pub hammer: RobotModel,
+    /// The hammer's inertial in link 7's frame at `phi = 0`.
+    pub hammer_body: Inertial,
     /// Grip stiffness `k_g` (N m/rad).
     pub stiffness: f64,
     /// Grip damping `d_g` (N m s/rad).
@@ -95,6 +101,7 @@ impl GripModel {
         }
         Self {
             arm: robot.clone(),
+            hammer_body: only.links[DOF - 1],
             hammer: only,
             stiffness: hammer.mount.stiffness,
             damping: hammer.mount.damping,
@@ -115,25 +122,50 @@ impl GripModel {
     }
 
     /// `M(x)` and `h(x, xd) = C xd + g` (N m) at the state of `w`, with the hammer's kinematics.
+    ///
+    /// One pass of each rigid-body algorithm over an eight-body chain: links 1..7 at `q`, then
+    /// the hammer, turned by `phi` about joint 7's axis (so its joint shares joint 7's axis and
+    /// origin). This equals the split `P^T M_arm P + S^T M_h S` of the module's doc (a test) at
+    /// half the cost of evaluating the two models apart.
     pub fn mass_and_bias(&self, w: &GripWorld) -> (GripMat, GripVec, Kinematics) {
-        let (qh, qhd) = w.hammer_joints();
+        const N: usize = DOF + 1;
+        let last = DOF - 1;
         let kin = Kinematics::new(&self.arm, &w.q);
-        let kin_h = Kinematics::new(&self.hammer, &qh);
-        let zero = JointVec::zeros();
-        let ma = mass_matrix_at(&self.arm, &kin);
-        let mh = mass_matrix_at(&self.hammer, &kin_h);
-        let ha = rnea_at(&self.arm, &kin, &w.qd, &zero);
-        let hh = rnea_at(&self.hammer, &kin_h, &qhd, &zero);
-        let mut m = GripMat::zeros();
-        m.fixed_view_mut::<7, 7>(0, 0).copy_from(&(ma + mh));
-        for i in 0..DOF {
-            m[(i, DOF)] = mh[(i, DOF - 1)];
-            m[(DOF, i)] = mh[(DOF - 1, i)];
-        }
-        m[(DOF, DOF)] = mh[(DOF - 1, DOF - 1)];
-        let mut h = GripVec::zeros();
-        h.fixed_rows_mut::<7>(0).copy_from(&(ha + hh));
-        h[DOF] = hh[DOF - 1];
+        let axis = self.arm.joints[last].axis;
+        let grip = Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_scaled_axis(axis * w.phi),
+        );
+        let hammer_pose = kin.links[last] * grip;
+        let bodies: [Inertial; N] = std::array::from_fn(|i| {
+            if i < DOF {
+                self.arm.links[i]
+            } else {
+                self.hammer_body
+            }
+        });
+        let poses: [Isometry3<f64>; N] =
+            std::array::from_fn(|i| if i < DOF { kin.links[i] } else { hammer_pose });
+        let axes: [Vector3<f64>; N] = std::array::from_fn(|i| kin.axes[i.min(last)]);
+        let origins: [Vector3<f64>; N] =
+            std::array::from_fn(|i| kin.links[i.min(last)].translation.vector);
+        let m = chain_mass_matrix(&poses, &axes, &origins, &bodies);
+        let local: [Isometry3<f64>; N] =
+            std::array::from_fn(|i| if i < DOF { kin.local[i] } else { grip });
+        let joint_axes: [Vector3<f64>; N] =
+            std::array::from_fn(|i| self.arm.joints[i.min(last)].axis);
+        let h = chain_rnea(
+            &local,
+            &joint_axes,
+            &bodies,
+            &w.velocities(),
+            &GripVec::zeros(),
+            &self.arm.gravity,
+        );
+        let mut kin_h = kin;
+        kin_h.links[last] = hammer_pose;
+        kin_h.local[last] *= grip;
+        kin_h.flange = hammer_pose * self.arm.flange;
         (m, h, kin_h)
     }
 
@@ -426,6 +458,53 @@ mod tests {
 
     fn q0() -> JointVec {
         JointVec::from_column_slice(&[0.1, 0.6, -0.2, -1.9, 0.3, 2.1, 0.4])
+    }
+
+    /// The eight-body chain equals the split of the module's doc, `M = P^T M_arm(q) P +
+    /// S^T M_h(q') S` and `h = P^T h_arm(q, qd) + S^T h_h(q', qd')`, evaluated with the two
+    /// seven-joint models apart, at a moving state with the grip deflected.
+    #[test]
+    fn the_chain_equals_the_arm_and_hammer_apart() {
+        use crate::model::{mass_matrix, rnea};
+        let (model, g, _, _) = setup();
+        let qd = JointVec::from_column_slice(&[0.3, -0.5, 0.2, 0.9, -0.4, 0.7, 1.1]);
+        let w = GripWorld {
+            phi: 0.07,
+            phid: -2.3,
+            ..GripWorld::new(&model, &g, &q0(), &qd)
+        };
+        let (m, h, kin_h) = model.mass_and_bias(&w);
+        let (qh, qhd) = w.hammer_joints();
+        let zero = JointVec::zeros();
+        let ma = mass_matrix(&model.arm, &w.q);
+        let mh = mass_matrix(&model.hammer, &qh);
+        let ha = rnea(&model.arm, &w.q, &w.qd, &zero);
+        let hh = rnea(&model.hammer, &qh, &qhd, &zero);
+        let mut split = GripMat::zeros();
+        split.fixed_view_mut::<7, 7>(0, 0).copy_from(&(ma + mh));
+        for i in 0..DOF {
+            split[(i, DOF)] = mh[(i, DOF - 1)];
+            split[(DOF, i)] = mh[(DOF - 1, i)];
+        }
+        split[(DOF, DOF)] = mh[(DOF - 1, DOF - 1)];
+        let mut bias = GripVec::zeros();
+        bias.fixed_rows_mut::<7>(0).copy_from(&(ha + hh));
+        bias[DOF] = hh[DOF - 1];
+        assert!(
+            (m - split).abs().max() < 1e-12 * split.abs().max(),
+            "{m} vs {split}"
+        );
+        assert!(
+            (h - bias).abs().max() < 1e-12 * bias.abs().max(),
+            "{h} vs {bias}"
+        );
+        let flange = Kinematics::new(&model.hammer, &qh).flange;
+        assert!(
+            (kin_h.flange.to_homogeneous() - flange.to_homogeneous())
+                .abs()
+                .max()
+                < 1e-14
+        );
     }
 
     /// With the grip at rest, the arm's block is the rigidly loaded arm's mass matrix, and the
