@@ -97,7 +97,7 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     let nominal = Variant::nominal();
     let cmp = exp.run(seed, &nominal, true, &mut progress(&exp.name))?;
     println!(
-        "{} trials per controller, seed {seed}; peaks over M2 and M3, mean ± std:",
+        "{} trials per controller, seed {seed}; mean ± std over the trials:",
         exp.spec.trials
     );
     print!("{}", cmp.table());

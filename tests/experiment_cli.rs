@@ -19,16 +19,23 @@ fn experiment_writes_summary_traces_and_figure() {
         &dir,
     ]);
     assert!(stdout.contains("P1/B"), "{stdout}");
-    assert!(stdout.contains("reaction: peak"), "{stdout}");
+    assert!(
+        stdout.contains("peak_tau_Nm: peak |tau_J - g| within 50 ms of the first contact"),
+        "{stdout}"
+    );
     let v = json(&dir.join("summary.json"));
     assert_eq!(v["experiment"], "exp2");
     assert_eq!(v["trials"], 2);
+    // The file names the rule of each windowed figure.
+    let rule = v["windows"]["peak_tau_Nm"].as_str().unwrap();
+    assert!(rule.contains("first contact") && rule.contains("50 ms"), "{rule}");
+    assert!(v["windows"]["impulse_Ns"].as_str().unwrap().contains("5 ms"));
     for c in ["B", "P1"] {
         let s = &v["controllers"][c];
         assert_eq!(s["peak_tau_Nm"]["mean"].as_array().unwrap().len(), 7);
         assert_eq!(s["peak_tau_Nm"]["std"].as_array().unwrap().len(), 7);
-        let whole = s["peak_tau_Nm"]["mean"].as_array().unwrap();
-        let reaction = s["peak_tau_reaction_Nm"]["mean"].as_array().unwrap();
+        let whole = s["peak_tau_strike_Nm"]["mean"].as_array().unwrap();
+        let reaction = s["peak_tau_Nm"]["mean"].as_array().unwrap();
         for (r, w) in reaction.iter().zip(whole) {
             let (r, w) = (r.as_f64().unwrap(), w.as_f64().unwrap());
             assert!(r > 0.0 && r <= w, "reaction peak {r} vs whole {w}");

@@ -78,8 +78,8 @@ def main() -> None:
         row = {
             "x_m": x,
             "z_m": z,
-            "joint4_Nm": {p: peak(p, "peak_tau_Nm", 4) for p in ("A", "B")},
-            "joint4_reaction_Nm": {p: peak(p, "peak_tau_reaction_Nm", 4) for p in ("A", "B")},
+            "joint4_Nm": {p: peak(p, "peak_tau_strike_Nm", 4) for p in ("A", "B")},
+            "joint4_reaction_Nm": {p: peak(p, "peak_tau_Nm", 4) for p in ("A", "B")},
             "joint7_Nm": {p: peak(p, "peak_tau_Nm", 7) for p in ("A", "B")},
             "backswing_rad": {"q2": q_ini[1] - q_t[1], "q4": q_ini[3] - q_t[3]},
         }

@@ -1,7 +1,7 @@
 """How the reaction peaks depend on the window after the first contact.
 
 `hammer experiment` prints the peak |tau_J - g| over M2 and M3 and within 50 ms of the first
-contact (`peak_tau_reaction_Nm`). This reads the per-trial traces an experiment wrote and
+contact (`peak_tau_Nm`). This reads the per-trial traces an experiment wrote and
 tabulates the mean peak of joints 2, 4 and 7 per controller for windows of other lengths, with
 the last controller's change against the first. That shows when after the impact an effect
 appears: the lift-up's, or a later peak from Eq. (25)'s ramped return.

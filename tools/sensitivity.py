@@ -141,8 +141,8 @@ def main() -> None:
             for c in names:
                 s = ctrl[c]
                 print(
-                    f"    {e} {c:>4}: j4 {s['peak_tau_Nm']['mean'][3]:6.2f}"
-                    f" (50 ms {s['peak_tau_reaction_Nm']['mean'][3]:5.2f})"
+                    f"    {e} {c:>4}: j4 {s['peak_tau_strike_Nm']['mean'][3]:6.2f}"
+                    f" (50 ms {s['peak_tau_Nm']['mean'][3]:5.2f})"
                     f"  j7 {s['peak_tau_Nm']['mean'][6]:6.2f}"
                     f"  force {s['peak_force_N']['mean']:7.1f} N",
                     flush=True,

@@ -696,8 +696,11 @@ impl Comparison {
             .collect()
     }
 
-    /// `summary.json` (DESIGN.md, "Interfaces", plus `seed`, `variant`, per preset
-    /// `peak_tau_ext_Nm`, `peak_tau_reaction_Nm` and `switch_delay_ms`).
+    /// `summary.json`: `experiment`, `trials`, `seed`, `variant`, `windows` (the rule of each
+    /// windowed figure, in words), and per preset `peak_tau_Nm` (the reaction peaks, over
+    /// [`REACTION_WINDOW_S`] from the first contact: the documented rule every reported peak
+    /// uses), `peak_tau_strike_Nm` (over M2 and M3), `peak_force_N`, `impulse_Ns`,
+    /// `peak_tau_ext_Nm`, `switch_delay_ms` and `contact_after_T_h_ms`.
     pub fn summary_json(&self) -> Value {
         let trials = self.results.first().map(|r| r.1.len()).unwrap_or(0);
         let mut ctrls = serde_json::Map::new();
@@ -705,11 +708,11 @@ impl Comparison {
             ctrls.insert(
                 name,
                 json!({
-                    "peak_tau_Nm": {"mean": s.tau_mean, "std": s.tau_std},
+                    "peak_tau_Nm": {"mean": s.reaction_mean, "std": s.reaction_std},
+                    "peak_tau_strike_Nm": {"mean": s.tau_mean, "std": s.tau_std},
                     "peak_force_N": {"mean": s.force.0, "std": s.force.1},
                     "impulse_Ns": {"mean": s.impulse.0, "std": s.impulse.1},
                     "peak_tau_ext_Nm": {"mean": s.tau_ext_mean},
-                    "peak_tau_reaction_Nm": {"mean": s.reaction_mean, "std": s.reaction_std},
                     "switch_delay_ms": s.switch_delay_ms,
                     "contact_after_T_h_ms": s.contact_ms,
                 }),
@@ -720,13 +723,26 @@ impl Comparison {
             "trials": trials,
             "seed": self.seed,
             "variant": self.variant.name,
+            "windows": {
+                "peak_tau_Nm": format!(
+                    "peak |tau_J - g| per joint from the first contact tick for {} ms",
+                    REACTION_WINDOW_S * 1e3
+                ),
+                "peak_tau_strike_Nm": "peak |tau_J - g| per joint over M2 and M3",
+                "peak_tau_ext_Nm": "peak |tau_ext_hat| per joint over M2 and M3",
+                "impulse_Ns": format!(
+                    "load-cell impulse from the first contact tick for {} ms",
+                    IMPULSE_WINDOW_S * 1e3
+                ),
+            },
             "controllers": Value::Object(ctrls),
         })
     }
 
-    /// The human-readable table: joints 2, 4, 7, force and impulse (mean ± std), then the
-    /// relative change of each preset against the first; then the reaction peaks
-    /// ([`TrialResult::peak_tau_reaction_nm`]) of joints 2, 4, 7 and their relative changes.
+    /// The human-readable table: the reaction peaks ([`TrialResult::peak_tau_reaction_nm`],
+    /// `summary.json`'s `peak_tau_Nm`) of joints 2, 4, 7, force and impulse (mean ± std), then
+    /// the relative change of each preset against the first; then the same joints' peaks over M2
+    /// and M3 (`peak_tau_strike_Nm`) and their changes.
     pub fn table(&self) -> String {
         let stats = self.stats();
         let base_len = stats.first().map_or(0, |(b, _)| b.len() + 1);
@@ -737,6 +753,12 @@ impl Comparison {
             .max()
             .unwrap_or(6);
         let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "peak_tau_Nm: peak |tau_J - g| within {:.0} ms of the first contact (impulse: {:.0} ms)",
+            REACTION_WINDOW_S * 1e3,
+            IMPULSE_WINDOW_S * 1e3
+        );
         let _ = writeln!(
             s,
             "{:<w$} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
@@ -750,14 +772,14 @@ impl Comparison {
             "contact"
         );
         for (name, st) in &stats {
-            let pm = |m: f64, d: f64| format!("{m:.2} ± {d:.2}");
+            let pm = |i: usize| format!("{:.2} ± {:.2}", st.reaction_mean[i], st.reaction_std[i]);
             let _ = writeln!(
                 s,
                 "{:<w$} {:>15} {:>15} {:>15} {:>17} {:>17} {:>9} {:>9}",
                 name,
-                pm(st.tau_mean[1], st.tau_std[1]),
-                pm(st.tau_mean[3], st.tau_std[3]),
-                pm(st.tau_mean[6], st.tau_std[6]),
+                pm(1),
+                pm(3),
+                pm(6),
                 format!("{:.1} ± {:.1}", st.force.0, st.force.1),
                 format!("{:.4} ± {:.4}", st.impulse.0, st.impulse.1),
                 st.switch_delay_ms
@@ -766,16 +788,16 @@ impl Comparison {
                 format!("T_h{:+.1} ms", st.contact_ms),
             );
         }
+        let rel = |x: f64, r: f64| format!("{:+.1} %", 100.0 * (x - r) / r);
         if let Some((base, b)) = stats.first() {
             for (name, st) in stats.iter().skip(1) {
-                let rel = |x: f64, r: f64| format!("{:+.1} %", 100.0 * (x - r) / r);
                 let _ = writeln!(
                     s,
                     "{:<w$} {:>15} {:>15} {:>15} {:>17} {:>17}",
                     format!("{name}/{base}"),
-                    rel(st.tau_mean[1], b.tau_mean[1]),
-                    rel(st.tau_mean[3], b.tau_mean[3]),
-                    rel(st.tau_mean[6], b.tau_mean[6]),
+                    rel(st.reaction_mean[1], b.reaction_mean[1]),
+                    rel(st.reaction_mean[3], b.reaction_mean[3]),
+                    rel(st.reaction_mean[6], b.reaction_mean[6]),
                     rel(st.force.0, b.force.0),
                     rel(st.impulse.0, b.impulse.0),
                 );
@@ -783,26 +805,22 @@ impl Comparison {
         }
         let _ = writeln!(
             s,
-            "reaction: peak |tau_J - g| within {:.0} ms of the first contact",
-            REACTION_WINDOW_S * 1e3
+            "peak_tau_strike_Nm: peak |tau_J - g| over M2 and M3 (with the strike's tracking)"
         );
         for (name, st) in &stats {
-            let pm = |i: usize| format!("{:.2} ± {:.2}", st.reaction_mean[i], st.reaction_std[i]);
+            let pm = |i: usize| format!("{:.2} ± {:.2}", st.tau_mean[i], st.tau_std[i]);
             let _ = writeln!(s, "{:<w$} {:>15} {:>15} {:>15}", name, pm(1), pm(3), pm(6));
         }
         if let Some((base, b)) = stats.first() {
             for (name, st) in stats.iter().skip(1) {
-                let rel = |i: usize| {
-                    let (x, r) = (st.reaction_mean[i], b.reaction_mean[i]);
-                    format!("{:+.1} %", 100.0 * (x - r) / r)
-                };
+                let r = |i: usize| rel(st.tau_mean[i], b.tau_mean[i]);
                 let _ = writeln!(
                     s,
                     "{:<w$} {:>15} {:>15} {:>15}",
                     format!("{name}/{base}"),
-                    rel(1),
-                    rel(3),
-                    rel(6)
+                    r(1),
+                    r(3),
+                    r(6)
                 );
             }
         }
@@ -941,8 +959,9 @@ pub fn write_trace(path: &Path, rows: &[ExpRow]) -> Result<()> {
     write_atomic(path, s.as_bytes())
 }
 
-/// The ablation table: per variant, the reference and last preset's joint-7 and joint-4 peaks,
-/// the relative change (the effect's size) and the delivered force and impulse change.
+/// The ablation table: per variant, the reference and last preset's joint-7 and joint-4 peaks
+/// (over [`REACTION_WINDOW_S`] from the first contact, as `summary.json`'s `peak_tau_Nm`), the
+/// relative change (the effect's size) and the delivered force and impulse change.
 pub fn ablation_table(runs: &[Comparison]) -> (String, Value) {
     let mut s = String::new();
     let mut rows = Vec::new();
@@ -969,24 +988,24 @@ pub fn ablation_table(runs: &[Comparison]) -> (String, Value) {
             s,
             "{:<30} {:>10.2} {:>10.2} {:>8.1}% {:>10.2} {:>10.2} {:>8.1}% {:>8.1}% {:>8.1}%",
             run.variant.name,
-            r.tau_mean[6],
-            c.tau_mean[6],
-            rel(c.tau_mean[6], r.tau_mean[6]),
-            r.tau_mean[3],
-            c.tau_mean[3],
-            rel(c.tau_mean[3], r.tau_mean[3]),
+            r.reaction_mean[6],
+            c.reaction_mean[6],
+            rel(c.reaction_mean[6], r.reaction_mean[6]),
+            r.reaction_mean[3],
+            c.reaction_mean[3],
+            rel(c.reaction_mean[3], r.reaction_mean[3]),
             rel(c.force.0, r.force.0),
             rel(c.impulse.0, r.impulse.0),
         );
         rows.push(json!({
             "variant": run.variant.name,
             "reference": rn, "compared": cn,
-            "peak_tau7_Nm": [r.tau_mean[6], c.tau_mean[6]],
-            "peak_tau4_Nm": [r.tau_mean[3], c.tau_mean[3]],
+            "peak_tau7_Nm": [r.reaction_mean[6], c.reaction_mean[6]],
+            "peak_tau4_Nm": [r.reaction_mean[3], c.reaction_mean[3]],
             "peak_force_N": [r.force.0, c.force.0],
             "impulse_Ns": [r.impulse.0, c.impulse.0],
-            "change_tau7_pct": rel(c.tau_mean[6], r.tau_mean[6]),
-            "change_tau4_pct": rel(c.tau_mean[3], r.tau_mean[3]),
+            "change_tau7_pct": rel(c.reaction_mean[6], r.reaction_mean[6]),
+            "change_tau4_pct": rel(c.reaction_mean[3], r.reaction_mean[3]),
             "change_force_pct": rel(c.force.0, r.force.0),
             "change_impulse_pct": rel(c.impulse.0, r.impulse.0),
         }));

@@ -32,8 +32,9 @@ use crate::errors::catch;
 ///
 /// Returns:
 ///     dict: ``summary.json``'s content: ``experiment``, ``trials``, ``seed``, and per controller
-///     ``peak_tau_Nm`` (``mean``, ``std``: 7 peaks of ``|tau_J - g|`` over M2 and M3, N m),
-///     ``peak_tau_reaction_Nm`` (the same within 50 ms of contact), ``peak_tau_ext_Nm``,
+///     ``peak_tau_Nm`` (``mean``, ``std``: 7 peaks of ``|tau_J - g|`` from the first contact
+///     for 50 ms, N m: the documented window of every reported peak), ``peak_tau_strike_Nm``
+///     (the same over M2 and M3), ``peak_tau_ext_Nm``,
 ///     ``peak_force_N``, ``impulse_Ns``, ``switch_delay_ms``, ``contact_after_T_h_ms``; plus
 ///     ``table``, the text ``hammer experiment`` prints. With ``ablate``: ``ablations``
 ///     (``ablation.json``'s rows: per variant the first and last presets' joint-7 and joint-4

@@ -19,7 +19,7 @@ def test_summary_keys_files_and_seeds(tmp_path: Path) -> None:
     assert (s["experiment"], s["trials"], s["seed"]) == ("exp2", 2, 2)
     assert list(s["controllers"]) == ["B", "P1"]
     for c in s["controllers"].values():
-        for key in ("peak_tau_Nm", "peak_tau_reaction_Nm"):
+        for key in ("peak_tau_Nm", "peak_tau_strike_Nm"):
             assert len(c[key]["mean"]) == 7 and len(c[key]["std"]) == 7
         assert c["peak_force_N"]["mean"] > 100.0
         assert c["impulse_Ns"]["mean"] > 0.0

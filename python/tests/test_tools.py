@@ -68,4 +68,4 @@ def test_window_peaks_equal_the_simulators_reaction_peaks(tmp_path: Path) -> Non
     for name, c in s["controllers"].items():
         peaks = reaction_windows.window_peaks(tmp_path / f"trace_{name}_1.csv", [0.05], [2, 4, 7])
         for j in (2, 4, 7):
-            assert peaks[0.05, j] == pytest.approx(c["peak_tau_reaction_Nm"]["mean"][j - 1], 1e-9)
+            assert peaks[0.05, j] == pytest.approx(c["peak_tau_Nm"]["mean"][j - 1], 1e-9)
