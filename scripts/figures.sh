@@ -15,4 +15,7 @@ for e in exp1 exp2 exp3; do
     ./target/release/hammer experiment "$e" --out "out/${e}_fitted" >/dev/null 2>&1
     cp "out/${e}_fitted/figure.svg" "docs/figures/${e}_fitted.svg"
 done
-echo "wrote docs/figures/exp{1,2,3}_calibrated.svg and exp{1,2,3}_fitted.svg"
+# Joint 4's torque in Exp 1 split into the lift, the return, the torque interface and the reaction.
+./target/release/hammer experiment exp1 --decompose 4 --out out/exp1_fitted >/dev/null 2>&1
+cp out/exp1_fitted/decomposition_j4.svg docs/figures/exp1_joint4_decomposition.svg
+echo "wrote docs/figures/exp{1,2,3}_calibrated.svg, exp{1,2,3}_fitted.svg and exp1_joint4_decomposition.svg"

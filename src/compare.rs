@@ -42,5 +42,6 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         ablate: false,
         presets: a.presets,
         controller: a.files,
+        decompose: None,
     })
 }

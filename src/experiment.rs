@@ -5,6 +5,7 @@ use std::io::Write as _;
 use std::path::PathBuf;
 
 use hammer_env::config::ConfigSource;
+use hammer_env::decomposition::decompose_comparison;
 use hammer_env::experiment::{Experiment, Variant, ablation_table};
 use hammer_env::trace;
 
@@ -39,6 +40,11 @@ pub struct Args {
     /// Repeatable.
     #[arg(long)]
     pub controller: Vec<PathBuf>,
+    /// Also split this joint's (1..7) measured torque in the first trial of each preset into
+    /// Eq. (25)'s lift, the rest of the command, the torque interface's change and the reaction;
+    /// prints the peaks and writes decomposition_j<J>.json and .svg (e.g. `--decompose 4`).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=7))]
+    pub decompose: Option<u8>,
 }
 
 /// A progress bar on stderr: `label [####....] done/total`, ended at `total`.
@@ -107,6 +113,16 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         dir.display(),
         cmp.results.iter().map(|r| r.1.len()).sum::<usize>()
     );
+    if let Some(j) = a.decompose {
+        let tm = &exp.plan.timing;
+        let (table, json, figure) =
+            decompose_comparison(&cmp, usize::from(j), tm.t_h - 0.05, tm.t_l);
+        print!("{table}");
+        let stem = dir.join(format!("decomposition_j{j}"));
+        trace::write_json(&stem.with_extension("json"), &json)?;
+        trace::write_atomic(&stem.with_extension("svg"), figure.to_svg().as_bytes())?;
+        println!("wrote {0}.json and {0}.svg", stem.display());
+    }
     if a.ablate {
         let runs = exp.ablate(seed, cmp, &mut bar)?;
         let (table, json) = ablation_table(&runs);

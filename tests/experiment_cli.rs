@@ -28,8 +28,16 @@ fn experiment_writes_summary_traces_and_figure() {
     assert_eq!(v["trials"], 2);
     // The file names the rule of each windowed figure.
     let rule = v["windows"]["peak_tau_Nm"].as_str().unwrap();
-    assert!(rule.contains("first contact") && rule.contains("50 ms"), "{rule}");
-    assert!(v["windows"]["impulse_Ns"].as_str().unwrap().contains("5 ms"));
+    assert!(
+        rule.contains("first contact") && rule.contains("50 ms"),
+        "{rule}"
+    );
+    assert!(
+        v["windows"]["impulse_Ns"]
+            .as_str()
+            .unwrap()
+            .contains("5 ms")
+    );
     for c in ["B", "P1"] {
         let s = &v["controllers"][c];
         assert_eq!(s["peak_tau_Nm"]["mean"].as_array().unwrap().len(), 7);
@@ -107,5 +115,60 @@ fn ablate_writes_every_variant_and_a_force_matched_reference() {
         f(matched, "peak_force_N", 0) <= f(nominal, "peak_force_N", 0),
         "B is struck slower to meet P1's lower force"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--decompose 4`: the table, and the files read back: the measured part's peak in the window
+/// is the summary's joint-4 `peak_tau_Nm` (one trial), and the parts sum to the measurement.
+#[test]
+fn decompose_writes_the_split_and_it_reads_back() {
+    let dir = scratch("exp-decompose");
+    let stdout = hammer(&[
+        &"experiment",
+        &"exp1",
+        &"--trials",
+        &"1",
+        &"--decompose",
+        &"4",
+        &"--out",
+        &dir,
+    ]);
+    assert!(
+        stdout.contains("joint 4, first trial of each preset"),
+        "{stdout}"
+    );
+    let d = json(&dir.join("decomposition_j4.json"));
+    let s = json(&dir.join("summary.json"));
+    for p in ["A", "B"] {
+        let measured = d["presets"][p]["peaks_Nm"]["measured"]["in_window"]
+            .as_f64()
+            .unwrap();
+        let reported = s["controllers"][p]["peak_tau_Nm"]["mean"][3]
+            .as_f64()
+            .unwrap();
+        assert_eq!(measured, reported, "{p}");
+        let tr = &d["presets"][p]["trace"];
+        let col = |k: &str| -> Vec<f64> {
+            tr[k]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        };
+        let (m, l, r, i, x) = (
+            col("measured"),
+            col("lift"),
+            col("ret"),
+            col("interface"),
+            col("reaction"),
+        );
+        for k in 0..m.len() {
+            assert!((l[k] + r[k] + i[k] + x[k] - m[k]).abs() < 1e-9);
+        }
+    }
+    let svg = std::fs::read_to_string(dir.join("decomposition_j4.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("reaction"));
+    assert!(hammer_fails(&[&"experiment", &"exp1", &"--decompose", &"8"]).contains("8"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -178,6 +178,10 @@ pub struct ExpRow {
     pub qd: JointVec,
     /// The controller's command before the torque interface (N m).
     pub tau_d: JointVec,
+    /// Its Eq. (25) lifting term (N m; zero outside M3: [`ControllerState::lift`]).
+    ///
+    /// [`ControllerState::lift`]: crate::controller::ControllerState::lift
+    pub lift: JointVec,
     /// What the tick produced.
     pub out: TickOutput,
 }

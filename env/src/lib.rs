@@ -7,6 +7,7 @@
 
 pub mod config;
 pub mod controller;
+pub mod decomposition;
 pub mod error;
 pub mod gearbox;
 pub mod model;

@@ -156,6 +156,7 @@ impl Trial {
             q,
             qd,
             tau_d,
+            lift: self.st.lift,
             out,
         };
         if let Some(rows) = self.rows.as_mut() {

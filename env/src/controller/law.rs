@@ -205,6 +205,10 @@ pub struct ControllerState {
     pub mode: Mode,
     /// The actual M2 -> M3 switch time (s): the `T_s` of Eq. (25).
     pub t_switch: Option<f64>,
+    /// Eq. (25)'s lifting term `J^T e_z beta exp(-zeta (t - T_s))` of the latest command (N m;
+    /// zero outside M3 and for the zero law): the rest of an M3 command is the ramped PD
+    /// return to `q_ini` (and the pulse, if it runs on).
+    pub lift: JointVec,
 }
 
 impl Default for ControllerState {
@@ -212,6 +216,7 @@ impl Default for ControllerState {
         Self {
             mode: Mode::Positioning,
             t_switch: None,
+            lift: JointVec::zeros(),
         }
     }
 }
@@ -343,13 +348,13 @@ impl Controller {
                         } else {
                             1.0
                         };
-                        let mut tau = (self.kp.component_mul(&(self.plan.q_ini - q_s))
+                        let tau = (self.kp.component_mul(&(self.plan.q_ini - q_s))
                             - self.kd.component_mul(qd_s))
                             * ramp;
                         for i in 0..7 {
-                            tau[i] += j[(2, i)] * lift;
+                            st.lift[i] = j[(2, i)] * lift;
                         }
-                        tau
+                        tau + st.lift
                     }
                 };
                 if p.pulse_after_switch {
