@@ -43,5 +43,6 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         presets: a.presets,
         controller: a.files,
         decompose: None,
+        franka_logs: false,
     })
 }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use hammer_env::config::ConfigSource;
 use hammer_env::decomposition::decompose_comparison;
 use hammer_env::experiment::{Experiment, Variant, ablation_table};
+use hammer_env::franka_log::write_comparison_logs;
 use hammer_env::trace;
 
 /// Options of `hammer experiment`.
@@ -45,6 +46,11 @@ pub struct Args {
     /// prints the peaks and writes decomposition_j<J>.json and .svg (e.g. `--decompose 4`).
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=7))]
     pub decompose: Option<u8>,
+    /// Also write each trial as the CSV a libfranka user logs at 1 kHz
+    /// (franka_<preset>_<k>.csv: time, q, dq, tau_J, tau_J_d, tau_ext_hat_filtered, force), the
+    /// input of `hammer calibrate`'s [[log]] targets.
+    #[arg(long)]
+    pub franka_logs: bool,
 }
 
 /// A progress bar on stderr: `label [####....] done/total`, ended at `total`.
@@ -113,6 +119,10 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         dir.display(),
         cmp.results.iter().map(|r| r.1.len()).sum::<usize>()
     );
+    if a.franka_logs {
+        write_comparison_logs(&cmp, &dir)?;
+        println!("wrote {}/franka_<preset>_<k>.csv", dir.display());
+    }
     if let Some(j) = a.decompose {
         let tm = &exp.plan.timing;
         let (table, json, figure) =

@@ -107,7 +107,7 @@ impl Decomposition {
     fn in_window(&self, t: f64, period: f64) -> Option<bool> {
         let tc = self.t_contact?;
         let s = t - tc + 0.5 * period;
-        Some(s >= 0.0 && s < REACTION_WINDOW_S)
+        Some((0.0..REACTION_WINDOW_S).contains(&s))
     }
 
     /// Each component's [`ComponentPeaks`], in the order of [`COMPONENTS`]; `None` without a

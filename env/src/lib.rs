@@ -14,6 +14,7 @@ pub mod model;
 
 pub use error::{Error, Result};
 pub mod experiment;
+pub mod franka_log;
 pub mod hammer;
 pub mod loadcell;
 pub mod plot;

@@ -7,7 +7,7 @@
 use hammer_env::config::ConfigSource;
 use hammer_env::controller::{Mode, face_jacobian};
 use hammer_env::decomposition::{COMPONENTS, Decomposition, decompose_comparison};
-use hammer_env::experiment::{Comparison, Experiment, REACTION_WINDOW_S, Variant};
+use hammer_env::experiment::{Comparison, Experiment, Variant};
 
 fn exp1() -> (Experiment, Comparison) {
     let mut exp = Experiment::load(&ConfigSource::embedded(), "exp1").unwrap();
@@ -67,7 +67,6 @@ fn the_lift_is_eq_25_and_the_parts_sum_to_the_measurement() {
         peaks[0].in_window > 0.0
             && peaks[0].in_window <= d.measured.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
     );
-    assert!(REACTION_WINDOW_S > 0.0);
 }
 
 #[test]

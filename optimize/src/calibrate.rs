@@ -9,9 +9,18 @@
 //! - `[[target]]`s: an experiment, a controller, a quantity (`tau` of a joint over a window, or
 //!   `force`), the paper's value, optionally as a ratio to another controller's, a weight, and
 //!   whether it is fitted (`fit = false`: predicted and reported beside the fit);
+//! - `[[log]]`s: logged strikes (the CSV a libfranka user records at 1 kHz,
+//!   [`hammer_env::franka_log`]), each with the experiment and controller that struck it, the
+//!   compared signals and joints and a window about the first contact: fitted by a trace error;
 //! - `[search]`: seed, evaluation budget, trials per controller, initial step size.
 //!
-//! The objective is the weighted sum of squared relative errors of the fitted targets. After the
+//! The objective is the weighted sum of squared relative errors of the fitted targets, plus per
+//! log its weight times the mean squared error of the compared samples, each normalized by the
+//! largest logged magnitude of its signal and joint in the window. A log is compared with the
+//! experiment's trial simulated without trial variation (no sensor noise, the plate where
+//! planned), aligned at the first contact: the first tick whose logged force exceeds 0.5 N, or,
+//! without a force column, the first whose joint-7 `tau_ext_hat_filtered` passes the
+//! controller's trigger (as M3's switch sees it); the simulation is aligned by the same rule. After the
 //! search, the sensitivities of the relative errors to each parameter (central differences in the
 //! normalized coordinates) give each parameter's standard error for an assumed 5 % uncertainty of
 //! the target figures; a parameter whose error exceeds a tenth of its range, or that ends on a
@@ -26,8 +35,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use hammer_env::config::ConfigSource;
-use hammer_env::experiment::{Experiment, PresetStats, Variant};
+use hammer_env::experiment::{Experiment, PresetStats, Variant, Variation};
+use hammer_env::franka_log::{FrankaLog, PERIOD_S, Signal};
+use hammer_env::strike::PULSE_THRESHOLD_N;
 use hammer_env::trace::{write_atomic, write_json};
+use hammer_env::trial::Trial;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -166,6 +178,52 @@ fn default_sigma() -> f64 {
     0.25
 }
 
+/// A logged strike fitted by a trace error.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LogTarget {
+    /// Name in the report.
+    pub name: String,
+    /// The CSV file (a relative path is taken from the calibration file's directory).
+    pub file: PathBuf,
+    /// The experiment whose setting and plan struck it (`exp2`, or a file of the configs).
+    pub experiment: String,
+    /// The controller preset that struck it.
+    pub controller: String,
+    /// The compared signals (default `["tau_J"]`; `force` needs a force column).
+    #[serde(default = "default_signals")]
+    pub signals: Vec<Signal>,
+    /// The compared joints, 1-based (default `[2, 4, 7]`; the force ignores them).
+    #[serde(default = "default_joints")]
+    pub joints: Vec<usize>,
+    /// The compared ticks, from `window_s[0]` to `window_s[1]` about the first contact (s,
+    /// default `[-0.01, 0.05]`: the swing's end, the impact and the reaction window).
+    #[serde(default = "default_log_window")]
+    pub window_s: [f64; 2],
+    /// Weight of the log's mean squared normalized error (default 1).
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// The logged signals' noise, relative to each signal's largest logged magnitude in the
+    /// window, independent between samples (default 0.01): sets the standard errors the log
+    /// gives the parameters, not the fit.
+    #[serde(default = "default_noise")]
+    pub noise: f64,
+}
+
+fn default_noise() -> f64 {
+    0.01
+}
+
+fn default_signals() -> Vec<Signal> {
+    vec![Signal::TauJ]
+}
+fn default_joints() -> Vec<usize> {
+    vec![2, 4, 7]
+}
+fn default_log_window() -> [f64; 2] {
+    [-0.01, 0.05]
+}
+
 /// A calibration file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -177,8 +235,12 @@ pub struct CalibrationSpec {
     pub search: Search,
     /// The parameters.
     pub parameter: Vec<Parameter>,
-    /// The targets.
+    /// The target figures.
+    #[serde(default)]
     pub target: Vec<TargetFigure>,
+    /// The logged strikes.
+    #[serde(default)]
+    pub log: Vec<LogTarget>,
 }
 
 impl CalibrationSpec {
@@ -234,11 +296,43 @@ impl CalibrationSpec {
                 KeyPath::parse(k).map_err(|m| fail(format!("parameter[{i}].keys"), m))?;
             }
         }
-        if !spec.target.iter().any(|t| t.fit) {
+        if !spec.target.iter().any(|t| t.fit) && spec.log.is_empty() {
             return Err(fail(
                 "target".into(),
-                "expected at least one fitted [[target]]".into(),
+                "expected at least one fitted [[target]] or a [[log]]".into(),
             ));
+        }
+        for (i, l) in spec.log.iter().enumerate() {
+            if l.signals.is_empty()
+                || l.joints.is_empty()
+                || l.joints.iter().any(|j| !(1..=7).contains(j))
+            {
+                return Err(fail(
+                    format!("log[{i}].joints"),
+                    format!(
+                        "expected at least one signal and joints in 1..=7, found {:?} and {:?}",
+                        l.signals, l.joints
+                    ),
+                ));
+            }
+            let [a, b] = l.window_s;
+            if !(a.is_finite()
+                && b.is_finite()
+                && a < b
+                && l.weight.is_finite()
+                && l.weight >= 0.0
+                && l.noise.is_finite()
+                && l.noise > 0.0)
+            {
+                return Err(fail(
+                    format!("log[{i}].window_s"),
+                    format!(
+                        "expected a finite window_s = [from, to] with from < to (s), a \
+                         non-negative weight and a positive noise, found {:?}, {} and {}",
+                        l.window_s, l.weight, l.noise
+                    ),
+                ));
+            }
         }
         for (i, t) in spec.target.iter().enumerate() {
             if t.quantity == Quantity::Tau && !matches!(t.joint, Some(1..=7)) {
@@ -488,12 +582,222 @@ fn residuals(spec: &CalibrationSpec, figures: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The objective: the sum of squared weighted relative errors (`+inf` for a failed setup or a
-/// missing figure).
-fn objective(spec: &CalibrationSpec, figures: &Result<Vec<f64>, Error>) -> f64 {
-    match figures {
-        Ok(f) => {
-            let v: f64 = residuals(spec, f).iter().map(|r| r * r).sum();
+/// The logs of `spec`, read (a relative path from `spec_dir`) and checked against their
+/// targets on `base`: the compared columns present, the first contact found (by the rule of the
+/// module's doc, with the controller's trigger of `base`) and the window inside the log.
+pub fn load_logs(
+    spec: &CalibrationSpec,
+    spec_dir: &Path,
+    base: &ConfigSource,
+) -> Result<Vec<FrankaLog>, Error> {
+    let presets = hammer_env::controller::load_presets(base)?;
+    spec.log
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let path = if l.file.is_absolute() {
+                l.file.clone()
+            } else {
+                spec_dir.join(&l.file)
+            };
+            let log = FrankaLog::read(&path)?;
+            let bad = |key: &str, m: String| Error::from(hammer_env::Error::config(&path, key, m));
+            if l.signals.contains(&Signal::Force) && log.force.is_none() {
+                return Err(bad(
+                    "column force",
+                    format!(
+                        "log[{i}] ({:?}) compares the force: expected a force column",
+                        l.name
+                    ),
+                ));
+            }
+            let trigger = presets
+                .get(&l.controller)
+                .map(|p| p.trigger_nm)
+                .ok_or_else(|| {
+                    bad(
+                        "controller",
+                        format!(
+                            "log[{i}]: no preset named {:?} in the configs",
+                            l.controller
+                        ),
+                    )
+                })?;
+            let Some(c) = contact_tick(&log, log.force.is_some(), trigger) else {
+                return Err(bad(
+                    "<rows>",
+                    format!(
+                        "found no contact to align on: no force above {PULSE_THRESHOLD_N} N, or \
+                         (without a force column) no |tau_ext_hat_filtered7| above the trigger \
+                         {trigger} N m"
+                    ),
+                ));
+            };
+            let (from, to) = window_ticks(l);
+            if (c as i64 + from) < 0 || (c as i64 + to) >= log.len() as i64 {
+                return Err(bad(
+                    "<rows>",
+                    format!(
+                        "log[{i}].window_s {:?} about the contact at {} s reaches outside the \
+                         log ({} s to {} s)",
+                        l.window_s,
+                        log.time[c],
+                        log.time[0],
+                        log.time[log.len() - 1]
+                    ),
+                ));
+            }
+            Ok(log)
+        })
+        .collect()
+}
+
+/// The first contact tick of a log: by the force if `by_force`, else by the joint-7 trigger.
+fn contact_tick(log: &FrankaLog, by_force: bool, trigger_nm: f64) -> Option<usize> {
+    if by_force {
+        log.first_contact(PULSE_THRESHOLD_N)
+    } else {
+        log.first_trigger(trigger_nm)
+    }
+}
+
+/// The number of compared samples of a log (its residuals).
+fn log_samples(l: &LogTarget) -> usize {
+    let (from, to) = window_ticks(l);
+    let pairs: usize = l
+        .signals
+        .iter()
+        .map(|&s| {
+            if s == Signal::Force {
+                1
+            } else {
+                l.joints.len()
+            }
+        })
+        .sum();
+    pairs * (to - from + 1) as usize
+}
+
+/// The window's first and last tick about the contact.
+fn window_ticks(l: &LogTarget) -> (i64, i64) {
+    let t = |s: f64| (s / PERIOD_S).round() as i64;
+    (t(l.window_s[0]), t(l.window_s[1]))
+}
+
+/// The simulated counterpart of log target `l` on `source`: the experiment's trial with its
+/// preset, without trial variation, as a log, run until the log's window has passed the first
+/// contact (or to the trial's end); and the preset's trigger (N m).
+pub fn simulate_log(source: &ConfigSource, l: &LogTarget) -> Result<(FrankaLog, f64), Error> {
+    let mut e = Experiment::load(source, &l.experiment)?.with_presets(
+        source,
+        std::slice::from_ref(&l.controller),
+        &[],
+    )?;
+    e.spec.variation = Variation {
+        q_noise_rad: 0.0,
+        qd_noise_rad_s: 0.0,
+        target_error_m: 0.0,
+    };
+    let preset = e.presets[0].clone();
+    let exp = e.for_preset(&preset)?;
+    let mut trial = Trial::new(&exp, &preset, 0, e.spec.seed, &Variant::nominal(), true)?;
+    // Both alignment rules (force, trigger) fire within a few ticks of the first contact.
+    let tail = l.window_s[1].max(0.0) + 0.01;
+    let mut contact = None;
+    while !trial.is_done() {
+        let row = trial.step(0.0)?;
+        if contact.is_none() && row.out.force_peak > PULSE_THRESHOLD_N {
+            contact = Some(row.t);
+        }
+        if contact.is_some_and(|c| row.t > c + tail) {
+            break;
+        }
+    }
+    Ok((
+        FrankaLog::from_rows(&trial.finish().rows),
+        preset.trigger_nm,
+    ))
+}
+
+/// One log's residuals `sqrt(w / N) (sim - logged) / scale` over its compared samples (appended
+/// to `out`; NaN where the simulation has no contact or ends early) and their RMS normalized
+/// error.
+fn log_residuals(
+    l: &LogTarget,
+    logged: &FrankaLog,
+    sim: &FrankaLog,
+    trigger_nm: f64,
+    out: &mut Vec<f64>,
+) -> f64 {
+    let by_force = logged.force.is_some();
+    let cl = contact_tick(logged, by_force, trigger_nm).expect("checked by load_logs") as i64;
+    let cs = contact_tick(sim, by_force, trigger_nm).map(|c| c as i64);
+    let (from, to) = window_ticks(l);
+    let pairs: Vec<(Signal, usize)> = l
+        .signals
+        .iter()
+        .flat_map(|&s| {
+            let joints: &[usize] = if s == Signal::Force { &[7] } else { &l.joints };
+            joints.iter().map(move |&j| (s, j))
+        })
+        .collect();
+    let n = log_samples(l) as f64;
+    let w = (l.weight / n).sqrt();
+    let mut sum = 0.0;
+    for (s, j) in pairs {
+        let logged_at = |off: i64| logged.value(s, j, (cl + off) as usize).expect("checked");
+        let scale = (from..=to).map(|o| logged_at(o).abs()).fold(1e-9, f64::max);
+        for off in from..=to {
+            let sim_at = cs
+                .map(|c| c + off)
+                .filter(|&k| k >= 0 && (k as usize) < sim.len())
+                .and_then(|k| sim.value(s, j, k as usize))
+                .unwrap_or(f64::NAN);
+            let e = (sim_at - logged_at(off)) / scale;
+            sum += e * e;
+            out.push(w * e);
+        }
+    }
+    (sum / n).sqrt()
+}
+
+/// The model at one point: every target's figure ([`figures`]), the residuals of the fitted
+/// targets and the logs, and each log's RMS normalized error.
+struct Evaluation {
+    figures: Vec<f64>,
+    residuals: Vec<f64>,
+    log_rms: Vec<f64>,
+}
+
+fn evaluate(
+    spec: &CalibrationSpec,
+    base: &ConfigSource,
+    values: &[f64],
+    logs: &[FrankaLog],
+    fitted_only: bool,
+) -> Result<Evaluation, Error> {
+    let figures = figures(spec, base, values, fitted_only)?;
+    let mut residuals = residuals(spec, &figures);
+    let mut log_rms = Vec::with_capacity(logs.len());
+    if !logs.is_empty() {
+        let source = source_at(spec, base, values)?;
+        for (l, logged) in spec.log.iter().zip(logs) {
+            let (sim, trigger) = simulate_log(&source, l)?;
+            log_rms.push(log_residuals(l, logged, &sim, trigger, &mut residuals));
+        }
+    }
+    Ok(Evaluation {
+        figures,
+        residuals,
+        log_rms,
+    })
+}
+
+/// The objective: the sum of squared residuals (`+inf` for a failed setup or a missing figure).
+fn objective(e: &Result<Evaluation, Error>) -> f64 {
+    match e {
+        Ok(e) => {
+            let v: f64 = e.residuals.iter().map(|r| r * r).sum();
             if v.is_finite() { v } else { f64::INFINITY }
         }
         Err(_) => f64::INFINITY,
@@ -545,6 +849,8 @@ pub fn calibrate(
     if let Some(b) = req.budget {
         spec.search.budget = b;
     }
+    let spec_dir = req.spec_file.parent().unwrap_or(Path::new("."));
+    let logs = load_logs(&spec, spec_dir, &req.source)?;
     let n = spec.parameter.len();
     // The search starts at the center of the normalized box, whatever the base configs hold.
     let x0 = vec![0.5; n];
@@ -581,7 +887,7 @@ pub fn calibrate(
         std::fs::create_dir_all(dir).map_err(|e| hammer_env::Error::io(dir, e))?;
     }
     let mut write_error = None;
-    let f = |u: &[f64]| objective(&spec, &figures(&spec, &req.source, &spec.values(u), true));
+    let f = |u: &[f64]| objective(&evaluate(&spec, &req.source, &spec.values(u), &logs, true));
     es.run(f, |p| {
         progress(p);
         if let (Some(dir), Some(sp)) = (&req.out, &state_path) {
@@ -618,6 +924,7 @@ pub fn calibrate(
     let report = report(
         &spec,
         &req.source,
+        &logs,
         &best,
         es.evaluations(),
         start.elapsed().as_secs_f64(),
@@ -670,13 +977,14 @@ fn write_config(
 pub fn report(
     spec: &CalibrationSpec,
     base: &ConfigSource,
+    logs: &[FrankaLog],
     best: &[f64],
     evaluations: usize,
     wall_s: f64,
 ) -> Result<Value, Error> {
     let values = spec.values(best);
-    let figs = figures(spec, base, &values, false)?;
-    let r0 = residuals(spec, &figs);
+    let at_best = evaluate(spec, base, &values, logs, false)?;
+    let (figs, r0) = (&at_best.figures, &at_best.residuals);
     // Central differences of the residuals in the normalized coordinates (one-sided at a bound).
     let h = 0.02;
     let n = spec.parameter.len();
@@ -685,15 +993,27 @@ pub fn report(
         let (mut up, mut dn) = (best.to_vec(), best.to_vec());
         up[j] = (best[j] + h).min(1.0);
         dn[j] = (best[j] - h).max(0.0);
-        let ru = residuals(spec, &figures(spec, base, &spec.values(&up), true)?);
-        let rd = residuals(spec, &figures(spec, base, &spec.values(&dn), true)?);
+        let ru = evaluate(spec, base, &spec.values(&up), logs, true)?.residuals;
+        let rd = evaluate(spec, base, &spec.values(&dn), logs, true)?.residuals;
         for (row, (u, d)) in jac.iter_mut().zip(ru.iter().zip(&rd)) {
             row[j] = (u - d) / (up[j] - dn[j]);
         }
     }
+    // Each residual's uncertainty: a target's TARGET_UNCERTAINTY; a log sample's noise, scaled
+    // as its residual is (so a log's weight cancels).
+    let mut sigma = vec![TARGET_UNCERTAINTY; spec.target.iter().filter(|t| t.fit).count()];
+    for l in &spec.log {
+        let rows = log_samples(l);
+        let s = (l.weight / rows as f64).sqrt() * l.noise;
+        sigma.extend(std::iter::repeat_n(s, rows));
+    }
     let fisher = nalgebra::DMatrix::from_fn(n, n, |a, b| {
-        jac.iter().map(|row| row[a] * row[b]).sum::<f64>()
-    }) / (TARGET_UNCERTAINTY * TARGET_UNCERTAINTY);
+        jac.iter()
+            .zip(&sigma)
+            .filter(|(_, s)| **s > 0.0)
+            .map(|(row, s)| row[a] * row[b] / (s * s))
+            .sum::<f64>()
+    });
     let cov = (fisher + nalgebra::DMatrix::identity(n, n) * 1e-12).try_inverse();
     let params: Vec<Value> = spec
         .parameter
@@ -716,7 +1036,7 @@ pub fn report(
     let targets: Vec<Value> = spec
         .target
         .iter()
-        .zip(&figs)
+        .zip(figs)
         .map(|(t, &f)| {
             json!({
                 "name": t.name, "experiment": t.experiment, "controller": t.controller,
@@ -734,14 +1054,48 @@ pub fn report(
         "wall_s": wall_s,
         "parameters": params,
         "targets": targets,
+        "logs": spec.log.iter().zip(&at_best.log_rms).map(|(l, rms)| json!({
+            "name": l.name, "file": l.file, "experiment": l.experiment,
+            "controller": l.controller, "signals": l.signals, "joints": l.joints,
+            "window_s": l.window_s, "weight": l.weight, "noise": l.noise,
+            "samples": log_samples(l), "rms_normalized_error": rms,
+        })).collect::<Vec<_>>(),
         "sensitivity": {
-            "rows": spec.target.iter().filter(|t| t.fit).map(|t| t.name.clone()).collect::<Vec<_>>(),
+            "rows": sensitivity_rows(spec),
             "columns": spec.parameter.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
             "d_relative_error_d_normalized": jac,
             "assumed_target_uncertainty": TARGET_UNCERTAINTY,
             "identified_if_standard_error_below": IDENTIFIED_FRACTION,
         },
     }))
+}
+
+/// The names of the residuals, in order: the fitted targets', then per log each compared
+/// sample's (`name: signal joint at +ms`).
+fn sensitivity_rows(spec: &CalibrationSpec) -> Vec<String> {
+    let mut rows: Vec<String> = spec
+        .target
+        .iter()
+        .filter(|t| t.fit)
+        .map(|t| t.name.clone())
+        .collect();
+    for l in &spec.log {
+        let (from, to) = window_ticks(l);
+        for &s in &l.signals {
+            let joints: &[usize] = if s == Signal::Force { &[7] } else { &l.joints };
+            for &j in joints {
+                for off in from..=to {
+                    let sig = if s == Signal::Force {
+                        "force".to_string()
+                    } else {
+                        format!("{}{j}", s.name())
+                    };
+                    rows.push(format!("{}: {sig} at {:+} ms", l.name, off));
+                }
+            }
+        }
+    }
+    rows
 }
 
 /// The report as a table for the terminal.
@@ -766,6 +1120,14 @@ pub fn table(report: &Value) -> String {
             } else {
                 "predicted"
             }
+        );
+    }
+    for l in report["logs"].as_array().into_iter().flatten() {
+        let _ = writeln!(
+            s,
+            "{:<34} trace RMS error {:>6.2} % of the logged scale",
+            format!("log {}", l["name"].as_str().unwrap_or("")),
+            100.0 * l["rms_normalized_error"].as_f64().unwrap_or(f64::NAN)
         );
     }
     let _ = writeln!(

@@ -187,3 +187,129 @@ fn a_parameter_is_recovered_from_figures_simulated_at_a_known_value() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The parameters of the trace fit: five the logs of Exp 2 see, each perturbed from the default
+/// in the truth (by up to 30 %, or 4 mm for the plate), and one they cannot see (Exp 3's plate).
+const LOG_PARAMETERS: &str = r#"
+[[parameter]]
+name = "k_g"
+keys = ["hammer.toml:mount.stiffness"]
+lower = 200.0
+upper = 600.0
+log = true
+
+[[parameter]]
+name = "d_g"
+keys = ["hammer.toml:mount.damping"]
+lower = 0.08
+upper = 0.4
+log = true
+
+[[parameter]]
+name = "k_7"
+keys = ["gearbox.toml:joint[6].stiffness"]
+lower = 4000.0
+upper = 16000.0
+log = true
+
+[[parameter]]
+name = "mu"
+keys = ["gearbox.toml:defaults.mu"]
+lower = 0.015
+upper = 0.05
+
+[[parameter]]
+name = "Exp 2 plate height"
+keys = ["experiments/exp2.toml:target.surface_center[2]"]
+lower = -0.01
+upper = 0.01
+mode = "offset"
+
+[[parameter]]
+name = "Exp 3 plate reach"
+keys = ["experiments/exp3.toml:target.surface_center[0]"]
+lower = -0.01
+upper = 0.01
+mode = "offset"
+"#;
+
+/// Strikes logged (as libfranka CSVs, Exp 2's B and P1) from a model with five parameters off
+/// the default by up to 30 % (the plate by 4 mm): the trace fit (tau_J of joints 2, 4, 7 and the
+/// force, from 10 ms before the contact to 50 ms after it) identifies those five and recovers
+/// them within 5 %, and names Exp 3's plate, which no log sees, not identified. (With a budget
+/// of 700 the search stopped in a second minimum, k_7 at 1.9 times the truth with a trace error
+/// of 0.9 %: the near-degeneracy the report's local standard errors cannot show.)
+#[test]
+fn logged_strikes_recover_perturbed_parameters() {
+    use hammer_optimize::calibrate::{simulate_log, source_at};
+    let dir = tmp_dir("logs");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = fitted();
+    let default: toml::Value = toml::from_str(&base.read("hammer.toml").unwrap().1).unwrap();
+    let gear: toml::Value = toml::from_str(&base.read("gearbox.toml").unwrap().1).unwrap();
+    let k_g = default["mount"]["stiffness"].as_float().unwrap();
+    let d_g = default["mount"]["damping"].as_float().unwrap();
+    let k_7 = gear["joint"][6]["stiffness"].as_float().unwrap();
+    let mu = gear["defaults"]["mu"].as_float().unwrap();
+    let truth = [k_g * 1.25, d_g * 0.8, k_7 * 0.75, mu * 1.2, 0.004, 0.0];
+    let logs: String = ["B", "P1"]
+        .iter()
+        .map(|c| {
+            format!(
+                "\n[[log]]\nname = \"exp2 {c}\"\nfile = \"exp2_{c}.csv\"\nexperiment = \"exp2\"\n\
+                 controller = \"{c}\"\nsignals = [\"tau_J\", \"force\"]\njoints = [2, 4, 7]\n"
+            )
+        })
+        .collect();
+    let text = format!("[search]\nseed = 5\nbudget = 2000\nsigma = 0.3\n{LOG_PARAMETERS}{logs}");
+    let spec = parse(&text);
+    let truth_source = source_at(&spec, &base, &truth).unwrap();
+    for l in &spec.log {
+        let (log, _) = simulate_log(&truth_source, l).unwrap();
+        std::fs::write(dir.join(&l.file), log.to_csv()).unwrap();
+    }
+    let spec_file = dir.join("recover_logs.toml");
+    std::fs::write(&spec_file, &text).unwrap();
+    let req = CalibrateRequest {
+        source: base,
+        spec_text: text.clone(),
+        spec_file,
+        budget: None,
+        out: None,
+        resume: false,
+    };
+    let outcome = calibrate(&req, |_| {}).unwrap();
+    let report = &outcome.report;
+    eprintln!("{}", hammer_optimize::calibrate::table(report));
+    eprintln!("truth {truth:?}");
+    let params = report["parameters"].as_array().unwrap();
+    let mut identified = Vec::new();
+    for (j, p) in params.iter().enumerate() {
+        let name = p["name"].as_str().unwrap();
+        let v = outcome.values[j];
+        if p["identified"] == true {
+            let err = if j == 4 {
+                (v - truth[j]) / 0.01
+            } else {
+                v / truth[j] - 1.0
+            };
+            assert!(
+                err.abs() < 0.05,
+                "{name}: recovered {v} against {}\n{report}",
+                truth[j]
+            );
+            identified.push(name);
+        }
+    }
+    assert_eq!(
+        identified,
+        ["k_g", "d_g", "k_7", "mu", "Exp 2 plate height"],
+        "{report}"
+    );
+    assert_eq!(params[5]["identified"], false, "{report}");
+    assert!(
+        report["logs"][0]["rms_normalized_error"].as_f64().unwrap() < 0.01,
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

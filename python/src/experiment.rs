@@ -29,6 +29,8 @@ use crate::errors::catch;
 ///     ablate: also rerun with the gears frictionless, joint 7's gear locked, the rate limiter
 ///         off, the pulse cut at contact and delayed to the actual contact, and the first preset
 ///         struck at the last one's force (``hammer experiment --ablate``).
+///     franka_logs: with ``out``, also write each trial as the CSV a libfranka user logs at 1 kHz
+///         (``franka_<preset>_<k>.csv``), the input of ``calibrate``'s ``[[log]]`` targets.
 ///
 /// Returns:
 ///     dict: ``summary.json``'s content: ``experiment``, ``trials``, ``seed``, and per controller
@@ -46,7 +48,7 @@ use crate::errors::catch;
 ///     ConfigError: a config or controllers file is malformed (file and key in the message).
 ///     SimulationError: the plan is infeasible or a simulation diverged.
 #[pyfunction]
-#[pyo3(signature = (name = "exp2", presets = None, controllers = None, config_dir = None, trials = None, seed = None, out = None, ablate = false))]
+#[pyo3(signature = (name = "exp2", presets = None, controllers = None, config_dir = None, trials = None, seed = None, out = None, ablate = false, franka_logs = false))]
 #[allow(clippy::too_many_arguments)] // keyword arguments of one Python function
 pub fn experiment<'py>(
     py: Python<'py>,
@@ -58,6 +60,7 @@ pub fn experiment<'py>(
     seed: Option<u64>,
     out: Option<PathBuf>,
     ablate: bool,
+    franka_logs: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == Some(0) {
         return Err(PyValueError::new_err(
@@ -77,6 +80,9 @@ pub fn experiment<'py>(
             let cmp = exp.run(seed, &Variant::nominal(), out.is_some(), &mut |_, _| {})?;
             if let Some(dir) = &out {
                 cmp.write(dir, &exp.plan.timing)?;
+                if franka_logs {
+                    hammer_env::franka_log::write_comparison_logs(&cmp, dir)?;
+                }
             }
             let mut summary = cmp.summary_json();
             summary["table"] = cmp.table().into();

@@ -68,3 +68,47 @@ def test_calibrate_refuses_bad_input(tmp_path: Path) -> None:
         hammer_gym.calibrate(ok, budget=0)
     with pytest.raises(FileNotFoundError, match="config_dir"):
         hammer_gym.calibrate(ok, config_dir=tmp_path / "nowhere")
+
+
+LOG_SPEC = """
+[search]
+seed = 4
+budget = 16
+
+[[parameter]]
+name = "k_g"
+keys = ["hammer.toml:mount.stiffness"]
+lower = 250.0
+upper = 450.0
+log = true
+
+[[log]]
+name = "exp2 B"
+file = "logs/franka_B_1.csv"
+experiment = "exp2"
+controller = "B"
+signals = ["tau_J", "force"]
+joints = [4, 7]
+"""
+
+
+def test_calibrate_fits_a_logged_strike(tmp_path: Path) -> None:
+    logs = tmp_path / "logs"
+    hammer_gym.experiment("exp2", presets=["B"], trials=1, out=logs, franka_logs=True)
+    log = logs / "franka_B_1.csv"
+    header = log.read_text().splitlines()[0].split(",")
+    assert header[:2] == ["time", "q1"] and "tau_ext_hat_filtered7" in header and header[-1] == "force"
+    spec = tmp_path / "spec.toml"
+    spec.write_text(LOG_SPEC)
+    report = hammer_gym.calibrate(spec)
+    (entry,) = report["logs"]
+    assert entry["name"] == "exp2 B" and entry["samples"] == 3 * 61  # (tau_J 4, 7 and the force) x 61 ticks
+    assert 0.0 <= entry["rms_normalized_error"] < 0.05, entry
+    # A bad log is a ConfigError naming the file, the line and the column.
+    rows = log.read_text().splitlines()
+    cells = rows[5].split(",")
+    cells[3] = "nan"
+    rows[5] = ",".join(cells)
+    log.write_text("\n".join(rows) + "\n")
+    with pytest.raises(ConfigError, match=r"franka_B_1\.csv.*line 6, column q3.*finite"):
+        hammer_gym.calibrate(spec)

@@ -110,6 +110,7 @@ def experiment(
     seed: int | None = None,
     out: str | os.PathLike[str] | None = None,
     ablate: bool = False,
+    franka_logs: bool = False,
 ) -> dict[str, Any]:
     """Run an experiment or comparison (``hammer experiment``/``compare``); return the summary."""
 
