@@ -15,7 +15,9 @@ use crate::tune::optimize_err;
 /// The same run as ``hammer calibrate FILE``: the calibration file declares the parameters (any
 /// config key, ``FILE:dotted.key[index]``, with bounds), the targets (per-controller peaks of a
 /// joint over the reaction window or all of M2 and M3, the peak force, ratios between
-/// controllers; ``fit = false`` to predict only) and the search (seed, budget, trials, sigma).
+/// controllers; ``fit = false`` to predict only), logged strikes to fit by a trace error
+/// (``[[log]]``: the CSV a libfranka user records at 1 kHz; relative paths from the file's
+/// directory) and the search (seed, budget, trials, sigma).
 /// CMA-ES minimises the weighted squared relative errors; the report gives each target's fit,
 /// each parameter with its standard error from the sensitivities and whether the data identify
 /// it. Seeded: the same arguments give the same report (all but ``wall_s``). Releases the GIL.
@@ -33,11 +35,12 @@ use crate::tune::optimize_err;
 ///
 /// Returns:
 ///     dict: the report (``objective``, ``evaluations``, ``wall_s``, ``parameters``,
-///     ``targets``, ``sensitivity``), as report.json.
+///     ``targets``, ``logs``, ``sensitivity``), as report.json.
 ///
 /// Raises:
 ///     FileNotFoundError: the file, or config_dir, does not exist.
-///     ConfigError: the calibration file or a config file is malformed (file and key named).
+///     ConfigError: the calibration file, a config file or a log is malformed (file and key, or
+///         line and column, named).
 ///     ValueError: a budget of 0.
 ///     SimulationError: the search could not run (e.g. an unwritable out).
 #[pyfunction]
