@@ -102,7 +102,7 @@ fn run_controller(
     if let Some(dir) = &a.out {
         write_trace(&dir.join("trace.csv"), &r.rows)?;
         let mut summary = trace::summary_json(m, wall);
-        summary["impulse_first_pulse_Ns"] = summary["impulse_Ns"].clone();
+        // The delivered impulse over IMPULSE_WINDOW_S from the first contact, as in experiments.
         summary["impulse_Ns"] = r.impulse_ns.into();
         summary["preset"] = preset.name.clone().into();
         summary["experiment"] = exp.name.clone().into();
@@ -164,7 +164,10 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     println!("  impulse, whole strike  {:10.4} N s", m.impulse_total_ns);
     print_contact_and_peaks(&m);
     if let Some(dir) = a.out {
-        trace::write_trace_csv(&dir.join("trace.csv"), &rows)?;
+        trace::write_trace(
+            &dir.join("trace.csv"),
+            rows.iter().map(trace::TraceTick::from),
+        )?;
         trace::write_json(&dir.join("summary.json"), &trace::summary_json(&m, wall))?;
         println!("wrote {}/trace.csv and summary.json", dir.display());
     }

@@ -923,44 +923,9 @@ impl Comparison {
     }
 }
 
-/// Per-tick trace with the mode: t, mode (0 positioning, 1-3 = M1-M3), q, qd, tau_d (controller
-/// command), tau_cmd (after the torque interface), tau_J, g(q), tau_ext_hat, force.
+/// Per-tick trace of a trial ([`crate::trace::trace_csv`]'s layout).
 pub fn write_trace(path: &Path, rows: &[ExpRow]) -> Result<()> {
-    let mut s = String::from("t_s,mode");
-    for name in [
-        "q",
-        "qd",
-        "tau_d",
-        "tau_cmd",
-        "tau_J",
-        "gravity",
-        "tau_ext_hat",
-    ] {
-        for i in 1..=DOF {
-            let _ = write!(s, ",{name}{i}");
-        }
-    }
-    s.push_str(",force_peak_N,force_N,fine\n");
-    for r in rows {
-        let _ = write!(s, "{:.6},{}", r.t, r.mode as u8);
-        for v in
-            r.q.iter()
-                .chain(r.qd.iter())
-                .chain(r.tau_d.iter())
-                .chain(r.out.tau_cmd.iter())
-                .chain(r.out.tau_j.iter())
-                .chain(r.out.gravity.iter())
-                .chain(r.out.tau_ext.iter())
-        {
-            let _ = write!(s, ",{v:e}"); // shortest round-trip: a reader recomputes the figures exactly
-        }
-        let _ = writeln!(
-            s,
-            ",{:.6e},{:.6e},{}",
-            r.out.force_peak, r.out.force_end, r.out.fine as u8
-        );
-    }
-    write_atomic(path, s.as_bytes())
+    crate::trace::write_trace(path, rows.iter().map(crate::trace::TraceTick::from))
 }
 
 /// The ablation table: per variant, the reference and last preset's joint-7 and joint-4 peaks

@@ -225,6 +225,8 @@ pub struct TraceRow {
     pub q: JointVec,
     /// Joint velocities at the tick's start (rad/s).
     pub qd: JointVec,
+    /// The PD command before the torque interface (N m, without gravity).
+    pub tau_d: JointVec,
     /// What the tick produced.
     pub out: TickOutput,
 }
@@ -237,7 +239,7 @@ pub struct StrikeMetrics {
     pub peak_force_n: f64,
     /// Impulse of the first load pulse: from the first reading above 0.5 N to the first return
     /// below 0.5 N after it, at the physics substeps (N s).
-    #[serde(rename = "impulse_Ns")]
+    #[serde(rename = "impulse_first_pulse_Ns")]
     pub impulse_ns: f64,
     /// Impulse of the positive reading over the whole episode (N s).
     #[serde(rename = "impulse_total_Ns")]
@@ -322,7 +324,13 @@ pub fn run_pd_strike(
         let out = sim.tick(&tau_d)?;
         acc.add(t, &out, t >= plan.strike_start());
         if let Some(tr) = trace.as_deref_mut() {
-            tr.push(TraceRow { t, q, qd, out });
+            tr.push(TraceRow {
+                t,
+                q,
+                qd,
+                tau_d,
+                out,
+            });
         }
     }
     Ok(acc.finish(sim.counts()))

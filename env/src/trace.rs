@@ -6,6 +6,9 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
+use crate::experiment::ExpRow;
+use crate::model::{DOF, JointVec};
+use crate::sim::TickOutput;
 use crate::strike::{StrikeMetrics, TraceRow};
 
 /// Writes `bytes` to `path` atomically, creating the parent directory.
@@ -27,41 +30,121 @@ pub fn write_json(path: &Path, value: &Value) -> Result<()> {
     write_atomic(path, (text + "\n").as_bytes())
 }
 
-/// Per-tick trace: time, q, qd, tau_cmd (without gravity), tau_measured (tau_J, with gravity),
-/// tau_ext_hat (filtered external-torque estimate), load-cell force (peak within the tick and at
-/// its end), and whether the tick was fine.
-pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
-    let mut s = String::from("t_s");
-    for name in ["q", "qd", "tau_cmd", "tau_measured", "tau_ext_hat"] {
-        for i in 1..=7 {
-            let _ = write!(s, ",{name}{i}");
+/// One tick of a trace, from an experiment trial ([`ExpRow`]) or the PD strike of `hammer
+/// simulate` ([`TraceRow`]).
+#[derive(Clone, Copy, Debug)]
+pub struct TraceTick<'a> {
+    /// The tick's start (s).
+    pub t: f64,
+    /// The controller's mode: 0 positioning, 1-3 M1-M3; -1 for the PD strike (no modes).
+    pub mode: i8,
+    /// Joint positions at the tick's start (rad).
+    pub q: &'a JointVec,
+    /// Joint velocities at the tick's start (rad/s).
+    pub qd: &'a JointVec,
+    /// The command before the torque interface (N m, without gravity).
+    pub tau_d: &'a JointVec,
+    /// What the tick produced.
+    pub out: &'a TickOutput,
+}
+
+impl<'a> From<&'a ExpRow> for TraceTick<'a> {
+    fn from(r: &'a ExpRow) -> Self {
+        Self {
+            t: r.t,
+            mode: r.mode as i8,
+            q: &r.q,
+            qd: &r.qd,
+            tau_d: &r.tau_d,
+            out: &r.out,
         }
     }
-    s.push_str(",force_peak_N,force_N,fine\n");
-    for r in rows {
-        let _ = write!(s, "{:.6}", r.t);
-        for v in
-            r.q.iter()
-                .chain(r.qd.iter())
-                .chain(r.out.tau_cmd.iter())
-                .chain(r.out.tau_j.iter())
-        {
-            let _ = write!(s, ",{v:.9e}");
+}
+
+impl<'a> From<&'a TraceRow> for TraceTick<'a> {
+    fn from(r: &'a TraceRow) -> Self {
+        Self {
+            t: r.t,
+            mode: -1,
+            q: &r.q,
+            qd: &r.qd,
+            tau_d: &r.tau_d,
+            out: &r.out,
         }
-        let _ = writeln!(
-            s,
-            ",{:.6e},{:.6e},{}",
-            r.out.force_peak, r.out.force_end, r.out.fine as u8
-        );
     }
-    write_atomic(path, s.as_bytes())
+}
+
+/// What a column holds: one value, or a joint vector (seven columns `name1..name7`).
+enum Cell {
+    One(fn(&TraceTick<'_>) -> f64),
+    Joints(fn(&TraceTick<'_>) -> JointVec),
+}
+
+/// The trace's columns, in order: the one table both the header and the rows are written from.
+/// Units: s, rad, rad/s, N m, N; `tau_J` includes gravity, `tau_d` and `tau_cmd` do not.
+const COLUMNS: [(&str, Cell); 12] = [
+    ("t_s", Cell::One(|r| r.t)),
+    ("mode", Cell::One(|r| f64::from(r.mode))),
+    ("q", Cell::Joints(|r| *r.q)),
+    ("qd", Cell::Joints(|r| *r.qd)),
+    ("tau_d", Cell::Joints(|r| *r.tau_d)),
+    ("tau_cmd", Cell::Joints(|r| r.out.tau_cmd)),
+    ("tau_J", Cell::Joints(|r| r.out.tau_j)),
+    ("gravity", Cell::Joints(|r| r.out.gravity)),
+    ("tau_ext_hat", Cell::Joints(|r| r.out.tau_ext)),
+    ("force_peak_N", Cell::One(|r| r.out.force_peak)),
+    ("force_N", Cell::One(|r| r.out.force_end)),
+    ("fine", Cell::One(|r| f64::from(u8::from(r.out.fine)))),
+];
+
+/// The trace's header names, in order ([`COLUMNS`]).
+pub fn trace_header() -> Vec<String> {
+    let mut names = Vec::new();
+    for (name, cell) in &COLUMNS {
+        match cell {
+            Cell::One(_) => names.push((*name).to_string()),
+            Cell::Joints(_) => names.extend((1..=DOF).map(|i| format!("{name}{i}"))),
+        }
+    }
+    names
+}
+
+/// The trace CSV of `ticks`: [`trace_header`], then one row per tick with every value at
+/// shortest round-trip precision (a reader recomputes the figures exactly).
+pub fn trace_csv<'a>(ticks: impl IntoIterator<Item = TraceTick<'a>>) -> String {
+    let mut s = trace_header().join(",");
+    s.push('\n');
+    for r in ticks {
+        for (k, (_, cell)) in COLUMNS.iter().enumerate() {
+            let sep = if k == 0 { "" } else { "," };
+            match cell {
+                Cell::One(f) => {
+                    let _ = write!(s, "{sep}{}", f(&r));
+                }
+                Cell::Joints(f) => {
+                    for (i, v) in f(&r).iter().enumerate() {
+                        let sep = if k == 0 && i == 0 { "" } else { "," };
+                        let _ = write!(s, "{sep}{v:e}");
+                    }
+                }
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes the trace CSV of `ticks` atomically (the layout of every `trace*.csv` the CLI and
+/// Python write: `docs/experiments.md`, "Traces").
+pub fn write_trace<'a>(path: &Path, ticks: impl IntoIterator<Item = TraceTick<'a>>) -> Result<()> {
+    write_atomic(path, trace_csv(ticks).as_bytes())
 }
 
 /// `summary.json` of `hammer simulate` (keys of DESIGN.md, "Interfaces", plus more).
 pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
     json!({
         "peak_force_N": m.peak_force_n,
-        "impulse_Ns": m.impulse_ns,
+        "impulse_first_pulse_Ns": m.impulse_ns,
         "impulse_total_Ns": m.impulse_total_ns,
         "peak_tau_Nm": m.peak_tau_nm,
         "contact_time_s": m.contact_time_s,

@@ -52,8 +52,8 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
 ///         the 1 ms control period and not exceed the coarse step.
 ///
 /// Returns:
-///     dict with `peak_force_N` (largest load-cell reading, N), `impulse_Ns` (first load pulse,
-///     N s), `impulse_total_Ns` (whole strike, N s), `peak_tau_Nm` (list of 7: per joint the
+///     dict with `peak_force_N` (largest load-cell reading, N), `impulse_first_pulse_Ns` (the
+///     first load pulse, N s), `impulse_total_Ns` (whole strike, N s), `peak_tau_Nm` (list of 7: per joint the
 ///     peak of |tau_J - g(q)| from the strike phase on, N m), `contact_time_s` (first reading
 ///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps`, `contact_steps` (physics steps), `flight_steps`
 ///     (free-flight steps of the analytic model) and `wall_s`
@@ -84,7 +84,7 @@ pub fn simulate<'py>(
         .map_err(PyErr::from)?;
     let d = PyDict::new(py);
     d.set_item("peak_force_N", m.peak_force_n)?;
-    d.set_item("impulse_Ns", m.impulse_ns)?;
+    d.set_item("impulse_first_pulse_Ns", m.impulse_ns)?;
     d.set_item("impulse_total_Ns", m.impulse_total_ns)?;
     d.set_item("peak_tau_Nm", m.peak_tau_nm.to_vec())?;
     d.set_item("contact_time_s", m.contact_time_s)?;

@@ -10,7 +10,7 @@ from hammer_gym import ConfigError, HammerError, SimulationError
 
 KEYS = {
     "peak_force_N",
-    "impulse_Ns",
+    "impulse_first_pulse_Ns",
     "impulse_total_Ns",
     "peak_tau_Nm",
     "contact_time_s",
@@ -38,15 +38,15 @@ def test_summary_keys_and_types(summary: hammer_gym.StrikeSummary) -> None:
 def test_figures_are_finite_and_the_hammer_hits(summary: hammer_gym.StrikeSummary) -> None:
     floats = [
         summary["peak_force_N"],
-        summary["impulse_Ns"],
+        summary["impulse_first_pulse_Ns"],
         summary["impulse_total_Ns"],
         summary["wall_s"],
         *summary["peak_tau_Nm"],
     ]
     assert all(math.isfinite(v) for v in floats)
     assert summary["peak_force_N"] > 0.0
-    assert summary["impulse_Ns"] > 0.0
-    assert summary["impulse_total_Ns"] >= summary["impulse_Ns"]
+    assert summary["impulse_first_pulse_Ns"] > 0.0
+    assert summary["impulse_total_Ns"] >= summary["impulse_first_pulse_Ns"]
     assert summary["contact_time_s"] is not None
     assert summary["contact_time_s"] > 0.0
     assert summary["coarse_steps"] >= 0
@@ -89,11 +89,10 @@ def test_fine_dt_must_divide_the_period() -> None:
 
 
 def test_broken_hammer_toml_names_file_and_key(tmp_path: Path) -> None:
-    text = (tmp_path / "hammer.toml").write_text(
+    (tmp_path / "hammer.toml").write_text(
         "[handle]\nmass = 0.05\nlength = 0.25\n\n[head]\n"
         'mass = "heavy"\nsize = [0.06, 0.04, 0.04]\nface_crown_radius = 0.02\n'
     )
-    assert text > 0
     with pytest.raises(ConfigError) as info:
         hammer_gym.simulate(tmp_path)
     err = info.value

@@ -44,3 +44,45 @@ pub fn hammer_fails(args: &[&dyn AsRef<OsStr>]) -> String {
 pub fn json(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// Reads a CSV the CLI wrote and checks it: a header of unique names, every row as many fields,
+/// every field a finite number. Returns the header and the rows.
+pub fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut unique = header.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(
+        unique.len(),
+        header.len(),
+        "{}: repeated names",
+        path.display()
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .enumerate()
+        .map(|(i, l)| {
+            let row: Vec<f64> = l
+                .split(',')
+                .map(|v| {
+                    let x: f64 = v.parse().unwrap_or_else(|_| {
+                        panic!("{}: line {}: {v:?} is not a number", path.display(), i + 2)
+                    });
+                    assert!(x.is_finite(), "{}: line {}", path.display(), i + 2);
+                    x
+                })
+                .collect();
+            assert_eq!(
+                row.len(),
+                header.len(),
+                "{}: line {}",
+                path.display(),
+                i + 2
+            );
+            row
+        })
+        .collect();
+    assert!(!rows.is_empty(), "{}: no rows", path.display());
+    (header, rows)
+}

@@ -8,8 +8,9 @@ class StrikeSummary(TypedDict):
 
     Attributes:
         peak_force_N: largest load-cell reading (N).
-        impulse_Ns: impulse of the first load pulse, from the first reading above 0.5 N to the
-            first return below it (N s).
+        impulse_first_pulse_Ns: impulse of the first load pulse, from the first reading above
+            0.5 N to the first return below it (N s); experiments and the environments report
+            ``impulse_Ns``, the impulse over the 5 ms from the first contact tick.
         impulse_total_Ns: impulse of the positive reading over the whole strike (N s).
         peak_tau_Nm: per joint (7 values), the peak of ``|tau_J - g(q)|`` from the strike phase
             on (N m).
@@ -22,7 +23,7 @@ class StrikeSummary(TypedDict):
     """
 
     peak_force_N: float
-    impulse_Ns: float
+    impulse_first_pulse_Ns: float
     impulse_total_Ns: float
     peak_tau_Nm: list[float]
     contact_time_s: float | None
