@@ -166,6 +166,24 @@ impl Trial {
         Ok(row)
     }
 
+    /// Replaces the controller's preset for the ticks to come. The plan stays, so `params` must
+    /// strike at the preset's speed (else an error). For starting many trials from one cached
+    /// state where the presets do not differ yet (before M2, a preset's pulse and lift-up have
+    /// not acted): the pulse task's cache.
+    pub fn set_params(&mut self, params: ControllerParams) -> Result<()> {
+        if params.speed != self.ctrl.params.speed {
+            return Err(crate::error::Error::InvalidArgument {
+                what: format!("{}.speed", params.name),
+                message: format!(
+                    "expected the running preset's speed {:?} (the plan is kept), found {:?}",
+                    self.ctrl.params.speed, params.speed
+                ),
+            });
+        }
+        self.ctrl.params = params;
+        Ok(())
+    }
+
     /// Whether every tick of the trial (up to `T_l`) has run.
     pub fn is_done(&self) -> bool {
         self.k >= self.n

@@ -4,6 +4,8 @@
 //! then run with them, exactly as a trial of `hammer experiment` ([`Experiment::run_trial`]), and
 //! the episode ends.
 
+use std::sync::Arc;
+
 use serde::Serialize;
 
 use crate::config::ConfigSource;
@@ -11,6 +13,7 @@ use crate::controller::ControllerParams;
 use crate::error::{Error, Result, check_finite};
 use crate::experiment::{Experiment, Variant};
 use crate::model::DOF;
+use crate::trial::Trial;
 
 use super::options::{Episode, TaskOptions, TaskSetup};
 use super::reward::RewardTerms;
@@ -118,11 +121,24 @@ pub struct PulseStep {
     pub metrics: PulseMetrics,
 }
 
-/// The constant task: the planned setup and the bounds.
-#[derive(Clone, Debug)]
+/// The constant task: the planned setup, the bounds, and, when every episode strikes alike, the
+/// trial at the start of M2 (before it, no decision variable has acted: the pulse of Eq. 14 runs
+/// in M2, the lift of Eq. 25 in M3).
+#[derive(Clone)]
 pub struct PulseTask {
     setup: TaskSetup,
     bounds: ParamBounds,
+    cached: Option<Arc<Trial>>,
+}
+
+impl std::fmt::Debug for PulseTask {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PulseTask")
+            .field("setup", &self.setup)
+            .field("bounds", &self.bounds)
+            .field("caches_m2_start", &self.cached.is_some())
+            .finish()
+    }
 }
 
 impl PulseTask {
@@ -134,10 +150,38 @@ impl PulseTask {
     /// Plans the task from `source` (configs override the embedded defaults file by file).
     pub fn with_source(source: &ConfigSource, options: PulseOptions) -> Result<Self> {
         options.validate()?;
-        Ok(Self {
+        let mut task = Self {
             setup: TaskSetup::new(source, options.task)?,
             bounds: options.bounds,
-        })
+            cached: None,
+        };
+        if task.setup.is_fixed() && !task.setup.options().sensor_noise {
+            task.cached = Some(Arc::new(task.simulate_to_m2(&task.new_episode(0))?));
+        }
+        Ok(task)
+    }
+
+    /// Whether strikes start from the cached trial at the start of M2 (every episode strikes
+    /// alike: no randomization, no target range, no sensor noise) instead of from rest.
+    pub fn caches_m2_start(&self) -> bool {
+        self.cached.is_some()
+    }
+
+    /// The trial of episode `ep` with the base preset, run from rest to the first tick of M2.
+    fn simulate_to_m2(&self, ep: &Episode) -> Result<Trial> {
+        let exp = self.setup.episode_experiment(ep);
+        let mut trial = Trial::new(
+            &exp,
+            self.setup.base(),
+            0,
+            ep.seed,
+            &Variant::nominal(),
+            false,
+        )?;
+        while trial.time() < exp.plan.timing.t_b && !trial.is_done() {
+            trial.step(0.0)?;
+        }
+        Ok(trial)
     }
 
     /// The shared options.
@@ -246,7 +290,18 @@ impl PulseTask {
     pub fn step(&self, ep: &Episode, action: &[f64]) -> Result<PulseStep> {
         let params = self.params(action)?;
         let exp = self.setup.episode_experiment(ep);
-        let trial = exp.run_trial(&params, 0, ep.seed, &Variant::nominal(), false)?;
+        let trial = match &self.cached {
+            // Bit-identical to a trial from rest (a test): nothing before M2 differs.
+            Some(c) => {
+                let mut t = Trial::clone(c);
+                t.set_params(params.clone())?;
+                while !t.is_done() {
+                    t.step(0.0)?;
+                }
+                t.finish()
+            }
+            None => exp.run_trial(&params, 0, ep.seed, &Variant::nominal(), false)?,
+        };
         let metrics = PulseMetrics {
             peak_tau_nm: trial.metrics.peak_tau_nm,
             peak_force_n: trial.metrics.peak_force_n,

@@ -212,3 +212,40 @@ fn target_force_range_is_drawn_per_episode() {
         .is_err()
     );
 }
+
+/// A fixed task starts every strike from its cached trial at the start of M2, and that is
+/// bit-identical to striking from rest, for every action (the pulse and the lift-up act only
+/// from M2 on) and every seed; a randomized task does not cache.
+#[test]
+fn the_cached_m2_start_is_bit_identical_to_a_strike_from_rest() {
+    let t = task(PulseOptions::default());
+    assert!(t.caches_m2_start());
+    for (seed, action) in [
+        (0, [0.0; ACTION_DIM]),
+        (7, [1.0, -1.0, 0.5, -0.3, 1.0]),
+        (99, [-1.0, 1.0, -1.0, 1.0, -1.0]),
+        (3, [0.4, 0.1, 1.0, 0.9, -0.8]),
+    ] {
+        let ep = t.new_episode(seed);
+        let s = t.step(&ep, &action).unwrap();
+        let exp = t.setup().episode_experiment(&ep);
+        let from_rest = exp
+            .run_trial(&s.params, 0, seed, &Variant::nominal(), false)
+            .unwrap();
+        assert_eq!(
+            s.metrics.peak_tau_nm, from_rest.metrics.peak_tau_nm,
+            "{action:?}"
+        );
+        assert_eq!(s.metrics.peak_force_n, from_rest.metrics.peak_force_n);
+        assert_eq!(s.metrics.impulse_ns, from_rest.impulse_ns);
+        assert_eq!(s.metrics.t_switch_s, from_rest.t_switch);
+    }
+    let randomized = task(PulseOptions {
+        task: TaskOptions {
+            randomize: true,
+            ..TaskOptions::default()
+        },
+        ..PulseOptions::default()
+    });
+    assert!(!randomized.caches_m2_start());
+}
