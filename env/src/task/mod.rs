@@ -5,7 +5,8 @@
 //! - [`TickTask`] (`FR3Hammer-v0`): an extra joint-7 torque every 1 kHz control tick in a window
 //!   around the planned impact, on top of the paper's controller ([`crate::trial::Trial`]).
 //! - [`VecTickTask`]: N tick episodes stepped in parallel (rayon), with the autoreset semantics
-//!   of Gymnasium (next step) or Stable-Baselines3 (same step).
+//!   of Gymnasium (next step) or Stable-Baselines3 (same step); [`VecPulseTask`]: N strikes of
+//!   the pulse task in parallel.
 //!
 //! Both tasks share their options ([`TaskOptions`]: experiment, preset, target force or impulse,
 //! strike speed, randomization, sensor noise, reward), the episode draw ([`Episode`]) and the
@@ -14,6 +15,7 @@
 
 mod options;
 mod pulse;
+mod pulse_vector;
 mod reward;
 mod scene;
 mod seeds;
@@ -25,6 +27,7 @@ pub use pulse::{
     ACTION_DIM, OBS_DIM, OBS_JOINTS, PARAM_NAMES, PRIVILEGED_DIM, ParamBounds, PulseMetrics,
     PulseOptions, PulseStep, PulseTask,
 };
+pub use pulse_vector::{PulseVecOutput, VecPulseTask};
 pub use reward::{RewardTerms, RewardWeights};
 pub use scene::scene_points;
 pub use seeds::EpisodeSeeds;
