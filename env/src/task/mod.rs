@@ -20,7 +20,9 @@ mod seeds;
 mod tick;
 mod vector;
 
-pub use options::{Episode, Randomization, TargetKind, TaskOptions, TaskSetup};
+pub use options::{
+    Episode, MAX_HEIGHT_OFFSET_M, Randomization, TargetKind, TaskOptions, TaskSetup,
+};
 pub use pulse::{
     ACTION_DIM, OBS_DIM, OBS_JOINTS, PARAM_NAMES, PRIVILEGED_DIM, ParamBounds, PulseMetrics,
     PulseOptions, PulseStep, PulseTask,

@@ -32,11 +32,20 @@ impl TargetKind {
     }
 }
 
+/// The largest half-width of the plate height offset [`Randomization::height_offset_m`] (m).
+///
+/// The planned strike makes a sensible contact (a peak force within 20 % of the planned plate's,
+/// in every experiment and on both models) from about 150 mm below the planned plate to
+/// 80 mm above it; 200 mm below it misses the plate (0 N) and 100 mm above it the hammer starts
+/// in the plate (readings of 1e4-4e5 N). Half of 100 mm leaves a margin on both sides
+/// (`env/tests/issue_14_height_offset.rs`).
+pub const MAX_HEIGHT_OFFSET_M: f64 = 0.05;
+
 /// Per-episode randomization ranges (used with [`TaskOptions::randomize`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Randomization {
     /// Half-width of the uniform offset of the actual load-cell height against the planned one
-    /// (m, world z; default 0.002).
+    /// (m, world z; default 0.002, at most [`MAX_HEIGHT_OFFSET_M`]).
     pub height_offset_m: f64,
     /// Range of the uniform scale of the load-cell spring stiffness (default [0.8, 1.25]); the
     /// damping is scaled by its square root (the damping ratio is kept).
@@ -154,11 +163,12 @@ impl TaskOptions {
         check_finite("randomization.height_offset_m", &[r.height_offset_m])?;
         check_finite("randomization.stiffness_scale", &r.stiffness_scale)?;
         check_finite("randomization.inclination_deg", &[r.inclination_deg])?;
-        if r.height_offset_m < 0.0 {
+        if !(0.0..=MAX_HEIGHT_OFFSET_M).contains(&r.height_offset_m) {
             return Err(bad(
                 "randomization.height_offset_m",
                 format!(
-                    "expected a non-negative half-width in m, found {}",
+                    "expected a half-width in [0, {MAX_HEIGHT_OFFSET_M}] m (a plate offset the \
+                     planned strike still reaches), found {}",
                     r.height_offset_m
                 ),
             ));
