@@ -71,6 +71,43 @@ fn get<'py, T: FromPyObjectOwned<'py>>(
     })
 }
 
+/// `v` as a real number (not a bool, not complex) for option `key`.
+fn real(key: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
+    crate::convert::real(key, v, what)
+}
+
+/// `v` as a pair `(lo, hi)` of real numbers for option `key`.
+fn pair(key: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<(f64, f64)> {
+    let items: Vec<Bound<'_, PyAny>> = get(key, v, what)?;
+    let [lo, hi] = items.as_slice() else {
+        return Err(PyValueError::new_err(format!(
+            "{key}: expected {what}, found {} values",
+            items.len()
+        )));
+    };
+    Ok((real(key, lo, what)?, real(key, hi, what)?))
+}
+
+/// `v` as a sequence of joint numbers (integers, not bools or floats such as 7.9).
+fn joints(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    let what = "a sequence of joint numbers (int, 1..7)";
+    if v.is_instance_of::<pyo3::types::PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{key}: expected {what}, found str {}",
+            v.repr()?
+        )));
+    }
+    let items: Vec<Bound<'_, PyAny>> = get(key, v, what)?;
+    items
+        .iter()
+        .map(|j| {
+            let n = crate::convert::integer(key, j, what)?;
+            usize::try_from(n)
+                .map_err(|_| PyValueError::new_err(format!("{key}: expected {what}, found {n}")))
+        })
+        .collect()
+}
+
 /// Parses `dict` into the shared options (starting from `defaults`) and, for the tick
 /// environment (`tick = Some(..)`), its own options; returns them with the config source
 /// (`model`: the embedded model, "fitted" by default or "stiff"; `config_dir`: a directory of
@@ -95,31 +132,35 @@ pub fn parse(
             continue;
         }
         match k {
-            "target_force_N" => force = Some(get(k, &v, "a force in N (float)")?),
-            "target_impulse_Ns" => impulse = Some(get(k, &v, "an impulse in N s (float)")?),
+            "target_force_N" => force = Some(real(k, &v, "a force in N (float)")?),
+            "target_impulse_Ns" => impulse = Some(real(k, &v, "an impulse in N s (float)")?),
             "target_force_range_N" => {
-                force_range = Some(get(k, &v, "(lo, hi) in N")?);
+                force_range = Some(pair(k, &v, "(lo, hi) in N")?);
             }
             "target_impulse_range_Ns" => {
-                impulse_range = Some(get(k, &v, "(lo, hi) in N s")?);
+                impulse_range = Some(pair(k, &v, "(lo, hi) in N s")?);
             }
             "strike_speed_m_s" => {
-                task.strike_speed_m_s = get(k, &v, "a speed in m/s (float) or None")?;
+                task.strike_speed_m_s = if v.is_none() {
+                    None
+                } else {
+                    Some(real(k, &v, "a speed in m/s (float) or None")?)
+                };
             }
             "reward_joints" => {
-                task.reward.joints = get(k, &v, "a sequence of joint numbers (1..7)")?;
+                task.reward.joints = joints(k, &v)?;
             }
-            "tau_weight" => task.reward.w_tau = get(k, &v, "a float")?,
-            "target_weight" => task.reward.w_target = get(k, &v, "a float")?,
+            "tau_weight" => task.reward.w_tau = real(k, &v, "a float")?,
+            "target_weight" => task.reward.w_target = real(k, &v, "a float")?,
             "randomize" => task.randomize = get(k, &v, "a bool")?,
             "height_offset_m" => {
-                task.randomization.height_offset_m = get(k, &v, "a half-width in m (float)")?;
+                task.randomization.height_offset_m = real(k, &v, "a half-width in m (float)")?;
             }
             "inclination_deg" => {
-                task.randomization.inclination_deg = get(k, &v, "a half-width in deg (float)")?;
+                task.randomization.inclination_deg = real(k, &v, "a half-width in deg (float)")?;
             }
             "stiffness_scale_range" => {
-                let (a, b): (f64, f64) = get(k, &v, "(lo, hi), dimensionless")?;
+                let (a, b) = pair(k, &v, "(lo, hi), dimensionless")?;
                 task.randomization.stiffness_scale = [a, b];
             }
             "sensor_noise" => task.sensor_noise = get(k, &v, "a bool")?,
@@ -142,10 +183,16 @@ pub fn parse(
                     )));
                 };
                 match k {
-                    "window_before_s" => t.window_before_s = get(k, &v, "a time in s")?,
-                    "max_after_s" => t.max_after_s = get(k, &v, "a time in s")?,
-                    "settle_ticks" => t.settle_ticks = get(k, &v, "a tick count (int >= 0)")?,
-                    _ => t.tau7_max_nm = get(k, &v, "a torque in N m")?,
+                    "window_before_s" => t.window_before_s = real(k, &v, "a time in s")?,
+                    "max_after_s" => t.max_after_s = real(k, &v, "a time in s")?,
+                    "settle_ticks" => {
+                        let what = "a tick count (int >= 0)";
+                        let n = crate::convert::integer(k, &v, what)?;
+                        t.settle_ticks = n.try_into().map_err(|_| {
+                            PyValueError::new_err(format!("{k}: expected {what}, found {n}"))
+                        })?;
+                    }
+                    _ => t.tau7_max_nm = real(k, &v, "a torque in N m")?,
                 }
             }
         }

@@ -11,8 +11,8 @@ use std::sync::Arc;
 use hammer_env::Error;
 use hammer_env::error::check_finite;
 use hammer_env::task::{ACTION_DIM, Episode, PARAM_NAMES, PulseOptions, PulseTask, TargetKind};
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -33,26 +33,18 @@ pub struct PulseEnvCore {
     task: Arc<PulseTask>,
     options: Py<PyDict>,
     episode: Option<Episode>,
+    /// Whether the episode's one step has been taken (a further step raises, as the tick env's).
+    done: bool,
 }
 
 fn float32<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f32>> {
     PyArray1::from_vec(py, v.iter().map(|&x| x as f32).collect())
 }
 
-/// `obj` as a finite action of shape (5,).
+/// `obj` as a finite action of shape (5,) of real numbers.
 fn action(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let array = obj
-        .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
-        .map_err(|e: PyErr| {
-            let py = obj.py();
-            let reason = e.value(py).str().map(|s| s.to_string()).unwrap_or_default();
-            let msg = format!("action: expected an array of {ACTION_DIM} floats ({reason})");
-            if e.is_instance_of::<PyTypeError>(py) {
-                PyTypeError::new_err(msg)
-            } else {
-                PyValueError::new_err(msg)
-            }
-        })?;
+    let array =
+        crate::convert::real_array("action", obj, &format!("an array of {ACTION_DIM} floats"))?;
     if array.shape() != [ACTION_DIM] {
         return Err(to_pyerr(Error::Shape {
             what: "action".into(),
@@ -91,6 +83,7 @@ impl PulseEnvCore {
             task: Arc::new(task),
             options,
             episode: None,
+            done: false,
         })
     }
 
@@ -119,10 +112,20 @@ impl PulseEnvCore {
     }
 
     /// Starts episode `seed` and returns its observation (float32, fresh).
-    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray1<f32>> {
+    ///
+    /// Raises:
+    ///     TypeError: `seed` is not an int.
+    ///     ValueError: `seed` is outside [0, 2**64).
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let seed = crate::convert::seed("seed", seed)?;
         let (ep, obs) = self.task.reset(seed);
         self.episode = Some(ep);
-        float32(py, &obs)
+        self.done = false;
+        Ok(float32(py, &obs))
     }
 
     /// The episode drawn at the last reset (a dict), or None before the first reset.
@@ -158,10 +161,10 @@ impl PulseEnvCore {
     ///
     /// Raises:
     ///     ValueError: the action is not 5 finite numbers.
-    ///     RuntimeError: called before reset.
+    ///     RuntimeError: called before reset, or after the episode's one step (terminated=True).
     ///     SimulationError: the simulation diverged.
     fn step<'py>(
-        &self,
+        &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
@@ -171,8 +174,15 @@ impl PulseEnvCore {
                 "step() called before reset(): call reset(seed) first",
             ));
         };
+        if self.done {
+            return Err(PyRuntimeError::new_err(
+                "step() called after the episode ended (terminated=True; an episode is one \
+                 strike): call reset()",
+            ));
+        }
         let task = &*self.task;
         let s = py.detach(|| catch(|| task.step(&ep, &a)))?;
+        self.done = true;
         let info = PyDict::new(py);
         info.set_item("reward_tau", s.reward.tau)?;
         let (reward_key, target_key) = target_keys(task.options().target_kind);
@@ -215,13 +225,14 @@ impl PulseEnvCore {
         (self.options.bind(py).clone(),)
     }
 
-    fn __getstate__(&self) -> Option<u64> {
-        self.episode.map(|e| e.seed)
+    fn __getstate__(&self) -> (Option<u64>, bool) {
+        (self.episode.map(|e| e.seed), self.done)
     }
 
-    fn __setstate__(&mut self, state: Option<u64>) {
+    fn __setstate__(&mut self, state: (Option<u64>, bool)) {
         // The episode is a function of the task and its seed.
-        self.episode = state.map(|seed| self.task.new_episode(seed));
+        self.episode = state.0.map(|seed| self.task.new_episode(seed));
+        self.done = state.0.is_some() && state.1;
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {

@@ -15,7 +15,7 @@ use hammer_env::task::{
     TickOptions, TickTask, VecOutput, VecTickTask,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -66,24 +66,10 @@ fn read_actions(obj: &Bound<'_, PyAny>, shapes: &[&[usize]], out: &mut [f64]) ->
     }
     if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, f32>>() {
         fill!(a);
-    } else if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'_, f64>>() {
-        fill!(a);
     } else {
-        // Lists, scalars, other dtypes: through numpy's float64 conversion.
-        let py = obj.py();
-        let np = py.import("numpy")?;
-        let arr = np.call_method1("asarray", (obj, "float64")).map_err(|e| {
-            let found = obj
-                .get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default();
-            PyTypeError::new_err(format!(
-                "action: expected an array of floats of shape {expected}, found {found} ({e})"
-            ))
-        })?;
-        let a = arr.extract::<PyReadonlyArrayDyn<'_, f64>>()?;
-        fill!(a);
+        // float64 in place; lists, scalars, other dtypes through numpy (real numbers only).
+        let what = format!("an array of floats of shape {expected}");
+        fill!(crate::convert::real_array("action", obj, &what)?);
     }
     if let Some(i) = out.iter().position(|v| !v.is_finite()) {
         return Err(PyValueError::new_err(format!(
@@ -101,7 +87,7 @@ fn episode_dict<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let ep = e.episode();
     let d = PyDict::new(py);
-    d.set_item("seed", ep.seed)?;
+    d.set_item("seed", crate::convert::uint64(py, ep.seed)?)?;
     let key = match task.target_kind() {
         TargetKind::Force => "target_force_N",
         TargetKind::Impulse => "target_impulse_Ns",
@@ -218,9 +204,14 @@ impl TickEnvCore {
     }
 
     /// Seeds the stream of episode seeds (Gymnasium's ``reset(seed=...)``).
-    fn seed(&mut self, seed: u64) {
-        self.seeds = EpisodeSeeds::new(seed);
+    ///
+    /// Raises:
+    ///     TypeError: `seed` is not an int.
+    ///     ValueError: `seed` is outside [0, 2**64).
+    fn seed(&mut self, seed: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.seeds = EpisodeSeeds::new(crate::convert::seed("seed", seed)?);
         self.seeded = true;
+        Ok(())
     }
 
     /// Starts the next episode (simulating the approach, GIL released) and returns its first
@@ -526,8 +517,16 @@ impl TickVecCore {
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seeds: Option<Vec<u64>>,
+        seeds: Option<Vec<Bound<'py, PyAny>>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seeds = seeds
+            .map(|v| {
+                v.iter()
+                    .enumerate()
+                    .map(|(i, s)| crate::convert::seed(&format!("seeds[{i}]"), s))
+                    .collect::<PyResult<Vec<u64>>>()
+            })
+            .transpose()?;
         let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
         let obs = PyArray2::<f32>::zeros(py, [n, d], false);
         {

@@ -38,15 +38,18 @@ def test_check_env() -> None:
 
 def test_make() -> None:
     env = gymnasium.make(ENV_ID, target_force_N=1000.0, reward_joints=[4, 7])
-    assert env.spec is not None and env.spec.max_episode_steps == 1
+    # No TimeLimit: the strike's end is a termination, never a truncation too (SAC and TD3
+    # bootstrap on truncation).
+    assert env.spec is not None and env.spec.max_episode_steps is None
     obs, info = env.reset(seed=0)
     assert obs.dtype == np.float32 and obs.shape == (13,)
     assert env.observation_space.contains(obs)
     assert info["target_force_N"] == 1000.0
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-    # The env never truncates; the TimeLimit(1) of the registration marks the step truncated too.
-    assert terminated and truncated
-    assert not env.unwrapped.step(env.action_space.sample())[3]
+    assert terminated is True and truncated is False
+    # A second step raises, through the wrappers of gymnasium.make too.
+    with pytest.raises(RuntimeError, match=r"after the episode ended \(terminated=True"):
+        env.step(env.action_space.sample())
     assert isinstance(reward, float)
     assert len(info["peak_tau_Nm"]) == 7
     assert env.observation_space.contains(obs)
@@ -210,10 +213,10 @@ def test_target_force_range() -> None:
         assert obs[6] == np.float32(info["target_force_N"])
         targets.add(info["target_force_N"])
     assert len(targets) == 4
+    clone = pickle.loads(pickle.dumps(env))
     _, reward, *_, info = env.step(np.zeros(5, dtype=np.float32))
     force = -abs(info["peak_force_N"] - info["target_force_N"]) / info["target_force_N"]
     assert info["reward_force"] == pytest.approx(force, rel=1e-12)
-    clone = pickle.loads(pickle.dumps(env))
     assert clone.step(np.zeros(5, dtype=np.float32))[1] == reward
     with pytest.raises(ValueError, match=r"^target_force_range_N: expected 0 < lo <= hi in N"):
         FR3HammerPulseEnv(target_force_range_N=(10.0, 5.0))

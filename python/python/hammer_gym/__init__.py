@@ -44,6 +44,9 @@ from hammer_gym._core import (
 )
 from hammer_gym._types import StrikeSummary, TuneCandidate, TuneReport
 
+# No max_episode_steps (no TimeLimit): both environments end their episodes themselves, by
+# termination only (the pulse env after its one strike), so that a learner bootstrapping on
+# truncation (SAC, TD3) never bootstraps past a strike's end.
 if "hammer_gym/FR3Hammer-v0" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3Hammer-v0",
@@ -54,7 +57,6 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3HammerPulse-v0",
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
-        max_episode_steps=1,
     )
 # v1: the same environments on the model fitted to the paper (the embedded default).
 if "hammer_gym/FR3Hammer-v1" not in gymnasium.registry:
@@ -68,7 +70,6 @@ if "hammer_gym/FR3HammerPulse-v1" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3HammerPulse-v1",
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
-        max_episode_steps=1,
         kwargs={"model": "fitted"},
     )
 

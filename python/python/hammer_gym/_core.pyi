@@ -131,18 +131,18 @@ class PulseEnvCore:
     def param_high(self) -> _Array:
         """Upper bounds of the decision variables (SI units)."""
     def reset(self, seed: int) -> _Array32:
-        """Starts episode ``seed`` and returns its observation."""
+        """Starts episode ``seed`` (an int in [0, 2**64)) and returns its observation."""
     def episode(self) -> dict[str, Any] | None:
         """The episode drawn at the last reset, or None before the first reset."""
     def action_to_params(self, action: npt.ArrayLike) -> _Array:
         """The physical parameters of ``action`` (alpha, gamma, t_margin, beta, zeta)."""
     def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
-        """Runs the strike of ``action`` (5,): (obs, reward, terminated, info)."""
+        """Runs the strike of ``action`` (5,): (obs, reward, terminated, info); once per reset."""
     def render_points(self) -> _Array:
         """Points to draw the scene at the planned impact posture (14, 3), m, world."""
     def __getnewargs__(self) -> tuple[dict[str, Any]]: ...
-    def __getstate__(self) -> int | None: ...
-    def __setstate__(self, state: int | None) -> None: ...
+    def __getstate__(self) -> tuple[int | None, bool]: ...
+    def __setstate__(self, state: tuple[int | None, bool]) -> None: ...
 
 _TickState: TypeAlias = tuple[int, int, bool, tuple[int, list[float]] | None]
 
@@ -170,7 +170,7 @@ class TickEnvCore:
     def seeded(self) -> bool:
         """Whether the environment has been seeded."""
     def seed(self, seed: int) -> None:
-        """Seeds the stream of episode seeds."""
+        """Seeds the stream of episode seeds (an int in [0, 2**64))."""
     def reset(self) -> _Array32:
         """Starts the next episode (simulating the approach) and returns its observation."""
     def episode(self) -> dict[str, Any] | None:
@@ -205,7 +205,7 @@ class TickVecCore:
     def target_kind(self) -> str:
         """``"force"`` or ``"impulse"``."""
     def reset(self, seeds: list[int] | None = None) -> _Array32:
-        """Resets every environment; returns the observations (N, D)."""
+        """Resets every environment (seeds in [0, 2**64)); returns the observations (N, D)."""
     def step(self, actions: npt.ArrayLike) -> _VecStep:
         """Steps every environment: (obs (N, D), rewards (3, N): reward, reward_tau,
         reward_target; flags (2, N): terminated, reset; None or (final_obs, peak_tau_Nm (N, 7),

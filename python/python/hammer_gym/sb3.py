@@ -32,6 +32,7 @@ except ImportError as e:  # pragma: no cover - depends on the installation
     ) from e
 
 from hammer_gym._core import TickVecCore
+from hammer_gym.envs._options import seed_int
 from hammer_gym.envs.tick_v0 import observation_bounds
 from hammer_gym.vector import tick_options
 
@@ -68,7 +69,10 @@ class HammerVecEnv(VecEnv):
             )
         seeds: list[int] | None = None
         if any(s is not None for s in self._seeds):
-            seeds = [int(s) if s is not None else i for i, s in enumerate(self._seeds)]
+            seeds = [
+                seed_int(s, f"seed + {i}") if s is not None else i
+                for i, s in enumerate(self._seeds)
+            ]
         elif not self._started:
             rng = np.random.default_rng()
             seeds = [int(s) for s in rng.integers(0, 2**63 - 1, size=self.num_envs)]

@@ -1,16 +1,32 @@
 """The keyword arguments both environments share, collected into the cores' options dict.
 
 The Rust core checks every value (range, type) and names the option in its error; this module
-only maps the Python arguments onto the dict's keys and refuses unknown keyword arguments.
+only maps the Python arguments onto the dict's keys, refuses unknown keyword arguments and
+checks the seeds given to ``reset`` (before Gymnasium's ``Env.reset`` sees them).
 """
 
 from __future__ import annotations
 
+import operator
 import os
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["SHARED_DOC", "SHARED_KEYS", "check_unknown", "expand_shared_doc", "task_options"]
+import numpy as np
+
+__all__ = [
+    "SEED_RANGE",
+    "SHARED_DOC",
+    "SHARED_KEYS",
+    "check_seed",
+    "check_unknown",
+    "expand_shared_doc",
+    "seed_int",
+    "task_options",
+]
+
+# The seeds reset accepts (the Rust cores take an unsigned 64-bit seed).
+SEED_RANGE = "an int in [0, 2**64)"
 
 SHARED_KEYS = (
     "target_force_N",
@@ -43,7 +59,7 @@ SHARED_DOC = """\
 | ``tau_weight`` | float | 1.0 | ``w_tau`` |
 | ``target_weight`` | float | 1.0 | ``w_target`` |
 | ``randomize`` | bool | False | randomize the load cell per episode (the next three) |
-| ``height_offset_m`` | float | 0.002 | half-width of the plate height offset (m, world z) |
+| ``height_offset_m`` | float | 0.002 | half-width of the plate height offset (m, z; <= 0.05) |
 | ``inclination_deg`` | float | 2.0 | half-width of the plate tilt offset (deg, about x) |
 | ``stiffness_scale_range`` | (float, float) | (0.8, 1.25) | range of the cell stiffness scale |
 | ``sensor_noise`` | bool | False | noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
@@ -80,7 +96,7 @@ def task_options(
         "target_force_range_N": target_force_range_N,
         "target_impulse_range_Ns": target_impulse_range_Ns,
         "strike_speed_m_s": strike_speed_m_s,
-        "reward_joints": [int(j) for j in reward_joints],
+        "reward_joints": reward_joints,
         "tau_weight": tau_weight,
         "target_weight": target_weight,
         "randomize": randomize,
@@ -94,6 +110,30 @@ def task_options(
         "model": model,
     }
     return {k: v for k, v in d.items() if v is not None}
+
+
+def check_seed(seed: Any, name: str = "seed") -> int | None:
+    """`seed` as a Python int, or None: None or an int (or numpy integer) in [0, 2**64).
+
+    Raises:
+        TypeError: not an integer (a bool or a float such as 1.5 included), naming `name`.
+        ValueError: an integer outside [0, 2**64), naming `name` and the range.
+    """
+    return None if seed is None else seed_int(seed, name)
+
+
+def seed_int(seed: Any, name: str = "seed") -> int:
+    """`seed` as a Python int in [0, 2**64) (None is a TypeError); see :func:`check_seed`."""
+    found = f"{type(seed).__name__} {seed!r}"
+    if isinstance(seed, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected {SEED_RANGE}, found {found}")
+    try:
+        value = operator.index(seed)
+    except TypeError:
+        raise TypeError(f"{name}: expected {SEED_RANGE}, found {found}") from None
+    if not 0 <= value < 2**64:
+        raise ValueError(f"{name}: expected {SEED_RANGE}, found {value}")
+    return value
 
 
 def check_unknown(env: str, unknown: dict[str, Any], known: Sequence[str]) -> None:

@@ -12,7 +12,13 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
-from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
+from hammer_gym.envs._options import (
+    SHARED_KEYS,
+    check_seed,
+    check_unknown,
+    expand_shared_doc,
+    task_options,
+)
 from hammer_gym.envs._render import draw_scene
 
 __all__ = ["FR3HammerPulseEnv"]
@@ -101,10 +107,11 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
 
     ## Episode End
 
-    Every episode is one step: ``terminated`` is True after the strike; ``truncated`` is
-    always False from the env itself. ``gymnasium.make`` adds the ``TimeLimit`` of the
-    registration (``max_episode_steps=1``), which marks that step ``truncated`` too; SB3's
-    ``TimeLimit.truncated`` (``truncated and not terminated``) stays False.
+    Every episode is one step: ``terminated`` is True after the strike and ``truncated`` is
+    False (the strike's end is a true terminal state: nothing follows it to bootstrap from).
+    The registration sets no ``max_episode_steps``, so ``gymnasium.make`` adds no
+    ``TimeLimit`` that would mark the step truncated too. A further ``step`` raises
+    ``RuntimeError`` until ``reset``.
 
     ## Info
 
@@ -112,8 +119,19 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     ``peak_force_N``, ``impulse_Ns`` (load-cell impulse over 5 ms from the first contact tick),
     ``contact_time_s`` and ``t_switch_s`` (None if absent); the physical parameters
     ``alpha_Nm``, ``gamma_per_s``, ``t_margin_s``, ``beta_N``, ``zeta_per_s``; the episode's
-    ``seed``, ``target_force_N`` (or ``target_impulse_Ns``), ``height_offset_m``,
-    ``stiffness_scale``, ``inclination_offset_deg``.
+    ``seed`` (an int in [0, 2**63), drawn from ``np_random``), ``target_force_N`` (or
+    ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``,
+    ``inclination_offset_deg``. ``reset`` returns the episode's draw (the last five). Every
+    value fits the arrays Gymnasium's ``SyncVectorEnv`` and ``AsyncVectorEnv`` build.
+
+    ## Errors
+
+    ``reset(seed=...)`` takes None or an int in [0, 2**64) (``TypeError`` for another type,
+    ``ValueError`` out of range, naming ``seed``), and no ``options`` (``ValueError``, as
+    ``FR3Hammer-v0``). An action must hold five finite real numbers (a complex, bool or
+    string action is a ``TypeError``). A step before ``reset`` or after the strike is a
+    ``RuntimeError``. Options of the wrong type are a ``TypeError``, values out of range a
+    ``ValueError``, naming the option.
 
     ## Arguments
 
@@ -124,6 +142,16 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     | ``render_mode`` | str | None | None or ``"rgb_array"`` (the planned impact posture) |
 
     ## Version History
+
+    Both versions, changed in place (the strike, spaces and rewards are bit-identical, so no
+    new version): the registration has no ``max_episode_steps=1`` any more, so through
+    ``gymnasium.make`` the strike's end is ``terminated=True, truncated=False`` (was both
+    True: a learner bootstrapping on ``truncated`` bootstrapped past the terminal state;
+    SB3's ``TimeLimit.truncated`` was and is False); a second ``step`` raises (re-simulated
+    the strike), ``reset(options=...)`` raises (ignored them); inputs that were silently
+    misread are errors (a complex action, ``reward_joints=(7.9,)``, ``target_force_N=True``,
+    a ``height_offset_m`` above 0.05 m, a ``seed`` outside [0, 2**64)). -v1 had not been
+    released when it changed.
 
     - v1: the dynamics of the model fitted to the paper (``model="fitted"``, the embedded
       default of the CLI): the hammer held in the gripper as an eighth coordinate, joint 7's
@@ -211,6 +239,12 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
+        seed = check_seed(seed)
+        if options:
+            raise ValueError(
+                f"reset options: expected none (options are keyword arguments of make), "
+                f"found {sorted(options)}"
+            )
         super().reset(seed=seed)
         episode_seed = int(self.np_random.integers(0, 2**63 - 1))
         obs = self._core.reset(episode_seed)

@@ -13,7 +13,13 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import TickEnvCore
-from hammer_gym.envs._options import SHARED_KEYS, check_unknown, expand_shared_doc, task_options
+from hammer_gym.envs._options import (
+    SHARED_KEYS,
+    check_seed,
+    check_unknown,
+    expand_shared_doc,
+    task_options,
+)
 from hammer_gym.envs._render import draw_scene
 
 __all__ = ["TICK_KEYS", "FR3HammerEnv", "observation_bounds"]
@@ -130,8 +136,21 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     (7 floats, N m), ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
     if absent), ``episode_steps`` and ``physics_steps`` (the strike's physics work: ``flight``,
     ``coarse``, ``fine``, ``contact`` steps and ``fine_ticks``, approach included). ``reset``
-    returns the episode's draw: ``seed``, ``target_force_N`` (or ``target_impulse_Ns``),
-    ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``, ``t_s``.
+    returns the episode's draw: ``seed`` (a ``numpy.uint64``: the episode seed is a full
+    unsigned 64-bit number, which the int64 arrays Gymnasium's vector environments build for a
+    Python int cannot hold), ``target_force_N`` (or ``target_impulse_Ns``),
+    ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``, ``t_s``. Every value
+    is a bool, int, float, numpy scalar, None, list or dict of them, so ``SyncVectorEnv`` and
+    ``AsyncVectorEnv`` (and RLlib's env runners, which use them) collect the infos.
+
+    ## Errors
+
+    ``reset(seed=...)`` takes None or an int in [0, 2**64) (``TypeError`` for another type,
+    ``ValueError`` out of range, naming ``seed``), and no ``options`` (``ValueError``). An
+    action must hold one finite real number (a complex, bool or string action is a
+    ``TypeError``). A step before ``reset`` or after ``terminated`` is a ``RuntimeError``.
+    Options of the wrong type (a bool or complex for a float, a float such as 7.9 for a joint)
+    are a ``TypeError``, values out of range a ``ValueError``, naming the option.
 
     ## Arguments
 
@@ -146,6 +165,13 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     | ``render_mode`` | str | None | None or ``"rgb_array"`` (320 x 240 side view) |
 
     ## Version History
+
+    Both versions, changed in place (the dynamics, spaces and rewards are bit-identical, so no
+    new version): ``info["seed"]`` is a ``numpy.uint64`` of the same value (was a Python int,
+    which overflowed Gymnasium's vector environments); inputs that were silently misread are
+    errors (a complex action, ``reward_joints=(7.9,)``, ``target_force_N=True``, a
+    ``height_offset_m`` above 0.05 m, a ``seed`` outside [0, 2**64)). -v1 had not been
+    released when it changed.
 
     - v1: the dynamics of the model fitted to the paper (``model="fitted"``, the embedded
       default of the CLI): the hammer held in the gripper as an eighth coordinate, joint 7's
@@ -239,12 +265,13 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
-        super().reset(seed=seed)
+        seed = check_seed(seed)
         if options:
             raise ValueError(
                 f"reset options: expected none (options are keyword arguments of make), "
                 f"found {sorted(options)}"
             )
+        super().reset(seed=seed)
         if seed is not None:
             self._core.seed(seed)
         elif not self._core.seeded:
