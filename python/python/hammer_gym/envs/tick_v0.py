@@ -138,8 +138,9 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     ``coarse``, ``fine``, ``contact`` steps and ``fine_ticks``, approach included). ``reset``
     returns the episode's draw: ``seed`` (a ``numpy.uint64``: the episode seed is a full
     unsigned 64-bit number, which the int64 arrays Gymnasium's vector environments build for a
-    Python int cannot hold), ``target_force_N`` (or ``target_impulse_Ns``),
-    ``height_offset_m``, ``stiffness_scale``, ``inclination_offset_deg``, ``t_s``. Every value
+    Python int cannot hold; ``int(info["seed"])`` is the Python int, e.g. for ``json``),
+    ``target_force_N`` (or ``target_impulse_Ns``), ``height_offset_m``, ``stiffness_scale``,
+    ``inclination_offset_deg``, ``t_s``. Every value
     is a bool, int, float, numpy scalar, None, list or dict of them, so ``SyncVectorEnv`` and
     ``AsyncVectorEnv`` (and RLlib's env runners, which use them) collect the infos.
 
