@@ -112,6 +112,8 @@ def main() -> None:
         for n in (1, 2, 8):
             vector(f"hammer_gym/FR3Hammer-{v}", f"FR3Hammer-{v}", n)
         single(f"hammer_gym/FR3HammerPulse-{v}", f"FR3HammerPulse-{v} (a step = a strike)")
+        for n in (2, 8):
+            vector(f"hammer_gym/FR3HammerPulse-{v}", f"FR3HammerPulse-{v} (a step = a strike)", n)
     single("Pusher-v5", "MuJoCo Pusher-v5")
     for n in (1, 2, 8):
         vector("Pusher-v5", "MuJoCo Pusher-v5", n, vectorization_mode="sync")

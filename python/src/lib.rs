@@ -2,7 +2,7 @@
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
-//! ([`simulate`]), the pulse task's core ([`pulse`]), the tick task's single and batched cores
+//! ([`simulate`]), the pulse task's single and batched cores ([`pulse`], [`pulse_vec`]), the tick task's single and batched cores
 //! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
 //! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod fr3;
 pub mod options;
 pub mod pulse;
+pub mod pulse_vec;
 pub mod simulate;
 pub mod tick;
 pub mod tune;
@@ -36,6 +37,8 @@ mod _core {
     };
     #[pymodule_export]
     use crate::pulse::PulseEnvCore;
+    #[pymodule_export]
+    use crate::pulse_vec::PulseVecCore;
     #[pymodule_export]
     use crate::simulate::simulate;
     #[pymodule_export]

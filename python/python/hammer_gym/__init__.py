@@ -57,6 +57,7 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3HammerPulse-v0",
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
+        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
     )
 # v1: the same environments on the model fitted to the paper (the embedded default).
 if "hammer_gym/FR3Hammer-v1" not in gymnasium.registry:
@@ -70,6 +71,7 @@ if "hammer_gym/FR3HammerPulse-v1" not in gymnasium.registry:
     gymnasium.register(
         id="hammer_gym/FR3HammerPulse-v1",
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
+        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
         kwargs={"model": "fitted"},
     )
 

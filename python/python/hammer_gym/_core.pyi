@@ -115,6 +115,30 @@ def experiment(
     """Run an experiment or comparison (``hammer experiment``/``compare``); return the summary."""
 
 @final
+class PulseVecCore:
+    """N strikes of the pulse task in parallel (Rust core of ``FR3HammerPulseVectorEnv``)."""
+
+    def __new__(cls, num_envs: int, options: dict[str, Any] | None = None) -> Self: ...
+    @property
+    def num_envs(self) -> int:
+        """Number of environments."""
+    @property
+    def obs_dim(self) -> int:
+        """Length of one environment's observation."""
+    @property
+    def caches_m2_start(self) -> bool:
+        """Whether strikes start from the cached trial at the start of M2 (a fixed task)."""
+    def reset(self, seeds: Sequence[int]) -> _Array32:
+        """Starts environment i's episode with ``seeds[i]``; returns the observations (N, D)."""
+    def step(
+        self, actions: npt.ArrayLike, next_seeds: Sequence[int] | None = None
+    ) -> tuple[_Array32, _Array, _Array, _Array, _Array, npt.NDArray[np.uint64]]:
+        """Strikes every environment (actions (N, 5)) with the GIL released, then starts the
+        next episodes: (obs (N, D), rewards (3, N): reward, reward_tau, reward_target,
+        peak_tau_Nm (N, 7), figures (2, N): peak_force_N, impulse_Ns, params (N, 5), seeds (N,))."""
+    def __getnewargs__(self) -> tuple[int, dict[str, Any]]: ...
+
+@final
 class PulseEnvCore:
     """The one-decision strike task (Rust core of ``FR3HammerPulse-v0``)."""
 

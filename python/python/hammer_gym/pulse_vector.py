@@ -1,0 +1,151 @@
+"""Native batching of ``FR3HammerPulse`` as a Gymnasium ``VectorEnv``.
+
+``gymnasium.make_vec("hammer_gym/FR3HammerPulse-v1", num_envs=N)`` returns
+:class:`FR3HammerPulseVectorEnv`: N strikes run in Rust on all cores (rayon) with the GIL
+released, one call per step. An episode is one strike, so the batch resets in the same step
+(``AutoresetMode.SAME_STEP``): every step ends every sub-environment's episode
+(``terminated``), returns the next episodes' observations, and puts the ended ones' in
+``info["final_obs"]`` (and their infos in ``info["final_info"]``). Sub-environment ``i`` draws
+its episodes as a single ``FR3HammerPulse`` reset with ``seed + i`` and then reset after each
+strike, bit for bit.
+
+Infos are dicts of arrays (with ``_key`` masks, all True): ``reward_tau`` and ``reward_force``
+(or ``reward_impulse``), ``peak_tau_Nm`` (N, 7), ``peak_force_N``, ``impulse_Ns``, the decision
+variables in SI units (``alpha_Nm``, ``gamma_per_s``, ``t_margin_s``, ``beta_N``,
+``zeta_per_s``) and the struck episodes' ``seed`` (uint64).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from hammer_gym._core import PulseVecCore
+from hammer_gym.envs._options import seed_int
+from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
+
+__all__ = ["FR3HammerPulseVectorEnv"]
+
+_PARAMS = ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")
+
+
+class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
+    """N ``FR3HammerPulse`` environments struck in parallel in Rust.
+
+    Args:
+        num_envs: number of sub-environments.
+        autoreset_mode: only ``"same_step"`` (an episode is one step).
+        render_mode: only None (render a single ``FR3HammerPulse``).
+        **kwargs: the keyword arguments of ``FR3HammerPulse`` (same defaults; ``model`` as the
+            registered id sets it).
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode: expected None (render a single FR3HammerPulse), found {render_mode!r}"
+            )
+        if autoreset_mode not in (AutoresetMode.SAME_STEP, "same_step", "SAME_STEP"):
+            raise ValueError(
+                f"autoreset_mode: expected AutoresetMode.SAME_STEP (an episode is one strike), "
+                f"found {autoreset_mode!r}"
+            )
+        # One single environment checks the keyword arguments and gives the spaces and the
+        # core's options.
+        single = FR3HammerPulseEnv(**kwargs)
+        (options,) = single._core.__getnewargs__()
+        self._core = PulseVecCore(int(num_envs), options)
+        self.num_envs = self._core.num_envs
+        self.render_mode = None
+        self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+        self.single_observation_space = single.observation_space
+        self.single_action_space = single.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        impulse = any(options.get(k) is not None for k in ("target_impulse_Ns", "target_impulse_range_Ns"))
+        self._target_key = "reward_impulse" if impulse else "reward_force"
+        self._rngs: list[np.random.Generator] = []
+        self._obs: npt.NDArray[np.float32] | None = None
+        single.close()
+
+    def _draw(self) -> list[int]:
+        """The next episode seed of every sub-environment (as a single one's reset draws it)."""
+        return [int(r.integers(0, 2**63 - 1)) for r in self._rngs]
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        if options:
+            raise ValueError(
+                f"reset options: expected none (options are keyword arguments of make_vec), "
+                f"found {sorted(options)}"
+            )
+        if seed is None:
+            if not self._rngs:
+                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        elif isinstance(seed, (int, np.integer)):
+            base = seed_int(seed)
+            seeds = [seed_int(base + i, f"seed + {i}") for i in range(self.num_envs)]
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        else:
+            seeds = [seed_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
+            if len(seeds) != self.num_envs:
+                raise ValueError(
+                    f"seed: expected an int or {self.num_envs} ints, found {len(seeds)} ints"
+                )
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._obs = self._core.reset(self._draw())
+        return self._obs.copy(), {}
+
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        if self._obs is None:
+            raise RuntimeError("step() called before reset(): call reset() first")
+        obs, rewards, peak_tau, figures, params, seeds = self._core.step(actions, self._draw())
+        everywhere = np.ones(self.num_envs, dtype=np.bool_)
+        values: dict[str, Any] = {
+            "reward_tau": rewards[1],
+            self._target_key: rewards[2],
+            "peak_tau_Nm": peak_tau,
+            "peak_force_N": figures[0],
+            "impulse_Ns": figures[1],
+            "seed": seeds,
+        }
+        values.update({name: params[:, k] for k, name in enumerate(_PARAMS)})
+        info: dict[str, Any] = {}
+        for k, v in values.items():
+            info[k] = v
+            info[f"_{k}"] = everywhere.copy()
+        final_info = dict(info)
+        # The pulse task observes only the plan and the episode's target: the ended episodes'
+        # last observation is their first.
+        info["final_obs"] = self._obs
+        info["_final_obs"] = everywhere.copy()
+        info["final_info"] = final_info
+        info["_final_info"] = everywhere.copy()
+        self._obs = obs.copy()
+        terminated = everywhere.copy()
+        truncated = np.zeros(self.num_envs, dtype=np.bool_)
+        return obs, rewards[0], terminated, truncated, info

@@ -1,0 +1,66 @@
+"""The native batch of ``FR3HammerPulse`` (``gym.make_vec``): N strikes in Rust in parallel that
+reproduce N single environments bit for bit, same-step autoreset, infos that Gymnasium's vector
+arrays hold, and bad input refused."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hammer_gym
+from hammer_gym.pulse_vector import FR3HammerPulseVectorEnv
+
+gym.register_envs(hammer_gym)
+
+
+@pytest.mark.parametrize("env_id", ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v1"])
+def test_make_vec_is_the_native_batch_and_equals_single_envs(env_id: str) -> None:
+    n = 3
+    vec = gym.make_vec(env_id, num_envs=n, randomize=True)
+    assert isinstance(vec.unwrapped, FR3HammerPulseVectorEnv)
+    rng = np.random.default_rng(0)
+    actions = [rng.uniform(-1, 1, size=(n, 5)).astype(np.float32) for _ in range(2)]
+    obs, _ = vec.reset(seed=10)
+    steps = []
+    for a in actions:
+        steps.append(vec.step(a))
+    singles = [gym.make(env_id, randomize=True) for _ in range(n)]
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=10 + i)
+        assert np.array_equal(o, obs[i])
+        for k, a in enumerate(actions):
+            o2, r, term, trunc, info = env.step(a[i])
+            v_obs, v_r, v_term, v_trunc, v_info = steps[k]
+            assert r == v_r[i] and term and v_term[i] and not trunc and not v_trunc[i]
+            assert info["peak_tau_Nm"] == v_info["peak_tau_Nm"][i].tolist()
+            assert info["peak_force_N"] == v_info["peak_force_N"][i]
+            assert info["seed"] == v_info["seed"][i]
+            assert np.array_equal(o2, v_info["final_obs"][i])
+            o, _ = env.reset()
+            assert np.array_equal(o, v_obs[i]), "the next episode, as a single env's reset"
+    vec.close()
+
+
+def test_infos_fit_gymnasiums_arrays_and_bad_input_is_refused() -> None:
+    vec = gym.make_vec("hammer_gym/FR3HammerPulse-v1", num_envs=2)
+    with pytest.raises(RuntimeError, match="reset"):
+        vec.step(np.zeros((2, 5), dtype=np.float32))
+    vec.reset(seed=1)
+    _, reward, terminated, _, info = vec.step(np.zeros((2, 5), dtype=np.float32))
+    assert reward.shape == (2,) and terminated.all()
+    assert info["seed"].dtype == np.uint64 and info["alpha_Nm"].shape == (2,)
+    assert all(info[f"_{k}"].all() for k in ("reward_tau", "reward_force", "impulse_Ns"))
+    with pytest.raises(ValueError, match=r"actions.*\(2, 5\)"):
+        vec.step(np.zeros((2, 4), dtype=np.float32))
+    with pytest.raises(TypeError, match="actions"):
+        vec.step(np.zeros((2, 5), dtype=np.complex128))
+    with pytest.raises(ValueError, match="finite"):
+        vec.step(np.full((2, 5), np.nan))
+    with pytest.raises(ValueError, match="seed"):
+        vec.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        FR3HammerPulseVectorEnv(2, autoreset_mode="next_step")
+    with pytest.raises(TypeError, match="bogus"):
+        FR3HammerPulseVectorEnv(2, bogus=1)
+    vec.close()
