@@ -97,12 +97,14 @@ def test_calibrate_fits_a_logged_strike(tmp_path: Path) -> None:
     hammer_gym.experiment("exp2", presets=["B"], trials=1, out=logs, franka_logs=True)
     log = logs / "franka_B_1.csv"
     header = log.read_text().splitlines()[0].split(",")
-    assert header[:2] == ["time", "q1"] and "tau_ext_hat_filtered7" in header and header[-1] == "force"
+    assert header[:2] == ["time", "q1"] and header[-1] == "force"
+    assert "tau_ext_hat_filtered7" in header
     spec = tmp_path / "spec.toml"
     spec.write_text(LOG_SPEC)
     report = hammer_gym.calibrate(spec)
     (entry,) = report["logs"]
-    assert entry["name"] == "exp2 B" and entry["samples"] == 3 * 61  # (tau_J 4, 7 and the force) x 61 ticks
+    # (tau_J of joints 4 and 7, and the force) x 61 ticks
+    assert entry["name"] == "exp2 B" and entry["samples"] == 3 * 61
     assert 0.0 <= entry["rms_normalized_error"] < 0.05, entry
     # A bad log is a ConfigError naming the file, the line and the column.
     rows = log.read_text().splitlines()

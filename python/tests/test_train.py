@@ -38,7 +38,9 @@ def _ppo(env: Any, steps: int, n_steps: int, log_dir: Path) -> Any:
     model.learn(total_timesteps=steps)
     assert model.num_timesteps >= steps
     after = list(model.policy.parameters())
-    assert any(not bool((a == b).all()) for a, b in zip(after, before)), "training left the policy"
+    assert any(not bool((a == b).all()) for a, b in zip(after, before, strict=True)), (
+        "training left the policy"
+    )
     return model
 
 
@@ -63,7 +65,7 @@ def test_ppo_on_fr3_hammer_is_seeded_and_evaluates(tmp_path: Path) -> None:
     env_id = "hammer_gym/FR3Hammer-v1"
     model = _ppo(gymnasium.make(env_id), 2048, 512, tmp_path / "a")
     again = _ppo(gymnasium.make(env_id), 2048, 512, tmp_path / "b")
-    for p, q in zip(model.policy.parameters(), again.policy.parameters()):
+    for p, q in zip(model.policy.parameters(), again.policy.parameters(), strict=True):
         assert bool((p == q).all()), "the same seed trains the same policy"
     returns = _evaluate(model, env_id, range(100, 103))
     assert all(np.isfinite(r) and r <= 0.0 for r in returns), returns

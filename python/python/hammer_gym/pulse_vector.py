@@ -55,7 +55,8 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
     ) -> None:
         if render_mode is not None:
             raise ValueError(
-                f"render_mode: expected None (render a single FR3HammerPulse), found {render_mode!r}"
+                "render_mode: expected None (render a single FR3HammerPulse), "
+                f"found {render_mode!r}"
             )
         if autoreset_mode not in (AutoresetMode.SAME_STEP, "same_step", "SAME_STEP"):
             raise ValueError(
@@ -74,7 +75,8 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
         self.single_action_space = single.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        impulse = any(options.get(k) is not None for k in ("target_impulse_Ns", "target_impulse_range_Ns"))
+        keys = ("target_impulse_Ns", "target_impulse_range_Ns")
+        impulse = any(options.get(k) is not None for k in keys)
         self._target_key = "reward_impulse" if impulse else "reward_force"
         self._rngs: list[np.random.Generator] = []
         self._obs: npt.NDArray[np.float32] | None = None
