@@ -105,7 +105,10 @@ def test_calibrate_fits_a_logged_strike(tmp_path: Path) -> None:
     (entry,) = report["logs"]
     # (tau_J of joints 4 and 7, and the force) x 61 ticks
     assert entry["name"] == "exp2 B" and entry["samples"] == 3 * 61
-    assert 0.0 <= entry["rms_normalized_error"] < 0.05, entry
+    # The logged trial has the experiment's trial variation (sensor noise, a 1 mm plate error),
+    # the fit's simulation none: the trace error stays well above zero but bounded.
+    assert 0.0 < entry["rms_normalized_error"] < 0.3, entry
+    assert 250.0 <= report["parameters"][0]["value"] <= 450.0
     # A bad log is a ConfigError naming the file, the line and the column.
     rows = log.read_text().splitlines()
     cells = rows[5].split(",")

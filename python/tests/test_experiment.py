@@ -23,7 +23,7 @@ def test_summary_keys_files_and_seeds(tmp_path: Path) -> None:
             assert len(c[key]["mean"]) == 7 and len(c[key]["std"]) == 7
         assert c["peak_force_N"]["mean"] > 100.0
         assert c["impulse_Ns"]["mean"] > 0.0
-    assert "P1/B" in s["table"] and "reaction" in s["table"]
+    assert "P1/B" in s["table"] and "within 50 ms of the first contact" in s["table"]
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == {k: v for k, v in s.items() if k != "table"}
     assert (tmp_path / "figure.svg").is_file()

@@ -58,7 +58,7 @@ def test_infos_fit_gymnasiums_arrays_and_bad_input_is_refused() -> None:
     with pytest.raises(ValueError, match="finite"):
         vec.step(np.full((2, 5), np.nan))
     with pytest.raises(ValueError, match="seed"):
-        vec.reset(seed=[1, 2, 3])
+        FR3HammerPulseVectorEnv(2).reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="autoreset_mode"):
         FR3HammerPulseVectorEnv(2, autoreset_mode="next_step")
     with pytest.raises(TypeError, match="bogus"):

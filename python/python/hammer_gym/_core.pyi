@@ -15,6 +15,7 @@ __all__ = [
     "ConfigError",
     "HammerError",
     "PulseEnvCore",
+    "PulseVecCore",
     "SimulationError",
     "TickEnvCore",
     "TickVecCore",
