@@ -84,6 +84,14 @@ impl ConfigFile for HammerParams {
             c.positive(&format!("head.size[{i}]"), *s, "m")?;
         }
         c.positive("head.face_crown_radius", self.head.face_crown_radius, "m")?;
+        // Plausible ranges (docs/faults.md): the FR3 carries 3 kg; a typo such as 1e300 is
+        // named here rather than found as a diverged strike.
+        c.within("handle.mass", self.handle.mass, (0.0, 20.0), false, "kg")?;
+        c.within("handle.length", self.handle.length, (0.0, 2.0), true, "m")?;
+        c.within("head.mass", self.head.mass, (0.0, 20.0), true, "kg")?;
+        for (i, s) in self.head.size.iter().enumerate() {
+            c.within(&format!("head.size[{i}]"), *s, (0.0, 1.0), true, "m")?;
+        }
         let r = self.head.face_crown_radius;
         if r > 0.5 * self.head.size[1].min(self.head.size[2]) + 1e-12
             || 2.0 * r > self.head.size[0] + 1e-12
@@ -99,8 +107,23 @@ impl ConfigFile for HammerParams {
         if self.mount.kind == MountKind::Compliant {
             c.positive("mount.stiffness", self.mount.stiffness, "N m/rad")?;
             c.non_negative("mount.damping", self.mount.damping, "N m s/rad")?;
+            c.within(
+                "mount.stiffness",
+                self.mount.stiffness,
+                (0.0, 1e8),
+                true,
+                "N m/rad",
+            )?;
+            c.within(
+                "mount.damping",
+                self.mount.damping,
+                (0.0, 1e6),
+                false,
+                "N m s/rad",
+            )?;
             if let Some(t) = self.mount.slip_torque {
                 c.positive("mount.slip_torque", t, "N m")?;
+                c.within("mount.slip_torque", t, (0.0, 1e5), true, "N m")?;
             }
         }
         Ok(())

@@ -65,6 +65,35 @@ impl ConfigFile for LoadCellParams {
         c.positive("spring.stiffness", self.spring.stiffness, "N/m")?;
         c.non_negative("spring.damping", self.spring.damping, "N s/m")?;
         c.finite("pose.surface_center", &self.pose.surface_center)?;
+        // Plausible ranges (docs/faults.md): a typo such as a stiffness of 1e30 is named here
+        // rather than found as a diverged strike.
+        c.within("plate.mass", self.plate.mass, (0.0, 1e3), true, "kg")?;
+        for (i, s) in self.plate.size.iter().enumerate() {
+            c.within(&format!("plate.size[{i}]"), *s, (0.0, 5.0), true, "m")?;
+        }
+        c.within(
+            "spring.stiffness",
+            self.spring.stiffness,
+            (0.0, 1e11),
+            true,
+            "N/m",
+        )?;
+        c.within(
+            "spring.damping",
+            self.spring.damping,
+            (0.0, 1e8),
+            false,
+            "N s/m",
+        )?;
+        for (i, v) in self.pose.surface_center.iter().enumerate() {
+            c.within(
+                &format!("pose.surface_center[{i}]"),
+                *v,
+                (-5.0, 5.0),
+                false,
+                "m (world)",
+            )?;
+        }
         c.finite("pose.inclination_deg", &[self.pose.inclination_deg])?;
         if self.pose.inclination_deg.abs().partial_cmp(&90.0) != Some(std::cmp::Ordering::Less) {
             return Err(c.fail(

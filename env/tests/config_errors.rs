@@ -91,3 +91,86 @@ fn messages_are_stable_on_the_embedded_label() {
     let (label, _) = hammer_env::config::embedded("sim.toml").unwrap();
     assert_eq!(label, Path::new("<embedded>/configs/sim.toml"));
 }
+
+// Issue 14: out-of-range physical parameters are named up front (file, key, value, range)
+// instead of surfacing as "diverged".
+
+#[test]
+fn an_implausible_head_mass_is_named_with_its_range() {
+    let msg = with_file("hammer.toml", |t| t.replace("mass = 0.5 ", "mass = 1e300 "));
+    assert_mentions(
+        &msg,
+        &["hammer.toml", "head.mass", "plausible range", "20", "1e300"],
+    );
+}
+
+#[test]
+fn an_implausible_load_cell_stiffness_is_named_with_its_range() {
+    let msg = with_file("loadcell.toml", |t| {
+        t.replace("stiffness = 1.0e7", "stiffness = 1e30")
+    });
+    assert_mentions(
+        &msg,
+        &[
+            "loadcell.toml",
+            "spring.stiffness",
+            "plausible range",
+            "1e11",
+            "1e30",
+        ],
+    );
+}
+
+#[test]
+fn an_implausible_sensor_stiffness_is_named_with_its_range() {
+    let msg = with_file("gearbox.toml", |t| {
+        t.replace("stiffness = 1.0e4", "stiffness = 1e30")
+    });
+    assert_mentions(
+        &msg,
+        &["gearbox.toml", "stiffness", "plausible range", "1e30"],
+    );
+}
+
+#[test]
+fn every_shipped_config_directory_parses() {
+    use hammer_env::experiment::Experiment;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    for dir in ["", "stiff", "calibrated"] {
+        let source = ConfigSource::checked_dir(root.join(dir))
+            .unwrap_or_else(|e| panic!("configs/{dir}: {e}"));
+        SimConfig::load(&source).unwrap_or_else(|e| panic!("configs/{dir}: {e}"));
+        for exp in ["exp1", "exp2", "exp3"] {
+            Experiment::load(&source, exp).unwrap_or_else(|e| panic!("configs/{dir} {exp}: {e}"));
+        }
+    }
+}
+
+#[test]
+fn a_config_directory_must_exist_and_hold_known_files() {
+    let base = tempdir("checked-dir");
+    let expect = |dir: &Path, parts: &[&str]| match ConfigSource::checked_dir(dir) {
+        Ok(_) => panic!("{} was accepted", dir.display()),
+        Err(e) => assert_mentions(&e.to_string(), parts),
+    };
+    expect(&base.join("missing"), &["missing", "no such directory"]);
+    std::fs::write(base.join("file"), "").unwrap();
+    expect(&base.join("file"), &["file", "not a directory"]);
+    std::fs::create_dir_all(base.join("empty")).unwrap();
+    expect(&base.join("empty"), &["empty", "holds no config file"]);
+    let typo = base.join("typo");
+    std::fs::create_dir_all(&typo).unwrap();
+    std::fs::write(typo.join("hammr.toml"), "").unwrap();
+    expect(
+        &typo,
+        &["hammr.toml", "not a config file name", "hammer.toml"],
+    );
+    // A known file (and hammer tune's tuned.toml, JSON beside it, custom experiments) is fine.
+    let ok = base.join("ok");
+    std::fs::create_dir_all(ok.join("experiments")).unwrap();
+    std::fs::write(ok.join("tuned.toml"), "").unwrap();
+    std::fs::write(ok.join("report.json"), "{}").unwrap();
+    std::fs::write(ok.join("experiments/mine.toml"), "").unwrap();
+    ConfigSource::checked_dir(&ok).unwrap();
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -108,6 +108,18 @@ impl ConfigSource {
         }
     }
 
+    /// [`ConfigSource::dir`], checked first: `dir` must be a directory holding at least one
+    /// known config file (see [`file_names`]), and every `.toml` file at its top level must be
+    /// one of them (or [`IGNORED_FILES`]: `hammer tune`'s `tuned.toml` beside its
+    /// `controllers.toml`). `experiments/` may hold experiments of any name; other files
+    /// (JSON, CSV, SVG, subdirectories) are ignored. Without this check a misspelled or missing
+    /// directory would silently run the embedded defaults.
+    pub fn checked_dir(dir: impl Into<PathBuf>) -> Result<Self> {
+        let dir = dir.into();
+        check_config_dir(&dir)?;
+        Ok(Self::dir(dir))
+    }
+
     /// The embedded model `name` (one of [`MODELS`]) under this source's directory and texts.
     pub fn with_model(mut self, name: &str) -> Result<Self> {
         self.model = match name {
@@ -172,6 +184,74 @@ pub fn file_names() -> impl Iterator<Item = &'static str> {
     EMBEDDED.iter().map(|(n, _)| *n)
 }
 
+/// `.toml` files a config directory may hold beside the config files, unread: `hammer tune`'s
+/// `tuned.toml` (its output directory is a config directory through its `controllers.toml`).
+pub const IGNORED_FILES: [&str; 1] = ["tuned.toml"];
+
+/// What a config directory must be (see [`ConfigSource::checked_dir`]); errors name the path.
+pub fn check_config_dir(dir: &Path) -> Result<()> {
+    let known: Vec<&str> = file_names().collect();
+    let fail = |message: String| Error::config(dir, "<directory>", message);
+    let expected = "a directory holding at least one config file";
+    let meta = match std::fs::metadata(dir) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(fail(format!("no such directory; expected {expected}")));
+        }
+        Err(e) => return Err(Error::io(dir, e)),
+    };
+    if !meta.is_dir() {
+        return Err(fail(format!(
+            "not a directory; expected {expected} ({})",
+            known.join(", ")
+        )));
+    }
+    let mut found = 0;
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut names: Vec<String> = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| Error::io(dir, e))?;
+        names.push(entry.file_name().to_string_lossy().into_owned());
+    }
+    names.sort();
+    for name in &names {
+        let path = dir.join(name);
+        if name == "experiments" && path.is_dir() {
+            let sub = std::fs::read_dir(&path).map_err(|e| Error::io(&path, e))?;
+            for e in sub.flatten() {
+                if e.file_name().to_string_lossy().ends_with(".toml") {
+                    found += 1;
+                }
+            }
+        } else if name.ends_with(".toml") {
+            if known.contains(&name.as_str()) {
+                found += 1;
+            } else if !IGNORED_FILES.contains(&name.as_str()) {
+                return Err(Error::config(
+                    path,
+                    "<file>",
+                    format!(
+                        "not a config file name; expected one of {}",
+                        known
+                            .iter()
+                            .filter(|n| !n.contains('/'))
+                            .copied()
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    if found == 0 {
+        return Err(fail(format!(
+            "holds no config file; expected {expected} ({})",
+            known.join(", ")
+        )));
+    }
+    Ok(())
+}
+
 /// The embedded default of config file `name`.
 pub fn embedded(name: &str) -> Result<(PathBuf, String)> {
     EMBEDDED
@@ -223,6 +303,16 @@ pub trait ConfigFile: DeserializeOwned {
     }
 }
 
+/// `v` as written by hand: `20`, `0.5`, `1e11`, `1e300`.
+pub(crate) fn short(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && a.is_finite() && !(1e-3..1e4).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Validation helpers: each returns a [`Error::Config`] naming `file` and `key`.
 pub(crate) struct Check<'a> {
     pub file: &'a Path,
@@ -251,6 +341,35 @@ impl Check<'_> {
                 self.file,
                 key,
                 format!("expected a non-negative value in {unit}, found {value}"),
+            ))
+        }
+    }
+
+    /// `value` must be finite and within `[lo, hi]` (`lo` excluded if `open_lo`): the plausible
+    /// range of a physical parameter, so that a typo (`1e300`) is named before a simulation
+    /// diverges on it.
+    pub fn within(
+        &self,
+        key: &str,
+        value: f64,
+        (lo, hi): (f64, f64),
+        open_lo: bool,
+        unit: &str,
+    ) -> Result<()> {
+        let above = if open_lo { value > lo } else { value >= lo };
+        if value.is_finite() && above && value <= hi {
+            Ok(())
+        } else {
+            let open = if open_lo { "(" } else { "[" };
+            Err(Error::config(
+                self.file,
+                key,
+                format!(
+                    "expected a value in {unit} within the plausible range {open}{}, {}], found {}",
+                    short(lo),
+                    short(hi),
+                    short(value)
+                ),
             ))
         }
     }

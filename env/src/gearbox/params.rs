@@ -7,11 +7,18 @@ use serde::{Deserialize, Serialize};
 /// ([`crate::sim::load_gearbox`] replaces it with the file it read).
 pub const GEARBOX_FILE: &str = "gearbox.toml";
 
+/// The largest plausible output-referred inertia of a joint (kg m^2; the FR3's are below 1).
+pub const INERTIA_MAX: f64 = 100.0;
+/// The largest plausible torque-sensor stiffness (N m/rad; the FR3's is about 1e4).
+pub const STIFFNESS_MAX: f64 = 1e8;
+/// The largest plausible torque-sensor damping (N m s/rad; the FR3's is about 10).
+pub const DAMPING_MAX: f64 = 1e6;
+
 fn bad(key: &str, expected: &str, found: f64) -> Error {
     Error::config(
         GEARBOX_FILE,
         key,
-        format!("expected {expected}, found {found}"),
+        format!("expected {expected}, found {}", crate::config::short(found)),
     )
 }
 
@@ -192,6 +199,22 @@ impl GearParams {
         }
         if self.damping < 0.0 {
             return Err(bad(&key("damping"), ">= 0 N m s/rad", self.damping));
+        }
+        // Plausible ranges (docs/faults.md): a typo such as 1e30 is named here, not as a
+        // diverged strike.
+        for (k, v, hi, what) in [
+            ("inertia_motor", self.inertia_motor, INERTIA_MAX, "kg m^2"),
+            ("inertia_output", self.inertia_output, INERTIA_MAX, "kg m^2"),
+            ("stiffness", self.stiffness, STIFFNESS_MAX, "N m/rad"),
+            ("damping", self.damping, DAMPING_MAX, "N m s/rad"),
+        ] {
+            if v > hi {
+                return Err(bad(
+                    &key(k),
+                    &format!("a value in {what} within the plausible range [0, {hi:e}]"),
+                    v,
+                ));
+            }
         }
         let (ai, ao) = (self.alpha_i(), self.alpha_o());
         if ai >= 1.0 {

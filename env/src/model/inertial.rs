@@ -84,6 +84,8 @@ impl Inertial {
     pub fn validate(&self, file: &Path, key: &str) -> Result<()> {
         let check = Check { file };
         check.positive(&format!("{key}.mass"), self.mass, "kg")?;
+        // Plausible range (docs/faults.md): an FR3 link weighs a few kg.
+        check.within(&format!("{key}.mass"), self.mass, (0.0, 1e3), true, "kg")?;
         check.finite(&format!("{key}.com"), self.com.as_slice())?;
         check.finite(&format!("{key}.inertia"), self.inertia.as_slice())?;
         let eig = self.inertia.symmetric_eigen().eigenvalues;
