@@ -55,6 +55,16 @@ pub enum Error {
         /// What was expected and what was found.
         message: String,
     },
+    /// Another run holds the lock of the output directory ([`crate::trace::DirLock`]).
+    #[error(
+        "{}: another hammer run is writing this output directory (it holds {}); wait for it to finish or choose another --out",
+        dir.display(),
+        dir.join(crate::trace::LOCK_FILE).display()
+    )]
+    Locked {
+        /// The output directory.
+        dir: PathBuf,
+    },
     /// An I/O failure while writing results.
     #[error("{path}: {source}")]
     Io {

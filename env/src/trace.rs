@@ -1,24 +1,100 @@
 //! Writing traces (CSV) and summaries (JSON), atomically (write to a temporary file, rename).
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::fs::{File, OpenOptions, TryLockError};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::strike::{StrikeMetrics, TraceRow};
 
-/// Writes `bytes` to `path` atomically, creating the parent directory.
+/// Writes `bytes` to `path` atomically, creating the parent directory: the bytes go to a
+/// temporary file of a name unique to this process and call (`.NAME.PID.N.tmp`, created with
+/// `create_new` in the same directory), which is then renamed over `path`. Readers see the old
+/// file or the new one whole, never a torn one, also when two writers race (the last rename
+/// wins); a failed write removes its temporary file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if let Some(dir) = dir {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp_name = format!(
+        ".{name}.{}.{}.tmp",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    );
+    let tmp = dir.map_or_else(|| PathBuf::from(&tmp_name), |d| d.join(&tmp_name));
+    let written = (|| {
+        let mut f = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_data()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(&tmp, e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+/// The name of the lock file [`DirLock`] holds in an output directory.
+pub const LOCK_FILE: &str = ".hammer.lock";
+
+/// An exclusive lock on an output directory, held while a run writes it (released on drop, or
+/// by the OS when the process ends, also when it is killed): a second run into the same
+/// directory is refused at once instead of mixing its files with the first's.
+///
+/// The lock is an advisory `flock`-style lock ([`File::try_lock`]) on `DIR/.hammer.lock`; the
+/// file stays behind (empty) and is harmless. Taking it also proves, before a long run, that
+/// the directory can be created and written.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Creates `dir` if needed and locks it; [`Error::Locked`] if another run holds it.
+    pub fn acquire(dir: &Path) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let path = dir.join(LOCK_FILE);
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                return Err(Error::Locked {
+                    dir: dir.to_path_buf(),
+                });
+            }
+            Err(TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+        }
+        // Prove the directory writable now, not after the run.
+        let probe = dir.join(format!(".hammer.probe.{}", std::process::id()));
+        std::fs::write(&probe, b"").map_err(|e| Error::io(&probe, e))?;
+        let _ = std::fs::remove_file(&probe);
+        Ok(Self { _file: file, path })
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
 }
 
 /// Writes pretty JSON atomically.
@@ -45,6 +121,7 @@ pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
                 .chain(r.qd.iter())
                 .chain(r.out.tau_cmd.iter())
                 .chain(r.out.tau_j.iter())
+                .chain(r.out.tau_ext.iter())
         {
             let _ = write!(s, ",{v:.9e}");
         }
@@ -58,8 +135,12 @@ pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<()> {
 }
 
 /// `summary.json` of `hammer simulate` (keys of DESIGN.md, "Interfaces", plus more).
+///
+/// `contact` is `false` when the hammer never touched the load cell (then the peaks are zero
+/// and `warning` says so).
 pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
-    json!({
+    let mut v = json!({
+        "contact": m.contact_time_s.is_some(),
         "peak_force_N": m.peak_force_n,
         "impulse_Ns": m.impulse_ns,
         "impulse_total_Ns": m.impulse_total_ns,
@@ -70,5 +151,12 @@ pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
         "contact_steps": m.contact_steps,
         "flight_steps": m.flight_steps,
         "wall_s": wall_s,
-    })
+    });
+    if m.contact_time_s.is_none() {
+        v["warning"] = NO_CONTACT_WARNING.into();
+    }
+    v
 }
+
+/// The warning of a strike that never touched the load cell.
+pub const NO_CONTACT_WARNING: &str = "no contact: the hammer never touched the load cell (placed out of reach?); the peak force, impulse and torques are zero and mean nothing";
