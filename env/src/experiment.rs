@@ -234,13 +234,7 @@ impl Experiment {
     /// Loads experiment `name` ("exp2": `experiments/exp2.toml` of `source`; or a path to a
     /// `.toml` file) with the other configs from `source`, and plans it.
     pub fn load(source: &ConfigSource, name: &str) -> Result<Self> {
-        let (file, text) = if name.ends_with(".toml") {
-            let p = PathBuf::from(name);
-            let t = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-            (p, t)
-        } else {
-            source.read(&format!("experiments/{name}.toml"))?
-        };
+        let (file, text) = Self::read_spec(source, name)?;
         let spec: ExperimentToml = crate::config::parse(&file, &text)?;
         let stem = Path::new(name)
             .file_stem()
@@ -250,6 +244,47 @@ impl Experiment {
         let sim = SimConfig::load(source)?;
         let presets = load_presets(source)?;
         Self::build(stem, file, spec, sim, &presets)
+    }
+
+    /// The text of experiment `name` and its label: a path (it holds a path separator or ends
+    /// in `.toml`) is read as the file itself, never joined to `experiments/`; a bare name
+    /// (letters, digits, `_`, `-`) is `experiments/NAME.toml` of `source`.
+    fn read_spec(source: &ConfigSource, name: &str) -> Result<(PathBuf, String)> {
+        let bare = "exp1, exp2, exp3 or another experiments/NAME.toml of --config";
+        if name.ends_with(".toml") || name.contains('/') || name.contains('\\') {
+            let p = PathBuf::from(name);
+            if !p.is_file() {
+                return Err(Error::InvalidArgument {
+                    what: "experiment".into(),
+                    message: format!(
+                        "{name:?}: no such file; expected a path to an experiment .toml file, or a bare name ({bare})"
+                    ),
+                });
+            }
+            let t = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+            return Ok((p, t));
+        }
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(Error::InvalidArgument {
+                what: "experiment".into(),
+                message: format!(
+                    "expected a bare name ({bare}: letters, digits, '_', '-') or a path to a .toml file, found {name:?}"
+                ),
+            });
+        }
+        source
+            .read(&format!("experiments/{name}.toml"))
+            .map_err(|e| match e {
+                Error::Config { .. } => Error::InvalidArgument {
+                    what: "experiment".into(),
+                    message: format!("no experiment {name:?}; expected {bare}"),
+                },
+                e => e,
+            })
     }
 
     /// Plans `spec` on `sim` (its load-cell pose replaced by the target) with presets from
@@ -696,12 +731,32 @@ impl Comparison {
             .collect()
     }
 
+    /// Per preset, the trials whose hammer never touched the load cell (their peaks are zero
+    /// and mean nothing; `hammer experiment` warns about them).
+    pub fn trials_without_contact(&self) -> Vec<(String, usize)> {
+        self.results
+            .iter()
+            .map(|(name, trials)| {
+                let n = trials
+                    .iter()
+                    .filter(|t| t.metrics.contact_time_s.is_none())
+                    .count();
+                (name.clone(), n)
+            })
+            .filter(|(_, n)| *n > 0)
+            .collect()
+    }
+
     /// `summary.json` (DESIGN.md, "Interfaces", plus `seed`, `variant`, per preset
+    /// `trials_without_contact`,
     /// `peak_tau_ext_Nm`, `peak_tau_reaction_Nm` and `switch_delay_ms`).
     pub fn summary_json(&self) -> Value {
         let trials = self.results.first().map(|r| r.1.len()).unwrap_or(0);
         let mut ctrls = serde_json::Map::new();
+        let missed: std::collections::BTreeMap<String, usize> =
+            self.trials_without_contact().into_iter().collect();
         for (name, s) in self.stats() {
+            let no_contact = missed.get(&name).copied().unwrap_or(0);
             ctrls.insert(
                 name,
                 json!({
@@ -712,6 +767,7 @@ impl Comparison {
                     "peak_tau_reaction_Nm": {"mean": s.reaction_mean, "std": s.reaction_std},
                     "switch_delay_ms": s.switch_delay_ms,
                     "contact_after_T_h_ms": s.contact_ms,
+                    "trials_without_contact": no_contact,
                 }),
             );
         }
