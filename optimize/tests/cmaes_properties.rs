@@ -365,3 +365,44 @@ fn argument_errors_carry_context() {
     es.tell(&vec![1.0; xs.len()]).unwrap(); // still pending after the mismatch
     assert_eq!(es.generations(), 1);
 }
+
+#[test]
+fn a_strict_budget_is_never_exceeded() {
+    // Issue 14: `hammer tune --budget 20` ran 27 strikes (the last generation completed).
+    // lambda = 4 + floor(3 ln 6) = 9 in 6-D; with restarts the population doubles.
+    let x0 = [1.0; 6];
+    for (budget, expect) in [(20, 18), (9, 9), (5, 0), (100, 99)] {
+        let o = Options {
+            seed: 2,
+            max_fevals: Some(budget),
+            strict_budget: true,
+            ..Options::default()
+        };
+        let out = minimize(sphere, &x0, 0.5, &o).unwrap();
+        assert_eq!(out.termination, Termination::MaxFevals, "budget {budget}");
+        assert_eq!(out.evaluations, expect, "budget {budget}");
+    }
+    // Restarts with a larger population stop before a generation that would not fit.
+    let o = Options {
+        seed: 3,
+        restarts: 4,
+        max_fevals: Some(1000),
+        strict_budget: true,
+        max_iterations: Some(5),
+        ..Options::default()
+    };
+    // Runs of 5 generations: 45 + 90 + 180 + 360, then 144 per generation up to 963.
+    let out = minimize(rastrigin, &x0, 2.0, &o).unwrap();
+    assert!(
+        out.evaluations <= 1000 && out.evaluations > 1000 - 144,
+        "{}",
+        out.evaluations
+    );
+    // Without `strict_budget`, pycma's rule: the last generation is completed.
+    let o = Options {
+        seed: 2,
+        max_fevals: Some(20),
+        ..Options::default()
+    };
+    assert_eq!(minimize(sphere, &x0, 0.5, &o).unwrap().evaluations, 27);
+}

@@ -134,8 +134,13 @@ pub struct Options {
     /// Factor of the population size at each restart (default: `2`, IPOP doubling).
     pub population_factor: usize,
     /// Global: stop once this many evaluations are done, over all restarts
-    /// (default: `None`, no limit). The last generation is completed.
+    /// (default: `None`, no limit). The last generation is completed, so up to
+    /// `lambda - 1` more are spent, unless `strict_budget`.
     pub max_fevals: Option<usize>,
+    /// Make `max_fevals` a hard bound (default: `false`, pycma's rule): a generation
+    /// is started only if all its `lambda` evaluations fit in the budget, so a run
+    /// ends at or below `max_fevals` (with none at all if one generation does not fit).
+    pub strict_budget: bool,
     /// Local: generations per run (default: `None`, meaning pycma's
     /// `100 + 150 (n + 3)^2 / sqrt(lambda)`).
     pub max_iterations: Option<usize>,
@@ -173,6 +178,7 @@ impl Default for Options {
             restarts: 0,
             population_factor: 2,
             max_fevals: None,
+            strict_budget: false,
             max_iterations: None,
             target_f: None,
             tol_fun: 1e-11,

@@ -212,6 +212,16 @@ impl CmaEs {
             if let Some(t) = self.termination {
                 return Ok(self.build_outcome(t));
             }
+            // A strict budget: no generation that would not fit (e.g. after a restart's larger
+            // population, or a budget below one generation).
+            if self.options.strict_budget
+                && self.pending.is_none()
+                && let Some(t) = self.global_stop()
+            {
+                self.runs.push(self.record(t));
+                self.termination = Some(t);
+                continue;
+            }
             let candidates = self.ask()?;
             let values: Vec<f64> = candidates.par_iter().map(|x| f(x)).collect();
             self.tell(&values)?;
@@ -376,7 +386,13 @@ impl CmaEs {
         if o.target_f.is_some_and(|t| self.best_f <= t) {
             return Some(Termination::TargetF);
         }
-        if o.max_fevals.is_some_and(|m| self.evaluations >= m) {
+        // Strict: stop when the next generation would not fit; else once the budget is spent.
+        let next = if o.strict_budget {
+            self.run.params.lambda
+        } else {
+            1
+        };
+        if o.max_fevals.is_some_and(|m| self.evaluations + next > m) {
             return Some(Termination::MaxFevals);
         }
         None
