@@ -19,6 +19,7 @@ use crate::cmaes::{Progress, Snapshot};
 use crate::error::Error;
 use crate::refine::{RefineStep, refine};
 use crate::tune::{Candidate, Problem, Target, TuneConfig, preset_toml};
+use hammer_env::config::ConfigFile as _;
 
 /// What to tune.
 #[derive(Clone, Debug)]
@@ -61,6 +62,58 @@ pub struct TuneOutcome {
     pub preset: String,
 }
 
+/// The key of `cmaes_state.json` that records what the search was started with.
+pub const REQUEST_KEY: &str = "tune_request";
+
+/// What a resumed search must share with the one that wrote the state: the target, the seed,
+/// the joint weights, the bounds, the tolerance, the base preset and the experiment (the budget,
+/// the restarts and the refinement may change).
+fn request_record(req: &TuneRequest) -> Value {
+    let c = &req.config;
+    json!({
+        "target": req.target,
+        "seed": c.search.seed,
+        "weights": req.weights,
+        "bounds": c.bounds,
+        "tolerance": c.search.tolerance,
+        "base": c.search.base,
+        "experiment": c.search.experiment,
+    })
+}
+
+/// Refuses to resume a state written for another request (or one that records none).
+fn check_resume(path: &std::path::Path, stored: Option<Value>, now: &Value) -> Result<(), Error> {
+    let Some(stored) = stored else {
+        return Err(Error::InvalidParameter {
+            name: "resume",
+            reason: format!(
+                "{} records no tuning request (written by an older hammer): cannot check that it continues this search; rerun without --resume to start over",
+                path.display()
+            ),
+        });
+    };
+    if &stored == now {
+        return Ok(());
+    }
+    let mut diffs = Vec::new();
+    if let (Some(a), Some(b)) = (stored.as_object(), now.as_object()) {
+        for (k, v) in b {
+            let old = a.get(k).unwrap_or(&Value::Null);
+            if old != v {
+                diffs.push(format!("{k}: started with {old}, now {v}"));
+            }
+        }
+    }
+    Err(Error::InvalidParameter {
+        name: "resume",
+        reason: format!(
+            "{} was started for another search ({}); resume with the same target, seed, joints and tune.toml, or rerun without --resume to start over",
+            path.display(),
+            diffs.join("; ")
+        ),
+    })
+}
+
 fn io(e: hammer_env::Error) -> Error {
     Error::Sim(e.to_string())
 }
@@ -68,6 +121,11 @@ fn io(e: hammer_env::Error) -> Error {
 /// Runs the search and the refinement; `progress` sees every generation and step.
 pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<TuneOutcome, Error> {
     let start = Instant::now();
+    // Up front, before any strike or file: a bad config (NaN, reversed bounds) never reaches
+    // the report or the state.
+    req.config
+        .validate(std::path::Path::new("tune.toml (with the overrides)"))?;
+    let record = request_record(req);
     let problem = Problem::new(&req.source, req.config.clone(), req.target, req.weights)?;
     let baseline = problem.evaluate_params(&problem.base_params());
     // The base preset at the speed scaled to the target: the fair comparison for a target far
@@ -92,8 +150,15 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         {
             history = h;
         }
+        let mut state: Value = serde_json::from_str(&text)
+            .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?;
+        check_resume(
+            path,
+            state.as_object_mut().and_then(|o| o.remove(REQUEST_KEY)),
+            &record,
+        )?;
         Some(
-            serde_json::from_str(&text)
+            serde_json::from_value(state)
                 .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?,
         )
     } else {
@@ -124,14 +189,16 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             r.extend(e);
         }
         let ctrl = problem.controller_of(best);
-        let mut results = vec![
-            write_json(&dir.join("report.json"), &report),
-            write_atomic(
+        let mut results = vec![write_json(&dir.join("report.json"), &report)];
+        // Only a preset that delivers the target is written as the tuned one.
+        if best.feasible {
+            results.push(write_atomic(
                 &dir.join("tuned.toml"),
                 preset_toml("tuned", &ctrl, best).as_bytes(),
-            ),
-        ];
-        if let (Some(s), Some(p)) = (snapshot, &state_path) {
+            ));
+        }
+        if let (Some(mut s), Some(p)) = (snapshot, &state_path) {
+            s[REQUEST_KEY] = record.clone();
             results.push(write_json(p, &s));
         }
         for r in results {
@@ -215,6 +282,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
     });
     let report = json!({
         target_key: target_value,
+        "feasible": best.feasible,
         "best": best,
         "baseline": baseline,
         "baseline_scaled_speed": baseline_scaled,
@@ -235,13 +303,24 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
     let preset = preset_toml("tuned", &ctrl, &best);
     if let Some(dir) = &req.out {
         write_json(&dir.join("report.json"), &report).map_err(io)?;
-        write_atomic(&dir.join("tuned.toml"), preset.as_bytes()).map_err(io)?;
-        let (_, presets) = req.source.read("controllers.toml")?;
-        write_atomic(
-            &dir.join("controllers.toml"),
-            format!("{presets}\n{preset}").as_bytes(),
-        )
-        .map_err(io)?;
+        if best.feasible {
+            write_atomic(&dir.join("tuned.toml"), preset.as_bytes()).map_err(io)?;
+            let (_, presets) = req.source.read("controllers.toml")?;
+            write_atomic(
+                &dir.join("controllers.toml"),
+                format!("{presets}\n{preset}").as_bytes(),
+            )
+            .map_err(io)?;
+        } else {
+            // No preset for a target it does not deliver, and none left from an earlier run.
+            for name in ["tuned.toml", "controllers.toml"] {
+                match std::fs::remove_file(dir.join(name)) {
+                    Ok(()) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(e) => return Err(io(hammer_env::Error::io(dir.join(name), e))),
+                }
+            }
+        }
     }
     Ok(TuneOutcome {
         report,

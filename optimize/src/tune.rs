@@ -11,8 +11,9 @@
 //! off, so each candidate is one deterministic strike.
 
 use std::ops::ControlFlow;
+use std::path::Path;
 
-use hammer_env::config::ConfigSource;
+use hammer_env::config::{ConfigFile, ConfigSource};
 use hammer_env::controller::{ControllerParams, PulseTable};
 use hammer_env::experiment::{Experiment, TrialResult, Variant};
 use hammer_env::model::DOF;
@@ -32,6 +33,121 @@ pub struct TuneConfig {
     /// The QP refinement of a free-form pulse after the search (defaults if absent).
     #[serde(default)]
     pub refine: crate::refine::RefineConfig,
+}
+
+impl ConfigFile for TuneConfig {
+    const FILE: &'static str = "tune.toml";
+
+    /// Every bound finite and ordered (`lower <= upper`; equal fixes the variable), the speed
+    /// ratio and gamma positive, zeta and beta non-negative, the tolerance in (0, 1], a budget
+    /// of at least one strike, at most 20 restarts and a usable `[refine]`: all checked before
+    /// any strike, errors naming the file and the key.
+    fn validate(&self, file: &Path) -> hammer_env::Result<()> {
+        let fail = |key: &str, message: String| hammer_env::Error::config(file, key, message);
+        let b = &self.bounds;
+        for (key, [lo, hi], min) in [
+            ("bounds.speed_ratio", b.speed_ratio, Some((0.0, true))),
+            ("bounds.alpha", b.alpha, None),
+            ("bounds.gamma", b.gamma, Some((0.0, true))),
+            ("bounds.t_margin", b.t_margin, None),
+            ("bounds.beta", b.beta, Some((0.0, false))),
+            ("bounds.zeta", b.zeta, Some((0.0, false))),
+        ] {
+            if !(lo.is_finite() && hi.is_finite()) {
+                return Err(fail(
+                    key,
+                    format!("expected finite bounds [lower, upper], found [{lo}, {hi}]"),
+                ));
+            }
+            if lo > hi {
+                return Err(fail(
+                    key,
+                    format!(
+                        "expected [lower, upper] with lower <= upper, found [{lo}, {hi}] (reversed)"
+                    ),
+                ));
+            }
+            if let Some((m, strict)) = min
+                && (lo < m || (strict && lo <= m))
+            {
+                let op = if strict { ">" } else { ">=" };
+                return Err(fail(
+                    key,
+                    format!("expected bounds {op} {m}, found a lower bound of {lo}"),
+                ));
+            }
+        }
+        let t = self.search.tolerance;
+        if !(t.is_finite() && t > 0.0 && t <= 1.0) {
+            return Err(fail(
+                "search.tolerance",
+                format!("expected a relative tolerance in (0, 1], found {t}"),
+            ));
+        }
+        if self.search.budget == 0 {
+            return Err(fail(
+                "search.budget",
+                "expected at least 1 strike, found 0".into(),
+            ));
+        }
+        if self.search.restarts > 20 {
+            return Err(fail(
+                "search.restarts",
+                format!(
+                    "expected at most 20 IPOP restarts (each doubles the population), found {}",
+                    self.search.restarts
+                ),
+            ));
+        }
+        for (key, v) in [
+            ("search.base", &self.search.base),
+            ("search.experiment", &self.search.experiment),
+        ] {
+            if v.trim().is_empty() {
+                return Err(fail(key, "expected a name, found an empty string".into()));
+            }
+        }
+        let r = &self.refine;
+        for (key, v) in [
+            ("refine.fd_step", r.fd_step),
+            ("refine.trust_radius", r.trust_radius),
+            ("refine.trust_radius_max", r.trust_radius_max),
+            ("refine.trust_radius_min", r.trust_radius_min),
+            ("refine.u_max", r.u_max),
+            ("refine.rate_max", r.rate_max),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(fail(key, format!("expected a positive number, found {v}")));
+            }
+        }
+        for (key, v) in [
+            ("refine.row_fraction", r.row_fraction),
+            ("refine.band", r.band),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                return Err(fail(
+                    key,
+                    format!("expected a fraction in (0, 1], found {v}"),
+                ));
+            }
+        }
+        if !(r.trust_radius_min <= r.trust_radius && r.trust_radius <= r.trust_radius_max) {
+            return Err(fail(
+                "refine.trust_radius",
+                format!(
+                    "expected trust_radius_min <= trust_radius <= trust_radius_max, found {} <= {} <= {}",
+                    r.trust_radius_min, r.trust_radius, r.trust_radius_max
+                ),
+            ));
+        }
+        if r.iterations > 0 && r.ticks_before + r.ticks_after == 0 {
+            return Err(fail(
+                "refine.ticks_before",
+                "expected at least one pulse value (ticks_before + ticks_after > 0)".into(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Lower and upper bound of each decision variable.
@@ -96,10 +212,17 @@ pub struct Candidate {
     pub impulse_Ns: f64,
     /// Peak |tau_J - g| per joint over M2 and M3 (N m).
     pub peak_tau_Nm: [f64; DOF],
-    /// Objective (weighted torque plus penalty).
+    /// Objective (weighted torque plus penalty; `+inf` for a failed strike, written `null` in
+    /// JSON and read back as `+inf`).
+    #[serde(deserialize_with = "f64_or_inf")]
     pub objective: f64,
     /// Whether the impact is within the tolerance.
     pub feasible: bool,
+}
+
+/// An `f64` of which `null` (JSON's spelling of a non-finite number) reads as `+inf`.
+fn f64_or_inf<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// The decision variables in physical units.
@@ -389,6 +512,8 @@ impl Problem {
             bounds: Some(Bounds::new(vec![0.0; 6], vec![1.0; 6])),
             restarts: self.cfg.search.restarts,
             max_fevals: Some(self.cfg.search.budget),
+            // The budget bounds what it says: no generation that would exceed it.
+            strict_budget: true,
             ..Options::default()
         }
     }

@@ -36,14 +36,17 @@ pub(crate) fn optimize_err(e: hammer_optimize::Error) -> PyErr {
 /// Args:
 ///     target_force: required peak load-cell force (N); or
 ///     target_impulse: required impulse over the 5 ms after contact (N s).
-///     budget: CMA-ES strikes at most (None: tune.toml's, 1200).
+///     budget: CMA-ES strikes at most (None: tune.toml's, 1200): a generation that would
+///         exceed it is not started (below one generation, 9 strikes, no search runs).
 ///     seed: CMA-ES seed (None: tune.toml's).
 ///     out: output directory for report.json, tuned.toml, controllers.toml and
-///         cmaes_state.json (None: nothing is written).
+///         cmaes_state.json (None: nothing is written). tuned.toml and controllers.toml only
+///         when the target is met (``report["feasible"]``).
 ///     joints: objective weight per joint, ``{joint (1..7): weight}`` (None: ``{7: 1.0}``).
 ///     config_dir: directory whose ``*.toml`` files replace the embedded defaults.
 ///     refine_iterations: linearizations of the QP refinement (None: tune.toml's; 0: none).
-///     resume: continue from ``out/cmaes_state.json``.
+///     resume: continue from ``out/cmaes_state.json`` (refused if it was started with another
+///         target, seed, joints or tune.toml).
 ///
 /// Returns:
 ///     dict: the report (``target_force_N`` or ``target_impulse_Ns``, ``best``, ``baseline``,

@@ -63,6 +63,8 @@ class TuneReport(TypedDict, total=False):
     Attributes:
         target_force_N: the target peak force (N), for a force target.
         target_impulse_Ns: the target impulse (N s), for an impulse target.
+        feasible: whether ``best`` delivers the target within the tolerance (if not,
+            ``tuned.toml`` and ``controllers.toml`` are not written).
         best: the best controller (the QP-refined pulse if it beat CMA-ES).
         baseline: the base preset (P1).
         evaluations: strikes simulated (CMA-ES plus refinement).
@@ -77,6 +79,7 @@ class TuneReport(TypedDict, total=False):
 
     target_force_N: float
     target_impulse_Ns: float
+    feasible: bool
     best: TuneCandidate
     baseline: TuneCandidate
     base_preset: str
