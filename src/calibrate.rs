@@ -5,8 +5,9 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
-use hammer_env::config::ConfigSource;
 use hammer_optimize::calibrate::{self, CalibrateRequest};
+
+use crate::common;
 
 /// Options of `hammer calibrate`.
 #[derive(clap::Args)]
@@ -30,13 +31,8 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let source = match a.config {
-        Some(d) if !d.is_dir() => {
-            return Err(format!("--config {}: not a directory", d.display()).into());
-        }
-        Some(d) => ConfigSource::dir(d),
-        None => ConfigSource::embedded(),
-    };
+    let source = common::config_source(a.config.as_deref())?;
+    let _lock = common::lock_out(&a.out)?;
     let spec_text =
         std::fs::read_to_string(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
     let req = CalibrateRequest {

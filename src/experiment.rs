@@ -4,9 +4,10 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
-use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, Variant, ablation_table};
 use hammer_env::trace;
+
+use crate::common;
 
 /// Options of `hammer experiment`.
 #[derive(clap::Args)]
@@ -61,7 +62,7 @@ fn progress(label: &str) -> impl FnMut(usize, usize) + '_ {
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
-    let source = a.config.map(ConfigSource::dir).unwrap_or_default();
+    let source = common::config_source(a.config.as_deref())?;
     let mut exp = Experiment::load(&source, &a.name)?;
     if let Some(n) = a.trials {
         if n == 0 {
@@ -77,6 +78,7 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&exp.name));
+    let _lock = common::lock_out(&dir)?;
     let p = &exp.plan;
     println!("{}: {}", exp.name, exp.spec.description);
     println!(
@@ -101,6 +103,12 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
         exp.spec.trials
     );
     print!("{}", cmp.table());
+    for (name, n) in cmp.trials_without_contact() {
+        common::warn(&format!(
+            "{name}: {n} of {} trials never touched the load cell (placed out of reach?); their peaks are zero and mean nothing (summary.json: trials_without_contact)",
+            exp.spec.trials
+        ));
+    }
     cmp.write(&dir, &exp.plan.timing)?;
     println!(
         "wrote {0}/summary.json, {0}/figure.svg and {1} traces",

@@ -20,6 +20,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
+    let _lock = crate::common::lock_out(&a.out)?;
     let alphas = [0.0, 2.5, 5.0, 7.5, 10.0, 12.0];
     let margins = [0.0, 1.0, 2.0, 3.0, 5.0];
     let modes = [

@@ -1,6 +1,7 @@
 //! `hammer`: the hammer-gym command line.
 
 mod calibrate;
+mod common;
 mod compare;
 mod experiment;
 mod gearbox_demo;

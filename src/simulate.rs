@@ -6,6 +6,8 @@ use std::time::Instant;
 
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
+
+use crate::common;
 use hammer_env::controller::{ControllerParams, parse_presets};
 use hammer_env::experiment::{Experiment, Variant, write_trace};
 use hammer_env::sim::{Sim, SimConfig};
@@ -113,10 +115,15 @@ fn run_controller(
     Ok(())
 }
 
-/// The first-contact time and the per-joint peaks of `m`, as both strikes print them.
+/// The first-contact time and the per-joint peaks of `m`, as both strikes print them; a strike
+/// that never touched the load cell is said so (stdout and a warning on stderr).
 fn print_contact_and_peaks(m: &StrikeMetrics) {
-    if let Some(t) = m.contact_time_s {
-        println!("  first contact          {:10.4} s", t);
+    match m.contact_time_s {
+        Some(t) => println!("  first contact          {:10.4} s", t),
+        None => {
+            println!("  first contact                none (NO CONTACT)");
+            common::warn(trace::NO_CONTACT_WARNING);
+        }
     }
     println!(
         "  peak |tau_J - g| (N m) {}",
@@ -129,7 +136,8 @@ fn print_contact_and_peaks(m: &StrikeMetrics) {
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
-    let source = a.config.clone().map(ConfigSource::dir).unwrap_or_default();
+    let source = common::config_source(a.config.as_deref())?;
+    let _lock = a.out.as_deref().map(common::lock_out).transpose()?;
     if let Some(file) = &a.controller {
         return run_controller(&a, &source, file);
     }

@@ -7,9 +7,11 @@
 use std::io::Write as _;
 use std::path::PathBuf;
 
-use hammer_env::config::ConfigSource;
+use hammer_env::config::ConfigFile as _;
 use hammer_optimize::session::{self, Stage, TuneRequest};
 use hammer_optimize::tune::{Candidate, Target, TuneConfig};
+
+use crate::common;
 
 /// Options of `hammer tune`.
 #[derive(clap::Args)]
@@ -23,7 +25,9 @@ pub struct Args {
     /// Joints whose peak torque is minimised, with weights: "7" or "4:0.5,7:1".
     #[arg(long, default_value = "7")]
     joints: String,
-    /// Strikes at most (overrides tune.toml).
+    /// CMA-ES strikes at most (overrides tune.toml; at least 1): no generation that would exceed
+    /// it is started. The refinement (`--refine-iterations`) and a few fixed strikes (the base
+    /// preset, the start) come on top; the report's `cmaes.evaluations` is never above it.
     #[arg(long)]
     budget: Option<usize>,
     /// CMA-ES seed (overrides tune.toml).
@@ -74,9 +78,17 @@ fn parse_weights(s: &str) -> Result<[f64; 7], hammer_env::Error> {
 }
 
 pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let source = a.config.map(ConfigSource::dir).unwrap_or_default();
-    let (_, mut cfg) = source.load::<TuneConfig>("tune.toml")?;
+    let source = common::config_source(a.config.as_deref())?;
+    // tune.toml checked up front (file and key in the error), before any strike or file.
+    let mut cfg = TuneConfig::load(&source)?;
     if let Some(b) = a.budget {
+        if b == 0 {
+            return Err(hammer_env::Error::InvalidArgument {
+                what: "--budget".into(),
+                message: "expected at least 1 CMA-ES strike, found 0".into(),
+            }
+            .into());
+        }
         cfg.search.budget = b;
     }
     if let Some(s) = a.seed {
@@ -96,6 +108,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     } else {
         (a.out.clone(), None)
     };
+    let _lock = common::lock_out(&dir)?;
     let req = TuneRequest {
         source,
         config: cfg.clone(),
@@ -106,6 +119,14 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
     };
     let budget = cfg.search.budget;
     let iterations = cfg.refine.iterations;
+    // The population of the first generation (CMA-ES's default for the 6 variables).
+    let lambda = 4 + (3.0 * 6f64.ln()).floor() as usize;
+    if budget < lambda {
+        common::warn(&format!(
+            "--budget {budget} is below one CMA-ES generation ({lambda} strikes): no search runs; the start ({} at the scaled speed) goes to the refinement",
+            cfg.search.base
+        ));
+    }
     let width = 30;
     let bar = |done: usize, total: usize| {
         let filled = (done * width / total.max(1)).min(width);
@@ -174,16 +195,37 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         cfg.search.base
     );
     println!(
-        "{} strikes ({} CMA-ES + {} refinement) in {:.1} s; wrote {}/report.json, tuned.toml (preset [tuned]) and controllers.toml",
+        "{} strikes ({} CMA-ES + {} refinement) in {:.1} s; wrote {}/report.json{}",
         r["evaluations"],
         r["cmaes"]["evaluations"],
         r["refine"]["strikes"].as_u64().unwrap_or(0),
         r["wall_s"].as_f64().unwrap_or(0.0),
-        dir.display()
+        dir.display(),
+        if t.feasible {
+            ", tuned.toml (preset [tuned]) and controllers.toml"
+        } else {
+            " only (infeasible)"
+        }
     );
     if let Some(file) = report_file {
         hammer_env::trace::write_json(&file, r)?;
         println!("wrote {}", file.display());
+    }
+    if !t.feasible {
+        let (what, got) = match target {
+            Target::ForceN(_) => ("peak force", format!("{:.1} N", t.peak_force_N)),
+            Target::ImpulseNs(_) => ("impulse", format!("{:.4} N s", t.impulse_Ns)),
+        };
+        return Err(format!(
+            "infeasible target: the best strike found delivers a {what} of {got}, not {} within the tolerance {}; tuned.toml and controllers.toml were not written ({}/report.json has \"feasible\": false)",
+            match target {
+                Target::ForceN(f) => format!("{f} N"),
+                Target::ImpulseNs(j) => format!("{j} N s"),
+            },
+            cfg.search.tolerance,
+            dir.display()
+        )
+        .into());
     }
     Ok(())
 }
