@@ -1,7 +1,7 @@
 //! Writing traces (CSV) and summaries (JSON), atomically (write to a temporary file, rename).
 
 use std::fmt::Write as _;
-use std::fs::{File, OpenOptions, TryLockError};
+use std::fs::{File, OpenOptions};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -47,6 +47,29 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// An exclusive, non-blocking `flock(2)` on `file`: `Ok(false)` if another open file holds it.
+/// (std's `File::try_lock` does the same from Rust 1.89, above this crate's MSRV.)
+#[cfg(unix)]
+fn try_lock(file: &File) -> std::io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock on a file descriptor this `File` owns for the duration of the call.
+    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
+        return Ok(true);
+    }
+    let e = std::io::Error::last_os_error();
+    if e.kind() == std::io::ErrorKind::WouldBlock {
+        Ok(false)
+    } else {
+        Err(e)
+    }
+}
+
+/// Elsewhere no lock is taken (the lock file is still created, which checks the directory).
+#[cfg(not(unix))]
+fn try_lock(_file: &File) -> std::io::Result<bool> {
+    Ok(true)
+}
+
 /// The name of the lock file [`DirLock`] holds in an output directory.
 pub const LOCK_FILE: &str = ".hammer.lock";
 
@@ -54,8 +77,8 @@ pub const LOCK_FILE: &str = ".hammer.lock";
 /// by the OS when the process ends, also when it is killed): a second run into the same
 /// directory is refused at once instead of mixing its files with the first's.
 ///
-/// The lock is an advisory `flock`-style lock ([`File::try_lock`]) on `DIR/.hammer.lock`; the
-/// file stays behind (empty) and is harmless. Taking it also proves, before a long run, that
+/// The lock is an advisory `flock(2)` on `DIR/.hammer.lock` (on Unix; elsewhere none is taken);
+/// the file stays behind (empty) and is harmless. Taking it also proves, before a long run, that
 /// the directory can be created and written.
 #[derive(Debug)]
 pub struct DirLock {
@@ -75,14 +98,14 @@ impl DirLock {
             .truncate(false)
             .open(&path)
             .map_err(|e| Error::io(&path, e))?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(TryLockError::WouldBlock) => {
+        match try_lock(&file) {
+            Ok(true) => {}
+            Ok(false) => {
                 return Err(Error::Locked {
                     dir: dir.to_path_buf(),
                 });
             }
-            Err(TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+            Err(e) => return Err(Error::io(&path, e)),
         }
         // Prove the directory writable now, not after the run.
         let probe = dir.join(format!(".hammer.probe.{}", std::process::id()));

@@ -67,14 +67,14 @@ impl ConfigFile for TuneConfig {
                     ),
                 ));
             }
-            if let Some((m, strict)) = min
-                && (lo < m || (strict && lo <= m))
-            {
-                let op = if strict { ">" } else { ">=" };
-                return Err(fail(
-                    key,
-                    format!("expected bounds {op} {m}, found a lower bound of {lo}"),
-                ));
+            if let Some((m, strict)) = min {
+                if lo < m || (strict && lo <= m) {
+                    let op = if strict { ">" } else { ">=" };
+                    return Err(fail(
+                        key,
+                        format!("expected bounds {op} {m}, found a lower bound of {lo}"),
+                    ));
+                }
             }
         }
         let t = self.search.tolerance;

@@ -214,13 +214,12 @@ impl CmaEs {
             }
             // A strict budget: no generation that would not fit (e.g. after a restart's larger
             // population, or a budget below one generation).
-            if self.options.strict_budget
-                && self.pending.is_none()
-                && let Some(t) = self.global_stop()
-            {
-                self.runs.push(self.record(t));
-                self.termination = Some(t);
-                continue;
+            if self.options.strict_budget && self.pending.is_none() {
+                if let Some(t) = self.global_stop() {
+                    self.runs.push(self.record(t));
+                    self.termination = Some(t);
+                    continue;
+                }
             }
             let candidates = self.ask()?;
             let values: Vec<f64> = candidates.par_iter().map(|x| f(x)).collect();
