@@ -50,7 +50,7 @@ fn seeded_runs_reproduce_and_improve_on_the_base() {
 fn an_unreachable_target_is_infeasible_not_a_crash() {
     let p = problem(12, Target::ForceN(1.0e6));
     let (best, n) = p.run(None, |_| {}).unwrap();
-    assert!(n >= 12);
+    assert_eq!(n, 9, "the budget is strict: one generation of 9 fits in 12");
     assert!(!best.feasible && best.objective.is_finite(), "{best:?}");
 }
 
