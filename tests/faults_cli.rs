@@ -120,6 +120,34 @@ fn a_strike_that_never_touches_the_plate_says_so() {
 }
 
 #[test]
+fn experiment_trials_that_never_touch_the_plate_are_warned_and_counted() {
+    // The load cell placed up to 30 cm off the planned target: no trial reaches it.
+    let dir = cli::scratch("faults-no-contact-exp");
+    let (_, text) = hammer_env::config::embedded("experiments/exp2.toml").unwrap();
+    let far = text.replace("target_error_m = 0.001", "target_error_m = 0.3");
+    assert_ne!(far, text);
+    let spec = dir.join("far.toml");
+    std::fs::write(&spec, far).unwrap();
+    let out = dir.join("out");
+    let o = run(&[&"experiment", &spec, &"--trials", &"2", &"--out", &out]);
+    assert!(o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_mentions(
+        &stderr,
+        &["warning: B: 2 of 2 trials never touched the load cell"],
+    );
+    let s = cli::json(&out.join("summary.json"));
+    assert_eq!(s["controllers"]["P1"]["trials_without_contact"], 2);
+    // The shipped experiment reaches the plate in every trial.
+    let ok = dir.join("ok");
+    let o = run(&[&"experiment", &"exp2", &"--trials", &"1", &"--out", &ok]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("never touched"));
+    let s = cli::json(&ok.join("summary.json"));
+    assert_eq!(s["controllers"]["P1"]["trials_without_contact"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn implausible_physical_parameters_are_named_before_any_strike() {
     for (tag, name, from, to, key) in [
         (
