@@ -1,7 +1,10 @@
 //! Writing traces (CSV) and summaries (JSON), atomically (write to a temporary file, rename).
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::fs::{File, OpenOptions};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde_json::{Value, json};
 
@@ -11,17 +14,113 @@ use crate::model::{DOF, JointVec};
 use crate::sim::TickOutput;
 use crate::strike::{StrikeMetrics, TraceRow};
 
-/// Writes `bytes` to `path` atomically, creating the parent directory.
+/// Writes `bytes` to `path` atomically, creating the parent directory: the bytes go to a
+/// temporary file of a name unique to this process and call (`.NAME.PID.N.tmp`, created with
+/// `create_new` in the same directory), which is then renamed over `path`. Readers see the old
+/// file or the new one whole, never a torn one, also when two writers race (the last rename
+/// wins); a failed write removes its temporary file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if let Some(dir) = dir {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp_name = format!(
+        ".{name}.{}.{}.tmp",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    );
+    let tmp = dir.map_or_else(|| PathBuf::from(&tmp_name), |d| d.join(&tmp_name));
+    let written = (|| {
+        let mut f = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_data()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(&tmp, e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+/// An exclusive, non-blocking `flock(2)` on `file`: `Ok(false)` if another open file holds it.
+/// (std's `File::try_lock` does the same from Rust 1.89, above this crate's MSRV.)
+#[cfg(unix)]
+fn try_lock(file: &File) -> std::io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock on a file descriptor this `File` owns for the duration of the call.
+    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
+        return Ok(true);
+    }
+    let e = std::io::Error::last_os_error();
+    if e.kind() == std::io::ErrorKind::WouldBlock {
+        Ok(false)
+    } else {
+        Err(e)
+    }
+}
+
+/// Elsewhere no lock is taken (the lock file is still created, which checks the directory).
+#[cfg(not(unix))]
+fn try_lock(_file: &File) -> std::io::Result<bool> {
+    Ok(true)
+}
+
+/// The name of the lock file [`DirLock`] holds in an output directory.
+pub const LOCK_FILE: &str = ".hammer.lock";
+
+/// An exclusive lock on an output directory, held while a run writes it (released on drop, or
+/// by the OS when the process ends, also when it is killed): a second run into the same
+/// directory is refused at once instead of mixing its files with the first's.
+///
+/// The lock is an advisory `flock(2)` on `DIR/.hammer.lock` (on Unix; elsewhere none is taken);
+/// the file stays behind (empty) and is harmless. Taking it also proves, before a long run, that
+/// the directory can be created and written.
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Creates `dir` if needed and locks it; [`Error::Locked`] if another run holds it.
+    pub fn acquire(dir: &Path) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let path = dir.join(LOCK_FILE);
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match try_lock(&file) {
+            Ok(true) => {}
+            Ok(false) => {
+                return Err(Error::Locked {
+                    dir: dir.to_path_buf(),
+                });
+            }
+            Err(e) => return Err(Error::io(&path, e)),
+        }
+        // Prove the directory writable now, not after the run.
+        let probe = dir.join(format!(".hammer.probe.{}", std::process::id()));
+        std::fs::write(&probe, b"").map_err(|e| Error::io(&probe, e))?;
+        let _ = std::fs::remove_file(&probe);
+        Ok(Self { _file: file, path })
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
 }
 
 /// Writes pretty JSON atomically.
@@ -141,8 +240,12 @@ pub fn write_trace<'a>(path: &Path, ticks: impl IntoIterator<Item = TraceTick<'a
 }
 
 /// `summary.json` of `hammer simulate` (keys of DESIGN.md, "Interfaces", plus more).
+///
+/// `contact` is `false` when the hammer never touched the load cell (then the peaks are zero
+/// and `warning` says so).
 pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
-    json!({
+    let mut v = json!({
+        "contact": m.contact_time_s.is_some(),
         "peak_force_N": m.peak_force_n,
         "impulse_first_pulse_Ns": m.impulse_ns,
         "impulse_total_Ns": m.impulse_total_ns,
@@ -153,5 +256,12 @@ pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
         "contact_steps": m.contact_steps,
         "flight_steps": m.flight_steps,
         "wall_s": wall_s,
-    })
+    });
+    if m.contact_time_s.is_none() {
+        v["warning"] = NO_CONTACT_WARNING.into();
+    }
+    v
 }
+
+/// The warning of a strike that never touched the load cell.
+pub const NO_CONTACT_WARNING: &str = "no contact: the hammer never touched the load cell (placed out of reach?); the peak force, impulse and torques are zero and mean nothing";
