@@ -483,7 +483,10 @@ pub fn edited_files(
     for (p, &v) in spec.parameter.iter().zip(values) {
         for (i, key) in p.keys.iter().enumerate() {
             let v = v + p.key_offsets.get(i).copied().unwrap_or(0.0);
-            let kp = KeyPath::parse(key).map_err(Error::Sim)?;
+            let kp = KeyPath::parse(key).map_err(|m| hammer_env::Error::InvalidArgument {
+                what: format!("parameter {:?}: key {key:?}", p.name),
+                message: m,
+            })?;
             if !docs.contains_key(&kp.file) {
                 let (label, text) = base.read(&kp.file)?;
                 let doc: toml::Value = hammer_env::config::parse(&label, &text)?;
@@ -491,7 +494,10 @@ pub fn edited_files(
             }
             let doc = docs.get_mut(&kp.file).expect("inserted");
             kp.apply(doc, v, p.mode)
-                .map_err(|m| Error::Sim(format!("parameter {:?}: {m}", p.name)))?;
+                .map_err(|m| hammer_env::Error::InvalidArgument {
+                    what: format!("parameter {:?}", p.name),
+                    message: m,
+                })?;
         }
     }
     Ok(docs

@@ -6,7 +6,7 @@ use crate::cmaes::Termination;
 ///
 /// Shape errors read "expected N, found M"; every variant carries the context
 /// needed to find the offending input.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
     /// A vector or matrix has the wrong length.
@@ -41,10 +41,14 @@ pub enum Error {
         /// Its upper bound.
         upper: f64,
     },
-    /// The simulator refused a setup (a config, a plan) or failed; its message (file, key and
-    /// expectation for a config).
-    #[error("{0}")]
-    Sim(String),
+    /// The simulator refused a setup (a config, a plan) or failed: its error, kept whole (a
+    /// config error still names the file and key, and the Python binding still raises
+    /// `ConfigError` for it).
+    #[error(transparent)]
+    Env(#[from] hammer_env::Error),
+    /// A strike that cannot serve: it makes no contact, so it delivers nothing to tune.
+    #[error("infeasible strike: {0}")]
+    Infeasible(String),
     /// A QP of the pulse refinement failed (clarabel's status or setup error).
     #[error("pulse-refinement QP: {0}")]
     Qp(String),
@@ -72,10 +76,4 @@ pub enum Error {
         /// What is inconsistent.
         reason: String,
     },
-}
-
-impl From<hammer_env::Error> for Error {
-    fn from(e: hammer_env::Error) -> Self {
-        Error::Sim(e.to_string())
-    }
 }

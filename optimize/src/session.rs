@@ -115,7 +115,7 @@ fn check_resume(path: &std::path::Path, stored: Option<Value>, now: &Value) -> R
 }
 
 fn io(e: hammer_env::Error) -> Error {
-    Error::Sim(e.to_string())
+    Error::Env(e)
 }
 
 /// Runs the search and the refinement; `progress` sees every generation and step.
@@ -139,7 +139,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             reason: "needs an output directory holding cmaes_state.json".into(),
         })?;
         let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?;
+            .map_err(|e| Error::Env(hammer_env::Error::config(path, "<root>", e.to_string())))?;
         // Keep the history of the interrupted run, if its report is there.
         if let Some(h) = req
             .out
@@ -151,15 +151,16 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             history = h;
         }
         let mut state: Value = serde_json::from_str(&text)
-            .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?;
+            .map_err(|e| Error::Env(hammer_env::Error::config(path, "<root>", e.to_string())))?;
         check_resume(
             path,
             state.as_object_mut().and_then(|o| o.remove(REQUEST_KEY)),
             &record,
         )?;
         Some(
-            serde_json::from_value(state)
-                .map_err(|e| Error::Sim(format!("{}: {e}", path.display())))?,
+            serde_json::from_value(state).map_err(|e| {
+                Error::Env(hammer_env::Error::config(path, "<root>", e.to_string()))
+            })?,
         )
     } else {
         None

@@ -315,14 +315,17 @@ fn argument_errors_carry_context() {
         ..Options::default()
     };
     let e = minimize(sphere, &[0.5, 2.0], 0.1, &bounded).unwrap_err();
-    assert_eq!(
-        e,
-        Error::OutOfBounds {
-            index: 1,
-            value: 2.0,
-            lower: 0.0,
-            upper: 1.0
-        }
+    assert!(
+        matches!(
+            e,
+            Error::OutOfBounds {
+                index: 1,
+                value,
+                lower,
+                upper
+            } if value == 2.0 && lower == 0.0 && upper == 1.0
+        ),
+        "{e}"
     );
     let e = minimize(sphere, &[0.5, 0.5, 0.5], 0.1, &bounded).unwrap_err();
     assert_eq!(
@@ -347,10 +350,10 @@ fn argument_errors_carry_context() {
     ));
 
     let mut es = CmaEs::new(&[1.0, 1.0], 0.5, &o).unwrap();
-    assert_eq!(
+    assert!(matches!(
         es.tell(&[1.0]),
         Err(Error::TellWithoutAsk { generation: 0 })
-    );
+    ));
     let xs = es.ask().unwrap();
     assert_eq!(
         es.ask().unwrap(),

@@ -19,7 +19,9 @@ pub(crate) fn optimize_err(e: hammer_optimize::Error) -> PyErr {
         E::InvalidParameter { .. } | E::DimensionMismatch { .. } => {
             PyValueError::new_err(e.to_string())
         }
-        E::Sim(_) | E::Qp(_) => SimulationError::new_err(e.to_string()),
+        // The simulator's own error maps as everywhere else (ConfigError, ValueError, ...).
+        E::Env(e) => crate::errors::to_pyerr(e),
+        E::Infeasible(_) | E::Qp(_) => SimulationError::new_err(e.to_string()),
         other => HammerError::new_err(other.to_string()),
     }
 }

@@ -271,13 +271,16 @@ mod tests {
         let e = Bounds::new(vec![0.0, 1.0], vec![1.0, 1.0])
             .validate(2)
             .unwrap_err();
-        assert_eq!(
-            e,
-            Error::InvalidBounds {
-                index: 1,
-                lower: 1.0,
-                upper: 1.0
-            }
+        assert!(
+            matches!(
+                e,
+                Error::InvalidBounds {
+                    index: 1,
+                    lower,
+                    upper
+                } if lower == 1.0 && upper == 1.0
+            ),
+            "{e}"
         );
         let e = Bounds::uniform(3, 0.0, 1.0).validate(2).unwrap_err();
         assert_eq!(

@@ -295,7 +295,7 @@ pub fn refine(
     let t_c = exp_result
         .as_ref()
         .and_then(|r| r.metrics.contact_time_s)
-        .ok_or_else(|| Error::Sim("the starting strike makes no contact".into()))?;
+        .ok_or_else(|| Error::Infeasible("the starting strike makes no contact".into()))?;
     let dt = problem.period();
     let t0 = t_c - cfg.ticks_before as f64 * dt;
     let n = cfg.ticks_before + cfg.ticks_after;
