@@ -28,8 +28,16 @@ fn experiment_writes_summary_traces_and_figure() {
     assert_eq!(v["trials"], 2);
     // The file names the rule of each windowed figure.
     let rule = v["windows"]["peak_tau_Nm"].as_str().unwrap();
-    assert!(rule.contains("first contact") && rule.contains("50 ms"), "{rule}");
-    assert!(v["windows"]["impulse_Ns"].as_str().unwrap().contains("5 ms"));
+    assert!(
+        rule.contains("first contact") && rule.contains("50 ms"),
+        "{rule}"
+    );
+    assert!(
+        v["windows"]["impulse_Ns"]
+            .as_str()
+            .unwrap()
+            .contains("5 ms")
+    );
     for c in ["B", "P1"] {
         let s = &v["controllers"][c];
         assert_eq!(s["peak_tau_Nm"]["mean"].as_array().unwrap().len(), 7);

@@ -6,7 +6,9 @@ use std::sync::Arc;
 
 use crate::config::{ConfigFile, ConfigSource};
 use crate::error::{Error, Result};
-use crate::gearbox::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxSet};
+use crate::gearbox::{
+    DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxSet, Transmission,
+};
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, Kinematics, RobotModel};
@@ -174,6 +176,9 @@ enum Physics {
     Rapier {
         world: Box<World>,
         flight: Option<(JointVec, JointVec)>,
+        /// The torque sensors are rapier's implicit joint springs ([`World::step_sensed`]; a
+        /// compliant mount), not explicit torques.
+        implicit_sensors: bool,
     },
     /// The rigid-mount world in reduced coordinates ([`crate::reduced`]), with the plate's
     /// flows for the coarse, contact and fine steps.
@@ -315,10 +320,24 @@ impl Sim {
             ));
         }
         let mut world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
+        let implicit_sensors = !rigid;
+        if implicit_sensors {
+            // With the grip, link 7 alone rings between its sensor spring and the grip far above
+            // any explicit step: the sensors are implicit, as in the reduced grip world.
+            let gears = cfg.transmissions();
+            let (mut k, mut d) = (JointVec::zeros(), JointVec::zeros());
+            for i in 0..7 {
+                if let Transmission::Geared(p) = gears.transmission(i) {
+                    (k[i], d[i]) = (p.stiffness, p.damping);
+                }
+            }
+            world.set_sensor_springs(&k, &d);
+        }
         world.set_arm_state(q, qd);
         Ok(Physics::Rapier {
             world: Box::new(world),
             flight: None,
+            implicit_sensors,
         })
     }
 
@@ -387,7 +406,7 @@ impl Sim {
     /// Joint positions (rad).
     pub fn q(&self) -> JointVec {
         match &self.physics {
-            Physics::Rapier { world, flight } => flight.map_or_else(|| world.q(), |(q, _)| q),
+            Physics::Rapier { world, flight, .. } => flight.map_or_else(|| world.q(), |(q, _)| q),
             Physics::Reduced { state, .. } => state.q,
             Physics::Grip { state, .. } => state.q,
         }
@@ -396,7 +415,9 @@ impl Sim {
     /// Joint velocities (rad/s).
     pub fn qd(&self) -> JointVec {
         match &self.physics {
-            Physics::Rapier { world, flight } => flight.map_or_else(|| world.qd(), |(_, qd)| qd),
+            Physics::Rapier { world, flight, .. } => {
+                flight.map_or_else(|| world.qd(), |(_, qd)| qd)
+            }
             Physics::Reduced { state, .. } => state.qd,
             Physics::Grip { state, .. } => state.qd,
         }
@@ -451,7 +472,7 @@ impl Sim {
                 geometry,
                 ..
             } => Some(state.probe(model, geometry)),
-            Physics::Rapier { world, flight } => match flight {
+            Physics::Rapier { world, flight, .. } => match flight {
                 None => world.contact_probe(),
                 Some((q, qd)) => {
                     let k = Kinematics::new(&self.loaded, q);
@@ -539,7 +560,7 @@ impl Sim {
             out.tau_ext[i] = self.estimators[i].update(tau_j[i], expected[i], period);
         }
         let state_finite = match &self.physics {
-            Physics::Rapier { world, flight } => {
+            Physics::Rapier { world, flight, .. } => {
                 world.is_finite()
                     && flight.is_none_or(|(q, qd)| q.iter().chain(qd.iter()).all(|v| v.is_finite()))
             }
@@ -609,7 +630,12 @@ impl Sim {
         let dt = kind.dt(&self.cfg.sim.stepping);
         let n = (self.cfg.sim.control.period / dt).round() as u32;
         let f0 = self.loadcell_force();
-        let Physics::Rapier { world, flight } = &mut self.physics else {
+        let Physics::Rapier {
+            world,
+            flight,
+            implicit_sensors,
+        } = &mut self.physics
+        else {
             unreachable!("tick_rapier on the rapier world");
         };
         // Free flight: nothing near the plate, the plate at rest, a rigid mount. The arm's own
@@ -643,7 +669,13 @@ impl Sim {
         for _ in 0..n {
             let (q, qd) = (world.q(), world.qd());
             tau_j = gear_step(&self.gears, &mut self.gear_states, tau_m, &q, &qd, dt);
-            world.step(&tau_j, dt);
+            if *implicit_sensors {
+                let theta = JointVec::from_fn(|i, _| self.gear_states[i].theta);
+                let dtheta = JointVec::from_fn(|i, _| self.gear_states[i].dtheta);
+                world.step_sensed(&tau_j, &theta, &dtheta, dt);
+            } else {
+                world.step(&tau_j, dt);
+            }
             tally.add(world.loadcell_force(), dt);
         }
         Ok(tau_j)

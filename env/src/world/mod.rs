@@ -11,8 +11,15 @@
 //!   implicit (force-based) joint motor on coarse steps, where `omega dt > 1`, and as an
 //!   explicit force on fine steps (`omega dt << 1`), where implicit Euler would damp the
 //!   ringing plate numerically and bias the peak force low;
-//! - the compliant mount is a revolute joint about the flange z axis with rapier's implicit
-//!   force-based motor as the torsional spring-damper.
+//! - the compliant mount (the gripped hammer) is a revolute joint about the flange z axis (joint
+//!   7's axis) whose torsional spring and damper are rapier's implicit joint spring and joint
+//!   damping: both enter the multibody's mass matrix (`M + dt d + dt^2 k`), so the step is
+//!   backward Euler in them and exact (no iterative constraint solve), the same linearly implicit
+//!   Euler step as the reduced world's grip (`crate::reduced::GripWorld`);
+//! - with a compliant mount, the joints' torque-sensor springs are implicit the same way
+//!   ([`World::set_sensor_springs`], [`World::step_sensed`]): link 7 alone (6e-5 kg m^2 about its
+//!   axis) rings between the sensor spring and the grip at over 1e4 rad/s, which no explicit
+//!   step of 250 us or 1 ms survives.
 
 mod convert;
 
@@ -26,6 +33,9 @@ use crate::error::{Error, Result};
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{DOF, Inertial, JointVec, RobotModel};
+
+/// The spatial index of a revolute joint's free axis (angular X) in rapier's joint coordinates.
+const ANG_X: usize = 3;
 
 /// Rotation that maps rapier's joint-frame X axis onto +z.
 fn x_to_z() -> UnitQuaternion<f64> {
@@ -67,6 +77,9 @@ pub struct World {
     cell: Option<CellParts>,
     /// How the load-cell spring was applied on the last step (None before the first).
     explicit_spring: Option<bool>,
+    /// Torque-sensor stiffness (N m/rad) of each joint integrated implicitly by rapier (0: the
+    /// joint's torque is applied explicitly).
+    sensor_stiffness: JointVec,
 }
 
 #[derive(Clone)]
@@ -162,15 +175,8 @@ impl World {
                             .additional_mass_properties(mass_properties(&h.inertial()))
                             .can_sleep(false),
                     );
-                    let mut joint = revolute_z(&model.flange);
-                    joint.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                    joint.set_motor_position(
-                        JointAxis::AngX,
-                        0.0,
-                        h.mount.stiffness,
-                        h.mount.damping,
-                    );
-                    physics.insert_multibody_joint(links[DOF], body, joint);
+                    // Spring and damper are set on the multibody below (implicit).
+                    physics.insert_multibody_joint(links[DOF], body, revolute_z(&model.flange));
                     (body, crown_flange, Some(0))
                 }
             };
@@ -280,6 +286,7 @@ impl World {
             hammer: hammer_parts,
             cell: cell_parts,
             explicit_spring: None,
+            sensor_stiffness: JointVec::zeros(),
         };
         let mut mbs = vec![world.arm];
         mbs.extend(world.cell.as_ref().map(|c| c.mb));
@@ -291,8 +298,71 @@ impl World {
                 .expect("multibody");
             mb.damping_mut().fill(0.0);
         }
+        if let (Some(id), Some(h)) = (world.hammer.as_ref().and_then(|h| h.mount_link), hammer) {
+            let mb = world
+                .physics
+                .multibody_joints
+                .get_multibody_mut(world.arm)
+                .expect("arm multibody");
+            let link = mb.link_mut(id).expect("mount link");
+            link.joint.set_spring(ANG_X, h.mount.stiffness, 0.0);
+            let dof = link.assembly_id();
+            mb.damping_mut()[dof] = h.mount.damping;
+        }
         world.set_arm_state(&JointVec::zeros(), &JointVec::zeros());
         Ok(world)
+    }
+
+    /// Integrates the joints' torque-sensor springs implicitly: joint `i` with `stiffness[i] > 0`
+    /// (N m/rad) gets rapier's implicit joint spring and a joint damping of `damping[i]`
+    /// (N m s/rad), and is then driven by [`World::step_sensed`]; joints with zero stiffness keep
+    /// the explicit torque of [`World::step`].
+    pub fn set_sensor_springs(&mut self, stiffness: &JointVec, damping: &JointVec) {
+        self.sensor_stiffness = *stiffness;
+        let link_ids = self.link_ids;
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        for i in 0..DOF {
+            let link = mb.link_mut(link_ids[i]).expect("link");
+            let (k, d) = if stiffness[i] > 0.0 {
+                (stiffness[i], damping[i])
+            } else {
+                (0.0, 0.0)
+            };
+            link.joint.set_spring(ANG_X, k, 0.0);
+            let dof = link.assembly_id();
+            mb.damping_mut()[dof] = d;
+        }
+    }
+
+    /// One step of `dt` (s) with the torque sensors of [`World::set_sensor_springs`] implicit:
+    /// joint `i` with a sensor spring gets `tau_J = k (theta_i - q_i+) + d (dtheta_i - qd_i+)`,
+    /// backward Euler at the step's end (`q+ = q + dt qd+`) with the motor side at its new
+    /// position `theta_i` (rad) and velocity `dtheta_i` (rad/s) from the gear step (the spring's
+    /// rest at `theta_i`, the damper implicit, `d dtheta_i` explicit); the other joints get the
+    /// explicit torque `tau[i]` (N m). This is the reduced grip world's link-side step: the gear's
+    /// `tau_J` taken at the step's start, corrected by `-(k dt + d) (qd+ - qd)`.
+    pub fn step_sensed(&mut self, tau: &JointVec, theta: &JointVec, dtheta: &JointVec, dt: f64) {
+        let link_ids = self.link_ids;
+        let k = self.sensor_stiffness;
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        let mut applied = *tau;
+        for i in 0..DOF {
+            if k[i] > 0.0 {
+                let link = mb.link_mut(link_ids[i]).expect("link");
+                link.joint.set_spring(ANG_X, k[i], theta[i]);
+                let dof = link.assembly_id();
+                applied[i] = mb.damping()[dof] * dtheta[i];
+            }
+        }
+        self.step(&applied, dt);
     }
 
     fn arm_mb(&self) -> &Multibody {
@@ -328,6 +398,32 @@ impl World {
                 )
             }
         }
+    }
+
+    /// Sets the compliant mount's deflection `theta` (rad) and rate (rad/s), the arm as it is;
+    /// does nothing for a rigid mount. (For tests of the grip alone.)
+    pub fn set_mount_state(&mut self, theta: f64, rate: f64) {
+        let Some(id) = self.hammer.as_ref().and_then(|h| h.mount_link) else {
+            return;
+        };
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        let link = mb.link(id).expect("mount");
+        let dof = link.assembly_id();
+        let mut disp = vec![0.0; mb.ndofs()];
+        disp[dof] = theta - link.joint.coords()[ANG_X];
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut()[dof] = rate;
+        mb.forward_kinematics(&self.physics.bodies, true);
+        mb.update_rigid_bodies(&mut self.physics.bodies, true);
+        let saved = self.physics.integration_parameters.dt;
+        self.physics.integration_parameters.dt = 0.0;
+        self.physics.step();
+        self.physics.integration_parameters.dt = saved;
+        self.refresh_axes();
     }
 
     /// Sets the arm's joint positions and velocities, the mount at rest at its static deflection,
@@ -591,6 +687,7 @@ impl Clone for World {
             hammer: self.hammer.clone(),
             cell: self.cell.clone(),
             explicit_spring: self.explicit_spring,
+            sensor_stiffness: self.sensor_stiffness,
         }
     }
 }

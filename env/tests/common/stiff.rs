@@ -1,7 +1,6 @@
 //! `configs/stiff`: the earlier embedded default (the hammer rigid on link 7, the stiff joint-7
 //! sensor), for the tests of the rigid-mount path and of the rapier world against the reduced one
-//! (the rapier world has no slipping grip, and its compliant mount is not yet checked against the
-//! reduced world's grip: docs/calibration.md).
+//! on a rigid mount (the gripped default is compared in `grip_rapier.rs`).
 
 #![allow(dead_code)]
 
