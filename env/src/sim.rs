@@ -311,14 +311,6 @@ impl Sim {
                 geometry,
             });
         }
-        if cfg.hammer.mount.slip_torque.is_some() && !rigid {
-            return Err(Error::config(
-                "hammer.toml",
-                "mount.slip_torque",
-                "the rapier world has no slipping grip: remove slip_torque, or use \
-                 integrator = \"reduced\" in sim.toml",
-            ));
-        }
         let mut world = World::new(&cfg.robot, Some(&cfg.hammer), Some(&cfg.loadcell))?;
         let implicit_sensors = !rigid;
         if implicit_sensors {
@@ -432,11 +424,12 @@ impl Sim {
         }
     }
 
-    /// How far the hammer has slipped in the gripper (rad); zero for a rigid mount and in rapier.
+    /// How far the hammer has slipped in the gripper (rad); zero for a rigid mount.
     pub fn mount_slip(&self) -> f64 {
         match &self.physics {
             Physics::Grip { state, .. } => state.slip,
-            _ => 0.0,
+            Physics::Rapier { world, .. } => world.mount_slip(),
+            Physics::Reduced { .. } => 0.0,
         }
     }
 

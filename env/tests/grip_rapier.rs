@@ -306,3 +306,118 @@ fn rapier_grip_agrees_with_the_reduced_world_in_experiment_2() {
         }
     }
 }
+
+/// The slipping grip: rapier's bounded motor with its target moved when it saturates, against
+/// the reduced world's slider (`GripWorld`), on the free arm without gravity, the hammer spun at
+/// 20 rad/s in an undamped grip that holds 0.5 N m: the same slip and grip angle after 20 ms
+/// within 1 %, the grip torque never above the slip torque.
+#[test]
+fn the_rapier_slider_matches_the_reduced_slider() {
+    use hammer_env::reduced::ReducedDynamics;
+    let mut cfg = SimConfig::embedded();
+    let mut robot = (*cfg.robot).clone();
+    robot.gravity = nalgebra::Vector3::zeros();
+    cfg.hammer.mount.slip_torque = Some(0.5);
+    // Undamped, so that the grip torque is the spring's alone (a damper on the grip rate would
+    // not be the elastic element's while it slips), as in grip.rs's own slider test.
+    cfg.hammer.mount.damping = 0.0;
+    let (k, ts) = (cfg.hammer.mount.stiffness, 0.5);
+    let dt = 1.0e-5;
+    let steps = 2000;
+
+    let mut w = World::new(&robot, Some(&cfg.hammer), None).unwrap();
+    w.set_arm_state(&q0(), &JointVec::zeros());
+    w.set_mount_state(0.0, 20.0);
+    let mut peak = 0.0f64;
+    for _ in 0..steps {
+        w.step(&JointVec::zeros(), dt);
+        let (phi, _) = w.mount_state();
+        peak = peak.max((k * (phi - w.mount_slip())).abs());
+    }
+
+    let model = GripModel::new(
+        &robot,
+        &cfg.hammer,
+        &hammer_env::gearbox::GearboxSet::all_rigid(),
+    );
+    let g = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &robot.gravity);
+    let flow = g.flow(dt);
+    let mut r = GripWorld::new(&model, &g, &q0(), &JointVec::zeros());
+    r.phid = 20.0;
+    for _ in 0..steps {
+        r.flight(&model, &g, &flow, &JointVec::zeros(), dt).unwrap();
+    }
+    eprintln!(
+        "slip after 20 ms: rapier {:.5} rad, reduced {:.5} rad; grip angle {:.5} vs {:.5} rad; peak grip torque {peak:.4} N m",
+        w.mount_slip(),
+        r.slip,
+        w.mount_state().0,
+        r.phi
+    );
+    assert!(
+        peak <= ts * (1.0 + 1e-6),
+        "grip torque {peak} above {ts} N m"
+    );
+    assert!(r.slip.abs() > 1e-2, "a real slip: {} rad", r.slip);
+    assert!(rel(w.mount_slip(), r.slip) < 0.01, "slip");
+    assert!(rel(w.mount_state().0, r.phi) < 0.01, "grip angle");
+}
+
+/// The default strike with a grip that slips (5 N m, below the 18 N m joint-7 peak of the
+/// holding grip: it slips by 0.08 rad, most of it as the swing starts) on both worlds: force,
+/// every joint's peak torque and the slip, with the reduced world's flight step refined
+/// (`coarse_dt` / 4, as in Experiment 2); at its default steps the force, joints 2 and 4 and the
+/// slip (joint 7's peak, at the slider's cap, sits 2.3 % above: its flight step again).
+#[test]
+fn rapier_slipping_grip_agrees_with_the_reduced_world() {
+    let mut reduced = SimConfig::embedded();
+    reduced.hammer.mount.slip_torque = Some(5.0);
+    let mut reduced_flight = reduced.clone();
+    reduced_flight.sim.stepping.coarse_dt /= 4.0;
+    let mut rapier = reduced.clone();
+    rapier_steps(&mut rapier.sim.stepping);
+    let run = |cfg: SimConfig| {
+        let p = <hammer_env::strike::StrikeParams as hammer_env::config::ConfigFile>::load(
+            &ConfigSource::embedded(),
+        )
+        .unwrap();
+        let plan = hammer_env::strike::StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+        let mut sim = Sim::new(cfg).unwrap();
+        let m = hammer_env::strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap();
+        (m, sim.mount_slip())
+    };
+    let ((a, sa), (b, sb), (c, sc)) = (run(reduced_flight), run(rapier), run(reduced));
+    eprintln!(
+        "slip at the end: reduced {sc:.5} rad (coarse_dt / 4: {sa:.5}), rapier {sb:.5} rad\n\
+         reduced at its default steps: {:.2} N, tau {:.3?}",
+        c.peak_force_n, c.peak_tau_nm
+    );
+    assert_close(
+        "slipping grip, default strike: reduced with coarse_dt / 4, rapier",
+        &a.peak_tau_nm,
+        a.peak_force_n,
+        &b.peak_tau_nm,
+        b.peak_force_n,
+    );
+    assert!(sa.abs() > 1e-2, "the grip slips: {sa} rad");
+    assert!(rel(sb, sa) < 0.02, "slip {sb} vs {sa} rad");
+    assert!(
+        rel(sb, sc) < 0.02,
+        "slip {sb} vs {sc} rad at the default steps"
+    );
+    assert!(rel(c.peak_force_n, b.peak_force_n) < 0.01, "peak force");
+    for i in [1, 3] {
+        assert!(
+            rel(c.peak_tau_nm[i], b.peak_tau_nm[i]) < 0.02,
+            "joint {}: {} vs {} N m at the default steps",
+            i + 1,
+            c.peak_tau_nm[i],
+            b.peak_tau_nm[i]
+        );
+    }
+    assert!(
+        b.peak_tau_nm[6] < 1.3 * 5.0,
+        "the slider caps joint 7 near the slip torque: {} N m",
+        b.peak_tau_nm[6]
+    );
+}

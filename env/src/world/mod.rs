@@ -94,6 +94,22 @@ struct HammerParts {
     /// Compliant mount: the hammer's mass (kg), its COM in the flange frame (m), the mount's
     /// stiffness (N m/rad) and the flange in link7's frame, for the static deflection at reset.
     preload: Option<MountPreload>,
+    /// Compliant mount with a slip torque: the Coulomb slider in series with the spring.
+    slider: Option<Slider>,
+}
+
+/// The grip's Coulomb slider in series with its spring and damper: rapier's force-based joint
+/// motor (stiffness `k_g`, damping `d_g`, target at the slip `s`) bounded by the slip torque. A
+/// step that saturates the motor advanced the slip: the elastic element's own backward-Euler step
+/// at the slip torque, as in the reduced world's grip.
+#[derive(Clone, Copy)]
+struct Slider {
+    /// Slip torque `T_s` (N m).
+    torque: f64,
+    stiffness: f64,
+    damping: f64,
+    /// How far the hammer has slipped (rad): the spring's rest.
+    slip: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -197,12 +213,23 @@ impl World {
                     flange: model.flange,
                 }
             });
+            let slider = h
+                .mount
+                .slip_torque
+                .filter(|_| h.mount.kind == MountKind::Compliant)
+                .map(|torque| Slider {
+                    torque,
+                    stiffness: h.mount.stiffness,
+                    damping: h.mount.damping,
+                    slip: 0.0,
+                });
             hammer_parts = Some(HammerParts {
                 body,
                 mount_link,
                 crown,
                 radius: r,
                 preload,
+                slider,
             });
         }
         let mut cell_parts = None;
@@ -305,9 +332,26 @@ impl World {
                 .get_multibody_mut(world.arm)
                 .expect("arm multibody");
             let link = mb.link_mut(id).expect("mount link");
-            link.joint.set_spring(ANG_X, h.mount.stiffness, 0.0);
-            let dof = link.assembly_id();
-            mb.damping_mut()[dof] = h.mount.damping;
+            match h.mount.slip_torque {
+                // No slip: the implicit joint spring and damper (exact, in the mass matrix).
+                None => {
+                    link.joint.set_spring(ANG_X, h.mount.stiffness, 0.0);
+                    let dof = link.assembly_id();
+                    mb.damping_mut()[dof] = h.mount.damping;
+                }
+                // A slider: the bounded motor (an implicit spring-damper while it holds).
+                Some(torque) => {
+                    let joint = &mut link.joint.data;
+                    joint.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                    joint.set_motor_position(
+                        JointAxis::AngX,
+                        0.0,
+                        h.mount.stiffness,
+                        h.mount.damping,
+                    );
+                    joint.set_motor_max_force(JointAxis::AngX, torque);
+                }
+            }
         }
         world.set_arm_state(&JointVec::zeros(), &JointVec::zeros());
         Ok(world)
@@ -400,6 +444,50 @@ impl World {
         }
     }
 
+    /// How far the hammer has slipped in the gripper (rad); zero without a slip torque.
+    pub fn mount_slip(&self) -> f64 {
+        self.hammer
+            .as_ref()
+            .and_then(|h| h.slider)
+            .map_or(0.0, |s| s.slip)
+    }
+
+    /// Sets the slider's slip (rad), the rest of the grip's spring.
+    fn set_mount_slip(&mut self, slip: f64) {
+        let Some(h) = self.hammer.as_mut() else {
+            return;
+        };
+        let (Some(slider), Some(id)) = (h.slider.as_mut(), h.mount_link) else {
+            return;
+        };
+        slider.slip = slip;
+        let s = *slider;
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        let joint = &mut mb.link_mut(id).expect("mount").joint.data;
+        joint.set_motor_position(JointAxis::AngX, slip, s.stiffness, s.damping);
+    }
+
+    /// After a step of `dt` (s) from the grip angle `phi0` (rad): if the slider's motor
+    /// saturated (the spring and damper at the step's end would carry more than the slip torque),
+    /// the slip advances so that the elastic element carries exactly the slip torque.
+    fn advance_slip(&mut self, phi0: f64, dt: f64) {
+        let Some(s) = self.hammer.as_ref().and_then(|h| h.slider) else {
+            return;
+        };
+        let (phi1, phid1) = self.mount_state();
+        let held = s.stiffness * (phi1 - s.slip) + s.damping * phid1;
+        if held.abs() > s.torque && dt > 0.0 {
+            let ts = held.signum() * s.torque;
+            let e0 = phi0 - s.slip;
+            let e1 = (ts + s.damping / dt * e0) / (s.stiffness + s.damping / dt);
+            self.set_mount_slip(phi1 - e1);
+        }
+    }
+
     /// Sets the compliant mount's deflection `theta` (rad) and rate (rad/s), the arm as it is;
     /// does nothing for a rigid mount. (For tests of the grip alone.)
     pub fn set_mount_state(&mut self, theta: f64, rate: f64) {
@@ -453,6 +541,11 @@ impl World {
         self.place_arm(q, qd, 0.0);
         if let Some(theta) = self.mount_equilibrium() {
             self.place_arm(q, qd, theta);
+            // A slider holds at most its slip torque: the rest of the deflection has slipped.
+            if let Some(s) = self.hammer.as_ref().and_then(|h| h.slider) {
+                let held = s.torque / s.stiffness;
+                self.set_mount_slip(theta - theta.clamp(-held, held));
+            }
         }
         // Sync collider poses with a zero-length step.
         let saved = self.physics.integration_parameters.dt;
@@ -525,8 +618,10 @@ impl World {
             self.physics.bodies[self.links[i]].add_torque(-t, false);
         }
         self.apply_loadcell_spring(dt);
+        let phi0 = self.mount_state().0;
         self.physics.integration_parameters.dt = dt;
         self.physics.step();
+        self.advance_slip(phi0, dt);
         self.refresh_axes();
     }
 
