@@ -20,7 +20,7 @@ use hammer_env::strike::{self, StrikeParams, StrikePlan};
 use hammer_env::world::World;
 
 /// The rigid hammer on the stiff sensor (`configs/stiff`, embedded): the world the step benches
-/// measure (the rapier world has no gripped hammer yet).
+/// measure.
 fn stiff() -> ConfigSource {
     ConfigSource::embedded().with_model("stiff").unwrap()
 }
@@ -102,25 +102,46 @@ fn control_tick(c: &mut Criterion) {
 fn whole_strike(c: &mut Criterion) {
     let mut g = c.benchmark_group("strike");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
-    for (name, source, integrator) in [
+    // The rapier world on the gripped default: at the default steps (1 ms rapier steps in
+    // flight, as `integrator = "rapier"` in sim.toml runs it), and at the reference's 0.1 ms
+    // flight step (env/tests/grip_rapier.rs: no analytic free-flight path with a grip).
+    for (name, source, integrator, coarse_dt) in [
         (
             "whole_strike_1p15s_reduced_grip_default",
             ConfigSource::embedded(),
             Integrator::Reduced,
+            None,
+        ),
+        (
+            "whole_strike_1p15s_rapier_grip_default",
+            ConfigSource::embedded(),
+            Integrator::Rapier,
+            None,
+        ),
+        (
+            "whole_strike_1p15s_rapier_grip_coarse_0p1ms",
+            ConfigSource::embedded(),
+            Integrator::Rapier,
+            Some(1.0e-4),
         ),
         (
             "whole_strike_1p15s_reduced_stiff",
             stiff(),
             Integrator::Reduced,
+            None,
         ),
         (
             "whole_strike_1p15s_rapier_stiff",
             stiff(),
             Integrator::Rapier,
+            None,
         ),
     ] {
         let (mut cfg, plan, t_end) = setup_on(&source);
         cfg.sim.stepping.integrator = integrator;
+        if let Some(dt) = coarse_dt {
+            cfg.sim.stepping.coarse_dt = dt;
+        }
         let mut sim = Sim::new(cfg).unwrap();
         g.bench_function(name, |b| {
             b.iter(|| black_box(strike::run_pd_strike(&mut sim, &plan, t_end, None).unwrap()))
