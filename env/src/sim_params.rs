@@ -50,7 +50,7 @@ pub struct Stepping {
     /// Reduced world: how long (s) its impulse steps hold `M(q)`, `C qd + g` and the contact
     /// Jacobian before evaluating them again (at least every step).
     pub terms_dt: f64,
-    /// The world's integrator (default: reduced; a compliant mount always runs on rapier).
+    /// The world's integrator (default: reduced, for the rigid and the gripped hammer).
     pub integrator: Integrator,
     /// With the rapier integrator: integrate the arm with the analytic model on coarse ticks of
     /// free flight (rigid mount, plate at rest) instead of stepping rapier (default: on).
@@ -65,7 +65,7 @@ pub enum Integrator {
     /// model, the plate's exact flow, speculative contact impulses. Far cheaper than a rapier
     /// step and tested against rapier.
     Reduced,
-    /// The rapier world (the reference; and the only world of a compliant mount).
+    /// The rapier world (the reference, for the rigid and the gripped hammer).
     Rapier,
 }
 
