@@ -15,7 +15,9 @@
 //!   7's axis) whose torsional spring and damper are rapier's implicit joint spring and joint
 //!   damping: both enter the multibody's mass matrix (`M + dt d + dt^2 k`), so the step is
 //!   backward Euler in them and exact (no iterative constraint solve), the same linearly implicit
-//!   Euler step as the reduced world's grip (`crate::reduced::GripWorld`);
+//!   Euler step as the reduced world's grip (`crate::reduced::GripWorld`). A grip that slips is
+//!   a force-based motor instead, bounded by the slip torque, whose target (the slip) moves when
+//!   a step saturates it (a Coulomb slider in series with the spring, as the reduced world's);
 //! - with a compliant mount, the joints' torque-sensor springs are implicit the same way
 //!   ([`World::set_sensor_springs`], [`World::step_sensed`]): link 7 alone (6e-5 kg m^2 about its
 //!   axis) rings between the sensor spring and the grip at over 1e4 rad/s, which no explicit
