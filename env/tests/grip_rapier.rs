@@ -240,9 +240,9 @@ fn exp2_trial(preset: &str, steps: impl Fn(&mut Stepping)) -> TrialResult {
 /// - the reduced world with its flight step refined (`coarse_dt` / 4: two 125 us steps per
 ///   quarter tick instead of two 0.5 ms steps per tick) agrees with rapier on every joint;
 /// - at its default steps, on the force and on joints 2 and 7. Its first-order flight step is
-///   the whole remaining gap (fine, contact and held-terms steps change nothing): the small
-///   reaction peaks of joints 1, 4 and 5 (2.6-7.6 N m) sit 2-6 % below rapier's, and move toward
-///   them as `coarse_dt` shrinks (docs/testing.md).
+///   the remaining gap (the fine step and the held terms move it by under 0.3 %, the contact
+///   step by up to 1 %): the small peaks of joints 1, 3, 4 and 5 (2.6-7.6 N m) sit up to 6 %
+///   below rapier's, and move toward them as `coarse_dt` shrinks (docs/testing.md).
 #[test]
 fn rapier_grip_agrees_with_the_reduced_world_in_experiment_2() {
     for preset in ["B", "P1"] {
@@ -367,7 +367,8 @@ fn the_rapier_slider_matches_the_reduced_slider() {
 /// holding grip: it slips by 0.08 rad, most of it as the swing starts) on both worlds: force,
 /// every joint's peak torque and the slip, with the reduced world's flight step refined
 /// (`coarse_dt` / 4, as in Experiment 2); at its default steps the force, joints 2 and 4 and the
-/// slip (joint 7's peak, at the slider's cap, sits 2.3 % above: its flight step again).
+/// slip (joint 7's peak, at the slider's cap, sits 2.3 % above and joints 1 and 3 2-4 % below:
+/// its flight step again).
 #[test]
 fn rapier_slipping_grip_agrees_with_the_reduced_world() {
     let mut reduced = SimConfig::embedded();
