@@ -422,3 +422,31 @@ fn rapier_slipping_grip_agrees_with_the_reduced_world() {
         b.peak_tau_nm[6]
     );
 }
+
+/// A reset rebuilds the rapier world with its implicit sensor and grip springs: the default
+/// strike on a reused simulator equals a fresh one bit for bit.
+#[test]
+fn the_rapier_grip_strike_is_bit_identical_after_a_reset() {
+    use hammer_env::config::ConfigFile;
+    use hammer_env::strike::{self, StrikeParams, StrikePlan};
+    let mut cfg = SimConfig::embedded();
+    cfg.sim.stepping.integrator = Integrator::Rapier;
+    let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();
+    let plan = StrikePlan::new(&cfg.robot, &cfg.hammer, &p).unwrap();
+    let mut sim = Sim::new(cfg).unwrap();
+    let a = strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap();
+    let b = strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap();
+    let bits = |m: &hammer_env::strike::StrikeMetrics| -> Vec<u64> {
+        m.peak_tau_nm
+            .iter()
+            .chain([m.peak_force_n, m.impulse_ns, m.impulse_total_ns].iter())
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    assert!(
+        a.peak_force_n > 500.0,
+        "a real impact: {} N",
+        a.peak_force_n
+    );
+    assert_eq!(bits(&a), bits(&b));
+}
