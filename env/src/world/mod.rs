@@ -11,8 +11,17 @@
 //!   implicit (force-based) joint motor on coarse steps, where `omega dt > 1`, and as an
 //!   explicit force on fine steps (`omega dt << 1`), where implicit Euler would damp the
 //!   ringing plate numerically and bias the peak force low;
-//! - the compliant mount is a revolute joint about the flange z axis with rapier's implicit
-//!   force-based motor as the torsional spring-damper.
+//! - the compliant mount (the gripped hammer) is a revolute joint about the flange z axis (joint
+//!   7's axis) whose torsional spring and damper are rapier's implicit joint spring and joint
+//!   damping: both enter the multibody's mass matrix (`M + dt d + dt^2 k`), so the step is
+//!   backward Euler in them and exact (no iterative constraint solve), the same linearly implicit
+//!   Euler step as the reduced world's grip (`crate::reduced::GripWorld`). A grip that slips is
+//!   a force-based motor instead, bounded by the slip torque, whose target (the slip) moves when
+//!   a step saturates it (a Coulomb slider in series with the spring, as the reduced world's);
+//! - with a compliant mount, the joints' torque-sensor springs are implicit the same way
+//!   ([`World::set_sensor_springs`], [`World::step_sensed`]): link 7 alone (6e-5 kg m^2 about its
+//!   axis) rings between the sensor spring and the grip at over 1e4 rad/s, which no explicit
+//!   step of 250 us or 1 ms survives.
 
 mod convert;
 
@@ -26,6 +35,9 @@ use crate::error::{Error, Result};
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{DOF, Inertial, JointVec, RobotModel};
+
+/// The spatial index of a revolute joint's free axis (angular X) in rapier's joint coordinates.
+const ANG_X: usize = 3;
 
 /// Rotation that maps rapier's joint-frame X axis onto +z.
 fn x_to_z() -> UnitQuaternion<f64> {
@@ -67,6 +79,9 @@ pub struct World {
     cell: Option<CellParts>,
     /// How the load-cell spring was applied on the last step (None before the first).
     explicit_spring: Option<bool>,
+    /// Torque-sensor stiffness (N m/rad) of each joint integrated implicitly by rapier (0: the
+    /// joint's torque is applied explicitly).
+    sensor_stiffness: JointVec,
 }
 
 #[derive(Clone)]
@@ -81,6 +96,22 @@ struct HammerParts {
     /// Compliant mount: the hammer's mass (kg), its COM in the flange frame (m), the mount's
     /// stiffness (N m/rad) and the flange in link7's frame, for the static deflection at reset.
     preload: Option<MountPreload>,
+    /// Compliant mount with a slip torque: the Coulomb slider in series with the spring.
+    slider: Option<Slider>,
+}
+
+/// The grip's Coulomb slider in series with its spring and damper: rapier's force-based joint
+/// motor (stiffness `k_g`, damping `d_g`, target at the slip `s`) bounded by the slip torque. A
+/// step that saturates the motor advanced the slip: the elastic element's own backward-Euler step
+/// at the slip torque, as in the reduced world's grip.
+#[derive(Clone, Copy)]
+struct Slider {
+    /// Slip torque `T_s` (N m).
+    torque: f64,
+    stiffness: f64,
+    damping: f64,
+    /// How far the hammer has slipped (rad): the spring's rest.
+    slip: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -162,15 +193,8 @@ impl World {
                             .additional_mass_properties(mass_properties(&h.inertial()))
                             .can_sleep(false),
                     );
-                    let mut joint = revolute_z(&model.flange);
-                    joint.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                    joint.set_motor_position(
-                        JointAxis::AngX,
-                        0.0,
-                        h.mount.stiffness,
-                        h.mount.damping,
-                    );
-                    physics.insert_multibody_joint(links[DOF], body, joint);
+                    // Spring and damper are set on the multibody below (implicit).
+                    physics.insert_multibody_joint(links[DOF], body, revolute_z(&model.flange));
                     (body, crown_flange, Some(0))
                 }
             };
@@ -191,12 +215,23 @@ impl World {
                     flange: model.flange,
                 }
             });
+            let slider = h
+                .mount
+                .slip_torque
+                .filter(|_| h.mount.kind == MountKind::Compliant)
+                .map(|torque| Slider {
+                    torque,
+                    stiffness: h.mount.stiffness,
+                    damping: h.mount.damping,
+                    slip: 0.0,
+                });
             hammer_parts = Some(HammerParts {
                 body,
                 mount_link,
                 crown,
                 radius: r,
                 preload,
+                slider,
             });
         }
         let mut cell_parts = None;
@@ -280,6 +315,7 @@ impl World {
             hammer: hammer_parts,
             cell: cell_parts,
             explicit_spring: None,
+            sensor_stiffness: JointVec::zeros(),
         };
         let mut mbs = vec![world.arm];
         mbs.extend(world.cell.as_ref().map(|c| c.mb));
@@ -291,8 +327,88 @@ impl World {
                 .expect("multibody");
             mb.damping_mut().fill(0.0);
         }
+        if let (Some(id), Some(h)) = (world.hammer.as_ref().and_then(|h| h.mount_link), hammer) {
+            let mb = world
+                .physics
+                .multibody_joints
+                .get_multibody_mut(world.arm)
+                .expect("arm multibody");
+            let link = mb.link_mut(id).expect("mount link");
+            match h.mount.slip_torque {
+                // No slip: the implicit joint spring and damper (exact, in the mass matrix).
+                None => {
+                    link.joint.set_spring(ANG_X, h.mount.stiffness, 0.0);
+                    let dof = link.assembly_id();
+                    mb.damping_mut()[dof] = h.mount.damping;
+                }
+                // A slider: the bounded motor (an implicit spring-damper while it holds).
+                Some(torque) => {
+                    let joint = &mut link.joint.data;
+                    joint.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                    joint.set_motor_position(
+                        JointAxis::AngX,
+                        0.0,
+                        h.mount.stiffness,
+                        h.mount.damping,
+                    );
+                    joint.set_motor_max_force(JointAxis::AngX, torque);
+                }
+            }
+        }
         world.set_arm_state(&JointVec::zeros(), &JointVec::zeros());
         Ok(world)
+    }
+
+    /// Integrates the joints' torque-sensor springs implicitly: joint `i` with `stiffness[i] > 0`
+    /// (N m/rad) gets rapier's implicit joint spring and a joint damping of `damping[i]`
+    /// (N m s/rad), and is then driven by [`World::step_sensed`]; joints with zero stiffness keep
+    /// the explicit torque of [`World::step`].
+    pub fn set_sensor_springs(&mut self, stiffness: &JointVec, damping: &JointVec) {
+        self.sensor_stiffness = *stiffness;
+        let link_ids = self.link_ids;
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        for i in 0..DOF {
+            let link = mb.link_mut(link_ids[i]).expect("link");
+            let (k, d) = if stiffness[i] > 0.0 {
+                (stiffness[i], damping[i])
+            } else {
+                (0.0, 0.0)
+            };
+            link.joint.set_spring(ANG_X, k, 0.0);
+            let dof = link.assembly_id();
+            mb.damping_mut()[dof] = d;
+        }
+    }
+
+    /// One step of `dt` (s) with the torque sensors of [`World::set_sensor_springs`] implicit:
+    /// joint `i` with a sensor spring gets `tau_J = k (theta_i - q_i+) + d (dtheta_i - qd_i+)`,
+    /// backward Euler at the step's end (`q+ = q + dt qd+`) with the motor side at its new
+    /// position `theta_i` (rad) and velocity `dtheta_i` (rad/s) from the gear step (the spring's
+    /// rest at `theta_i`, the damper implicit, `d dtheta_i` explicit); the other joints get the
+    /// explicit torque `tau[i]` (N m). This is the reduced grip world's link-side step: the gear's
+    /// `tau_J` taken at the step's start, corrected by `-(k dt + d) (qd+ - qd)`.
+    pub fn step_sensed(&mut self, tau: &JointVec, theta: &JointVec, dtheta: &JointVec, dt: f64) {
+        let link_ids = self.link_ids;
+        let k = self.sensor_stiffness;
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        let mut applied = *tau;
+        for i in 0..DOF {
+            if k[i] > 0.0 {
+                let link = mb.link_mut(link_ids[i]).expect("link");
+                link.joint.set_spring(ANG_X, k[i], theta[i]);
+                let dof = link.assembly_id();
+                applied[i] = mb.damping()[dof] * dtheta[i];
+            }
+        }
+        self.step(&applied, dt);
     }
 
     fn arm_mb(&self) -> &Multibody {
@@ -330,6 +446,76 @@ impl World {
         }
     }
 
+    /// How far the hammer has slipped in the gripper (rad); zero without a slip torque.
+    pub fn mount_slip(&self) -> f64 {
+        self.hammer
+            .as_ref()
+            .and_then(|h| h.slider)
+            .map_or(0.0, |s| s.slip)
+    }
+
+    /// Sets the slider's slip (rad), the rest of the grip's spring.
+    fn set_mount_slip(&mut self, slip: f64) {
+        let Some(h) = self.hammer.as_mut() else {
+            return;
+        };
+        let (Some(slider), Some(id)) = (h.slider.as_mut(), h.mount_link) else {
+            return;
+        };
+        slider.slip = slip;
+        let s = *slider;
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        let joint = &mut mb.link_mut(id).expect("mount").joint.data;
+        joint.set_motor_position(JointAxis::AngX, slip, s.stiffness, s.damping);
+    }
+
+    /// After a step of `dt` (s) from the grip angle `phi0` (rad): if the slider's motor
+    /// saturated (the spring and damper at the step's end would carry more than the slip torque),
+    /// the slip advances so that the elastic element carries exactly the slip torque.
+    fn advance_slip(&mut self, phi0: f64, dt: f64) {
+        let Some(s) = self.hammer.as_ref().and_then(|h| h.slider) else {
+            return;
+        };
+        let (phi1, phid1) = self.mount_state();
+        let held = s.stiffness * (phi1 - s.slip) + s.damping * phid1;
+        if held.abs() > s.torque && dt > 0.0 {
+            let ts = held.signum() * s.torque;
+            let e0 = phi0 - s.slip;
+            let e1 = (ts + s.damping / dt * e0) / (s.stiffness + s.damping / dt);
+            self.set_mount_slip(phi1 - e1);
+        }
+    }
+
+    /// Sets the compliant mount's deflection `theta` (rad) and rate (rad/s), the arm as it is;
+    /// does nothing for a rigid mount. (For tests of the grip alone.)
+    pub fn set_mount_state(&mut self, theta: f64, rate: f64) {
+        let Some(id) = self.hammer.as_ref().and_then(|h| h.mount_link) else {
+            return;
+        };
+        let mb = self
+            .physics
+            .multibody_joints
+            .get_multibody_mut(self.arm)
+            .expect("arm multibody");
+        let link = mb.link(id).expect("mount");
+        let dof = link.assembly_id();
+        let mut disp = vec![0.0; mb.ndofs()];
+        disp[dof] = theta - link.joint.coords()[ANG_X];
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut()[dof] = rate;
+        mb.forward_kinematics(&self.physics.bodies, true);
+        mb.update_rigid_bodies(&mut self.physics.bodies, true);
+        let saved = self.physics.integration_parameters.dt;
+        self.physics.integration_parameters.dt = 0.0;
+        self.physics.step();
+        self.physics.integration_parameters.dt = saved;
+        self.refresh_axes();
+    }
+
     /// Sets the arm's joint positions and velocities, the mount at rest at its static deflection,
     /// and the plate at rest at its loaded equilibrium.
     pub fn set_arm_state(&mut self, q: &JointVec, qd: &JointVec) {
@@ -357,6 +543,11 @@ impl World {
         self.place_arm(q, qd, 0.0);
         if let Some(theta) = self.mount_equilibrium() {
             self.place_arm(q, qd, theta);
+            // A slider holds at most its slip torque: the rest of the deflection has slipped.
+            if let Some(s) = self.hammer.as_ref().and_then(|h| h.slider) {
+                let held = s.torque / s.stiffness;
+                self.set_mount_slip(theta - theta.clamp(-held, held));
+            }
         }
         // Sync collider poses with a zero-length step.
         let saved = self.physics.integration_parameters.dt;
@@ -429,8 +620,10 @@ impl World {
             self.physics.bodies[self.links[i]].add_torque(-t, false);
         }
         self.apply_loadcell_spring(dt);
+        let phi0 = self.mount_state().0;
         self.physics.integration_parameters.dt = dt;
         self.physics.step();
+        self.advance_slip(phi0, dt);
         self.refresh_axes();
     }
 
@@ -591,6 +784,7 @@ impl Clone for World {
             hammer: self.hammer.clone(),
             cell: self.cell.clone(),
             explicit_spring: self.explicit_spring,
+            sensor_stiffness: self.sensor_stiffness,
         }
     }
 }
