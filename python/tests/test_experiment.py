@@ -70,7 +70,7 @@ def test_bad_arguments(tmp_path: Path) -> None:
     bad.write_text("[X]\nalpha = -1.0\nbeta = 0.0\ngamma = 0.0\nzeta = 0.0\n")
     with pytest.raises(ConfigError, match=r"bad\.toml"):
         hammer_gym.experiment(controllers=[bad], trials=1)
-    with pytest.raises(ConfigError):
+    with pytest.raises(ValueError, match="no_such_experiment"):
         hammer_gym.experiment("no_such_experiment")
 
 
