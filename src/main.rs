@@ -3,6 +3,7 @@
 mod calibrate;
 mod compare;
 mod experiment;
+mod export_mjcf;
 mod gearbox_demo;
 mod simulate;
 mod tune;
@@ -33,6 +34,8 @@ enum Command {
     Tune(tune::Args),
     /// System identification: CMA-ES over config keys to fit target figures of the experiments.
     Calibrate(calibrate::Args),
+    /// The FR3, hammer and load cell of the configs as a MuJoCo scene (MJCF XML).
+    ExportMjcf(export_mjcf::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +54,7 @@ fn main() -> ExitCode {
         Command::Tune(a) => tune::run(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Compare(a) => compare::run(a).map_err(Into::into),
+        Command::ExportMjcf(a) => export_mjcf::run(a).map_err(Into::into),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

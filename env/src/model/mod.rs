@@ -164,22 +164,7 @@ impl RobotModel {
             .filter(|(_, l)| l.name != "link0")
         {
             let key = format!("link[{i}]");
-            let inertia = Matrix3::new(
-                l.inertia.ixx,
-                l.inertia.ixy,
-                l.inertia.ixz,
-                l.inertia.ixy,
-                l.inertia.iyy,
-                l.inertia.iyz,
-                l.inertia.ixz,
-                l.inertia.iyz,
-                l.inertia.izz,
-            );
-            let inertial = Inertial {
-                mass: l.mass,
-                com: Vector3::from(l.com),
-                inertia,
-            };
+            let inertial = link_inertial(l);
             inertial.validate(file, &key)?;
             links.push(inertial);
         }
@@ -237,6 +222,32 @@ impl RobotModel {
                 )
             })
         })
+    }
+}
+
+/// The mass properties of link0 (the fixed base) in `fr3.toml` of `source`; they never enter the
+/// joint-space dynamics (an exported scene carries them, e.g. [`crate::mjcf`]).
+pub fn base_inertial(source: &ConfigSource) -> Result<Inertial> {
+    let (file, raw) = source.load::<fr3_file::Fr3File>("fr3.toml")?;
+    let (i, l) = raw
+        .link
+        .iter()
+        .enumerate()
+        .find(|(_, l)| l.name == "link0")
+        .ok_or_else(|| Error::config(&file, "link", "expected a [[link]] named link0"))?;
+    let inertial = link_inertial(l);
+    inertial.validate(&file, &format!("link[{i}]"))?;
+    Ok(inertial)
+}
+
+fn link_inertial(l: &fr3_file::LinkEntry) -> Inertial {
+    let t = &l.inertia;
+    Inertial {
+        mass: l.mass,
+        com: Vector3::from(l.com),
+        inertia: Matrix3::new(
+            t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+        ),
     }
 }
 
