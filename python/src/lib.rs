@@ -1,7 +1,7 @@
 //! `hammer_gym._core`: the compiled part of the `hammer_gym` Python package.
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
-//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
+//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the MuJoCo scene and the strike plan ([`mjcf`]), the PD strike
 //! ([`simulate`]), the pulse task's core ([`pulse`]), the tick task's single and batched cores
 //! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
 //! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
@@ -14,6 +14,7 @@ pub mod convert;
 pub mod errors;
 pub mod experiment;
 pub mod fr3;
+pub mod mjcf;
 pub mod options;
 pub mod pulse;
 pub mod simulate;
@@ -34,6 +35,8 @@ mod _core {
         coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian,
         mass_matrix,
     };
+    #[pymodule_export]
+    use crate::mjcf::{export_mjcf, strike_plan};
     #[pymodule_export]
     use crate::pulse::PulseEnvCore;
     #[pymodule_export]

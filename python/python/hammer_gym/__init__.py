@@ -18,6 +18,9 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
   summary dict with the printed table.
 - :func:`calibrate`: ``hammer calibrate`` (config keys fitted to experiment figures by CMA-ES),
   returning the report dict.
+- :func:`export_mjcf`: ``hammer export-mjcf`` (the FR3, hammer and load cell as a MuJoCo
+  scene, MJCF XML), and :func:`strike_plan`: the PD strike of :func:`simulate` at its control
+  ticks (both used by ``scripts/mujoco_strike.py``).
 - :func:`tune`: ``hammer tune`` (CMA-ES, then the QP refinement of a free-form pulse) for a
   target force or impulse, returning the :class:`TuneReport` dict.
 - Exceptions: :class:`HammerError` and its subclasses :class:`ConfigError` (a malformed config
@@ -39,7 +42,9 @@ from hammer_gym._core import (
     TickVecCore,
     calibrate,
     experiment,
+    export_mjcf,
     simulate,
+    strike_plan,
     tune,
 )
 from hammer_gym._types import StrikeSummary, TuneCandidate, TuneReport
@@ -85,7 +90,9 @@ __all__ = [
     "calibrate",
     "envs",
     "experiment",
+    "export_mjcf",
     "fr3",
     "simulate",
+    "strike_plan",
     "tune",
 ]

@@ -21,6 +21,7 @@ __all__ = [
     "calibrate",
     "coriolis",
     "experiment",
+    "export_mjcf",
     "forward_dynamics",
     "forward_kinematics",
     "gravity",
@@ -28,6 +29,7 @@ __all__ = [
     "jacobian",
     "mass_matrix",
     "simulate",
+    "strike_plan",
     "tune",
 ]
 
@@ -73,6 +75,16 @@ def inverse_dynamics(q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike) ->
 
 def forward_dynamics(q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike) -> _Array:
     """Joint accelerations qdd (7,), rad/s^2, computed by the rapier world."""
+
+def export_mjcf(
+    config_dir: str | os.PathLike[str] | None = None, model: str | None = None
+) -> str:
+    """The FR3, hammer and load cell of the configs as a MuJoCo scene (MJCF XML)."""
+
+def strike_plan(
+    config_dir: str | os.PathLike[str] | None = None, model: str | None = None
+) -> dict[str, Any]:
+    """The PD strike of ``hammer simulate`` at its control ticks, with its torque interface."""
 
 def simulate(
     config_dir: str | os.PathLike[str] | None = None, fine_dt: float | None = None
