@@ -59,7 +59,8 @@ def _expected(
 
     def shift(m: float, c: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         d = c - com
-        return m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        out: npt.NDArray[np.float64] = m * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+        return out
 
     out["hammer"] = (mass, com, i_rod + shift(m_rod, c_rod) + i_head + shift(m_head, c_head))
     plate = _toml(model, "loadcell.toml")["plate"]
@@ -105,9 +106,9 @@ def test_masses_and_inertias_equal_the_configs(scene: tuple[str, Any]) -> None:
         b = _body(m, name)
         assert m.body_mass[b] == pytest.approx(mass, rel=1e-14), name
         np.testing.assert_allclose(m.body_ipos[b], com, rtol=0, atol=1e-15, err_msg=name)
-        r = np.empty(9)
-        mujoco.mju_quat2Mat(r, m.body_iquat[b])
-        r = r.reshape(3, 3)
+        flat = np.empty(9)
+        mujoco.mju_quat2Mat(flat, m.body_iquat[b])
+        r = flat.reshape(3, 3)
         full = r @ np.diag(m.body_inertia[b]) @ r.T
         np.testing.assert_allclose(full, inertia, rtol=0, atol=1e-14, err_msg=name)
 
