@@ -23,8 +23,8 @@ cargo test --workspace --release
 
 echo "== python: build the extension (maturin, release) and run pytest"
 .venv/bin/maturin develop --release --quiet -m python/Cargo.toml
-.venv/bin/ruff check --config python/pyproject.toml python tools
-.venv/bin/ruff format --check --config python/pyproject.toml python tools
+.venv/bin/ruff check --config python/pyproject.toml python tools scripts
+.venv/bin/ruff format --check --config python/pyproject.toml python tools scripts
 .venv/bin/python -m pytest -q python/tests
 
 echo "== python: Gymnasium 1.2 (RLlib's pin) in .venv-gym12: the env checker and vector tests"
