@@ -17,6 +17,10 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
+    if let Some(dir) = a.config.as_ref().filter(|d| !d.is_dir()) {
+        let e = std::io::Error::new(std::io::ErrorKind::NotFound, "no such config directory");
+        return Err(hammer_env::Error::io(dir, e));
+    }
     let source = a
         .config
         .map_or_else(ConfigSource::embedded, ConfigSource::dir);
