@@ -1,8 +1,9 @@
 //! `hammer_gym._core`: the compiled part of the `hammer_gym` Python package.
 //!
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
-//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the PD strike
-//! ([`simulate`]), the pulse task's single and batched cores ([`pulse`], [`pulse_vec`]), the tick task's single and batched cores
+//! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the MuJoCo scene and the
+//! strike plan ([`mjcf`]), the PD strike ([`simulate`]), the pulse task's single and batched
+//! cores ([`pulse`], [`pulse_vec`]), the tick task's single and batched cores
 //! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
 //! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
@@ -14,6 +15,7 @@ pub mod convert;
 pub mod errors;
 pub mod experiment;
 pub mod fr3;
+pub mod mjcf;
 pub mod options;
 pub mod pulse;
 pub mod pulse_vec;
@@ -35,6 +37,8 @@ mod _core {
         coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian,
         mass_matrix,
     };
+    #[pymodule_export]
+    use crate::mjcf::{export_mjcf, strike_plan};
     #[pymodule_export]
     use crate::pulse::PulseEnvCore;
     #[pymodule_export]
