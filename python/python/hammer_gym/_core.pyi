@@ -77,9 +77,7 @@ def inverse_dynamics(q: npt.ArrayLike, qd: npt.ArrayLike, qdd: npt.ArrayLike) ->
 def forward_dynamics(q: npt.ArrayLike, qd: npt.ArrayLike, tau: npt.ArrayLike) -> _Array:
     """Joint accelerations qdd (7,), rad/s^2, computed by the rapier world."""
 
-def export_mjcf(
-    config_dir: str | os.PathLike[str] | None = None, model: str | None = None
-) -> str:
+def export_mjcf(config_dir: str | os.PathLike[str] | None = None, model: str | None = None) -> str:
     """The FR3, hammer and load cell of the configs as a MuJoCo scene (MJCF XML)."""
 
 def strike_plan(
