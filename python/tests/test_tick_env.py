@@ -342,5 +342,5 @@ def test_experiment_option_selects_the_setting() -> None:
     exp2 = _final_info(gymnasium.make(ENV_ID))
     exp3 = _final_info(gymnasium.make(ENV_ID, experiment="exp3"))
     assert exp3["peak_force_N"] != exp2["peak_force_N"]
-    with pytest.raises(ConfigError, match="no_such"):
+    with pytest.raises(ValueError, match="no_such"):
         gymnasium.make(ENV_ID, experiment="no_such")
