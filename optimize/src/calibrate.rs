@@ -667,21 +667,21 @@ fn contact_tick(log: &FrankaLog, by_force: bool, trigger_nm: f64) -> Option<usiz
     }
 }
 
+/// The compared (signal, joint) pairs of a log, in residual order (the force once).
+fn log_pairs(l: &LogTarget) -> Vec<(Signal, usize)> {
+    l.signals
+        .iter()
+        .flat_map(|&s| {
+            let joints: &[usize] = if s == Signal::Force { &[7] } else { &l.joints };
+            joints.iter().map(move |&j| (s, j))
+        })
+        .collect()
+}
+
 /// The number of compared samples of a log (its residuals).
 fn log_samples(l: &LogTarget) -> usize {
     let (from, to) = window_ticks(l);
-    let pairs: usize = l
-        .signals
-        .iter()
-        .map(|&s| {
-            if s == Signal::Force {
-                1
-            } else {
-                l.joints.len()
-            }
-        })
-        .sum();
-    pairs * (to - from + 1) as usize
+    log_pairs(l).len() * (to - from + 1) as usize
 }
 
 /// The window's first and last tick about the contact.
@@ -739,18 +739,10 @@ fn log_residuals(
     let cl = contact_tick(logged, by_force, trigger_nm).expect("checked by load_logs") as i64;
     let cs = contact_tick(sim, by_force, trigger_nm).map(|c| c as i64);
     let (from, to) = window_ticks(l);
-    let pairs: Vec<(Signal, usize)> = l
-        .signals
-        .iter()
-        .flat_map(|&s| {
-            let joints: &[usize] = if s == Signal::Force { &[7] } else { &l.joints };
-            joints.iter().map(move |&j| (s, j))
-        })
-        .collect();
     let n = log_samples(l) as f64;
     let w = (l.weight / n).sqrt();
     let mut sum = 0.0;
-    for (s, j) in pairs {
+    for (s, j) in log_pairs(l) {
         let logged_at = |off: i64| logged.value(s, j, (cl + off) as usize).expect("checked");
         let scale = (from..=to).map(|o| logged_at(o).abs()).fold(1e-9, f64::max);
         for off in from..=to {
@@ -1087,17 +1079,14 @@ fn sensitivity_rows(spec: &CalibrationSpec) -> Vec<String> {
         .collect();
     for l in &spec.log {
         let (from, to) = window_ticks(l);
-        for &s in &l.signals {
-            let joints: &[usize] = if s == Signal::Force { &[7] } else { &l.joints };
-            for &j in joints {
-                for off in from..=to {
-                    let sig = if s == Signal::Force {
-                        "force".to_string()
-                    } else {
-                        format!("{}{j}", s.name())
-                    };
-                    rows.push(format!("{}: {sig} at {:+} ms", l.name, off));
-                }
+        for (s, j) in log_pairs(l) {
+            let sig = if s == Signal::Force {
+                "force".to_string()
+            } else {
+                format!("{}{j}", s.name())
+            };
+            for off in from..=to {
+                rows.push(format!("{}: {sig} at {:+} ms", l.name, off));
             }
         }
     }

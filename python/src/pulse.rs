@@ -64,17 +64,22 @@ fn target_keys(kind: TargetKind) -> (&'static str, &'static str) {
     }
 }
 
+/// The pulse task of an options dict (the single and the batched core's).
+pub(crate) fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<PulseTask> {
+    let defaults = PulseOptions::default();
+    let (task, source) = crate::options::parse(options, defaults.task.clone(), None)?;
+    Ok(catch(|| {
+        PulseTask::with_source(&source, PulseOptions { task, ..defaults })
+            .map_err(crate::options::with_python_names)
+    })?)
+}
+
 #[pymethods]
 impl PulseEnvCore {
     #[new]
     #[pyo3(signature = (options = None))]
     fn new(py: Python<'_>, options: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
-        let defaults = PulseOptions::default();
-        let (task, source) = crate::options::parse(options.as_ref(), defaults.task.clone(), None)?;
-        let task = catch(|| {
-            PulseTask::with_source(&source, PulseOptions { task, ..defaults })
-                .map_err(crate::options::with_python_names)
-        })?;
+        let task = build_task(options.as_ref())?;
         let options = match options {
             Some(d) => d.copy()?.unbind(),
             None => PyDict::new(py).unbind(),

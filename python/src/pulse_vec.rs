@@ -4,7 +4,7 @@
 //! The next episodes' seeds come with the actions (drawn in Python as a single
 //! `FR3HammerPulse` draws them), so a batch reproduces single environments bit for bit.
 
-use hammer_env::task::{ACTION_DIM, PulseOptions, PulseTask, PulseVecOutput, VecPulseTask};
+use hammer_env::task::{ACTION_DIM, PulseVecOutput, VecPulseTask};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -35,12 +35,7 @@ impl PulseVecCore {
     #[new]
     #[pyo3(signature = (num_envs, options = None))]
     fn new(py: Python<'_>, num_envs: usize, options: Option<Bound<'_, PyDict>>) -> PyResult<Self> {
-        let defaults = PulseOptions::default();
-        let (task, source) = crate::options::parse(options.as_ref(), defaults.task.clone(), None)?;
-        let task = catch(|| {
-            PulseTask::with_source(&source, PulseOptions { task, ..defaults })
-                .map_err(crate::options::with_python_names)
-        })?;
+        let task = crate::pulse::build_task(options.as_ref())?;
         let vec = catch(|| VecPulseTask::new(task, num_envs))?;
         let options = match options {
             Some(d) => d.copy()?.unbind(),

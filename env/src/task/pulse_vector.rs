@@ -13,6 +13,7 @@ use crate::model::DOF;
 
 use super::options::Episode;
 use super::pulse::{ACTION_DIM, PulseTask};
+use super::vector::check_len;
 
 /// The caller's output buffers of one batched strike (N environments, D = the observation's
 /// length).
@@ -55,18 +56,6 @@ pub struct VecPulseTask {
     task: PulseTask,
     episodes: Vec<Option<Episode>>,
     obs: Vec<Vec<f64>>,
-}
-
-fn check_len<T>(what: &str, buf: &[T], n: usize) -> Result<()> {
-    if buf.len() == n {
-        Ok(())
-    } else {
-        Err(Error::Shape {
-            what: what.into(),
-            expected: format!("({n},)"),
-            found: format!("({},)", buf.len()),
-        })
-    }
 }
 
 impl VecPulseTask {

@@ -52,6 +52,19 @@ pub struct VecOutput<'a> {
     pub episode_steps: &'a mut [u64],
 }
 
+/// A shape error unless `buf` holds `n` entries (the batches' buffer and argument check).
+pub(super) fn check_len<T>(what: &str, buf: &[T], n: usize) -> Result<()> {
+    if buf.len() == n {
+        Ok(())
+    } else {
+        Err(Error::Shape {
+            what: what.into(),
+            expected: format!("({n},)"),
+            found: format!("({},)", buf.len()),
+        })
+    }
+}
+
 /// One sub-environment: its seed stream, its episode and its scratch buffers.
 struct Slot {
     seeds: EpisodeSeeds,
@@ -173,26 +186,14 @@ impl VecTickTask {
         self.slots.iter().map(|s| s.seeds).collect()
     }
 
-    fn check_len<T>(what: &str, buf: &[T], n: usize) -> Result<()> {
-        if buf.len() == n {
-            Ok(())
-        } else {
-            Err(Error::Shape {
-                what: what.into(),
-                expected: format!("({n},)"),
-                found: format!("({},)", buf.len()),
-            })
-        }
-    }
-
     /// Resets every environment (in parallel) and writes the observations into `obs` (N x D).
     /// With `seeds`, environment `i` is seeded with `seeds[i]` first; without, each takes the
     /// next seed of its stream.
     pub fn reset(&mut self, seeds: Option<&[u64]>, obs: &mut [f32]) -> Result<()> {
         let (n, d) = (self.slots.len(), self.task.obs_dim());
-        Self::check_len("observation buffer", obs, n * d)?;
+        check_len("observation buffer", obs, n * d)?;
         if let Some(s) = seeds {
-            Self::check_len("seeds", s, n)?;
+            check_len("seeds", s, n)?;
             for (slot, &seed) in self.slots.iter_mut().zip(s) {
                 slot.seeds = EpisodeSeeds::new(seed);
             }
@@ -222,7 +223,7 @@ impl VecTickTask {
     /// Restores the seed streams (pickling) without resetting; call [`VecTickTask::reset`]
     /// before stepping again.
     pub fn set_seeds(&mut self, seeds: &[EpisodeSeeds]) -> Result<()> {
-        Self::check_len("seeds", seeds, self.slots.len())?;
+        check_len("seeds", seeds, self.slots.len())?;
         for (slot, s) in self.slots.iter_mut().zip(seeds) {
             slot.seeds = *s;
             slot.episode = None;
@@ -242,11 +243,11 @@ impl VecTickTask {
                 message: "expected reset() before the first step".into(),
             });
         }
-        Self::check_len("actions", actions, n)?;
+        check_len("actions", actions, n)?;
         crate::error::check_finite("actions", actions)?;
-        Self::check_len("obs buffer", out.obs, n * d)?;
-        Self::check_len("final_obs buffer", out.final_obs, n * d)?;
-        Self::check_len("peak_tau buffer", out.peak_tau_nm, n * DOF)?;
+        check_len("obs buffer", out.obs, n * d)?;
+        check_len("final_obs buffer", out.final_obs, n * d)?;
+        check_len("peak_tau buffer", out.peak_tau_nm, n * DOF)?;
         for (what, b) in [
             ("reward buffer", &*out.reward),
             ("reward_tau buffer", &*out.reward_tau),
@@ -254,11 +255,11 @@ impl VecTickTask {
             ("peak_force buffer", &*out.peak_force_n),
             ("impulse buffer", &*out.impulse_ns),
         ] {
-            Self::check_len(what, b, n)?;
+            check_len(what, b, n)?;
         }
-        Self::check_len("terminated buffer", out.terminated, n)?;
-        Self::check_len("reset buffer", out.reset, n)?;
-        Self::check_len("episode_steps buffer", out.episode_steps, n)?;
+        check_len("terminated buffer", out.terminated, n)?;
+        check_len("reset buffer", out.reset, n)?;
+        check_len("episode_steps buffer", out.episode_steps, n)?;
         let (task, mode) = (&self.task, self.mode);
         if n == 1 {
             // One environment: on the calling thread (a pool hand-over costs more than a tick).
