@@ -158,6 +158,12 @@ fn gear_step(
     JointVec::from(gears.step_all(states, tau_m, &(*q).into(), &(*qd).into(), dt))
 }
 
+/// Flight steps per coarse step of world `W` while an impact rings: `stepping.ring_substeps`,
+/// but never fewer than its own flight integrator's.
+fn ring_substeps<W: ReducedDynamics>(stepping: &Stepping) -> u32 {
+    stepping.ring_substeps.max(W::FLIGHT_SUBSTEPS)
+}
+
 /// The error of a mass matrix that lost positive definiteness at `time_s` (s).
 fn lost_definiteness(time_s: f64) -> Error {
     Error::Diverged {
@@ -181,11 +187,11 @@ enum Physics {
         implicit_sensors: bool,
     },
     /// The rigid-mount world in reduced coordinates ([`crate::reduced`]), with the plate's
-    /// flows for the coarse, contact and fine steps.
+    /// flows for the coarse (flight), contact, fine and ringing-flight steps.
     Reduced {
         state: ReducedWorld,
         geometry: ContactGeometry,
-        flows: [PlateFlow; 3],
+        flows: [PlateFlow; 4],
     },
     /// The gripped hammer in reduced coordinates ([`crate::reduced::GripWorld`]): the arm plus the
     /// grip angle, with the plate's flows.
@@ -193,7 +199,7 @@ enum Physics {
         state: GripWorld,
         model: Arc<GripModel>,
         geometry: ContactGeometry,
-        flows: [PlateFlow; 3],
+        flows: [PlateFlow; 4],
     },
 }
 
@@ -246,6 +252,9 @@ pub struct Sim {
     time: f64,
     tick: u64,
     fine_hold: u32,
+    /// The flight takes the finer ringing step until this time (s): `stepping.ring_time` after
+    /// the last fine or contact tick.
+    ring_until: f64,
     counts: StepCounts,
 }
 
@@ -275,6 +284,7 @@ impl Sim {
             time: 0.0,
             tick: 0,
             fine_hold: 0,
+            ring_until: f64::NEG_INFINITY,
             counts: StepCounts::default(),
         })
     }
@@ -291,23 +301,30 @@ impl Sim {
         if cfg.sim.stepping.integrator == Integrator::Reduced {
             let geometry = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &loaded.gravity);
             let s = &cfg.sim.stepping;
-            let flows = |coarse: f64| [coarse, s.contact_dt, s.fine_dt].map(|dt| geometry.flow(dt));
+            let flows = |flight: u32, ring: u32| {
+                [
+                    s.coarse_dt / f64::from(flight),
+                    s.contact_dt,
+                    s.fine_dt,
+                    s.coarse_dt / f64::from(ring),
+                ]
+                .map(|dt| geometry.flow(dt))
+            };
             if rigid {
                 return Ok(Physics::Reduced {
                     state: ReducedWorld::new(&geometry, q, qd),
-                    flows: flows(s.coarse_dt / f64::from(ReducedWorld::FLIGHT_SUBSTEPS)),
+                    flows: flows(ReducedWorld::FLIGHT_SUBSTEPS, ReducedWorld::FLIGHT_SUBSTEPS),
                     geometry,
                 });
             }
-            let model = Arc::new(GripModel::new(
-                &cfg.robot,
-                &cfg.hammer,
-                &cfg.transmissions(),
-            ));
+            let model = Arc::new(GripModel {
+                flight_scheme: s.grip_flight,
+                ..GripModel::new(&cfg.robot, &cfg.hammer, &cfg.transmissions())
+            });
             return Ok(Physics::Grip {
                 state: GripWorld::new(&model, &geometry, q, qd),
                 model,
-                flows: flows(s.coarse_dt / f64::from(GripWorld::FLIGHT_SUBSTEPS)),
+                flows: flows(GripWorld::FLIGHT_SUBSTEPS, ring_substeps::<GripWorld>(s)),
                 geometry,
             });
         }
@@ -371,6 +388,7 @@ impl Sim {
         self.time = 0.0;
         self.tick = 0;
         self.fine_hold = 0;
+        self.ring_until = f64::NEG_INFINITY;
         self.counts = StepCounts::default();
         Ok(())
     }
@@ -520,6 +538,9 @@ impl Sim {
             kind = StepKind::Fine;
         }
         self.fine_hold = self.fine_hold.saturating_sub(1);
+        if kind != StepKind::Coarse {
+            self.ring_until = self.time + self.cfg.sim.stepping.ring_time;
+        }
         let mut out = TickOutput {
             tau_cmd,
             gravity,
@@ -590,6 +611,7 @@ impl Sim {
             period: self.cfg.sim.control.period,
             time: self.time,
             tau_m,
+            ringing: self.time < self.ring_until,
         };
         let r = match &mut self.physics {
             Physics::Reduced {
@@ -684,6 +706,8 @@ struct TickContext<'a> {
     period: f64,
     time: f64,
     tau_m: &'a [f64; 7],
+    /// Within `stepping.ring_time` of the last fine or contact tick.
+    ringing: bool,
 }
 
 /// What a reduced-world tick did.
@@ -703,7 +727,7 @@ fn reduced_tick<W: ReducedDynamics>(
     state: &mut W,
     model: &W::Model,
     geometry: &ContactGeometry,
-    flows: &[PlateFlow; 3],
+    flows: &[PlateFlow; 4],
     ctx: &mut TickContext<'_>,
     kind: StepKind,
     out: &mut TickOutput,
@@ -713,7 +737,17 @@ fn reduced_tick<W: ReducedDynamics>(
     let mut tau_j = JointVec::zeros();
     if kind == StepKind::Coarse {
         let saved = (*state, *ctx.gear_states, *ctx.pulse);
-        let dt = stepping.coarse_dt / f64::from(W::FLIGHT_SUBSTEPS);
+        let (dt, flow) = if W::RINGS && ctx.ringing {
+            (
+                stepping.coarse_dt / f64::from(ring_substeps::<W>(&stepping)),
+                &flows[3],
+            )
+        } else {
+            (
+                stepping.coarse_dt / f64::from(W::FLIGHT_SUBSTEPS),
+                &flows[0],
+            )
+        };
         let mut tally = ForceTally {
             out: &mut *out,
             pulse: &mut *ctx.pulse,
@@ -723,7 +757,7 @@ fn reduced_tick<W: ReducedDynamics>(
             let (q, qd) = state.arm();
             tau_j = gear_step(ctx.gears, ctx.gear_states, ctx.tau_m, &q, &qd, dt);
             state
-                .flight(model, geometry, &flows[0], &tau_j, dt)
+                .flight(model, geometry, flow, &tau_j, dt)
                 .ok_or_else(|| lost_definiteness(time))?;
             tally.add(state.force(geometry), dt);
         }

@@ -47,6 +47,19 @@ pub struct Stepping {
     pub settle_speed: f64,
     /// Ticks that stay fine after the last reason for fine steps.
     pub hold_ticks: u32,
+    /// Gripped hammer: flight steps per coarse step while the impact still rings, i.e. within
+    /// [`Self::ring_time`] after the last fine or contact tick (at least the flight integrator's
+    /// own count). After an impact the hammer, the grip, link 7 and joint 7's motor ring at about
+    /// 50 Hz, and the pulse's effect on joint 7's peak is a small difference of two such
+    /// ringings: it needs a finer flight step than the swing (`docs/calibration.md`, "The flight
+    /// step after an impact").
+    pub ring_substeps: u32,
+    /// How long (s) after the last fine or contact tick the flight takes `ring_substeps`.
+    pub ring_time: f64,
+    /// Gripped hammer: how the flight steps integrate the grip's spring and damper,
+    /// `"trapezoidal"` (no numerical damping of the grip's slow mode) or `"backward_euler"` (the
+    /// first-order step of `FR3Hammer-v1`'s model, `configs/fitted_v1`).
+    pub grip_flight: crate::reduced::GripScheme,
     /// Reduced world: how long (s) its impulse steps hold `M(q)`, `C qd + g` and the contact
     /// Jacobian before evaluating them again (at least every step).
     pub terms_dt: f64,
@@ -139,6 +152,13 @@ impl ConfigFile for SimParams {
         c.non_negative("stepping.gap_margin", self.stepping.gap_margin, "m")?;
         c.non_negative("stepping.settle_speed", self.stepping.settle_speed, "m/s")?;
         c.non_negative("stepping.terms_dt", self.stepping.terms_dt, "s")?;
+        if self.stepping.ring_substeps == 0 {
+            return Err(c.fail(
+                "stepping.ring_substeps",
+                "expected at least 1 flight step per coarse step, found 0".to_string(),
+            ));
+        }
+        c.non_negative("stepping.ring_time", self.stepping.ring_time, "s")?;
         c.non_negative(
             "torque_interface.lowpass_cutoff_hz",
             self.torque_interface.lowpass_cutoff_hz,

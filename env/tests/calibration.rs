@@ -17,6 +17,10 @@ fn stiff() -> ConfigSource {
     ConfigSource::dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../configs/stiff"))
 }
 
+fn fitted_v1() -> ConfigSource {
+    ConfigSource::embedded().with_model("fitted_v1").unwrap()
+}
+
 fn calibrated() -> ConfigSource {
     ConfigSource::dir(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -126,6 +130,32 @@ fn the_fitted_model_reproduces_the_paper_s_baselines_and_directions() {
     assert!(rel(p1.force.0, b.force.0) < 0.1);
 }
 
+/// `model = "fitted_v1"` (`configs/fitted_v1`, `FR3Hammer-v1`'s model) keeps the earlier default
+/// and its first-order flight step: its experiments give the figures the README quoted for it
+/// (5 trials, reaction window, N m, to the quoted rounding).
+#[test]
+fn fitted_v1_keeps_the_earlier_default() {
+    let v1 = fitted_v1();
+    for (name, quoted) in [
+        ("exp1", [("A", 14.07), ("B", 11.42)]),
+        ("exp2", [("B", 11.44), ("P1", 10.28)]),
+    ] {
+        let e = Experiment::load(&v1, name).unwrap();
+        assert_eq!(e.spec.trials, 5);
+        let cmp = e
+            .run(e.spec.seed, &Variant::nominal(), false, &mut |_, _| {})
+            .unwrap();
+        for ((preset, s), (p, value)) in cmp.stats().iter().zip(quoted) {
+            assert_eq!(preset, p);
+            assert!(
+                (s.reaction_mean[6] - value).abs() < 0.006,
+                "{name} {p}: joint 7 {} against the quoted {value}",
+                s.reaction_mean[6]
+            );
+        }
+    }
+}
+
 /// Trial 0 (seed 1) of every preset of experiment `name` on `source`, with every physics step
 /// divided by `refine`.
 fn trials(source: &ConfigSource, name: &str, refine: f64) -> Vec<(String, TrialResult)> {
@@ -162,6 +192,47 @@ fn experiments_converge_in_the_step() {
             }
         }
     }
+}
+
+/// P1's effect on joint 7 (its reaction peak against B's, trial 0 of Exp 2) converges in the
+/// flight step after the impact: with every step halved and the ringing flight step a quarter of
+/// the default's (15.6 us against 62.5 us) it moves by under half a point. Without the ringing
+/// steps (the swing's two flight steps per tick throughout) it is off by over a point (on the
+/// first-order flight step before them, 2.6 points: docs/calibration.md, "The flight step after
+/// an impact").
+#[test]
+fn the_pulse_effect_converges_in_the_flight_step() {
+    let effect = |refine: f64, ring: u32| {
+        let mut e = Experiment::load(&fitted(), "exp2").unwrap();
+        let s = &mut e.sim.sim.stepping;
+        s.coarse_dt /= refine;
+        s.contact_dt /= refine;
+        s.fine_dt /= refine;
+        s.terms_dt /= refine;
+        s.ring_substeps = ring;
+        let j7: Vec<f64> = e
+            .presets
+            .iter()
+            .map(|p| {
+                e.run_trial(p, 0, 1, &Variant::nominal(), false)
+                    .unwrap()
+                    .peak_tau_reaction_nm[6]
+            })
+            .collect();
+        assert_eq!(e.presets[1].name, "P1");
+        100.0 * (j7[1] / j7[0] - 1.0)
+    };
+    let (default, fine) = (effect(1.0, 16), effect(2.0, 32));
+    assert!(
+        default < -5.0 && (default - fine).abs() < 0.5,
+        "P1/B joint 7: {default:.2} % at the default steps, {fine:.2} % at half of every step"
+    );
+    let without = effect(1.0, 1);
+    assert!(
+        (without - fine).abs() > 1.0,
+        "without ringing steps {without:.2} % against {fine:.2} %: the test no longer sees the \
+         first-order flight step"
+    );
 }
 
 /// The figures of trials `a` and `b` (the same trial at two steps) agree.

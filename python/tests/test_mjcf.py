@@ -19,13 +19,13 @@ from hammer_gym import fr3
 mujoco: Any = pytest.importorskip("mujoco")
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
-MODELS = ["fitted", "stiff"]
+MODELS = ["fitted", "fitted_v1", "stiff"]
 ARM = [f"link{i}" for i in range(1, 8)]
 
 
 def _toml(model: str, name: str) -> dict[str, Any]:
-    path = CONFIGS / "stiff" / name
-    if model != "stiff" or not path.exists():
+    path = CONFIGS / model / name
+    if model == "fitted" or not path.exists():
         path = CONFIGS / name
     return tomllib.loads(path.read_text())
 

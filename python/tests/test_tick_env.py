@@ -317,21 +317,28 @@ def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("name", ["FR3Hammer", "FR3HammerPulse"])
-def test_v1_is_the_fitted_model_and_v0_the_stiff_one(name: str) -> None:
+def test_each_version_keeps_its_model(name: str) -> None:
     v0 = _final_info(gymnasium.make(f"hammer_gym/{name}-v0"))
     v1 = _final_info(gymnasium.make(f"hammer_gym/{name}-v1"))
-    # The gripped hammer of the fitted model: paper-scale joint-7 torques, not about 60 N m.
-    assert 5.0 < v1["peak_tau_Nm"][6] < 0.5 * v0["peak_tau_Nm"][6]
-    # v0 is model="stiff" exactly; v1 is model="fitted".
-    stiff = _final_info(gymnasium.make(f"hammer_gym/{name}-v1", model="stiff"))
-    assert stiff["peak_tau_Nm"] == v0["peak_tau_Nm"]
+    v2 = _final_info(gymnasium.make(f"hammer_gym/{name}-v2"))
+    # The gripped hammer of the fitted models: paper-scale joint-7 torques, not about 60 N m.
+    for fitted in (v1, v2):
+        assert 5.0 < fitted["peak_tau_Nm"][6] < 0.5 * v0["peak_tau_Nm"][6]
+    # v0 is model="stiff" exactly, v1 model="fitted_v1" (the earlier fit, its first-order flight
+    # step) and v2 model="fitted" (the embedded default); the two fits differ.
+    for version, model, info in (("v0", "stiff", v0), ("v1", "fitted_v1", v1), ("v2", "fitted", v2)):
+        other = "v2" if version != "v2" else "v0"
+        again = _final_info(gymnasium.make(f"hammer_gym/{name}-{other}", model=model))
+        assert again["peak_tau_Nm"] == info["peak_tau_Nm"], version
+    assert v1["peak_tau_Nm"] != v2["peak_tau_Nm"]
     with pytest.raises(ValueError, match="model"):
-        gymnasium.make(f"hammer_gym/{name}-v1", model="rubber")
+        gymnasium.make(f"hammer_gym/{name}-v2", model="rubber")
 
 
-def test_v1_runs_on_the_native_batch_with_the_fitted_model() -> None:
-    vec = gymnasium.make_vec("hammer_gym/FR3Hammer-v1", num_envs=2)
-    single = gymnasium.make("hammer_gym/FR3Hammer-v1")
+@pytest.mark.parametrize("version", ["v1", "v2"])
+def test_the_fitted_versions_run_on_the_native_batch(version: str) -> None:
+    vec = gymnasium.make_vec(f"hammer_gym/FR3Hammer-{version}", num_envs=2)
+    single = gymnasium.make(f"hammer_gym/FR3Hammer-{version}")
     obs_vec, _ = vec.reset(seed=0)
     obs_single, _ = single.reset(seed=0)
     np.testing.assert_array_equal(obs_vec[0], obs_single)

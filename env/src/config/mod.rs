@@ -79,8 +79,38 @@ const STIFF: &[(&str, &str)] = &[
     ),
 ];
 
-/// The embedded models by name: `"fitted"` (the default) and `"stiff"` (`configs/stiff`).
-pub const MODELS: [&str; 2] = ["fitted", "stiff"];
+/// `configs/fitted_v1`, embedded: the fitted default until 2026-12-17 (fitted on the
+/// first-order flight step, which it keeps), for `hammer_gym`'s `-v1` environments.
+const FITTED_V1: &[(&str, &str)] = &[
+    (
+        "hammer.toml",
+        include_str!("../../../configs/fitted_v1/hammer.toml"),
+    ),
+    (
+        "gearbox.toml",
+        include_str!("../../../configs/fitted_v1/gearbox.toml"),
+    ),
+    (
+        "sim.toml",
+        include_str!("../../../configs/fitted_v1/sim.toml"),
+    ),
+    (
+        "experiments/exp1.toml",
+        include_str!("../../../configs/fitted_v1/experiments/exp1.toml"),
+    ),
+    (
+        "experiments/exp2.toml",
+        include_str!("../../../configs/fitted_v1/experiments/exp2.toml"),
+    ),
+    (
+        "experiments/exp3.toml",
+        include_str!("../../../configs/fitted_v1/experiments/exp3.toml"),
+    ),
+];
+
+/// The embedded models by name: `"fitted"` (the default), `"fitted_v1"` (`configs/fitted_v1`,
+/// the earlier fit) and `"stiff"` (`configs/stiff`).
+pub const MODELS: [&str; 3] = ["fitted", "fitted_v1", "stiff"];
 
 /// Where configuration files are read from: in-memory texts, then a directory, then an embedded
 /// model's files, then the embedded defaults, file by file.
@@ -124,6 +154,7 @@ impl ConfigSource {
     pub fn with_model(mut self, name: &str) -> Result<Self> {
         self.model = match name {
             "fitted" => None,
+            "fitted_v1" => Some(FITTED_V1),
             "stiff" => Some(STIFF),
             _ => {
                 return Err(Error::InvalidArgument {

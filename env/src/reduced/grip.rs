@@ -31,11 +31,21 @@
 //! `(M + dt C) (xd+ - xd) = dt (f - h) + J_n^T Lambda`, `C = diag(k_i dt + d_i, k_g dt + d_g)`,
 //!
 //! with the same speculative contact impulse `Lambda` as the rigid-mount world. The step is
-//! unconditionally stable in those springs, first order, and cheaper than the rigid world's RK4
-//! flight step (one evaluation of `M` and `h` instead of four). Convergence as the steps shrink is
-//! tested (`env/tests/calibration.rs`, `env/tests/strike.rs`); being first order, it flies at
-//! [`FLIGHT_SUBSTEPS`] steps per coarse step. A slipping step is solved again with the grip torque at `T_s`
-//! and the slip advanced by the elastic element's own backward-Euler step.
+//! unconditionally stable in those springs and cheaper than the rigid world's RK4 flight step (one
+//! evaluation of `M` and `h` instead of four).
+//!
+//! The grip's own element is integrated by [`GripScheme`]: backward Euler in the contact steps
+//! (25-250 us, where the impulse must see the end-of-step rate), the trapezoidal rule in flight.
+//! Backward Euler damps the grip's slow mode (the hammer swinging on the grip against the arm,
+//! about 100 rad/s) by a ratio of `omega dt / 2`, 0.025 at 0.5 ms: as much as the fitted grip's
+//! own damping, which made joint 7's peaks converge only as the step. The trapezoid has no
+//! numerical damping there, and the sensor springs stay backward Euler (link 7 rings between them
+//! and the grip at over 1e4 rad/s, where only the quasi-static part matters). The flight takes
+//! [`FLIGHT_SUBSTEPS`] steps per coarse step, and `stepping.ring_substeps` while an impact still
+//! rings (`crate::sim_params::Stepping::ring_substeps`). Convergence as the steps shrink is
+//! tested (`env/tests/calibration.rs`, `env/tests/strike.rs`). A slipping step is solved again
+//! with the grip torque at `T_s` and the slip advanced by the elastic element's own
+//! backward-Euler step.
 
 use nalgebra::{
     Cholesky, Const, Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3,
@@ -49,16 +59,31 @@ use crate::model::{
 };
 use crate::world::ContactProbe;
 
-/// Flight steps per coarse step: the linearly implicit Euler step is first order, and at the 1 ms
+/// Flight steps per coarse step in the swing: the arm's step is first order, and at the 1 ms
 /// coarse step the swing's joint-4 peak of `hammer simulate` moves by 1.6 % when the step is
 /// halved; two steps of 0.5 ms (still half the dynamics evaluations of the rigid world's RK4
-/// step) bring that under 1 %.
+/// step) bring that under 1 %. After an impact the flight takes `stepping.ring_substeps`.
 pub const FLIGHT_SUBSTEPS: u32 = 2;
 
 /// A vector over the eight coordinates `(q_1..q_7, phi)`.
 pub type GripVec = SVector<f64, 8>;
 /// A matrix over the eight coordinates.
 pub type GripMat = SMatrix<f64, 8, 8>;
+
+/// How a step integrates the grip's spring and damper (the sensor springs are always backward
+/// Euler: they ring far above any step, and only their quasi-static part matters).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GripScheme {
+    /// Backward Euler: L-stable, first order. The contact steps (25-100 us, where the impulse
+    /// must see the grip's end-of-step velocity) use it.
+    BackwardEuler,
+    /// The trapezoidal rule: the grip torque averaged over the step, `phi` advanced by the mean
+    /// rate. Second order and free of numerical damping in the grip's own (slow) mode, which
+    /// backward Euler damps by `omega dt / 2` (at 0.5 ms about 0.025, as much as the fitted grip's
+    /// own damping ratio of 0.03). The flight steps use it.
+    Trapezoidal,
+}
 
 /// The constant part of the gripped world: the bare arm, the hammer as the only body of a second
 /// model, the grip, and the joints' torque-sensor springs (for the implicit link-side step).
@@ -82,6 +107,9 @@ pub struct GripModel {
     pub sensor_damping: JointVec,
     /// The crown's center in the flange frame (m).
     pub crown_flange: Vector3<f64>,
+    /// How the flight steps integrate the grip (`sim.toml`'s `stepping.grip_flight`; the
+    /// contact steps are always backward Euler).
+    pub flight_scheme: GripScheme,
 }
 
 impl GripModel {
@@ -109,15 +137,20 @@ impl GripModel {
             sensor_stiffness: k,
             sensor_damping: d,
             crown_flange: hammer.crown_center(),
+            flight_scheme: GripScheme::Trapezoidal,
         }
     }
 
-    /// The implicit step's damping-like matrix `C` (diagonal, N m s/rad) for a step of `dt` (s).
-    fn compliance(&self, dt: f64) -> GripVec {
+    /// The implicit step's damping-like matrix `C` (diagonal, N m s/rad) for a step of `dt` (s):
+    /// backward Euler in the sensor springs, and in the grip as `scheme` says.
+    fn compliance(&self, dt: f64, scheme: GripScheme) -> GripVec {
         let mut c = GripVec::zeros();
         c.fixed_rows_mut::<7>(0)
             .copy_from(&(self.sensor_stiffness * dt + self.sensor_damping));
-        c[DOF] = self.stiffness * dt + self.damping;
+        c[DOF] = match scheme {
+            GripScheme::BackwardEuler => self.stiffness * dt + self.damping,
+            GripScheme::Trapezoidal => 0.25 * self.stiffness * dt + 0.5 * self.damping,
+        };
         c
     }
 
@@ -189,6 +222,8 @@ pub struct GripTerms {
     bias: GripVec,
     /// The step length the factor is for (s).
     dt: f64,
+    /// The grip's integration scheme the factor is for.
+    scheme: GripScheme,
     /// `M + dt C`, factored.
     eff: Cholesky<f64, Const<8>>,
     /// Crown center (m, world).
@@ -204,11 +239,18 @@ pub struct GripTerms {
 }
 
 impl GripTerms {
-    /// The terms of `model` at `state` for steps of `dt` (s); `None` if `M` is not positive
-    /// definite.
-    pub fn new(model: &GripModel, g: &ContactGeometry, state: &GripWorld, dt: f64) -> Option<Self> {
+    /// The terms of `model` at `state` for steps of `dt` (s) in `scheme`; `None` if `M` is not
+    /// positive definite.
+    pub fn new(
+        model: &GripModel,
+        g: &ContactGeometry,
+        state: &GripWorld,
+        dt: f64,
+        scheme: GripScheme,
+    ) -> Option<Self> {
         let (mass, bias, kin_h) = model.mass_and_bias(state);
-        let eff = (mass + GripMat::from_diagonal(&(model.compliance(dt) * dt))).cholesky()?;
+        let eff =
+            (mass + GripMat::from_diagonal(&(model.compliance(dt, scheme) * dt))).cholesky()?;
         let crown = kin_h
             .flange
             .transform_point(&model.crown_flange.into())
@@ -228,6 +270,7 @@ impl GripTerms {
             mass,
             bias,
             dt,
+            scheme,
             w_arm: jn.dot(&minv_jn),
             eff,
             crown,
@@ -330,7 +373,7 @@ impl GripWorld {
     }
 
     /// One step on `terms` (evaluated at most a few steps ago, for their step length): the
-    /// linearly implicit Euler step of the arm and grip under the sensor torques `tau_j` (N m)
+    /// linearly implicit step of the arm and grip (the grip by `terms`' scheme) under the sensor torques `tau_j` (N m)
     /// from the gear step and, if `contact`, the speculative contact impulse (N s, returned) and
     /// the plate's step (its exact `flow`, or its semi-implicit step with the head). Without
     /// `contact` the plate is left to the caller.
@@ -347,10 +390,23 @@ impl GripWorld {
         let (kg, dg) = (model.stiffness, model.damping);
         let elastic = self.phi - self.slip;
         let v0 = self.velocities();
-        // Generalized forces at the step's start, with the springs' implicit parts in `C`.
+        // Generalized forces at the step's start, with the springs' implicit parts in `C`. The
+        // grip: backward Euler's torque at the step's end, `-k_g (e + dt phid+) - d_g phid+`, or
+        // the trapezoid's mean of start and end, `-k_g (e + dt (phid + phid+) / 4) - d_g (phid +
+        // phid+) / 2`, split into this explicit part and `C`'s share of `phid+ - phid`.
+        let trapezoidal = terms.scheme == GripScheme::Trapezoidal;
+        let explicit_rate = if trapezoidal { 0.5 } else { 1.0 } * kg * dt + dg;
+        // The grip angle at the step's end for the end rate `rate`.
+        let phi_end = |rate: f64| {
+            if trapezoidal {
+                self.phi + 0.5 * dt * (self.phid + rate)
+            } else {
+                self.phi + dt * rate
+            }
+        };
         let mut f = GripVec::zeros();
         f.fixed_rows_mut::<7>(0).copy_from(tau_j);
-        f[DOF] = -kg * elastic - (kg * dt + dg) * self.phid;
+        f[DOF] = -kg * elastic - explicit_rate * self.phid;
         let dv_free = terms.eff.solve(&((f - terms.bias) * dt));
         let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.coordinates() - terms.x);
@@ -369,19 +425,18 @@ impl GripWorld {
             (lambda, v0 + dv + minv_jn * lambda)
         };
         let (mut impulse, mut v1) = impulse_for(&dv_free, &terms.minv_jn, terms.w_arm);
-        let phi1 = self.phi + dt * v1[DOF];
-        let held = kg * (phi1 - self.slip) + dg * v1[DOF];
+        let held = kg * (phi_end(v1[DOF]) - self.slip) + dg * v1[DOF];
         if held.abs() > model.slip_torque {
             // The slider gives: the grip transmits exactly the slip torque over the step.
             let ts = held.signum() * model.slip_torque;
             f[DOF] = -ts;
-            let mut c = model.compliance(dt);
+            let mut c = model.compliance(dt, terms.scheme);
             c[DOF] = 0.0;
             if let Some(eff) = (terms.mass + GripMat::from_diagonal(&(c * dt))).cholesky() {
                 let dv = eff.solve(&((f - terms.bias) * dt));
                 let minv_jn = eff.solve(&terms.jn);
                 (impulse, v1) = impulse_for(&dv, &minv_jn, terms.jn.dot(&minv_jn));
-                let phi1 = self.phi + dt * v1[DOF];
+                let phi1 = phi_end(v1[DOF]);
                 // The elastic element's own backward-Euler step at torque `ts`.
                 let e1 = (ts + dg / dt * elastic) / (kg + dg / dt);
                 self.slip = phi1 - e1;
@@ -391,9 +446,9 @@ impl GripWorld {
             (self.x, self.v) = g.plate_end(flow, (self.x, self.v), plate, impulse, dt);
         }
         self.qd = v1.fixed_rows::<7>(0).into_owned();
+        self.phi = phi_end(v1[DOF]);
         self.phid = v1[DOF];
         self.q += self.qd * dt;
-        self.phi += self.phid * dt;
         impulse
     }
 
@@ -562,23 +617,54 @@ mod tests {
             (period / expected - 1.0).abs() < 1e-3,
             "period {period} vs {expected}"
         );
-        assert!(w.energy(&model) <= e0, "energy gained");
-        // Backward Euler's numerical damping is first order: halving the step halves the loss.
-        let loss = |dt: f64| {
+        assert!(
+            (w.energy(&model) / e0 - 1.0).abs() < 1e-6,
+            "energy {} vs {e0}",
+            w.energy(&model)
+        );
+    }
+
+    /// The grip's two schemes on the free ringing grip of the test above, over its first 4 ms at
+    /// steps of 4 and 2 us: backward Euler loses energy in proportion to the step (its
+    /// numerical damping, first order); the trapezoidal flight step has none, and its energy
+    /// error (the arm's symplectic step) stays below 1e-4 of backward Euler's loss.
+    #[test]
+    fn the_trapezoidal_flight_step_has_no_numerical_damping() {
+        let (mut model, g, _, _) = setup();
+        model.arm.gravity = Vector3::zeros();
+        model.hammer.gravity = Vector3::zeros();
+        let start = || {
             let mut w = GripWorld::new(&model, &g, &q0(), &JointVec::zeros());
             w.phi = 1e-3;
+            w
+        };
+        let e0 = start().energy(&model);
+        let error = |dt: f64, scheme: GripScheme| {
+            let mut w = start();
             let flow = g.flow(dt);
             for _ in 0..(4.0e-3 / dt).round() as usize {
-                w.flight(&model, &g, &flow, &JointVec::zeros(), dt).unwrap();
+                let terms = GripTerms::new(&model, &g, &w, dt, scheme).unwrap();
+                w.step(&terms, &model, &g, &flow, &JointVec::zeros(), false);
             }
             1.0 - w.energy(&model) / e0
         };
-        let (l1, l2) = (loss(4.0e-6), loss(2.0e-6));
-        assert!(l1 > 0.0 && l2 > 0.0, "losses {l1} {l2}");
+        let (b1, b2) = (
+            error(4.0e-6, GripScheme::BackwardEuler),
+            error(2.0e-6, GripScheme::BackwardEuler),
+        );
+        assert!(b1 > 0.0 && b2 > 0.0, "backward Euler losses {b1} {b2}");
         assert!(
-            (l1 / l2 - 2.0).abs() < 0.2,
-            "loss ratio {} ({l1}, {l2})",
-            l1 / l2
+            (b1 / b2 - 2.0).abs() < 0.2,
+            "loss ratio {} ({b1}, {b2})",
+            b1 / b2
+        );
+        let (t1, t2) = (
+            error(4.0e-6, GripScheme::Trapezoidal).abs(),
+            error(2.0e-6, GripScheme::Trapezoidal).abs(),
+        );
+        assert!(
+            t1 < 1e-4 * b1 && t2 < 1e-4 * b2,
+            "trapezoidal {t1}, {t2} against backward Euler {b1}, {b2}"
         );
     }
 

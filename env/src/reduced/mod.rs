@@ -31,7 +31,7 @@
 
 mod grip;
 
-pub use grip::{GripModel, GripTerms, GripWorld};
+pub use grip::{GripModel, GripScheme, GripTerms, GripWorld};
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 
@@ -398,6 +398,10 @@ pub trait ReducedDynamics: Copy {
     type Terms;
     /// Flight steps per coarse step (`stepping.coarse_dt`): what the integrator's order needs.
     const FLIGHT_SUBSTEPS: u32;
+    /// Whether the flight after a contact takes `stepping.ring_substeps` (the gripped hammer's
+    /// ringing, [`crate::sim_params::Stepping::ring_substeps`]); the rigid hammer's RK4 flight
+    /// needs none.
+    const RINGS: bool;
     /// The held terms for steps of `dt` (s); `None` if the mass matrix is not positive definite.
     fn terms(&self, model: &Self::Model, g: &ContactGeometry, dt: f64) -> Option<Self::Terms>;
     /// One flight step of `dt` (s) under the joint torques `tau` (N m); `None` as [`Self::terms`].
@@ -440,6 +444,7 @@ impl ReducedDynamics for ReducedWorld {
     type Model = RobotModel;
     type Terms = ContactTerms;
     const FLIGHT_SUBSTEPS: u32 = 1;
+    const RINGS: bool = false;
     fn terms(&self, model: &RobotModel, g: &ContactGeometry, _dt: f64) -> Option<ContactTerms> {
         ContactTerms::new(model, g, self)
     }
@@ -479,8 +484,9 @@ impl ReducedDynamics for GripWorld {
     type Model = GripModel;
     type Terms = GripTerms;
     const FLIGHT_SUBSTEPS: u32 = grip::FLIGHT_SUBSTEPS;
+    const RINGS: bool = true;
     fn terms(&self, model: &GripModel, g: &ContactGeometry, dt: f64) -> Option<GripTerms> {
-        GripTerms::new(model, g, self, dt)
+        GripTerms::new(model, g, self, dt, GripScheme::BackwardEuler)
     }
     /// The dynamics evaluated now, no contact; the plate's exact flow.
     fn flight(
@@ -491,7 +497,7 @@ impl ReducedDynamics for GripWorld {
         tau: &JointVec,
         dt: f64,
     ) -> Option<()> {
-        let terms = GripTerms::new(model, g, self, dt)?;
+        let terms = GripTerms::new(model, g, self, dt, model.flight_scheme)?;
         self.step(&terms, model, g, flow, tau, false);
         let (y, v) = flow.apply(self.x - g.x_rest, self.v);
         (self.x, self.v) = (y + g.x_rest, v);

@@ -64,21 +64,25 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
     )
-# v1: the same environments on the model fitted to the paper (the embedded default).
-if "hammer_gym/FR3Hammer-v1" not in gymnasium.registry:
-    gymnasium.register(
-        id="hammer_gym/FR3Hammer-v1",
-        entry_point="hammer_gym.envs.tick_v0:FR3HammerEnv",
-        vector_entry_point="hammer_gym.vector:FR3HammerVectorEnv",
-        kwargs={"model": "fitted"},
-    )
-if "hammer_gym/FR3HammerPulse-v1" not in gymnasium.registry:
-    gymnasium.register(
-        id="hammer_gym/FR3HammerPulse-v1",
-        entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
-        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
-        kwargs={"model": "fitted"},
-    )
+# v1: the same environments on the model first fitted to the paper (configs/fitted_v1: the
+# first-order flight step); v2: on the refitted model with the converged flight step (the
+# embedded default).
+for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted")):
+    for _name, _entry, _vector in (
+        ("FR3Hammer", "hammer_gym.envs.tick_v0:FR3HammerEnv", "hammer_gym.vector:FR3HammerVectorEnv"),
+        (
+            "FR3HammerPulse",
+            "hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
+            "hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
+        ),
+    ):
+        if f"hammer_gym/{_name}-{_version}" not in gymnasium.registry:
+            gymnasium.register(
+                id=f"hammer_gym/{_name}-{_version}",
+                entry_point=_entry,
+                vector_entry_point=_vector,
+                kwargs={"model": _model},
+            )
 
 __all__ = [
     "ConfigError",

@@ -1,6 +1,6 @@
 """Native batching of ``FR3HammerPulse`` as a Gymnasium ``VectorEnv``.
 
-``gymnasium.make_vec("hammer_gym/FR3HammerPulse-v1", num_envs=N)`` returns
+``gymnasium.make_vec("hammer_gym/FR3HammerPulse-v2", num_envs=N)`` returns
 :class:`FR3HammerPulseVectorEnv`: N strikes run in Rust on all cores (rayon) with the GIL
 released, one call per step. An episode is one strike, so the batch resets in the same step
 (``AutoresetMode.SAME_STEP``): every step ends every sub-environment's episode

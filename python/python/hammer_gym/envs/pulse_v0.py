@@ -151,12 +151,18 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     the strike), ``reset(options=...)`` raises (ignored them); inputs that were silently
     misread are errors (a complex action, ``reward_joints=(7.9,)``, ``target_force_N=True``,
     a ``height_offset_m`` above 0.05 m, a ``seed`` outside [0, 2**64)). -v1 had not been
-    released when it changed.
+    released when it changed; v2 did not exist.
 
-    - v1: the dynamics of the model fitted to the paper (``model="fitted"``, the embedded
-      default of the CLI): the hammer held in the gripper as an eighth coordinate, joint 7's
-      sensor at 8,940 N m/rad, the fitted strike posture and the 1 N m M3 trigger
-      (``docs/calibration.md``). Spaces and reward unchanged.
+    - v2: the dynamics of the refitted model (``model="fitted"``, the embedded default of the
+      CLI): the grip integrated by the trapezoidal rule in flight and the flight stepped finely
+      for 20 ms after every contact, where the pulse's effect converges (it was overstated by
+      about 2.5 points), and the parameters fitted again on that step (grip 330 N m/rad and
+      0.259 N m s/rad, joint 7's sensor at 8,760 N m/rad, the strike posture;
+      ``docs/calibration.md``). Spaces and reward unchanged.
+    - v1: the dynamics of the model first fitted to the paper (``model="fitted_v1"``,
+      ``configs/fitted_v1``): the hammer held in the gripper as an eighth coordinate, joint 7's
+      sensor at 8,940 N m/rad, the fitted strike posture and the 1 N m M3 trigger, on the
+      first-order flight step. Spaces and reward as v0.
     - v0: initial version; the hammer rigid on link 7 on the stiff sensor (``model="stiff"``,
       ``configs/stiff``), which this class keeps as its default.
       ``hammer_gym/FR3HammerPulse-v0`` keeps the earlier dynamics.
