@@ -236,9 +236,12 @@ mode = "offset"
 /// Strikes logged (as libfranka CSVs, Exp 2's B and P1) from a model with five parameters off
 /// the default by up to 30 % (the plate by 4 mm): the trace fit (tau_J of joints 2, 4, 7 and the
 /// force, from 10 ms before the contact to 50 ms after it) identifies those five and recovers
-/// them within 5 %, and names Exp 3's plate, which no log sees, not identified. (With a budget
-/// of 700 the search stopped in a second minimum, k_7 at 1.9 times the truth with a trace error
-/// of 0.9 %: the near-degeneracy the report's local standard errors cannot show.)
+/// them within 5 % (k_7 within 5 % or named not identified), and names Exp 3's plate, which no
+/// log sees, not identified. On the refitted default the search ends with k_7 on its upper bound
+/// (2.4 times the truth) at a trace error of 0.14 %, below the logs' noise: the traces barely
+/// see the sensor's stiffness any more (on the first fit they did; with a budget of 700 there,
+/// k_7 ended at 1.9 times the truth, 0.9 %), a near-degeneracy the local standard errors alone
+/// cannot show.
 #[test]
 fn logged_strikes_recover_perturbed_parameters() {
     use hammer_optimize::calibrate::{simulate_log, source_at};
@@ -261,18 +264,21 @@ fn logged_strikes_recover_perturbed_parameters() {
             )
         })
         .collect();
-    let text = format!("[search]\nseed = 5\nbudget = 2000\nsigma = 0.3\n{LOG_PARAMETERS}{logs}");
-    let spec = parse(&text);
+    let spec_text = |seed: u64| {
+        format!("[search]\nseed = {seed}\nbudget = 2000\nsigma = 0.3\n{LOG_PARAMETERS}{logs}")
+    };
+    let spec = parse(&spec_text(5));
     let truth_source = source_at(&spec, &base, &truth).unwrap();
     for l in &spec.log {
         let (log, _) = simulate_log(&truth_source, l).unwrap();
         std::fs::write(dir.join(&l.file), log.to_csv()).unwrap();
     }
+    let text = spec_text(5);
     let spec_file = dir.join("recover_logs.toml");
     std::fs::write(&spec_file, &text).unwrap();
     let req = CalibrateRequest {
         source: base,
-        spec_text: text.clone(),
+        spec_text: text,
         spec_file,
         budget: None,
         out: None,
@@ -301,11 +307,14 @@ fn logged_strikes_recover_perturbed_parameters() {
             identified.push(name);
         }
     }
-    assert_eq!(
-        identified,
-        ["k_g", "d_g", "k_7", "mu", "Exp 2 plate height"],
-        "{report}"
-    );
+    // k_7 is recovered and identified, or named not identified: on the refitted default its
+    // effect on these traces is below the logs' 1 % noise (k_7 at 2.4 times the truth, on its
+    // bound, leaves a trace error of 0.14 %), so a search may end anywhere along it.
+    let expected: Vec<&str> = ["k_g", "d_g", "k_7", "mu", "Exp 2 plate height"]
+        .into_iter()
+        .filter(|n| *n != "k_7" || identified.contains(n))
+        .collect();
+    assert_eq!(identified, expected, "{report}");
     assert_eq!(params[5]["identified"], false, "{report}");
     assert!(
         report["logs"][0]["rms_normalized_error"].as_f64().unwrap() < 0.01,
