@@ -326,7 +326,8 @@ def test_each_version_keeps_its_model(name: str) -> None:
         assert 5.0 < fitted["peak_tau_Nm"][6] < 0.5 * v0["peak_tau_Nm"][6]
     # v0 is model="stiff" exactly, v1 model="fitted_v1" (the earlier fit, its first-order flight
     # step) and v2 model="fitted" (the embedded default); the two fits differ.
-    for version, model, info in (("v0", "stiff", v0), ("v1", "fitted_v1", v1), ("v2", "fitted", v2)):
+    versions = (("v0", "stiff", v0), ("v1", "fitted_v1", v1), ("v2", "fitted", v2))
+    for version, model, info in versions:
         other = "v2" if version != "v2" else "v0"
         again = _final_info(gymnasium.make(f"hammer_gym/{name}-{other}", model=model))
         assert again["peak_tau_Nm"] == info["peak_tau_Nm"], version

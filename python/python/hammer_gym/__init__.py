@@ -69,7 +69,11 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
 # embedded default).
 for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted")):
     for _name, _entry, _vector in (
-        ("FR3Hammer", "hammer_gym.envs.tick_v0:FR3HammerEnv", "hammer_gym.vector:FR3HammerVectorEnv"),
+        (
+            "FR3Hammer",
+            "hammer_gym.envs.tick_v0:FR3HammerEnv",
+            "hammer_gym.vector:FR3HammerVectorEnv",
+        ),
         (
             "FR3HammerPulse",
             "hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",

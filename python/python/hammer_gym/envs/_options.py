@@ -66,7 +66,7 @@ SHARED_DOC = """\
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |
 | ``experiment`` | str | "exp2" | the setting: ``"exp1"``-``"exp3"`` or an experiment file |
 | ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |
-| ``model`` | str | "stiff" (v0), "fitted_v1" (v1), "fitted" (v2) | the embedded model under ``config_dir`` |"""
+| ``model`` | str | "stiff" (v0), "fitted_v1" (v1), "fitted" (v2) | the embedded model |"""
 
 
 def task_options(
