@@ -174,43 +174,65 @@ impl PulseEnvCore {
         action: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let a = self::action(action)?;
-        let Some(ep) = self.episode else {
-            return Err(PyRuntimeError::new_err(
-                "step() called before reset(): call reset(seed) first",
-            ));
-        };
-        if self.done {
-            return Err(PyRuntimeError::new_err(
-                "step() called after the episode ended (terminated=True; an episode is one \
-                 strike): call reset()",
-            ));
-        }
+        let ep = self.ready()?;
         let task = &*self.task;
         let s = py.detach(|| catch(|| task.step(&ep, &a)))?;
         self.done = true;
-        let info = PyDict::new(py);
-        info.set_item("reward_tau", s.reward.tau)?;
-        let (reward_key, target_key) = target_keys(task.options().target_kind);
-        info.set_item(reward_key, s.reward.target)?;
-        info.set_item("peak_tau_Nm", s.metrics.peak_tau_nm.to_vec())?;
-        info.set_item("peak_force_N", s.metrics.peak_force_n)?;
-        info.set_item("impulse_Ns", s.metrics.impulse_ns)?;
-        info.set_item("contact_time_s", s.metrics.contact_time_s)?;
-        info.set_item("t_switch_s", s.metrics.t_switch_s)?;
-        info.set_item("alpha_Nm", s.params.alpha)?;
-        info.set_item("gamma_per_s", s.params.gamma)?;
-        info.set_item("t_margin_s", s.params.t_margin)?;
-        info.set_item("beta_N", s.params.beta)?;
-        info.set_item("zeta_per_s", s.params.zeta)?;
-        info.set_item(target_key, ep.target)?;
-        info.set_item("height_offset_m", ep.height_offset_m)?;
-        info.set_item("stiffness_scale", ep.stiffness_scale)?;
-        info.set_item("inclination_offset_deg", ep.inclination_offset_deg)?;
-        info.set_item("seed", ep.seed)?;
-        let obs = float32(py, &s.obs).into_any();
-        let reward = s.reward.total().into_pyobject(py)?.into_any();
-        let terminated = true.into_pyobject(py)?.to_owned().into_any();
-        PyTuple::new(py, [obs, reward, terminated, info.into_any()])
+        self.step_tuple(py, &ep, &s)
+    }
+
+    /// The base preset's own values (float64 (5,): alpha N m, gamma 1/s, t_margin s, beta N,
+    /// zeta 1/s), where ``FR3HammerPulse-v2``'s residual action is centred.
+    #[getter]
+    fn base_values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let b = self.task.setup().base();
+        PyArray1::from_slice(py, &[b.alpha, b.gamma, b.t_margin, b.beta, b.zeta])
+    }
+
+    /// The plan's face speed at impact (m/s): a strike with no speed of its own runs at it.
+    #[getter]
+    fn base_speed_m_s(&self) -> f64 {
+        self.task.base_speed()
+    }
+
+    /// Runs the episode's strike with the physical values ``values`` (5 floats: alpha N m,
+    /// gamma 1/s, t_margin s, beta N, zeta 1/s) and, with ``speed_m_s``, replanned at that
+    /// face speed (from rest); returns ``(obs, reward, terminated, info)`` as :meth:`step`
+    /// (``info["speed_m_s"]`` the speed struck). The core of ``FR3HammerPulse-v2``.
+    ///
+    /// Raises:
+    ///     ValueError: not 5 finite values, a negative one, or a speed outside (0, 2] m/s.
+    ///     RuntimeError: called before reset, or after the episode's one step.
+    #[pyo3(signature = (values, speed_m_s = None))]
+    fn strike<'py>(
+        &mut self,
+        py: Python<'py>,
+        values: &Bound<'py, PyAny>,
+        speed_m_s: Option<f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let a = self::action(values)?;
+        let v: [f64; ACTION_DIM] = std::array::from_fn(|k| a[k]);
+        let ep = self.ready()?;
+        let task = &*self.task;
+        let s = py.detach(|| catch(|| task.strike(&ep, &v, speed_m_s)))?;
+        self.done = true;
+        self.step_tuple(py, &ep, &s)
+    }
+
+    /// The text of a ``controllers.toml`` holding the controller of ``values`` and
+    /// ``speed_m_s`` (as :meth:`strike` runs it) as preset ``[name]``, after the comment lines.
+    #[pyo3(signature = (values, speed_m_s = None, name = "learned", comment = ""))]
+    fn preset_file(
+        &self,
+        values: &Bound<'_, PyAny>,
+        speed_m_s: Option<f64>,
+        name: &str,
+        comment: &str,
+    ) -> PyResult<String> {
+        let a = self::action(values)?;
+        let v: [f64; ACTION_DIM] = std::array::from_fn(|k| a[k]);
+        let p = catch(|| self.task.preset(&v, speed_m_s))?;
+        Ok(p.preset_file(name, comment))
     }
 
     /// Points to draw the scene at the planned impact posture (float64 (14, 3), m, world; as
@@ -242,5 +264,55 @@ impl PulseEnvCore {
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
         Ok(format!("PulseEnvCore({})", self.options.bind(py).repr()?))
+    }
+}
+
+impl PulseEnvCore {
+    fn ready(&self) -> PyResult<Episode> {
+        let Some(ep) = self.episode else {
+            return Err(PyRuntimeError::new_err(
+                "step() called before reset(): call reset(seed) first",
+            ));
+        };
+        if self.done {
+            return Err(PyRuntimeError::new_err(
+                "step() called after the episode ended (terminated=True; an episode is one \
+                 strike): call reset()",
+            ));
+        }
+        Ok(ep)
+    }
+
+    fn step_tuple<'py>(
+        &self,
+        py: Python<'py>,
+        ep: &Episode,
+        s: &hammer_env::task::PulseStep,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let task = &*self.task;
+        let info = PyDict::new(py);
+        info.set_item("reward_tau", s.reward.tau)?;
+        let (reward_key, target_key) = target_keys(task.options().target_kind);
+        info.set_item(reward_key, s.reward.target)?;
+        info.set_item("peak_tau_Nm", s.metrics.peak_tau_nm.to_vec())?;
+        info.set_item("peak_force_N", s.metrics.peak_force_n)?;
+        info.set_item("impulse_Ns", s.metrics.impulse_ns)?;
+        info.set_item("contact_time_s", s.metrics.contact_time_s)?;
+        info.set_item("t_switch_s", s.metrics.t_switch_s)?;
+        info.set_item("alpha_Nm", s.params.alpha)?;
+        info.set_item("gamma_per_s", s.params.gamma)?;
+        info.set_item("t_margin_s", s.params.t_margin)?;
+        info.set_item("beta_N", s.params.beta)?;
+        info.set_item("zeta_per_s", s.params.zeta)?;
+        info.set_item("speed_m_s", s.params.speed.unwrap_or(task.base_speed()))?;
+        info.set_item(target_key, ep.target)?;
+        info.set_item("height_offset_m", ep.height_offset_m)?;
+        info.set_item("stiffness_scale", ep.stiffness_scale)?;
+        info.set_item("inclination_offset_deg", ep.inclination_offset_deg)?;
+        info.set_item("seed", ep.seed)?;
+        let obs = float32(py, &s.obs).into_any();
+        let reward = s.reward.total().into_pyobject(py)?.into_any();
+        let terminated = true.into_pyobject(py)?.to_owned().into_any();
+        PyTuple::new(py, [obs, reward, terminated, info.into_any()])
     }
 }

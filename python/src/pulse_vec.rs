@@ -94,6 +94,50 @@ impl PulseVecCore {
         actions: &Bound<'py, PyAny>,
         next_seeds: Option<Vec<Bound<'py, PyAny>>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
+        self.run(py, actions, None, next_seeds)
+    }
+
+    /// As :meth:`step` with physical values (N, 5: alpha N m, gamma 1/s, t_margin s, beta N,
+    /// zeta 1/s) in place of actions and, with ``speeds_m_s`` (N floats), each strike replanned
+    /// at its face speed (from rest). The core of ``FR3HammerPulse-v2``'s batch.
+    #[pyo3(signature = (values, speeds_m_s = None, next_seeds = None))]
+    fn strike<'py>(
+        &mut self,
+        py: Python<'py>,
+        values: &Bound<'py, PyAny>,
+        speeds_m_s: Option<Vec<f64>>,
+        next_seeds: Option<Vec<Bound<'py, PyAny>>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        self.run(py, values, Some(speeds_m_s), next_seeds)
+    }
+
+    /// The plan's face speed at impact (m/s).
+    #[getter]
+    fn base_speed_m_s(&self) -> f64 {
+        self.vec.task().base_speed()
+    }
+
+    fn __getnewargs__<'py>(&self, py: Python<'py>) -> (usize, Bound<'py, PyDict>) {
+        (self.vec.num_envs(), self.options.bind(py).clone())
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "PulseVecCore({}, {})",
+            self.vec.num_envs(),
+            self.options.bind(py).repr()?
+        ))
+    }
+}
+
+impl PulseVecCore {
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+        physical: Option<Option<Vec<f64>>>,
+        next_seeds: Option<Vec<Bound<'py, PyAny>>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
         let array = crate::convert::real_array(
             "actions",
@@ -141,7 +185,12 @@ impl PulseVecCore {
                 seeds: s.as_slice_mut()?,
             };
             let v = &mut self.vec;
-            py.detach(|| catch(|| v.step(&a, next.as_deref(), out)))?;
+            py.detach(|| {
+                catch(|| match &physical {
+                    None => v.step(&a, next.as_deref(), out),
+                    Some(speeds) => v.strike(&a, speeds.as_deref(), next.as_deref(), out),
+                })
+            })?;
         }
         PyTuple::new(
             py,
@@ -154,17 +203,5 @@ impl PulseVecCore {
                 struck.into_any(),
             ],
         )
-    }
-
-    fn __getnewargs__<'py>(&self, py: Python<'py>) -> (usize, Bound<'py, PyDict>) {
-        (self.vec.num_envs(), self.options.bind(py).clone())
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        Ok(format!(
-            "PulseVecCore({}, {})",
-            self.vec.num_envs(),
-            self.options.bind(py).repr()?
-        ))
     }
 }

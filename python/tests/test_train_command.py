@@ -13,7 +13,10 @@ import tomllib
 from hammer_gym.envs import FR3HammerEnv
 from hammer_gym.train import evaluate, main
 
-SMALL = ["--num-envs", "2", "--n-steps", "64", "--eval-every", "256"]
+SMALL = ["--env", "tick", "--num-envs", "2", "--n-steps", "64", "--eval-every", "256",
+         "--eval-episodes", "1"]  # fmt: skip
+PULSE = ["--num-envs", "2", "--n-steps", "8", "--batch-size", "8", "--eval-every", "16",
+         "--eval-episodes", "2"]  # fmt: skip
 
 
 @pytest.fixture(autouse=True)
@@ -52,6 +55,7 @@ def test_train_writes_the_best_so_far_and_resumes(tmp_path: Path) -> None:
     report = json.loads((out / "report.json").read_text())
     assert report["timesteps"] == 768
     assert [h["timesteps"] for h in report["history"]] == [256, 512, 768]
+    assert report["env"] == "hammer_gym/FR3Hammer-v1"
 
 
 def test_bad_arguments_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -70,6 +74,50 @@ def test_bad_arguments_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture
         assert main(["--out", str(bad), *args, *SMALL]) == 2
         assert message in capsys.readouterr().out
         assert not bad.exists()
+
+
+def test_pulse_training_is_seeded_resumes_and_exports_a_preset_with_its_speed(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "pulse"
+    assert main(["--steps", "32", "--out", str(out), *PULSE]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["env"] == "hammer_gym/FR3HammerPulse-v2" and report["algo"] == "ppo"
+    assert [h["timesteps"] for h in report["history"]] == [16, 32]
+    assert report["eval_seeds"] == [10_000, 10_001]
+    assert len(report["best"]["returns"]) == 2
+    # The held-out strikes differ (sensor noise): several seeds, not one.
+    assert len(set(report["baseline"]["returns"])) == 2
+    assert (out / "logs" / "progress.csv").is_file()
+    preset = tomllib.loads((out / "learned.toml").read_text())["learned"]
+    assert preset["speed"] == report["best"]["speed_m_s"]
+    assert list(report["comparison"]["controllers"]) == ["B", "P1", "learned"]
+
+    again = tmp_path / "again"
+    assert main(["--steps", "32", "--out", str(again), *PULSE]) == 0
+    assert (again / "learned.toml").read_text() == (out / "learned.toml").read_text()
+    assert json.loads((again / "report.json").read_text())["history"] == report["history"]
+
+    assert main(["--steps", "48", "--out", str(out), "--resume", *PULSE]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert [h["timesteps"] for h in report["history"]] == [16, 32, 48]
+
+
+def test_sac_and_the_lagrangian_train(tmp_path: Path) -> None:
+    out = tmp_path / "sac"
+    args = ["--algo", "sac", "--steps", "32", "--learning-starts", "8", *PULSE]
+    assert main([*args, "--out", str(out), "--constraint", "lagrangian"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["algo"] == "sac" and report["timesteps"] == 32
+    assert (out / "replay.pkl").is_file()
+    # The multiplier moved by dual ascent from its start (10).
+    assert report["multiplier"] != 10.0
+    assert [h["multiplier"] for h in report["history"]][0] != report["multiplier"] or len(
+        report["history"]
+    ) == 2
+    again = tmp_path / "sac2"
+    assert main([*args, "--out", str(again), "--constraint", "lagrangian"]) == 0
+    assert json.loads((again / "report.json").read_text())["history"] == report["history"]
 
 
 def test_evaluate_without_a_policy_is_the_preset_alone() -> None:

@@ -285,12 +285,84 @@ impl PulseTask {
         })
     }
 
+    /// The planned face speed at impact of the task's plan, `|v_t|` (m/s): the speed a strike
+    /// with no speed of its own is planned with.
+    pub fn base_speed(&self) -> f64 {
+        self.setup.experiment().spec.plan.face_speed()
+    }
+
+    /// Runs a strike in episode `ep` with the physical values `values` (alpha N m, gamma 1/s,
+    /// t_margin s, beta N, zeta 1/s; finite, not clipped to the bounds but checked as a preset
+    /// is) and, with `speed_m_s`, the strike replanned at that face speed
+    /// ([`Experiment::for_preset`]; from rest: the approach differs), and scores it. Without a
+    /// speed (or at the plan's own) a fixed task starts from the cached M2 trial, as
+    /// [`Self::step`]. The learning environments that choose the strike speed
+    /// (`FR3HammerPulse-v2`) strike through this.
+    pub fn strike(
+        &self,
+        ep: &Episode,
+        values: &[f64; ACTION_DIM],
+        speed_m_s: Option<f64>,
+    ) -> Result<PulseStep> {
+        let params = self.preset(values, speed_m_s)?;
+        self.run(ep, params)
+    }
+
+    /// The controller of physical `values` and `speed_m_s` as [`Self::strike`] runs it: the
+    /// base preset with the five values (and the speed, unless it is the plan's own) replaced.
+    pub fn preset(
+        &self,
+        values: &[f64; ACTION_DIM],
+        speed_m_s: Option<f64>,
+    ) -> Result<ControllerParams> {
+        check_finite("values", values)?;
+        let [alpha, gamma, t_margin, beta, zeta] = *values;
+        for (name, v) in [("alpha", alpha), ("gamma", gamma), ("beta", beta), ("zeta", zeta)] {
+            if v < 0.0 {
+                return Err(Error::InvalidArgument {
+                    what: name.into(),
+                    message: format!("expected a value >= 0, found {v}"),
+                });
+            }
+        }
+        if alpha > 0.0 && gamma <= 0.0 {
+            return Err(Error::InvalidArgument {
+                what: "gamma".into(),
+                message: format!("expected gamma > 0 with a pulse (alpha {alpha}), found {gamma}"),
+            });
+        }
+        if let Some(v) = speed_m_s {
+            if !(v.is_finite() && v > 0.0 && v <= 2.0) {
+                return Err(Error::InvalidArgument {
+                    what: "speed_m_s".into(),
+                    message: format!("expected a face speed in (0, 2] m/s, found {v}"),
+                });
+            }
+        }
+        let speed = speed_m_s.filter(|&v| v != self.base_speed());
+        Ok(ControllerParams {
+            name: format!("{}+action", self.setup.base().name),
+            alpha,
+            gamma,
+            t_margin,
+            beta,
+            zeta,
+            speed,
+            ..self.setup.base().clone()
+        })
+    }
+
     /// Runs the strike of `action` in episode `ep` (a trial of [`Experiment::run_trial`] with
     /// the episode's load cell) and scores it. No panics: bad input is an [`Error`].
     pub fn step(&self, ep: &Episode, action: &[f64]) -> Result<PulseStep> {
         let params = self.params(action)?;
+        self.run(ep, params)
+    }
+
+    fn run(&self, ep: &Episode, params: ControllerParams) -> Result<PulseStep> {
         let exp = self.setup.episode_experiment(ep);
-        let trial = match &self.cached {
+        let cached = self.cached.as_ref().filter(|_| params.speed.is_none());
+        let trial = match cached {
             // Bit-identical to a trial from rest (a test): nothing before M2 differs.
             Some(c) => {
                 let mut t = Trial::clone(c);
@@ -300,7 +372,9 @@ impl PulseTask {
                 }
                 t.finish()
             }
-            None => exp.run_trial(&params, 0, ep.seed, &Variant::nominal(), false)?,
+            None => exp
+                .for_preset(&params)?
+                .run_trial(&params, 0, ep.seed, &Variant::nominal(), false)?,
         };
         let metrics = PulseMetrics {
             peak_tau_nm: trial.metrics.peak_tau_nm,

@@ -117,8 +117,38 @@ impl VecPulseTask {
         next_seeds: Option<&[u64]>,
         out: PulseVecOutput<'_>,
     ) -> Result<()> {
+        check_len("actions", actions, self.num_envs() * ACTION_DIM)?;
+        self.run(actions, None, next_seeds, out)
+    }
+
+    /// As [`Self::step`] with physical values (N x 5 row-major: alpha N m, gamma 1/s, t_margin
+    /// s, beta N, zeta 1/s) in place of actions and, with `speeds` (N, m/s), each strike
+    /// replanned at its face speed ([`PulseTask::strike`]).
+    pub fn strike(
+        &mut self,
+        values: &[f64],
+        speeds: Option<&[f64]>,
+        next_seeds: Option<&[u64]>,
+        out: PulseVecOutput<'_>,
+    ) -> Result<()> {
+        let n = self.num_envs();
+        check_len("values", values, n * ACTION_DIM)?;
+        if let Some(v) = speeds {
+            check_len("speeds", v, n)?;
+            crate::error::check_finite("speeds", v)?;
+        }
+        self.run(values, Some(speeds), next_seeds, out)
+    }
+
+    /// `physical`: None, `input` holds actions; Some(speeds), physical values and speeds.
+    fn run(
+        &mut self,
+        actions: &[f64],
+        physical: Option<Option<&[f64]>>,
+        next_seeds: Option<&[u64]>,
+        out: PulseVecOutput<'_>,
+    ) -> Result<()> {
         let (n, d) = (self.num_envs(), self.task.obs_dim());
-        check_len("actions", actions, n * ACTION_DIM)?;
         crate::error::check_finite("actions", actions)?;
         check_len("obs buffer", out.obs, n * d)?;
         check_len("peak_tau buffer", out.peak_tau_nm, n * DOF)?;
@@ -149,21 +179,34 @@ impl VecPulseTask {
             })
             .collect::<Result<_>>()?;
         let task = &self.task;
-        let strike = |(ep, a): (&Episode, &[f64])| -> Result<Strike> {
-            let s = task.step(ep, a)?;
+        let strike = |(i, (ep, a)): (usize, (&Episode, &[f64]))| -> Result<Strike> {
+            let s = match physical {
+                None => task.step(ep, a)?,
+                Some(speeds) => {
+                    let v: [f64; ACTION_DIM] = std::array::from_fn(|k| a[k]);
+                    task.strike(ep, &v, speeds.map(|s| s[i]))?
+                }
+            };
             Ok(Strike {
                 reward_tau: s.reward.tau,
                 reward_target: s.reward.target,
                 peak_tau: s.metrics.peak_tau_nm,
                 peak_force: s.metrics.peak_force_n,
                 impulse: s.metrics.impulse_ns,
-                params: task.action_to_values(a)?,
+                params: [
+                    s.params.alpha,
+                    s.params.gamma,
+                    s.params.t_margin,
+                    s.params.beta,
+                    s.params.zeta,
+                ],
                 seed: ep.seed,
             })
         };
-        let pairs: Vec<(&Episode, &[f64])> = episodes
+        let pairs: Vec<(usize, (&Episode, &[f64]))> = episodes
             .iter()
             .zip(actions.chunks_exact(ACTION_DIM))
+            .enumerate()
             .collect();
         let strikes: Vec<Strike> = if n == 1 {
             pairs.into_iter().map(strike).collect::<Result<_>>()?

@@ -79,6 +79,14 @@ if "hammer_gym/FR3HammerPulse-v1" not in gymnasium.registry:
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
         kwargs={"model": "fitted"},
     )
+# v2: the pulse environment at a held force (the strike speed in the action, a residual on P1,
+# the band penalty), on the fitted model.
+if "hammer_gym/FR3HammerPulse-v2" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3HammerPulse-v2",
+        entry_point="hammer_gym.envs.pulse_v2:FR3HammerPulseHeldEnv",
+        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseHeldVectorEnv",
+    )
 
 __all__ = [
     "ConfigError",

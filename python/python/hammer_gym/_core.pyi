@@ -147,6 +147,16 @@ class PulseVecCore:
         """Strikes every environment (actions (N, 5)) with the GIL released, then starts the
         next episodes: (obs (N, D), rewards (3, N): reward, reward_tau, reward_target,
         peak_tau_Nm (N, 7), figures (2, N): peak_force_N, impulse_Ns, params (N, 5), seeds (N,))."""
+    def strike(
+        self,
+        values: npt.ArrayLike,
+        speeds_m_s: Sequence[float] | None = None,
+        next_seeds: Sequence[int] | None = None,
+    ) -> tuple[_Array32, _Array, _Array, _Array, _Array, npt.NDArray[np.uint64]]:
+        """As ``step`` with physical values (N, 5) and face speeds (N,) m/s."""
+    @property
+    def base_speed_m_s(self) -> float:
+        """The plan's face speed at impact (m/s)."""
     def __getnewargs__(self) -> tuple[int, dict[str, Any]]: ...
 
 @final
@@ -174,6 +184,24 @@ class PulseEnvCore:
         """The physical parameters of ``action`` (alpha, gamma, t_margin, beta, zeta)."""
     def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
         """Runs the strike of ``action`` (5,): (obs, reward, terminated, info); once per reset."""
+    @property
+    def base_values(self) -> _Array:
+        """The base preset's (alpha, gamma, t_margin, beta, zeta), SI units."""
+    @property
+    def base_speed_m_s(self) -> float:
+        """The plan's face speed at impact (m/s)."""
+    def strike(
+        self, values: npt.ArrayLike, speed_m_s: float | None = None
+    ) -> tuple[_Array32, float, bool, dict[str, Any]]:
+        """The strike of physical values (5,) at a face speed: (obs, reward, terminated, info)."""
+    def preset_file(
+        self,
+        values: npt.ArrayLike,
+        speed_m_s: float | None = None,
+        name: str = "learned",
+        comment: str = "",
+    ) -> str:
+        """The controller of ``values`` and ``speed_m_s`` as a controllers.toml preset."""
     def render_points(self) -> _Array:
         """Points to draw the scene at the planned impact posture (14, 3), m, world."""
     def __getnewargs__(self) -> tuple[dict[str, Any]]: ...

@@ -30,7 +30,7 @@ from hammer_gym._core import PulseVecCore
 from hammer_gym.envs._options import seed_int
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
 
-__all__ = ["FR3HammerPulseVectorEnv"]
+__all__ = ["FR3HammerPulseHeldVectorEnv", "FR3HammerPulseVectorEnv"]
 
 _PARAMS = ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")
 
@@ -151,3 +151,131 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
         terminated = everywhere.copy()
         truncated = np.zeros(self.num_envs, dtype=np.bool_)
         return obs, rewards[0], terminated, truncated, info
+
+
+class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
+    """N ``FR3HammerPulse-v2`` environments struck in parallel in Rust (rayon, GIL released).
+
+    Same-step autoreset as :class:`FR3HammerPulseVectorEnv`; sub-environment ``i`` reset with
+    ``seed + i`` draws the episodes of a single ``FR3HammerPulse-v2`` reset with ``seed + i``
+    and strikes them bit for bit alike. The rewards and the force terms are the single
+    environment's (:meth:`FR3HammerPulseHeldEnv.force_terms`); ``set_multiplier`` sets the
+    Lagrangian multiplier of ``constraint="lagrangian"``.
+
+    Args:
+        num_envs: number of sub-environments.
+        autoreset_mode: only ``"same_step"``.
+        render_mode: only None.
+        **kwargs: the keyword arguments of ``FR3HammerPulse-v2``.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
+
+        if render_mode is not None:
+            raise ValueError(f"render_mode: expected None, found {render_mode!r}")
+        if autoreset_mode not in (AutoresetMode.SAME_STEP, "same_step", "SAME_STEP"):
+            raise ValueError(
+                f"autoreset_mode: expected AutoresetMode.SAME_STEP (an episode is one strike), "
+                f"found {autoreset_mode!r}"
+            )
+        self.single = FR3HammerPulseHeldEnv(**kwargs)
+        self._core = PulseVecCore(int(num_envs), self.single._options)
+        self.num_envs = self._core.num_envs
+        self.render_mode = None
+        self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+        self.single_observation_space = self.single.observation_space
+        self.single_action_space = self.single.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._rngs: list[np.random.Generator] = []
+        self._obs: npt.NDArray[np.float32] | None = None
+
+    def set_multiplier(self, value: float) -> None:
+        """Sets the penalty's multiplier of every sub-environment."""
+        self.single.set_multiplier(value)
+
+    def _draw(self) -> list[int]:
+        return [int(r.integers(0, 2**63 - 1)) for r in self._rngs]
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        if options:
+            raise ValueError(
+                f"reset options: expected none (options are keyword arguments of make_vec), "
+                f"found {sorted(options)}"
+            )
+        if seed is None:
+            if not self._rngs:
+                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        elif isinstance(seed, (int, np.integer)):
+            base = seed_int(seed)
+            seeds = [seed_int(base + i, f"seed + {i}") for i in range(self.num_envs)]
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        else:
+            seeds = [seed_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
+            if len(seeds) != self.num_envs:
+                raise ValueError(
+                    f"seed: expected an int or {self.num_envs} ints, found {len(seeds)} ints"
+                )
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._obs = self._core.reset(self._draw())
+        return self._obs.copy(), {}
+
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        from hammer_gym.envs.pulse_v2 import check_actions
+
+        if self._obs is None:
+            raise RuntimeError("step() called before reset(): call reset() first")
+        a = check_actions(actions, (self.num_envs, *self.single_action_space.shape))
+        values, speeds = self.single.values_and_speeds(a)
+        speed_list = None if speeds is None else [float(s) for s in speeds]
+        obs, rewards, peak_tau, figures, params, seeds = self._core.strike(
+            values, speed_list, self._draw()
+        )
+        target = self.single.target_force_N
+        reward_force, err, in_band = self.single.force_terms(figures[0], target)
+        reward = rewards[1] + reward_force
+        everywhere = np.ones(self.num_envs, dtype=np.bool_)
+        speed = np.full(self.num_envs, self.single.start_speed_m_s) if speeds is None else speeds
+        values_out: dict[str, Any] = {
+            "reward_tau": rewards[1],
+            "reward_force": reward_force,
+            "peak_tau_Nm": peak_tau,
+            "peak_force_N": figures[0],
+            "impulse_Ns": figures[1],
+            "force_error": err,
+            "in_band": in_band,
+            "speed_m_s": speed,
+            "seed": seeds,
+        }
+        values_out.update({name: params[:, k] for k, name in enumerate(_PARAMS)})
+        info: dict[str, Any] = {}
+        for k, v in values_out.items():
+            info[k] = v
+            info[f"_{k}"] = everywhere.copy()
+        final_info = dict(info)
+        info["final_obs"] = self._obs
+        info["_final_obs"] = everywhere.copy()
+        info["final_info"] = final_info
+        info["_final_info"] = everywhere.copy()
+        self._obs = obs.copy()
+        return obs, reward, everywhere.copy(), np.zeros(self.num_envs, dtype=np.bool_), info

@@ -36,7 +36,7 @@ from hammer_gym.envs._options import seed_int
 from hammer_gym.envs.tick_v0 import observation_bounds
 from hammer_gym.vector import tick_options
 
-__all__ = ["HammerVecEnv"]
+__all__ = ["HammerVecEnv", "PulseHeldVecEnv"]
 
 
 class HammerVecEnv(VecEnv):
@@ -136,6 +136,113 @@ class HammerVecEnv(VecEnv):
         raise AttributeError(
             f"env_method({method_name!r}): the sub-environments of HammerVecEnv live in Rust "
             "and have no methods to call"
+        )
+
+    def env_is_wrapped(self, wrapper_class: type[Any], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+
+class PulseHeldVecEnv(VecEnv):
+    """N ``FR3HammerPulse-v2`` strikes in parallel in Rust, as an SB3 ``VecEnv``.
+
+    The batch :class:`hammer_gym.pulse_vector.FR3HammerPulseHeldVectorEnv` with SB3's
+    semantics: every step ends every episode (one strike), ``infos[i]["terminal_observation"]``
+    is the struck episode's observation, ``"TimeLimit.truncated"`` is False, and each info holds
+    the strike's figures (``reward_tau``, ``reward_force``, ``peak_tau_Nm``, ``peak_force_N``,
+    ``force_error``, ``in_band``, ``speed_m_s`` and the parameters). ``seed(s)`` seeds
+    sub-environment ``i`` with ``s + i`` at the next ``reset()``.
+
+    Args:
+        num_envs: number of sub-environments.
+        **kwargs: the keyword arguments of ``FR3HammerPulse-v2``.
+    """
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
+
+        self.batch = FR3HammerPulseHeldVectorEnv(num_envs, **kwargs)
+        self.render_mode = None
+        super().__init__(
+            self.batch.num_envs, self.batch.single_observation_space, self.batch.single_action_space
+        )
+        self._actions: npt.NDArray[np.float32] | None = None
+        self._started = False
+
+    @property
+    def single(self) -> Any:
+        """The single ``FR3HammerPulse-v2`` whose mapping and reward the batch uses."""
+        return self.batch.single
+
+    def reset(self) -> npt.NDArray[np.float32]:
+        seeds: list[int] | None = None
+        if any(s is not None for s in self._seeds):
+            seeds = [
+                seed_int(s, f"seed + {i}") if s is not None else i
+                for i, s in enumerate(self._seeds)
+            ]
+            obs, _ = self.batch.reset(seed=seeds)
+        elif not self._started:
+            obs, _ = self.batch.reset(seed=None)
+        else:
+            obs = self.batch._obs.copy()
+        self._started = True
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: npt.NDArray[Any]) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, reward, terminated, _, info = self.batch.step(self._actions)
+        final = info["final_obs"]
+        keys = [k for k in info["final_info"] if not k.startswith("_")]
+        infos: list[dict[str, Any]] = []
+        for i in range(self.num_envs):
+            d: dict[str, Any] = {k: info[k][i] for k in keys}
+            d["peak_tau_Nm"] = info["peak_tau_Nm"][i].tolist()
+            d["terminal_observation"] = final[i]
+            d["TimeLimit.truncated"] = False
+            infos.append(d)
+        return obs, reward.astype(np.float32), terminated.copy(), infos
+
+    def close(self) -> None:
+        pass
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self.batch.single, attr_name)
+        return [value for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(
+            f"set_attr({attr_name!r}): the sub-environments of PulseHeldVecEnv live in Rust; "
+            "use set_multiplier()"
+        )
+
+    def set_multiplier(self, value: float) -> None:
+        """Sets the Lagrangian multiplier of every sub-environment."""
+        self.batch.set_multiplier(value)
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        raise AttributeError(
+            f"env_method({method_name!r}): the sub-environments of PulseHeldVecEnv live in Rust"
         )
 
     def env_is_wrapped(self, wrapper_class: type[Any], indices: VecEnvIndices = None) -> list[bool]:

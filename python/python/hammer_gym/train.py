@@ -1,23 +1,36 @@
-"""``python -m hammer_gym.train``: learn a joint-7 pulse with PPO on ``FR3Hammer-v0`` and export it.
+"""``python -m hammer_gym.train``: learn a strike with PPO or SAC and export it as a preset.
 
-Stable-Baselines3's PPO trains on the native batch (:class:`hammer_gym.sb3.HammerVecEnv`, Rust,
-GIL released). Every ``--eval-every`` steps the deterministic policy runs one evaluation episode
-(seed ``--eval-seed``) on a single ``FR3Hammer-v0``; the best so far is kept on disk, each file
+Two environments (``--env``), each with its own defaults:
+
+- ``pulse`` (default): ``FR3HammerPulse-v2``, one strike per step at a held force: the pulse,
+  the lift-up and the strike speed as a residual on P1, the force held in a +-1 % band
+  (``--constraint``: ``band``, ``lagrangian`` or ``soft``). Target: P1's own force unless
+  ``--target-force``. The native batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
+- ``tick``: ``FR3Hammer-v1``, an extra joint-7 torque every 1 kHz tick on top of preset B
+  (:class:`hammer_gym.sb3.HammerVecEnv`), the learned torques exported as a table pulse.
+
+``--algo ppo`` or ``sac`` (Stable-Baselines3, one torch thread, CPU). Every ``--eval-every``
+steps the deterministic policy is evaluated on ``--eval-episodes`` held-out strikes (seeds
+``--eval-seed + k``, with the experiment's sensor noise: they differ as Experiment 2's trials
+do); the score is the mean return, for the pulse env under the band reward with weight 10
+whatever ``--constraint`` trains with (one yardstick for every formulation). Files, each
 written atomically:
 
-- ``OUT/model.zip``: the latest checkpoint (``--resume`` continues from it);
-- ``OUT/best_model.zip``: the policy of the best evaluation (highest episode return);
-- ``OUT/learned.toml``: that evaluation's extra torques as controller preset ``learned`` (the
-  environment's preset plus a table pulse, :meth:`FR3HammerEnv.export_pulse`), for
-  ``hammer compare OUT/learned.toml --presets B,P1``;
-- ``OUT/report.json``: the options, the preset alone (zero extra torque) and the best
-  evaluation (return, peak torques, force, impulse), the evaluation history and, at the end,
-  ``comparison``: the learned pulse open loop on the experiment's trials beside the preset and P1
-  (:func:`hammer_gym.experiment`; traces and figure in ``OUT/compare``), whose table is printed.
+- ``OUT/model.zip``: the latest checkpoint (``--resume`` continues from it; SAC's replay
+  buffer beside it, ``OUT/replay.pkl``);
+- ``OUT/best_model.zip``: the policy of the best evaluation;
+- ``OUT/learned.toml``: that policy's controller as preset ``learned`` (for ``hammer compare``
+  and ``python -m hammer_gym.compare``);
+- ``OUT/report.json``: options, the preset alone, the best evaluation, the history (also the
+  multiplier of ``lagrangian``) and, at the end, ``comparison``: the learned preset on the
+  experiment's seeded trials beside B and P1 (:func:`hammer_gym.experiment`, traces in
+  ``OUT/compare``), whose table is printed;
+- ``OUT/logs``: SB3's CSV log (``progress.csv``) and, if tensorboard is installed, its events.
 
-Interrupted (Ctrl-C), it saves the checkpoint and keeps the best so far. The same seed gives the
-same run (one torch thread, CPU); a resumed run continues from the checkpoint but not bit for
-bit (SB3 does not save the random state of its rollout).
+SB3's progress bar shows with ``--progress-bar`` (needs ``tqdm`` and ``rich``). Interrupted
+(Ctrl-C), it saves the checkpoint and keeps the best so far. The same seed gives the same run,
+bit for bit; a resumed run continues from the checkpoint but not bit for bit (SB3 does not save
+its rollout's random state).
 """
 
 from __future__ import annotations
@@ -34,14 +47,48 @@ from typing import Any
 import numpy as np
 
 from hammer_gym._core import HammerError, experiment
-from hammer_gym.envs import FR3HammerEnv
 
-__all__ = ["evaluate", "main"]
+__all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
+
+# Defaults per environment (a flag left unset takes its environment's).
+DEFAULTS: dict[str, dict[str, Any]] = {
+    "pulse": {
+        "steps": 6144,
+        "num_envs": 8,
+        "n_steps": 32,
+        "batch_size": 64,
+        "eval_every": 512,
+        "eval_episodes": 5,
+        "preset": "P1",
+        "target_weight": 10.0,
+        "log_std_init": -1.0,
+        "learning_starts": 256,
+    },
+    "tick": {
+        "steps": 100_000,
+        "num_envs": 8,
+        "n_steps": 256,
+        "batch_size": 256,
+        "eval_every": 8192,
+        "eval_episodes": 3,
+        "preset": "B",
+        "target_weight": 1.0,
+        "log_std_init": 0.0,
+        "learning_starts": 1000,
+    },
+}
+EVAL_WEIGHT = 10.0  # the band reward's weight of every pulse evaluation
 
 
 def _write_json(path: Path, value: Any) -> None:
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(value, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
     os.replace(tmp, path)
 
 
@@ -51,8 +98,8 @@ def _save_model(model: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def evaluate(env: FR3HammerEnv, policy: Any | None, seed: int) -> tuple[float, dict[str, Any]]:
-    """Runs one episode of ``env`` (seed ``seed``) with ``policy.predict(obs,
+def evaluate(env: Any, policy: Any | None, seed: int) -> tuple[float, dict[str, Any]]:
+    """One episode of the tick env ``env`` (seed ``seed``) with ``policy.predict(obs,
     deterministic=True)``, or with zero extra torque if ``policy`` is None; returns the episode
     return and the final info (peaks, force, impulse)."""
     obs, _ = env.reset(seed=seed)
@@ -68,44 +115,116 @@ def evaluate(env: FR3HammerEnv, policy: Any | None, seed: int) -> tuple[float, d
             return total, info
 
 
-def _figures(ret: float, info: dict[str, Any]) -> dict[str, Any]:
-    return {
-        "return": ret,
-        "peak_tau_Nm": [float(v) for v in info["peak_tau_Nm"]],
-        "peak_force_N": float(info["peak_force_N"]),
-        "impulse_Ns": float(info["impulse_Ns"]),
+def evaluate_pulse(env: Any, policy: Any | None, seed: int) -> tuple[float, dict[str, Any]]:
+    """One strike of the pulse env ``env`` (seed ``seed``) with the deterministic policy, or the
+    base preset (action 0) if ``policy`` is None; returns (reward, info) with ``info["action"]``."""
+    obs, _ = env.reset(seed=seed)
+    if policy is None:
+        action = np.zeros(env.action_space.shape, dtype=np.float32)
+    else:
+        action, _ = policy.predict(obs, deterministic=True)
+    _, reward, _, _, info = env.step(action)
+    info["action"] = [float(a) for a in np.asarray(action).ravel()]
+    return float(reward), info
+
+
+def _figures(runs: list[tuple[float, dict[str, Any]]]) -> dict[str, Any]:
+    """The mean figures of the evaluation strikes (and each strike's)."""
+    rets = [r for r, _ in runs]
+    tau = np.array([i["peak_tau_Nm"] for _, i in runs], dtype=np.float64)
+    force = np.array([float(i["peak_force_N"]) for _, i in runs])
+    out: dict[str, Any] = {
+        "return": float(np.mean(rets)),
+        "returns": rets,
+        "peak_tau_Nm": tau.mean(axis=0).tolist(),
+        "peak_force_N": float(force.mean()),
+        "impulse_Ns": float(np.mean([float(i["impulse_Ns"]) for _, i in runs])),
     }
+    first = runs[0][1]
+    if "action" in first:
+        out["action"] = first["action"]
+        out["speed_m_s"] = float(first["speed_m_s"])
+        out["force_error"] = [float(i["force_error"]) for _, i in runs]
+    return out
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m hammer_gym.train",
-        description="PPO on hammer_gym/FR3Hammer-v0; exports the learned joint-7 pulse as a "
-        "controller preset for `hammer compare`.",
+        description="PPO or SAC on FR3HammerPulse-v2 (--env pulse, default: the strike at a "
+        "held force) or FR3Hammer-v1 (--env tick); exports the learned controller as a preset "
+        "for `hammer compare`. Unset flags take their environment's defaults "
+        f"(pulse: {DEFAULTS['pulse']}; tick: {DEFAULTS['tick']}).",
     )
-    p.add_argument("--steps", type=int, default=100_000, help="environment steps in all")
+    p.add_argument("--env", choices=["pulse", "tick"], default="pulse", help="the environment")
+    p.add_argument("--algo", choices=["ppo", "sac"], default="ppo", help="the learner")
+    p.add_argument("--steps", type=int, default=None, help="environment steps in all")
     p.add_argument("--out", type=Path, default=Path("out/train"), help="output directory")
-    p.add_argument("--seed", type=int, default=0, help="seed of PPO and the environments")
-    p.add_argument("--num-envs", type=int, default=8, help="sub-environments of the batch")
-    p.add_argument("--n-steps", type=int, default=256, help="PPO rollout steps per env")
-    p.add_argument("--eval-every", type=int, default=8192, help="steps between evaluations")
-    p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation episode")
-    p.add_argument("--preset", default="B", help="controller preset the pulse is added to")
+    p.add_argument("--seed", type=int, default=0, help="seed of the learner and the envs")
+    p.add_argument("--num-envs", type=int, default=None, help="sub-environments of the batch")
+    p.add_argument("--n-steps", type=int, default=None, help="PPO rollout steps per env")
+    p.add_argument("--batch-size", type=int, default=None, help="minibatch size")
+    p.add_argument("--learning-starts", type=int, default=None, help="SAC: random steps first")
+    p.add_argument("--eval-every", type=int, default=None, help="steps between evaluations")
+    p.add_argument("--eval-episodes", type=int, default=None, help="held-out strikes per eval")
+    p.add_argument("--eval-seed", type=int, default=10_000, help="seed of the first held-out one")
+    p.add_argument("--preset", default=None, help="the preset (pulse: centre; tick: base)")
     p.add_argument("--experiment", default="exp2", help="the setting (exp1, exp2, exp3, a .toml)")
-    p.add_argument("--target-force", type=float, default=1200.0, help="target peak force, N")
     p.add_argument(
-        "--target-weight",
+        "--target-force",
         type=float,
-        default=1.0,
-        help="weight of the force term of the reward (the env's target_weight)",
+        default=None,
+        help="target peak force, N (pulse: P1's own force in the setting; tick: 1200)",
+    )
+    p.add_argument("--target-weight", type=float, default=None, help="the force term's weight")
+    p.add_argument(
+        "--constraint",
+        choices=["band", "lagrangian", "soft"],
+        default="band",
+        help="pulse: how the force is held (FR3HammerPulse-v2's constraint)",
+    )
+    p.add_argument("--band", type=float, default=0.01, help="pulse: free relative half-width")
+    p.add_argument(
+        "--lagrange-lr", type=float, default=200.0, help="lagrangian: dual ascent step per rollout"
+    )
+    p.add_argument(
+        "--no-speed-action",
+        action="store_true",
+        help="pulse: the strike speed fixed at the start speed (5 actions)",
     )
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
-    p.add_argument(
-        "--log-std-init", type=float, default=0.0, help="initial log std of the Gaussian policy"
-    )
+    p.add_argument("--log-std-init", type=float, default=None, help="initial log std (PPO)")
+    p.add_argument("--progress-bar", action="store_true", help="SB3's progress bar (tqdm, rich)")
     p.add_argument("--resume", action="store_true", help="continue from OUT/model.zip")
     return p
+
+
+def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
+    config_dir = None if args.config_dir is None else os.fspath(args.config_dir)
+    if args.env == "tick":
+        return {
+            "preset": d["preset"],
+            "experiment": args.experiment,
+            "target_force_N": 1200.0 if args.target_force is None else args.target_force,
+            "target_weight": d["target_weight"],
+            "randomize": args.randomize,
+            "model": "fitted",
+            "config_dir": config_dir,
+        }
+    options: dict[str, Any] = {
+        "preset": d["preset"],
+        "experiment": args.experiment,
+        "target_weight": d["target_weight"],
+        "constraint": args.constraint,
+        "band": args.band,
+        "speed_action": not args.no_speed_action,
+        "randomize": args.randomize,
+        "config_dir": config_dir,
+    }
+    if args.target_force is not None:
+        options["target_force_N"] = args.target_force
+    return options
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -113,18 +232,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         import torch
-        from stable_baselines3 import PPO
+        from stable_baselines3 import PPO, SAC
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.logger import configure
 
-        from hammer_gym.sb3 import HammerVecEnv
+        from hammer_gym.sb3 import HammerVecEnv, PulseHeldVecEnv
     except ImportError as e:
         print(f"hammer_gym.train needs stable-baselines3 (pip install stable-baselines3): {e}")
         return 2
-    for name in ("steps", "num_envs", "n_steps", "eval_every"):
-        value = getattr(args, name)
-        if value <= 0:
-            print(f"--{name.replace('_', '-')}: expected a positive integer, found {value}")
+    d = dict(DEFAULTS[args.env])
+    for key in d:
+        value = getattr(args, key, None)
+        if value is not None:
+            d[key] = value
+    for name in ("steps", "num_envs", "n_steps", "batch_size", "eval_every", "eval_episodes"):
+        if d[name] <= 0:
+            print(f"--{name.replace('_', '-')}: expected a positive integer, found {d[name]}")
+            return 2
+    if d["learning_starts"] < 0:
+        print(f"--learning-starts: expected an integer >= 0, found {d['learning_starts']}")
+        return 2
+    if args.progress_bar:
+        try:
+            import rich  # noqa: F401
+            import tqdm  # noqa: F401
+        except ImportError:
+            print("--progress-bar: expected tqdm and rich installed (pip install tqdm rich)")
             return 2
     out: Path = args.out
     report_path, model_path = out / "report.json", out / "model.zip"
@@ -132,70 +265,128 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"--resume: expected a checkpoint at {model_path}, found none")
         return 2
     torch.set_num_threads(1)
-    options: dict[str, Any] = {
-        "preset": args.preset,
-        "experiment": args.experiment,
-        "target_force_N": args.target_force,
-        "target_weight": args.target_weight,
-        "randomize": args.randomize,
-        "config_dir": None if args.config_dir is None else os.fspath(args.config_dir),
-    }
+    options = _env_options(args, d)
+    pulse = args.env == "pulse"
     try:
-        venv = HammerVecEnv(args.num_envs, **options)
-        eval_env = FR3HammerEnv(**options)
-    except (ValueError, FileNotFoundError, HammerError) as e:
+        if pulse:
+            from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
+
+            venv: Any = PulseHeldVecEnv(d["num_envs"], **options)
+            # Fix the target to the resolved one (P1's force if unset) for every env after.
+            options["target_force_N"] = venv.single.target_force_N
+            eval_options = options | {
+                "constraint": "band",
+                "target_weight": EVAL_WEIGHT,
+                "sensor_noise": True,
+            }
+            eval_env: Any = FR3HammerPulseHeldEnv(**eval_options)
+            run_eval = evaluate_pulse
+            env_id = "hammer_gym/FR3HammerPulse-v2"
+        else:
+            from hammer_gym.envs import FR3HammerEnv
+
+            venv = HammerVecEnv(d["num_envs"], **options)
+            eval_env = FR3HammerEnv(**(options | {"sensor_noise": True}))
+            run_eval = evaluate
+            env_id = "hammer_gym/FR3Hammer-v1"
+    except (ValueError, TypeError, FileNotFoundError, HammerError) as e:
         # A bad option or config: the environment's own message names it; nothing is written.
         print(f"hammer_gym.train: {e}")
         return 2
     out.mkdir(parents=True, exist_ok=True)
     venv.seed(args.seed)
-    baseline = _figures(*evaluate(eval_env, None, args.eval_seed))
+    eval_seeds = [args.eval_seed + k for k in range(d["eval_episodes"])]
 
+    def run_evals(policy: Any | None) -> dict[str, Any]:
+        # The first held-out strike last, so that the tick env's export is that episode's.
+        runs = [run_eval(eval_env, policy, s) for s in reversed(eval_seeds)]
+        return _figures(runs[::-1])
+
+    baseline = run_evals(None)
     report: dict[str, Any] = {
-        "env": "hammer_gym/FR3Hammer-v0",
+        "env": env_id,
+        "algo": args.algo,
         "options": options,
+        "settings": d,
         "seed": args.seed,
-        "eval_seed": args.eval_seed,
+        "eval_seeds": eval_seeds,
         "baseline": baseline,
         "best": None,
         "history": [],
         "timesteps": 0,
         "wall_s": 0.0,
+        "multiplier": options["target_weight"],
     }
+    algo = PPO if args.algo == "ppo" else SAC
     if args.resume:
-        model = PPO.load(model_path, env=venv, device="cpu")
+        model = algo.load(model_path, env=venv, device="cpu")
         if report_path.exists():
             report = json.loads(report_path.read_text())
-    else:
+        if args.algo == "sac" and (out / "replay.pkl").exists():
+            model.load_replay_buffer(out / "replay.pkl")
+    elif args.algo == "ppo":
         model = PPO(
             "MlpPolicy",
             venv,
-            n_steps=args.n_steps,
-            batch_size=min(256, args.n_steps * args.num_envs),
+            n_steps=d["n_steps"],
+            batch_size=min(d["batch_size"], d["n_steps"] * d["num_envs"]),
             seed=args.seed,
             device="cpu",
-            policy_kwargs={"log_std_init": args.log_std_init},
+            policy_kwargs={"log_std_init": d["log_std_init"]},
         )
-    model.set_logger(configure(str(out / "logs"), ["csv"]))
+    else:
+        model = SAC(
+            "MlpPolicy",
+            venv,
+            learning_starts=d["learning_starts"],
+            batch_size=d["batch_size"],
+            seed=args.seed,
+            device="cpu",
+        )
+    formats = ["csv"]
+    try:
+        import tensorboard  # noqa: F401
+
+        formats.append("tensorboard")
+    except ImportError:
+        pass
+    model.set_logger(configure(str(out / "logs"), formats))
+    if pulse and args.constraint == "lagrangian":
+        venv.set_multiplier(float(report["multiplier"]))
     start = time.perf_counter()
     wall0 = float(report["wall_s"])
 
+    def export(policy: Any) -> None:
+        if pulse:
+            action, _ = policy.predict(eval_env.reset(seed=eval_seeds[0])[0], deterministic=True)
+            text = eval_env.preset_file(
+                action, "learned", f"learned by python -m hammer_gym.train ({args.algo})"
+            )
+            _write_text(out / "learned.toml", text)
+        else:
+            eval_env.export_pulse(out / "learned.toml")
+
     def checkpoint(timesteps: int) -> None:
-        ret, info = evaluate(eval_env, model, args.eval_seed)
-        figures = _figures(ret, info) | {"timesteps": timesteps}
+        figures = run_evals(model) | {"timesteps": timesteps}
+        if pulse and args.constraint == "lagrangian":
+            figures["multiplier"] = float(report["multiplier"])
         report["history"].append(figures)
         best = report["best"]
-        if best is None or ret > best["return"]:
+        if best is None or figures["return"] > best["return"]:
             report["best"] = figures
             _save_model(model, out / "best_model.zip")
-            eval_env.export_pulse(out / "learned.toml")
+            export(model)
         _save_model(model, model_path)
+        if args.algo == "sac":
+            tmp = out / "replay.tmp.pkl"
+            model.save_replay_buffer(tmp)
+            os.replace(tmp, out / "replay.pkl")
         report["timesteps"] = timesteps
         report["wall_s"] = wall0 + time.perf_counter() - start
         _write_json(report_path, report)
         b = report["best"]
         print(
-            f"[{timesteps:>8}/{args.steps}] return {ret:+.4f}, joint 7 "
+            f"[{timesteps:>8}/{d['steps']}] return {figures['return']:+.4f}, joint 7 "
             f"{figures['peak_tau_Nm'][6]:.2f} N m, force {figures['peak_force_N']:.1f} N | best "
             f"{b['return']:+.4f} at {b['timesteps']} | preset alone {baseline['return']:+.4f}, "
             f"{baseline['peak_tau_Nm'][6]:.2f} N m, {baseline['peak_force_N']:.1f} N",
@@ -206,28 +397,52 @@ def main(argv: Sequence[str] | None = None) -> int:
     class Evaluations(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.next = (model.num_timesteps // args.eval_every + 1) * args.eval_every
+            self.next = (model.num_timesteps // d["eval_every"] + 1) * d["eval_every"]
+            self.errors: list[float] = []
 
-        def _on_rollout_start(self) -> None:
-            # After each PPO update: the policy evaluated is the one just trained.
+        def _due(self) -> None:
             if self.num_timesteps >= self.next:
                 checkpoint(self.num_timesteps)
-                self.next = (self.num_timesteps // args.eval_every + 1) * args.eval_every
+                self.next = (self.num_timesteps // d["eval_every"] + 1) * d["eval_every"]
+
+        def _on_rollout_start(self) -> None:
+            # PPO: after each update, so the policy evaluated is the one just trained.
+            if args.algo == "ppo":
+                self._due()
+
+        def _on_rollout_end(self) -> None:
+            if pulse and args.constraint == "lagrangian" and self.errors:
+                # Dual ascent on the mean band violation of the rollout's strikes.
+                g = float(np.mean(np.abs(self.errors))) - args.band
+                lam = max(0.0, float(report["multiplier"]) + args.lagrange_lr * g)
+                report["multiplier"] = lam
+                venv.set_multiplier(lam)
+                self.errors = []
 
         def _on_step(self) -> bool:
+            if pulse:
+                self.errors.extend(float(i["force_error"]) for i in self.locals["infos"])
+            if args.algo == "sac":
+                self._due()
             return True
 
-    remaining = args.steps - model.num_timesteps
+    remaining = d["steps"] - model.num_timesteps
     try:
         if remaining > 0:
-            model.learn(remaining, callback=Evaluations(), reset_num_timesteps=False)
+            model.learn(
+                remaining,
+                callback=Evaluations(),
+                reset_num_timesteps=False,
+                progress_bar=args.progress_bar,
+            )
     except KeyboardInterrupt:
         checkpoint(model.num_timesteps)
         print(f"interrupted: checkpoint and best so far in {out}", file=sys.stderr)
         return 130
-    checkpoint(model.num_timesteps)
-    # The best policy's pulse, open loop, on the experiment's trials beside the preset and P1.
-    presets = list(dict.fromkeys([args.preset, "P1"]))
+    if not report["history"] or report["history"][-1]["timesteps"] != model.num_timesteps:
+        checkpoint(model.num_timesteps)
+    # The best policy's controller, on the experiment's seeded trials beside B and P1.
+    presets = list(dict.fromkeys(["B", "P1", d["preset"]]))
     comparison = experiment(
         args.experiment,
         presets=presets,
@@ -236,12 +451,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         out=out / "compare",
     )
     report["comparison"] = {k: v for k, v in comparison.items() if k != "table"}
+    report["wall_s"] = wall0 + time.perf_counter() - start
     _write_json(report_path, report)
     print(comparison["table"], end="")
     b = report["best"]
     print(
         f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "
-        f"{b['peak_tau_Nm'][6]:.2f} N m (preset {args.preset} alone "
+        f"{b['peak_tau_Nm'][6]:.2f} N m (preset {d['preset']} alone "
         f"{baseline['peak_tau_Nm'][6]:.2f}), force {b['peak_force_N']:.1f} N; wrote "
         f"{out / 'learned.toml'}, {report_path} and {out / 'compare'} "
         f"({args.experiment}'s trials, above)"
