@@ -21,7 +21,7 @@ ID = "hammer_gym/FR3HammerPulse-v2"
 
 @pytest.fixture(scope="module")
 def env() -> FR3HammerPulseHeldEnv:
-    e = gym.make(ID).unwrapped
+    e = gym.make(ID, target_force_N=1200.0).unwrapped
     assert isinstance(e, FR3HammerPulseHeldEnv)
     return e
 
@@ -45,7 +45,7 @@ def test_action_zero_is_p1_and_at_p1s_force_the_v1_strike(env: FR3HammerPulseHel
     # The linear speed scaling lands near the target (a few percent), not on it.
     assert abs(err) < 0.05
 
-    at_p1 = FR3HammerPulseHeldEnv(target_force_N=env.base_force_N)
+    at_p1 = FR3HammerPulseHeldEnv()  # the default target: P1's own force
     assert at_p1.start_speed_m_s == at_p1.base_speed_m_s
     at_p1.reset(seed=0)
     _, _, _, _, held = at_p1.step(np.zeros(6))
@@ -72,7 +72,7 @@ def test_the_speed_entry_restores_force(env: FR3HammerPulseHeldEnv) -> None:
 
 
 def test_fixed_speed_and_lagrangian_and_soft() -> None:
-    fixed = FR3HammerPulseHeldEnv(speed_action=False)
+    fixed = FR3HammerPulseHeldEnv(speed_action=False, target_force_N=1200.0)
     assert fixed.action_space.shape == (5,)
     fixed.reset(seed=0)
     _, _, _, _, info = fixed.step(np.zeros(5))
@@ -81,13 +81,15 @@ def test_fixed_speed_and_lagrangian_and_soft() -> None:
     assert preset["speed"] == pytest.approx(fixed.start_speed_m_s, rel=1e-12)
     assert preset["alpha"] == 10.0 and preset["trigger_nm"] == 1.0
 
-    lag = FR3HammerPulseHeldEnv(constraint="lagrangian", target_weight=2.0, speed_action=False)
+    lag = FR3HammerPulseHeldEnv(
+        constraint="lagrangian", target_weight=2.0, speed_action=False, target_force_N=1200.0
+    )
     lag.set_multiplier(50.0)
     lag.reset(seed=0)
     _, r, _, _, li = lag.step(np.zeros(5))
     assert li["peak_force_N"] == info["peak_force_N"], "the same strike"
     assert li["reward_force"] == -50.0 * max(0.0, abs(li["force_error"]) - 0.01)
-    soft = FR3HammerPulseHeldEnv(constraint="soft", speed_action=False)
+    soft = FR3HammerPulseHeldEnv(constraint="soft", speed_action=False, target_force_N=1200.0)
     soft.reset(seed=0)
     _, _, _, _, si = soft.step(np.zeros(5))
     assert si["reward_force"] == -10.0 * abs(si["force_error"])

@@ -195,6 +195,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
     p.add_argument("--log-std-init", type=float, default=None, help="initial log std (PPO)")
+    p.add_argument("--learning-rate", type=float, default=None, help="the learner's (SB3's default)")
     p.add_argument("--progress-bar", action="store_true", help="SB3's progress bar (tqdm, rich)")
     p.add_argument("--resume", action="store_true", help="continue from OUT/model.zip")
     return p
@@ -318,6 +319,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "multiplier": options["target_weight"],
     }
     algo = PPO if args.algo == "ppo" else SAC
+    lr = {} if args.learning_rate is None else {"learning_rate": args.learning_rate}
     if args.resume:
         model = algo.load(model_path, env=venv, device="cpu")
         if report_path.exists():
@@ -333,6 +335,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             seed=args.seed,
             device="cpu",
             policy_kwargs={"log_std_init": d["log_std_init"]},
+            **lr,
         )
     else:
         model = SAC(
@@ -342,6 +345,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             batch_size=d["batch_size"],
             seed=args.seed,
             device="cpu",
+            **lr,
         )
     formats = ["csv"]
     try:

@@ -130,7 +130,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
 
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
-    | ``target_force_N`` | float | 1200 | the held peak force (N) |
+    | ``target_force_N`` | float | None | the held peak force (N); None: the base preset's own (P1's, 1311.2 N on the default model) |
     | ``speed_action`` | bool | True | the strike speed is the action's sixth entry |
     | ``constraint`` | str | "band" | "band", "lagrangian" or "soft" (above) |
     | ``band`` | float | 0.01 | free half-width of the relative force error |
@@ -151,7 +151,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
 
     def __init__(
         self,
-        target_force_N: float = 1200.0,
+        target_force_N: float | None = None,
         speed_action: bool = True,
         constraint: str = "band",
         band: float = 0.01,
@@ -196,7 +196,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
         self.multiplier = float(target_weight)
         self.speed_action = bool(speed_action)
         options: dict[str, Any] = {
-            "target_force_N": target_force_N,
+            "target_force_N": 1200.0 if target_force_N is None else target_force_N,
             "reward_joints": tuple(reward_joints),
             "tau_weight": tau_weight,
             "target_weight": 0.0,  # the force term is this class's
@@ -218,8 +218,10 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
         probe.reset(0)
         _, _, _, base_info = probe.strike(self.center)
         self.base_force_N = float(base_info["peak_force_N"])
-        self.target_force_N = float(target_force_N)
-        self.start_speed_m_s = self.base_speed_m_s * self.target_force_N / self.base_force_N
+        # Default: the base preset's own force (equal force to P1).
+        self.target_force_N = self.base_force_N if target_force_N is None else float(target_force_N)
+        self.start_speed_m_s = self.base_speed_m_s * (self.target_force_N / self.base_force_N)
+        options["target_force_N"] = self.target_force_N
         if not self.speed_action:
             options["strike_speed_m_s"] = self.start_speed_m_s
         self._options = options
