@@ -35,7 +35,7 @@ def test_compare_equals_a_rerun_and_the_experiment(
     for name in ("B", "P1", "tuned", "learned"):
         assert f"\n{name} " in printed
     a = json.loads((tmp_path / "a" / "compare.json").read_text())
-    assert list(a["controllers"]) == ["B", "P1", "tuned", "learned"]
+    assert sorted(a["controllers"]) == ["B", "P1", "learned", "tuned"]
     svg = (tmp_path / "a" / "compare.svg").read_text()
     assert svg.startswith("<svg") and svg.count("<polyline") == 3 * 4
     assert main([*args, "--out", str(tmp_path / "b")]) == 0

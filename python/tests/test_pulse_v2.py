@@ -11,6 +11,7 @@ import pytest
 import tomllib
 
 import hammer_gym
+from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
 from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
 from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
 
@@ -21,7 +22,7 @@ ID = "hammer_gym/FR3HammerPulse-v2"
 
 @pytest.fixture(scope="module")
 def env() -> FR3HammerPulseHeldEnv:
-    e = gym.make(ID, target_force_N=1200.0).unwrapped
+    e = gym.make(ID, target_force_N=1200.0, speed_action=True).unwrapped
     assert isinstance(e, FR3HammerPulseHeldEnv)
     return e
 
@@ -30,6 +31,7 @@ def test_action_zero_is_p1_and_at_p1s_force_the_v1_strike(env: FR3HammerPulseHel
     from gymnasium.utils.env_checker import check_env
 
     check_env(gym.make(ID).unwrapped, skip_render_check=True)
+    assert gym.make(ID).action_space.shape == (5,), "the default: the speed fixed"
     # Default target: 1200 N, below P1's own force: the start speed is scaled down.
     assert env.start_speed_m_s < env.base_speed_m_s
     env.reset(seed=0)
@@ -45,11 +47,11 @@ def test_action_zero_is_p1_and_at_p1s_force_the_v1_strike(env: FR3HammerPulseHel
     # The linear speed scaling lands near the target (a few percent), not on it.
     assert abs(err) < 0.05
 
-    at_p1 = FR3HammerPulseHeldEnv()  # the default target: P1's own force
+    at_p1 = FR3HammerPulseHeldEnv(speed_action=True)  # the default target: P1's own force
     assert at_p1.start_speed_m_s == at_p1.base_speed_m_s
     at_p1.reset(seed=0)
     _, _, _, _, held = at_p1.step(np.zeros(6))
-    v1 = gym.make("hammer_gym/FR3HammerPulse-v1").unwrapped
+    v1 = FR3HammerPulseEnv(model="fitted")  # FR3HammerPulse-v1
     v1.reset(seed=0)
     _, _, _, _, old = v1.step(v1.params_to_action([10.0, 420.0, 0.002, 60.0, 100.0]))
     # v1's float32 action rounds P1's parameters (alpha 9.9999996...): the same strike but for
@@ -86,7 +88,7 @@ def test_fixed_speed_and_lagrangian_and_soft() -> None:
     )
     lag.set_multiplier(50.0)
     lag.reset(seed=0)
-    _, r, _, _, li = lag.step(np.zeros(5))
+    _, _, _, _, li = lag.step(np.zeros(5))
     assert li["peak_force_N"] == info["peak_force_N"], "the same strike"
     assert li["reward_force"] == -50.0 * max(0.0, abs(li["force_error"]) - 0.01)
     soft = FR3HammerPulseHeldEnv(constraint="soft", speed_action=False, target_force_N=1200.0)
@@ -112,7 +114,7 @@ def test_wrong_actions_say_what_was_expected_and_found(
 ) -> None:
     env.reset(seed=0)
     with pytest.raises(error, match=message):
-        env.step(action)  # type: ignore[arg-type]
+        env.step(action)
 
 
 def test_bad_options_are_refused() -> None:
@@ -128,18 +130,18 @@ def test_the_batch_equals_single_environments_and_sb3() -> None:
     from hammer_gym.sb3 import PulseHeldVecEnv
 
     n = 2
-    vec = gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point")
+    vec = gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point", speed_action=True)
     assert isinstance(vec.unwrapped, FR3HammerPulseHeldVectorEnv)
     rng = np.random.default_rng(0)
     actions = [rng.uniform(-0.5, 0.5, size=(n, 6)).astype(np.float32) for _ in range(2)]
     vec.reset(seed=7)
     steps = [vec.step(a) for a in actions]
-    sb3 = PulseHeldVecEnv(n)
+    sb3 = PulseHeldVecEnv(n, speed_action=True)
     sb3.seed(7)
     sb3.reset()
     sb3_steps = [sb3.step(a) for a in actions]
     for i in range(n):
-        single = gym.make(ID)
+        single = gym.make(ID, speed_action=True)
         single.reset(seed=7 + i)
         for k, a in enumerate(actions):
             _, r, _, _, info = single.step(a[i])

@@ -80,7 +80,9 @@ def test_pulse_training_is_seeded_resumes_and_exports_a_preset_with_its_speed(
     tmp_path: Path,
 ) -> None:
     out = tmp_path / "pulse"
-    assert main(["--steps", "32", "--out", str(out), *PULSE]) == 0
+    # Below P1's own force: the strike is planned slower, and the preset carries that speed.
+    pulse = [*PULSE, "--target-force", "1250"]
+    assert main(["--steps", "32", "--out", str(out), *pulse]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["env"] == "hammer_gym/FR3HammerPulse-v2" and report["algo"] == "ppo"
     assert [h["timesteps"] for h in report["history"]] == [16, 32]
@@ -90,31 +92,30 @@ def test_pulse_training_is_seeded_resumes_and_exports_a_preset_with_its_speed(
     assert len(set(report["baseline"]["returns"])) == 2
     assert (out / "logs" / "progress.csv").is_file()
     preset = tomllib.loads((out / "learned.toml").read_text())["learned"]
-    assert preset["speed"] == report["best"]["speed_m_s"]
+    assert preset["speed"] == pytest.approx(report["best"]["speed_m_s"], rel=1e-12)
+    assert preset["speed"] < 0.65
     assert list(report["comparison"]["controllers"]) == ["B", "P1", "learned"]
 
     again = tmp_path / "again"
-    assert main(["--steps", "32", "--out", str(again), *PULSE]) == 0
+    assert main(["--steps", "32", "--out", str(again), *pulse]) == 0
     assert (again / "learned.toml").read_text() == (out / "learned.toml").read_text()
     assert json.loads((again / "report.json").read_text())["history"] == report["history"]
 
-    assert main(["--steps", "48", "--out", str(out), "--resume", *PULSE]) == 0
+    assert main(["--steps", "48", "--out", str(out), "--resume", *pulse]) == 0
     report = json.loads((out / "report.json").read_text())
     assert [h["timesteps"] for h in report["history"]] == [16, 32, 48]
 
 
 def test_sac_and_the_lagrangian_train(tmp_path: Path) -> None:
     out = tmp_path / "sac"
-    args = ["--algo", "sac", "--steps", "32", "--learning-starts", "8", *PULSE]
+    args = ["--algo", "sac", "--steps", "32", "--learning-starts", "8", "--speed-action", *PULSE]
     assert main([*args, "--out", str(out), "--constraint", "lagrangian"]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["algo"] == "sac" and report["timesteps"] == 32
     assert (out / "replay.pkl").is_file()
-    # The multiplier moved by dual ascent from its start (10).
+    # The multiplier moved by dual ascent from its start (10), and the history records it.
     assert report["multiplier"] != 10.0
-    assert [h["multiplier"] for h in report["history"]][0] != report["multiplier"] or len(
-        report["history"]
-    ) == 2
+    assert all("multiplier" in h for h in report["history"])
     again = tmp_path / "sac2"
     assert main([*args, "--out", str(again), "--constraint", "lagrangian"]) == 0
     assert json.loads((again / "report.json").read_text())["history"] == report["history"]

@@ -317,7 +317,12 @@ impl PulseTask {
     ) -> Result<ControllerParams> {
         check_finite("values", values)?;
         let [alpha, gamma, t_margin, beta, zeta] = *values;
-        for (name, v) in [("alpha", alpha), ("gamma", gamma), ("beta", beta), ("zeta", zeta)] {
+        for (name, v) in [
+            ("alpha", alpha),
+            ("gamma", gamma),
+            ("beta", beta),
+            ("zeta", zeta),
+        ] {
             if v < 0.0 {
                 return Err(Error::InvalidArgument {
                     what: name.into(),
@@ -372,9 +377,13 @@ impl PulseTask {
                 }
                 t.finish()
             }
-            None => exp
-                .for_preset(&params)?
-                .run_trial(&params, 0, ep.seed, &Variant::nominal(), false)?,
+            None => exp.for_preset(&params)?.run_trial(
+                &params,
+                0,
+                ep.seed,
+                &Variant::nominal(),
+                false,
+            )?,
         };
         let metrics = PulseMetrics {
             peak_tau_nm: trial.metrics.peak_tau_nm,

@@ -20,7 +20,7 @@ import csv
 import json
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -44,15 +44,27 @@ def _trace(path: Path) -> dict[str, list[float]]:
     return {k: [float(r[k]) for r in rows] for k in keys}
 
 
+def _command(d: dict[str, list[float]], i: int) -> float:
+    return d["tau_cmd7"][i]
+
+
+def _measured(d: dict[str, list[float]], i: int) -> float:
+    return d["tau_J7"][i] - d["gravity7"][i]
+
+
+def _force(d: dict[str, list[float]], i: int) -> float:
+    return d["force_N"][i]
+
+
 def _svg(traces: dict[str, dict[str, list[float]]], title: str) -> str:
     """Three stacked panels over time around the first contact: command, measured, force."""
     ref = next(iter(traces.values()))
     t_contact = next((t for t, f in zip(ref["t_s"], ref["force_N"], strict=True) if f > 0.0), 0.0)
     t0, t1 = t_contact - 0.03, t_contact + 0.05
-    panels = [
-        ("joint-7 command tau_cmd7 (N m)", lambda d, i: d["tau_cmd7"][i]),
-        ("measured tau_J7 - g7 (N m)", lambda d, i: d["tau_J7"][i] - d["gravity7"][i]),
-        ("load-cell force (N)", lambda d, i: d["force_N"][i]),
+    panels: list[tuple[str, Callable[[dict[str, list[float]], int], float]]] = [
+        ("joint-7 command tau_cmd7 (N m)", _command),
+        ("measured tau_J7 - g7 (N m)", _measured),
+        ("load-cell force (N)", _force),
     ]
     w, ph, left, top = 720, 170, 70, 40
     h = top + len(panels) * (ph + 40) + 30
@@ -62,10 +74,13 @@ def _svg(traces: dict[str, dict[str, list[float]]], title: str) -> str:
         f'<rect width="{w}" height="{h}" fill="white"/>',
         f'<text x="{left}" y="18" font-size="13">{title}</text>',
     ]
-    x = lambda t: left + (t - t0) / (t1 - t0) * (w - left - 20)  # noqa: E731
+
+    def x(t: float) -> float:
+        return left + (t - t0) / (t1 - t0) * (w - left - 20)
+
     for k, (label, get) in enumerate(panels):
         y0 = top + k * (ph + 40)
-        series = {}
+        series: dict[str, list[tuple[float, float]]] = {}
         for name, d in traces.items():
             idx = [i for i, t in enumerate(d["t_s"]) if t0 <= t <= t1]
             series[name] = [(d["t_s"][i], get(d, i)) for i in idx]
@@ -73,7 +88,10 @@ def _svg(traces: dict[str, dict[str, list[float]]], title: str) -> str:
         lo, hi = min(vals), max(vals)
         pad = 0.05 * (hi - lo or 1.0)
         lo, hi = lo - pad, hi + pad
-        y = lambda v, y0=y0, lo=lo, hi=hi: y0 + ph - (v - lo) / (hi - lo) * ph  # noqa: E731
+
+        def y(v: float, y0: float = y0, lo: float = lo, hi: float = hi) -> float:
+            return y0 + ph - (v - lo) / (hi - lo) * ph
+
         out.append(
             f'<rect x="{left}" y="{y0}" width="{w - left - 20}" height="{ph}" fill="none" '
             f'stroke="#999"/>'
@@ -183,8 +201,11 @@ def compare(
     if traces:
         _write_text(
             out_dir / "compare.svg",
-            _svg(traces, f"{experiment_name}, trial 1: the learned command against the analytic "
-                 "pulse (P1, dashed)"),  # fmt: skip
+            _svg(
+                traces,
+                f"{experiment_name}, trial 1: the learned command against the analytic "
+                "pulse (P1, dashed)",
+            ),
         )
     result = {
         "experiment": experiment_name,

@@ -245,7 +245,7 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
 
         if self._obs is None:
             raise RuntimeError("step() called before reset(): call reset() first")
-        a = check_actions(actions, (self.num_envs, *self.single_action_space.shape))
+        a = check_actions(actions, (self.num_envs, *self.single.action_shape))
         values, speeds = self.single.values_and_speeds(a)
         speed_list = None if speeds is None else [float(s) for s in speeds]
         obs, rewards, peak_tau, figures, params, seeds = self._core.strike(

@@ -187,7 +187,10 @@ class PulseHeldVecEnv(VecEnv):
         elif not self._started:
             obs, _ = self.batch.reset(seed=None)
         else:
-            obs = self.batch._obs.copy()
+            obs, _ = (
+                self.batch.reset(seed=None) if self.batch._obs is None else (self.batch._obs, {})
+            )
+            obs = obs.copy()
         self._started = True
         self._reset_seeds()
         self._reset_options()
@@ -198,6 +201,8 @@ class PulseHeldVecEnv(VecEnv):
         self._actions = np.asarray(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() called before step_async(actions)")
         obs, reward, terminated, _, info = self.batch.step(self._actions)
         final = info["final_obs"]
         keys = [k for k in info["final_info"] if not k.startswith("_")]

@@ -2,10 +2,11 @@
 
 Two environments (``--env``), each with its own defaults:
 
-- ``pulse`` (default): ``FR3HammerPulse-v2``, one strike per step at a held force: the pulse,
-  the lift-up and the strike speed as a residual on P1, the force held in a +-1 % band
-  (``--constraint``: ``band``, ``lagrangian`` or ``soft``). Target: P1's own force unless
-  ``--target-force``. The native batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
+- ``pulse`` (default): ``FR3HammerPulse-v2``, one strike per step at a held force: the pulse
+  and the lift-up as a residual on P1, the strike planned at the target's speed (``--speed-action``:
+  the speed as a sixth action), the force held in a +-1 % band (``--constraint``: ``band``,
+  ``lagrangian`` or ``soft``). Target: P1's own force unless ``--target-force``. The native
+  batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
 - ``tick``: ``FR3Hammer-v1``, an extra joint-7 torque every 1 kHz tick on top of preset B
   (:class:`hammer_gym.sb3.HammerVecEnv`), the learned torques exported as a table pulse.
 
@@ -36,6 +37,7 @@ its rollout's random state).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import sys
@@ -188,14 +190,16 @@ def _parser() -> argparse.ArgumentParser:
         "--lagrange-lr", type=float, default=200.0, help="lagrangian: dual ascent step per rollout"
     )
     p.add_argument(
-        "--no-speed-action",
+        "--speed-action",
         action="store_true",
-        help="pulse: the strike speed fixed at the start speed (5 actions)",
+        help="pulse: the strike speed as a sixth action (default: fixed at the target's speed)",
     )
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
     p.add_argument("--log-std-init", type=float, default=None, help="initial log std (PPO)")
-    p.add_argument("--learning-rate", type=float, default=None, help="the learner's (SB3's default)")
+    p.add_argument(
+        "--learning-rate", type=float, default=None, help="the learner's (SB3's default)"
+    )
     p.add_argument("--progress-bar", action="store_true", help="SB3's progress bar (tqdm, rich)")
     p.add_argument("--resume", action="store_true", help="continue from OUT/model.zip")
     return p
@@ -219,7 +223,7 @@ def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
         "target_weight": d["target_weight"],
         "constraint": args.constraint,
         "band": args.band,
-        "speed_action": not args.no_speed_action,
+        "speed_action": args.speed_action,
         "randomize": args.randomize,
         "config_dir": config_dir,
     }
@@ -253,13 +257,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if d["learning_starts"] < 0:
         print(f"--learning-starts: expected an integer >= 0, found {d['learning_starts']}")
         return 2
-    if args.progress_bar:
-        try:
-            import rich  # noqa: F401
-            import tqdm  # noqa: F401
-        except ImportError:
-            print("--progress-bar: expected tqdm and rich installed (pip install tqdm rich)")
-            return 2
+    if args.progress_bar and not all(importlib.util.find_spec(m) for m in ("tqdm", "rich")):
+        print("--progress-bar: expected tqdm and rich installed (pip install tqdm rich)")
+        return 2
     out: Path = args.out
     report_path, model_path = out / "report.json", out / "model.zip"
     if args.resume and not model_path.exists():
@@ -318,7 +318,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "wall_s": 0.0,
         "multiplier": options["target_weight"],
     }
-    algo = PPO if args.algo == "ppo" else SAC
+    algo: Any = PPO if args.algo == "ppo" else SAC
+    model: Any
     lr = {} if args.learning_rate is None else {"learning_rate": args.learning_rate}
     if args.resume:
         model = algo.load(model_path, env=venv, device="cpu")
@@ -348,12 +349,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             **lr,
         )
     formats = ["csv"]
-    try:
-        import tensorboard  # noqa: F401
-
+    if importlib.util.find_spec("tensorboard") is not None:
         formats.append("tensorboard")
-    except ImportError:
-        pass
     model.set_logger(configure(str(out / "logs"), formats))
     if pulse and args.constraint == "lagrangian":
         venv.set_multiplier(float(report["multiplier"]))

@@ -1,4 +1,4 @@
-"""``hammer_gym/FR3HammerPulse-v2``: the paper's pulse and lift-up for one strike at a held force."""
+"""``hammer_gym/FR3HammerPulse-v2``: the paper's pulse and lift-up for a strike at a held force."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> npt.NDArray[np.float6
     return arr
 
 
-def _residual(u: npt.NDArray[np.float64], center: npt.NDArray[np.float64], lo: Any, hi: Any) -> Any:
+def _residual(u: npt.NDArray[np.float64], center: Any, lo: Any, hi: Any) -> Any:
     """Piecewise-linear map of u in [-1, 1] (clipped): -1 to lo, 0 to center, +1 to hi."""
     u = np.clip(u, -1.0, 1.0)
     return np.where(u < 0.0, center + u * (center - lo), center + u * (hi - center))
@@ -64,19 +64,20 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
     ``step`` runs the whole strike. Two things differ, so that the delivered force is a
     constraint the user sets and not a quantity the agent trades for torque:
 
-    - **The strike speed is part of the action** (``speed_action=True``, the default), as in
-      ``hammer tune``: a ratio in [0.8, 1.2] to the *start speed*, the plan's face speed scaled
-      by target / the base preset's delivered force (one strike of the base preset at
-      construction). A pulse that softens the hit can be paid for with speed, and the force
-      restored. With ``speed_action=False`` the action has 5 entries and every strike runs at the
-      start speed (planned once: strikes start from the cached M2 trial).
+    - **The strike is planned at the target's speed**: the *start speed*, the plan's face speed
+      scaled by target / the base preset's delivered force (one strike of the base preset at
+      construction), as ``hammer tune`` starts. By default (``speed_action=False``) every strike
+      runs at it (planned once: strikes start from the cached M2 trial) and the band penalty
+      holds the force. With ``speed_action=True`` the speed is the action's sixth entry, a ratio
+      in [0.8, 1.2] to the start speed, as in ``hammer tune``: a pulse that softens the hit can
+      be paid for with speed (each strike then runs from rest, about 1.6x the cost).
     - **The action is a residual on the base preset** (P1): action 0 is P1's parameters and
       speed ratio 1, -1 and +1 the bounds of ``configs/tune.toml`` (the box ``hammer tune``
       searches), linearly on each side. A fresh policy starts at the analytic pulse.
 
     ## Action Space
 
-    ``Box(-1, 1, (6,), float32)`` (``(5,)`` with ``speed_action=False``), clipped to [-1, 1]:
+    ``Box(-1, 1, (5,), float32)`` (``(6,)`` with ``speed_action=True``), clipped to [-1, 1]:
 
     | Num | Action | at -1 | at 0 | at +1 | Unit |
     |-----|--------|-------|------|-------|------|
@@ -85,7 +86,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
     | 2 | ``T_margin``: the pulse peaks this long before ``T_h`` | -0.008 | P1: 0.002 | 0.008 | s |
     | 3 | ``beta``: peak lift-up force | 0 | P1: 60 | 80 | N |
     | 4 | ``zeta``: decay of the lift-up force | 20 | P1: 100 | 300 | 1/s |
-    | 5 | strike speed / start speed | 0.8 | 1 | 1.2 | - |
+    | 5 | strike speed / start speed (``speed_action=True`` only) | 0.8 | 1 | 1.2 | - |
 
     A wrong action (shape, NaN, inf) is a ``ValueError``, a complex, bool or string one a
     ``TypeError``, each saying what was expected and what was found.
@@ -130,20 +131,26 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
 
     | Parameter | Type | Default | Description |
     |-----------|------|---------|-------------|
-    | ``target_force_N`` | float | None | the held peak force (N); None: the base preset's own (P1's, 1311.2 N on the default model) |
-    | ``speed_action`` | bool | True | the strike speed is the action's sixth entry |
+    | ``target_force_N`` | float | None | the held peak force (N); None: the base preset's |
+    | ``speed_action`` | bool | False | the strike speed is the action's sixth entry |
     | ``constraint`` | str | "band" | "band", "lagrangian" or "soft" (above) |
     | ``band`` | float | 0.01 | free half-width of the relative force error |
     | ``target_weight`` | float | 10 | the penalty weight (the multiplier's start) |
     | ``preset`` | str | "P1" | the preset the residual is centred on |
-    | ``model``, ``config_dir``, ``experiment``, ``reward_joints``, ``tau_weight``, ``sensor_noise``, ``randomize`` and its ranges | | | as ``FR3HammerPulse-v1`` |
+    | ``model``, ``config_dir``, ``experiment`` | | | as ``FR3HammerPulse-v1`` |
+    | ``reward_joints``, ``tau_weight``, ``sensor_noise`` | | | as ``FR3HammerPulse-v1`` |
+    | ``randomize`` and its ranges | | | as ``FR3HammerPulse-v1`` |
+
+    ``target_force_N=None`` holds the base preset's own force (P1's, 1311.2 N on the default
+    model: equal force to P1).
 
     ## Version History
 
-    - v2: the force held as a constraint: the strike speed in the action, the action a
-      residual on P1 over ``hammer tune``'s bounds (``T_margin`` may be negative), the band
-      penalty; on the fitted model. Chosen against the alternatives measured in
-      ``docs/python.md`` ("Equal force, learnable").
+    - v2: the force held as a constraint: the strike planned at the target's speed, the
+      action a residual on P1 over ``hammer tune``'s bounds (``T_margin`` may be negative), the
+      band penalty (optionally the speed in the action, a Lagrangian multiplier); the default
+      target P1's own force; on the fitted model. The defaults were chosen against the
+      alternatives measured in ``docs/python.md`` ("Equal force, learnable").
     - v1: the fitted model (``FR3HammerPulse-v1``); v0: the stiff model.
     """
 
@@ -152,7 +159,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
     def __init__(
         self,
         target_force_N: float | None = None,
-        speed_action: bool = True,
+        speed_action: bool = False,
         constraint: str = "band",
         band: float = 0.01,
         target_weight: float = 10.0,
@@ -228,6 +235,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
         self._probe = probe  # at the plan's own speed: writes preset files with their speed
         self._core = PulseEnvCore(options)
         dim = 6 if self.speed_action else 5
+        self.action_shape: tuple[int] = (dim,)
         self.observation_space = spaces.Box(low=-_OBS_HIGH, high=_OBS_HIGH, dtype=np.float32)
         self.action_space = spaces.Box(low=-1.0, high=1.0, shape=(dim,), dtype=np.float32)
 
@@ -292,19 +300,17 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
         info["multiplier"] = self.multiplier
         return obs, float(info["reward_tau"] + info["reward_force"]), info
 
-    def step(self, action: ActType) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
-        a = check_actions(action, self.action_space.shape)
+    def step(self, action: Any) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
+        a = check_actions(action, self.action_shape)
         values, speeds = self.values_and_speeds(a[None, :])
         speed = None if speeds is None else float(speeds[0])
         obs, reward, info = self.strike(values[0], speed)
         return obs, reward, True, False, info
 
-    def preset_file(
-        self, action: npt.ArrayLike, name: str = "learned", comment: str = ""
-    ) -> str:
+    def preset_file(self, action: npt.ArrayLike, name: str = "learned", comment: str = "") -> str:
         """The controller of ``action`` as a ``controllers.toml`` with preset ``[name]`` (its
         speed included), for ``hammer compare``."""
-        a = check_actions(action, self.action_space.shape)
+        a = check_actions(action, self.action_shape)
         values, speeds = self.values_and_speeds(a[None, :])
         speed = self.start_speed_m_s if speeds is None else float(speeds[0])
         return self._probe.preset_file(values[0], speed, name, comment)
