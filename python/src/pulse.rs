@@ -182,7 +182,7 @@ impl PulseEnvCore {
     }
 
     /// The base preset's own values (float64 (5,): alpha N m, gamma 1/s, t_margin s, beta N,
-    /// zeta 1/s), where ``FR3HammerPulse-v2``'s residual action is centred.
+    /// zeta 1/s), where ``FR3HammerPulseHeld-v0``'s residual action is centred.
     #[getter]
     fn base_values<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let b = self.task.setup().base();
@@ -198,7 +198,7 @@ impl PulseEnvCore {
     /// Runs the episode's strike with the physical values ``values`` (5 floats: alpha N m,
     /// gamma 1/s, t_margin s, beta N, zeta 1/s) and, with ``speed_m_s``, replanned at that
     /// face speed (from rest); returns ``(obs, reward, terminated, info)`` as :meth:`step`
-    /// (``info["speed_m_s"]`` the speed struck). The core of ``FR3HammerPulse-v2``.
+    /// (``info["speed_m_s"]`` the speed struck). The core of ``FR3HammerPulseHeld-v0``.
     ///
     /// Raises:
     ///     ValueError: not 5 finite values, a negative one, or a speed outside (0, 2] m/s.

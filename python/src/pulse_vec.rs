@@ -99,7 +99,7 @@ impl PulseVecCore {
 
     /// As :meth:`step` with physical values (N, 5: alpha N m, gamma 1/s, t_margin s, beta N,
     /// zeta 1/s) in place of actions and, with ``speeds_m_s`` (N floats), each strike replanned
-    /// at its face speed (from rest). The core of ``FR3HammerPulse-v2``'s batch.
+    /// at its face speed (from rest). The core of ``FR3HammerPulseHeld-v0``'s batch.
     #[pyo3(signature = (values, speeds_m_s = None, next_seeds = None))]
     fn strike<'py>(
         &mut self,

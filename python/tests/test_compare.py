@@ -12,13 +12,13 @@ import pytest
 
 from hammer_gym import experiment
 from hammer_gym.compare import main
-from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
+from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
 
 @pytest.fixture(scope="module")
 def presets(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     d = tmp_path_factory.mktemp("presets")
-    env = FR3HammerPulseHeldEnv(target_force_N=1300.0)
+    env = FR3HammerPulseHeldEnv(target_force_N=1300.0, speed_action=True)
     learned, tuned = d / "learned.toml", d / "tuned.toml"
     learned.write_text(env.preset_file(np.array([0.2, -0.3, -0.5, 0.0, 0.1, 0.05]), "learned"))
     tuned.write_text(env.preset_file(np.array([1.0, -0.6, -0.6, 0.0, -0.2, 0.02]), "tuned"))

@@ -13,6 +13,10 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
   :class:`hammer_gym.sb3.HammerVecEnv` (imports SB3).
 - :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
   one decision per episode, the five parameters of the paper's controller for one strike.
+- :class:`hammer_gym.envs.FR3HammerPulseHeldEnv`, registered as
+  ``hammer_gym/FR3HammerPulseHeld-v0``: the same at a held force (a residual on P1, the force
+  in a band); :mod:`hammer_gym.train` trains it (PPO, SAC) and :mod:`hammer_gym.compare` sets
+  B, P1, tuned and learned side by side.
 - :func:`experiment`: ``hammer experiment`` and ``hammer compare`` (the paper's experiments,
   or preset files such as a tuned or learned pulse against the built-in presets), returning the
   summary dict with the printed table.
@@ -79,12 +83,12 @@ if "hammer_gym/FR3HammerPulse-v1" not in gymnasium.registry:
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
         kwargs={"model": "fitted"},
     )
-# v2: the pulse environment at a held force (the strike speed in the action, a residual on P1,
-# the band penalty), on the fitted model.
-if "hammer_gym/FR3HammerPulse-v2" not in gymnasium.registry:
+# The pulse environment at a held force (the strike planned at the target's speed, a residual on
+# P1, the band penalty), on the embedded (fitted) model.
+if "hammer_gym/FR3HammerPulseHeld-v0" not in gymnasium.registry:
     gymnasium.register(
-        id="hammer_gym/FR3HammerPulse-v2",
-        entry_point="hammer_gym.envs.pulse_v2:FR3HammerPulseHeldEnv",
+        id="hammer_gym/FR3HammerPulseHeld-v0",
+        entry_point="hammer_gym.envs.pulse_held:FR3HammerPulseHeldEnv",
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseHeldVectorEnv",
     )
 

@@ -154,10 +154,10 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
 
 
 class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
-    """N ``FR3HammerPulse-v2`` environments struck in parallel in Rust (rayon, GIL released).
+    """N ``FR3HammerPulseHeld-v0`` environments struck in parallel in Rust (rayon, GIL released).
 
     Same-step autoreset as :class:`FR3HammerPulseVectorEnv`; sub-environment ``i`` reset with
-    ``seed + i`` draws the episodes of a single ``FR3HammerPulse-v2`` reset with ``seed + i``
+    ``seed + i`` draws the episodes of a single ``FR3HammerPulseHeld-v0`` reset with ``seed + i``
     and strikes them bit for bit alike. The rewards and the force terms are the single
     environment's (:meth:`FR3HammerPulseHeldEnv.force_terms`); ``set_multiplier`` sets the
     Lagrangian multiplier of ``constraint="lagrangian"``.
@@ -166,7 +166,7 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
         num_envs: number of sub-environments.
         autoreset_mode: only ``"same_step"``.
         render_mode: only None.
-        **kwargs: the keyword arguments of ``FR3HammerPulse-v2``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v0``.
     """
 
     def __init__(
@@ -176,7 +176,7 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
-        from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
+        from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
         if render_mode is not None:
             raise ValueError(f"render_mode: expected None, found {render_mode!r}")
@@ -241,7 +241,7 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
         npt.NDArray[np.bool_],
         dict[str, Any],
     ]:
-        from hammer_gym.envs.pulse_v2 import check_actions
+        from hammer_gym.envs.pulse_held import check_actions
 
         if self._obs is None:
             raise RuntimeError("step() called before reset(): call reset() first")

@@ -146,7 +146,7 @@ class HammerVecEnv(VecEnv):
 
 
 class PulseHeldVecEnv(VecEnv):
-    """N ``FR3HammerPulse-v2`` strikes in parallel in Rust, as an SB3 ``VecEnv``.
+    """N ``FR3HammerPulseHeld-v0`` strikes in parallel in Rust, as an SB3 ``VecEnv``.
 
     The batch :class:`hammer_gym.pulse_vector.FR3HammerPulseHeldVectorEnv` with SB3's
     semantics: every step ends every episode (one strike), ``infos[i]["terminal_observation"]``
@@ -157,7 +157,7 @@ class PulseHeldVecEnv(VecEnv):
 
     Args:
         num_envs: number of sub-environments.
-        **kwargs: the keyword arguments of ``FR3HammerPulse-v2``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v0``.
     """
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
@@ -173,7 +173,7 @@ class PulseHeldVecEnv(VecEnv):
 
     @property
     def single(self) -> Any:
-        """The single ``FR3HammerPulse-v2`` whose mapping and reward the batch uses."""
+        """The single ``FR3HammerPulseHeld-v0`` whose mapping and reward the batch uses."""
         return self.batch.single
 
     def reset(self) -> npt.NDArray[np.float32]:

@@ -2,7 +2,7 @@
 
 Two environments (``--env``), each with its own defaults:
 
-- ``pulse`` (default): ``FR3HammerPulse-v2``, one strike per step at a held force: the pulse
+- ``pulse`` (default): ``FR3HammerPulseHeld-v0``, one strike per step at a held force: the pulse
   and the lift-up as a residual on P1, the strike planned at the target's speed (``--speed-action``:
   the speed as a sixth action), the force held in a +-1 % band (``--constraint``: ``band``,
   ``lagrangian`` or ``soft``). Target: P1's own force unless ``--target-force``. The native
@@ -55,7 +55,7 @@ __all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
 # Defaults per environment (a flag left unset takes its environment's).
 DEFAULTS: dict[str, dict[str, Any]] = {
     "pulse": {
-        "steps": 6144,
+        "steps": 24576,
         "num_envs": 8,
         "n_steps": 32,
         "batch_size": 64,
@@ -153,7 +153,7 @@ def _figures(runs: list[tuple[float, dict[str, Any]]]) -> dict[str, Any]:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m hammer_gym.train",
-        description="PPO or SAC on FR3HammerPulse-v2 (--env pulse, default: the strike at a "
+        description="PPO or SAC on FR3HammerPulseHeld-v0 (--env pulse, default: the strike at a "
         "held force) or FR3Hammer-v1 (--env tick); exports the learned controller as a preset "
         "for `hammer compare`. Unset flags take their environment's defaults "
         f"(pulse: {DEFAULTS['pulse']}; tick: {DEFAULTS['tick']}).",
@@ -183,7 +183,7 @@ def _parser() -> argparse.ArgumentParser:
         "--constraint",
         choices=["band", "lagrangian", "soft"],
         default="band",
-        help="pulse: how the force is held (FR3HammerPulse-v2's constraint)",
+        help="pulse: how the force is held (FR3HammerPulseHeld-v0's constraint)",
     )
     p.add_argument("--band", type=float, default=0.01, help="pulse: free relative half-width")
     p.add_argument(
@@ -270,7 +270,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     pulse = args.env == "pulse"
     try:
         if pulse:
-            from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
+            from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
             venv: Any = PulseHeldVecEnv(d["num_envs"], **options)
             # Fix the target to the resolved one (P1's force if unset) for every env after.
@@ -282,7 +282,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             }
             eval_env: Any = FR3HammerPulseHeldEnv(**eval_options)
             run_eval = evaluate_pulse
-            env_id = "hammer_gym/FR3HammerPulse-v2"
+            env_id = "hammer_gym/FR3HammerPulseHeld-v0"
         else:
             from hammer_gym.envs import FR3HammerEnv
 

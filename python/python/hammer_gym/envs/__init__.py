@@ -4,12 +4,12 @@
   control tick in a window around the planned impact (learning a pulse shape).
 - ``hammer_gym/FR3HammerPulse-v0``: :class:`FR3HammerPulseEnv`, one decision per episode (the
   five parameters of the paper's controller), one full strike per step.
-- ``hammer_gym/FR3HammerPulse-v2``: :class:`FR3HammerPulseHeldEnv`, the same at a held force
+- ``hammer_gym/FR3HammerPulseHeld-v0``: :class:`FR3HammerPulseHeldEnv`, the same at a held force
   (the strike speed in the action, a residual on P1, a band penalty on the force).
 """
 
+from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
-from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
 from hammer_gym.envs.tick_v0 import FR3HammerEnv
 
 __all__ = ["FR3HammerEnv", "FR3HammerPulseEnv", "FR3HammerPulseHeldEnv"]

@@ -1,4 +1,4 @@
-"""``hammer_gym/FR3HammerPulse-v2``: the paper's pulse and lift-up for a strike at a held force."""
+"""``hammer_gym/FR3HammerPulseHeld-v0``: the paper's pulse and lift-up at a held force."""
 
 from __future__ import annotations
 
@@ -146,12 +146,13 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
 
     ## Version History
 
-    - v2: the force held as a constraint: the strike planned at the target's speed, the
-      action a residual on P1 over ``hammer tune``'s bounds (``T_margin`` may be negative), the
-      band penalty (optionally the speed in the action, a Lagrangian multiplier); the default
-      target P1's own force; on the fitted model. The defaults were chosen against the
-      alternatives measured in ``docs/python.md`` ("Equal force, learnable").
-    - v1: the fitted model (``FR3HammerPulse-v1``); v0: the stiff model.
+    - v0: initial version: the force held as a constraint, the strike planned at the target's
+      speed, the action a residual on P1 over ``hammer tune``'s bounds (``T_margin`` may be
+      negative), the band penalty (optionally the speed in the action, a Lagrangian
+      multiplier); the default target P1's own force; on the model the CLI embeds
+      (``model="fitted"``). The defaults were chosen against the alternatives measured in
+      ``docs/python.md`` ("Equal force, learnable"). A new id rather than ``FR3HammerPulse-v3``:
+      the spaces, the reward and the default target differ from ``FR3HammerPulse``'s.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}  # noqa: RUF012
@@ -183,7 +184,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
             "sensor_noise", "randomize", "height_offset_m", "inclination_deg",
             "stiffness_scale_range", "render_mode",
         ]  # fmt: skip
-        check_unknown("FR3HammerPulse-v2", unknown, known)
+        check_unknown("FR3HammerPulseHeld-v0", unknown, known)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         if constraint not in CONSTRAINTS:

@@ -1,4 +1,4 @@
-"""``FR3HammerPulse-v2``: the strike at a held force. Action 0 is P1 at the start speed (and, at
+"""``FR3HammerPulseHeld-v0``: the strike at a held force. Action 0 is P1 at the start speed (and, at
 P1's own force, the strike of ``-v1`` with P1's parameters, bit for bit); the speed entry
 restores force; the band reward's terms; wrong actions are exceptions saying what was expected
 and found; the native batch (Gymnasium and SB3) equals single environments bit for bit."""
@@ -11,13 +11,13 @@ import pytest
 import tomllib
 
 import hammer_gym
+from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
-from hammer_gym.envs.pulse_v2 import FR3HammerPulseHeldEnv
 from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
 
 gym.register_envs(hammer_gym)
 
-ID = "hammer_gym/FR3HammerPulse-v2"
+ID = "hammer_gym/FR3HammerPulseHeld-v0"
 
 
 @pytest.fixture(scope="module")
