@@ -9,7 +9,7 @@ Rust call of ``hammer compare`` (:func:`hammer_gym.experiment`). Prints the tabl
 standard deviation over the trials, against B and P1, the peak force against P1's, and whether
 it is within 2 % of it) and ``OUT/compare.svg``: the paper's Fig. 6 style, trial 1 of each
 controller around the contact: the joint-7 command (the learned against the analytic pulse),
-the measured ``tau_J7 - g7`` and the load-cell force. ``OUT/experiment`` has the traces and
+the measured ``tau_J7 - g7`` and the load-cell force (its peak within each tick). ``OUT/experiment`` has the traces and
 ``summary.json``. Every file is written atomically; the same arguments give the same numbers.
 """
 
@@ -40,7 +40,7 @@ def _write_text(path: Path, text: str) -> None:
 def _trace(path: Path) -> dict[str, list[float]]:
     with path.open() as f:
         rows = list(csv.DictReader(f))
-    keys = ("t_s", "tau_cmd7", "tau_J7", "gravity7", "force_N")
+    keys = ("t_s", "tau_cmd7", "tau_J7", "gravity7", "force_peak_N")
     return {k: [float(r[k]) for r in rows] for k in keys}
 
 
@@ -53,18 +53,20 @@ def _measured(d: dict[str, list[float]], i: int) -> float:
 
 
 def _force(d: dict[str, list[float]], i: int) -> float:
-    return d["force_N"][i]
+    return d["force_peak_N"][i]
 
 
 def _svg(traces: dict[str, dict[str, list[float]]], title: str) -> str:
     """Three stacked panels over time around the first contact: command, measured, force."""
     ref = next(iter(traces.values()))
-    t_contact = next((t for t, f in zip(ref["t_s"], ref["force_N"], strict=True) if f > 0.0), 0.0)
+    t_contact = next(
+        (t for t, f in zip(ref["t_s"], ref["force_peak_N"], strict=True) if f > 0.0), 0.0
+    )
     t0, t1 = t_contact - 0.03, t_contact + 0.05
     panels: list[tuple[str, Callable[[dict[str, list[float]], int], float]]] = [
         ("joint-7 command tau_cmd7 (N m)", _command),
         ("measured tau_J7 - g7 (N m)", _measured),
-        ("load-cell force (N)", _force),
+        ("load-cell force, peak per tick (N)", _force),
     ]
     w, ph, left, top = 720, 170, 70, 40
     h = top + len(panels) * (ph + 40) + 30
