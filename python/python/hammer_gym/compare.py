@@ -10,7 +10,8 @@ standard deviation over the trials, against B and P1, the peak force against P1'
 it is within 2 % of it) and ``OUT/compare.svg``: the paper's Fig. 6 style, trial 1 of each
 controller around the contact: the joint-7 command (the learned against the analytic pulse),
 the measured ``tau_J7 - g7`` and the load-cell force (its peak within each tick).
-``OUT/experiment`` has the traces and ``summary.json``. Every file is written atomically; the same arguments give the same numbers.
+``OUT/experiment`` has the traces and ``summary.json``. Every file is written atomically; the
+same arguments give the same numbers.
 """
 
 from __future__ import annotations
