@@ -26,6 +26,7 @@ from hammer_gym.vector import FR3HammerVectorEnv
 
 TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v1"]
 PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v1"]
+HELD_IDS = ["hammer_gym/FR3HammerPulseHeld-v0"]
 INT64 = np.iinfo(np.int64)
 EnvFactory = Callable[..., gymnasium.Env[Any, Any]]
 
@@ -61,7 +62,7 @@ def _episode_infos(env: gymnasium.Env[Any, Any], seed: int) -> list[dict[str, An
     return infos
 
 
-@pytest.mark.parametrize("env_id", TICK_IDS + PULSE_IDS)
+@pytest.mark.parametrize("env_id", TICK_IDS + PULSE_IDS + HELD_IDS)
 def test_every_info_value_fits_the_vector_envs_arrays(env_id: str) -> None:
     env = gymnasium.make(env_id, randomize=True, sensor_noise=True)
     seeds = []
@@ -83,7 +84,7 @@ def test_every_info_value_fits_the_vector_envs_arrays(env_id: str) -> None:
 
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
-@pytest.mark.parametrize("env_id", TICK_IDS + PULSE_IDS)
+@pytest.mark.parametrize("env_id", TICK_IDS + PULSE_IDS + HELD_IDS)
 def test_gymnasium_vector_envs_run_both_environments(env_id: str, mode: str) -> None:
     n = 2
     vec = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode=mode, randomize=True)
@@ -132,7 +133,7 @@ def test_gymnasium_vector_envs_run_both_environments(env_id: str, mode: str) -> 
         ("0", TypeError, r"^seed: expected an int in \[0, 2\*\*64\), found str '0'$"),
     ],
 )
-@pytest.mark.parametrize("env_id", TICK_IDS + PULSE_IDS)
+@pytest.mark.parametrize("env_id", TICK_IDS + PULSE_IDS + HELD_IDS)
 def test_reset_seed_out_of_range_names_seed(
     env_id: str, seed: Any, error: type[Exception], message: str
 ) -> None:
