@@ -19,10 +19,11 @@ use std::fmt::Write as _;
 use serde::Serialize;
 use serde_json::{Value, json};
 
-use crate::experiment::{Comparison, ExpRow, REACTION_WINDOW_S};
+use crate::experiment::Comparison;
 use crate::model::DOF;
 use crate::plot::{Figure, Panel, Series};
 use crate::strike::PULSE_THRESHOLD_N;
+use crate::trial::{ExpRow, REACTION_WINDOW_S};
 
 /// The components, in the order of [`Decomposition::components`].
 pub const COMPONENTS: [&str; 5] = ["measured", "lift", "return", "interface", "reaction"];

@@ -25,9 +25,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::experiment::{Comparison, ExpRow};
+use crate::experiment::Comparison;
 use crate::model::DOF;
 use crate::trace::write_atomic;
+use crate::trial::ExpRow;
 
 /// The logged signals of one joint, as they are named in the columns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]

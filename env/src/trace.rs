@@ -9,10 +9,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
-use crate::experiment::ExpRow;
 use crate::model::{DOF, JointVec};
 use crate::sim::TickOutput;
 use crate::strike::{StrikeMetrics, TraceRow};
+use crate::trial::ExpRow;
 
 /// Writes `bytes` to `path` atomically, creating the parent directory: the bytes go to a
 /// temporary file of a name unique to this process and call (`.NAME.PID.N.tmp`, created with

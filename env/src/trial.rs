@@ -2,23 +2,87 @@
 //! posture, [`Trial::step`] runs one 1 kHz control tick of the paper's controller (optionally
 //! with an extra joint-7 torque on top of its command), [`Trial::finish`] returns the figures.
 //!
-//! [`Experiment::run_trial`] is `new`, `step(0.0)` until [`Trial::is_done`], `finish`; the tick
-//! environment (`task::TickTask`) and the pulse environment drive the same stepper, so the three
-//! share one implementation of the tick loop.
+//! [`crate::experiment::Experiment::run_trial`] is `new`, `step(0.0)` until [`Trial::is_done`],
+//! `finish`; the tick environment (`task::TickTask`) and the pulse environment drive the same
+//! stepper, so the three share one implementation of the tick loop.
+//!
+//! Also the trial-level types: the seeded [`Variation`], the per-tick [`ExpRow`], the
+//! [`TrialResult`] and the windows after the first contact over which the delivered impulse
+//! ([`IMPULSE_WINDOW_S`]) and the reaction peaks ([`REACTION_WINDOW_S`]) are taken.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
 
-use crate::controller::{Controller, ControllerParams, ControllerState, Mode};
+use crate::controller::{Controller, ControllerParams, ControllerState, Mode, Plan};
 use crate::error::Result;
-use crate::experiment::{
-    ExpRow, Experiment, IMPULSE_WINDOW_S, REACTION_WINDOW_S, TrialResult, Variant, Variation,
-    apply_variant,
-};
 use crate::model::{DOF, JointVec};
-use crate::sim::Sim;
+use crate::sim::{Sim, SimConfig, TickOutput};
 use crate::strike::{MetricsAccumulator, StrikeMetrics};
+
+/// `[variation]` of an experiment file: seeded trial-to-trial variation.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Variation {
+    /// Standard deviation of the noise on the measured `q` (rad).
+    pub q_noise_rad: f64,
+    /// Standard deviation of the noise on the measured `qd` (rad/s).
+    pub qd_noise_rad_s: f64,
+    /// Standard deviation, per world axis, of the actual load-cell position against the planned
+    /// one (m).
+    pub target_error_m: f64,
+}
+
+/// One row of a trial's trace.
+#[derive(Clone, Copy, Debug)]
+pub struct ExpRow {
+    /// Tick start (s).
+    pub t: f64,
+    /// Mode during the tick.
+    pub mode: Mode,
+    /// True joint positions at the tick start (rad).
+    pub q: JointVec,
+    /// True joint velocities at the tick start (rad/s).
+    pub qd: JointVec,
+    /// The controller's command before the torque interface (N m).
+    pub tau_d: JointVec,
+    /// Its Eq. (25) lifting term (N m; zero outside M3: [`ControllerState::lift`]).
+    pub lift: JointVec,
+    /// What the tick produced.
+    pub out: TickOutput,
+}
+
+/// The result of one trial.
+#[derive(Clone, Debug)]
+pub struct TrialResult {
+    /// Figures; `peak_tau_nm` over M2 and M3 of `|tau_J - g(q)|`.
+    pub metrics: StrikeMetrics,
+    /// Peak `|tau_ext_hat|` per joint over M2 and M3 (N m).
+    pub peak_tau_ext_nm: [f64; DOF],
+    /// Peak `|tau_J - g(q)|` per joint over the [`REACTION_WINDOW_S`] from the first contact
+    /// tick (N m): the reaction to the impact, without the strike's tracking torques of M2 and
+    /// most of M3's return (zero if there was no contact).
+    pub peak_tau_reaction_nm: [f64; DOF],
+    /// The M2 -> M3 switch time (s).
+    pub t_switch: Option<f64>,
+    /// Delivered impulse: the load-cell impulse over [`IMPULSE_WINDOW_S`] from the first contact
+    /// tick (N s). (The plate rings at about 1 kHz, so the strike module's "first pulse", which
+    /// ends at the first tick-end reading below 0.5 N, varies erratically between trials.)
+    pub impulse_ns: f64,
+    /// The actual load-cell position error of this trial (m, world).
+    pub target_error: [f64; 3],
+    /// The trace (empty unless requested).
+    pub rows: Vec<ExpRow>,
+}
+
+/// Window of the delivered impulse after the first contact tick (s).
+pub const IMPULSE_WINDOW_S: f64 = 0.005;
+
+/// Window of the reaction peaks ([`TrialResult::peak_tau_reaction_nm`]) after the first contact
+/// tick (s): the impact, the hammer's rebound and the first lift, as in the paper's figures'
+/// post-impact part, before Eq. (25)'s ramped return to `q_ini` carries most of the command.
+pub const REACTION_WINDOW_S: f64 = 0.05;
 
 /// A trial in progress: the controller, the simulator and the running figures. A clone
 /// continues bit-identically to the original.
@@ -47,22 +111,20 @@ pub struct Trial {
 }
 
 impl Trial {
-    /// Trial `trial` of `params` under `variant` with base seed `seed` (the seed of its random
-    /// numbers is `seed + trial`: load-cell position error, then per tick the sensor noise), at
-    /// rest at the plan's `q_ini`. Keeps the per-tick rows if `keep_trace`.
+    /// A trial of `params` following `plan` on the setup `cfg` (the load cell at its planned
+    /// pose), at rest at the plan's `q_ini`, with the variation `var` drawn from `seed` (the
+    /// load-cell position error, then per tick the sensor noise). Keeps the per-tick rows if
+    /// `keep_trace`.
     pub fn new(
-        exp: &Experiment,
-        params: &ControllerParams,
-        trial: usize,
+        mut cfg: SimConfig,
+        plan: &Plan,
+        var: &Variation,
+        params: ControllerParams,
         seed: u64,
-        variant: &Variant,
         keep_trace: bool,
     ) -> Result<Self> {
-        let mut cfg = exp.sim.clone();
-        let mut params = params.clone();
-        apply_variant(&mut cfg, &mut params, variant)?;
-        let var = exp.spec.variation;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(trial as u64));
+        let var = *var;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let unit = Normal::new(0.0, 1.0).expect("unit normal");
         let mut err = [0.0; 3];
         for e in &mut err {
@@ -71,11 +133,11 @@ impl Trial {
         for (c, e) in cfg.loadcell.pose.surface_center.iter_mut().zip(err) {
             *c += e;
         }
-        let ctrl = Controller::new(params, exp.plan.clone(), &cfg.robot, &cfg.hammer);
+        let ctrl = Controller::new(params, plan.clone(), &cfg.robot, &cfg.hammer);
         let period = cfg.sim.control.period;
         let mut sim = Sim::new(cfg)?;
-        sim.reset(&exp.plan.q_ini, &JointVec::zeros())?;
-        let n = (exp.plan.timing.t_l / period).round() as usize;
+        sim.reset(&plan.q_ini, &JointVec::zeros())?;
+        let n = (plan.timing.t_l / period).round() as usize;
         let mut trial = Self {
             ctrl,
             sim,

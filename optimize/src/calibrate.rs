@@ -35,11 +35,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use hammer_env::config::ConfigSource;
-use hammer_env::experiment::{Experiment, PresetStats, Variant, Variation};
+use hammer_env::experiment::{Experiment, PresetStats, Variant};
 use hammer_env::franka_log::{FrankaLog, PERIOD_S, Signal};
 use hammer_env::strike::PULSE_THRESHOLD_N;
 use hammer_env::trace::{write_atomic, write_json};
-use hammer_env::trial::Trial;
+use hammer_env::trial::{Trial, Variation};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -706,7 +706,14 @@ pub fn simulate_log(source: &ConfigSource, l: &LogTarget) -> Result<(FrankaLog, 
     };
     let preset = e.presets[0].clone();
     let exp = e.for_preset(&preset)?;
-    let mut trial = Trial::new(&exp, &preset, 0, e.spec.seed, &Variant::nominal(), true)?;
+    let mut trial = Trial::new(
+        exp.sim.clone(),
+        &exp.plan,
+        &exp.spec.variation,
+        preset.clone(),
+        e.spec.seed,
+        true,
+    )?;
     // Both alignment rules (force, trigger) fire within a few ticks of the first contact.
     let tail = l.window_s[1].max(0.0) + 0.01;
     let mut contact = None;

@@ -171,11 +171,11 @@ impl PulseTask {
     fn simulate_to_m2(&self, ep: &Episode) -> Result<Trial> {
         let exp = self.setup.episode_experiment(ep);
         let mut trial = Trial::new(
-            &exp,
-            self.setup.base(),
-            0,
+            exp.sim.clone(),
+            &exp.plan,
+            &exp.spec.variation,
+            self.setup.base().clone(),
             ep.seed,
-            &Variant::nominal(),
             false,
         )?;
         while trial.time() < exp.plan.timing.t_b && !trial.is_done() {

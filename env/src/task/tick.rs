@@ -14,10 +14,10 @@ use serde::Serialize;
 use crate::config::ConfigSource;
 use crate::controller::{ControllerParams, PulseTable};
 use crate::error::{Error, Result};
-use crate::experiment::{ExpRow, Experiment, Variant};
+use crate::experiment::Experiment;
 use crate::model::DOF;
 use crate::sim::{PULSE_THRESHOLD_N, StepCounts};
-use crate::trial::Trial;
+use crate::trial::{ExpRow, Trial};
 
 use super::options::{Episode, TargetKind, TaskOptions, TaskSetup};
 use super::reward::RewardTerms;
@@ -329,7 +329,14 @@ impl TickTask {
     pub fn simulate_approach(&self, seed: u64) -> Result<TickEpisode> {
         let ep = self.setup.new_episode(seed);
         let exp = self.setup.episode_experiment(&ep);
-        let mut trial = Trial::new(&exp, self.setup.base(), 0, seed, &Variant::nominal(), false)?;
+        let mut trial = Trial::new(
+            exp.sim.clone(),
+            &exp.plan,
+            &exp.spec.variation,
+            self.setup.base().clone(),
+            seed,
+            false,
+        )?;
         let mut last = None;
         for _ in 0..self.approach_ticks {
             last = Some(trial.step(0.0)?);
