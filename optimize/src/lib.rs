@@ -3,7 +3,9 @@
 //! - [`cmaes`]: the covariance matrix adaptation evolution strategy (Hansen 2016)
 //!   with box bounds, IPOP restarts (Auger & Hansen 2005), parallel evaluation,
 //!   seeded reproducibility and resumable snapshots.
-//! - [`tune`]: `hammer tune`'s problem, CMA-ES over full simulated strikes.
+//! - [`settings`]: `configs/tune.toml` (bounds, search, refinement).
+//! - [`objective`]: the tuning problem: a strike scored against the target.
+//! - [`tune`]: `hammer tune`'s search, CMA-ES over full simulated strikes.
 //! - [`refine`]: the free-form joint-7 pulse refined by sequential clarabel QPs.
 //! - [`session`]: a whole tuning run (search, refinement, report, files): the CLI's and
 //!   Python's entry point.
@@ -12,8 +14,10 @@
 pub mod calibrate;
 pub mod cmaes;
 mod error;
+pub mod objective;
 pub mod refine;
 pub mod session;
+pub mod settings;
 pub mod tune;
 
 pub use error::Error;

@@ -17,8 +17,10 @@ use serde_json::{Value, json};
 
 use crate::cmaes::{Progress, Snapshot};
 use crate::error::Error;
+use crate::objective::{Candidate, Problem, Target};
 use crate::refine::{RefineStep, refine};
-use crate::tune::{Candidate, Problem, Target, TuneConfig, preset_toml};
+use crate::settings::TuneConfig;
+use crate::tune::preset_toml;
 use hammer_env::config::ConfigFile as _;
 
 /// What to tune.
@@ -51,7 +53,7 @@ pub enum Stage<'a> {
 /// The finished run.
 #[derive(Clone, Debug)]
 pub struct TuneOutcome {
-    /// The report (DESIGN.md's `hammer tune` keys, the histories and the refinement).
+    /// The report (`docs/research/design.md`'s `hammer tune` keys, the histories and the refinement).
     pub report: Value,
     /// The best candidate: the refined pulse if it improved on CMA-ES's, else CMA-ES's, else
     /// (a tiny budget) the base preset's.

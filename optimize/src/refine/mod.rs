@@ -18,99 +18,15 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use hammer_env::controller::{Mode, PulseTable};
-use hammer_env::experiment::TrialResult;
 use hammer_env::model::DOF;
+use hammer_env::trial::TrialResult;
 
 use crate::error::Error;
-use crate::tune::{Candidate, Problem};
+use crate::objective::{Candidate, Problem};
+pub use crate::settings::RefineConfig;
 use qp::{Group, LinearModel, PulseLimits, Row, StepSettings};
 
-/// `[refine]` of `configs/tune.toml`.
-#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct RefineConfig {
-    /// Pulse values before the first-contact tick (ticks).
-    pub ticks_before: usize,
-    /// Pulse values from the first-contact tick on (ticks).
-    pub ticks_after: usize,
-    /// Linearizations at most (each costs `ticks_before + ticks_after + 1` strikes, plus one per
-    /// trial step). 0: no refinement.
-    pub iterations: usize,
-    /// Finite-difference step (N m).
-    pub fd_step: f64,
-    /// Initial trust-region radius (N m per value).
-    pub trust_radius: f64,
-    /// Largest trust-region radius (N m).
-    pub trust_radius_max: f64,
-    /// The refinement stops when the radius falls below this (N m).
-    pub trust_radius_min: f64,
-    /// Ticks whose `|tau|` is within this fraction of the joint's peak enter the minimax.
-    pub row_fraction: f64,
-    /// Half-width of the figure's band in the linear model, as a fraction of half the tolerance
-    /// (the objective's penalty-free band).
-    pub band: f64,
-    /// Torque limit of the pulse (N m; FR3 joint 7: 12).
-    pub u_max: f64,
-    /// Rate limit of the pulse (N m per tick; libfranka: 1000 N m/s at 1 kHz).
-    pub rate_max: f64,
-}
-
-impl Default for RefineConfig {
-    fn default() -> Self {
-        Self {
-            ticks_before: 25,
-            ticks_after: 25,
-            iterations: 12,
-            fd_step: 0.1,
-            trust_radius: 1.0,
-            trust_radius_max: 4.0,
-            trust_radius_min: 0.03,
-            row_fraction: 0.6,
-            band: 0.9,
-            u_max: 12.0,
-            rate_max: 1.0,
-        }
-    }
-}
-
 impl RefineConfig {
-    /// Checks the values.
-    pub fn validate(&self) -> Result<(), Error> {
-        let bad =
-            |name: &'static str, reason: String| Err(Error::InvalidParameter { name, reason });
-        if self.ticks_before + self.ticks_after == 0 {
-            return bad(
-                "refine.ticks_before",
-                "expected a window of at least one tick".into(),
-            );
-        }
-        for (name, v) in [
-            ("refine.fd_step", self.fd_step),
-            ("refine.trust_radius", self.trust_radius),
-            ("refine.trust_radius_max", self.trust_radius_max),
-            ("refine.trust_radius_min", self.trust_radius_min),
-            ("refine.u_max", self.u_max),
-            ("refine.rate_max", self.rate_max),
-        ] {
-            if v.is_nan() || v <= 0.0 || !v.is_finite() {
-                return bad(name, format!("expected a positive value, found {v}"));
-            }
-        }
-        if !(self.row_fraction > 0.0 && self.row_fraction <= 1.0) {
-            return bad(
-                "refine.row_fraction",
-                format!("expected a value in (0, 1], found {}", self.row_fraction),
-            );
-        }
-        if !(self.band > 0.0 && self.band <= 1.0) {
-            return bad(
-                "refine.band",
-                format!("expected a value in (0, 1], found {}", self.band),
-            );
-        }
-        Ok(())
-    }
-
     fn limits(&self) -> PulseLimits {
         PulseLimits {
             u_max: self.u_max,
