@@ -4,7 +4,7 @@
 //! on each model.
 //!
 //! `cargo bench -p hammer-env --bench strike`; `scripts/bench.sh` runs it beside the MuJoCo
-//! reference strike (`shared/tools/mujoco_ref/strike_bench.py --quick`) for a ratio in one run.
+//! reference strike (`scripts/mujoco_strike.py`, run by `scripts/bench.sh`) for a ratio in one run.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -90,7 +90,7 @@ fn control_tick(c: &mut Criterion) {
     let mut q = plan.q_impact;
     q[1] -= 0.3;
     sim.reset(&q, &JointVec::zeros()).unwrap();
-    let (kp, kd) = strike::table1_gains();
+    let (kp, kd) = (sim.config().gains.kp(), sim.config().gains.kd());
     c.bench_function("control_tick_coarse_pd", |b| {
         b.iter(|| {
             let tau = kp.component_mul(&(q - sim.q())) - kd.component_mul(&sim.qd());

@@ -20,10 +20,10 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::experiment::Comparison;
+use crate::metrics::PULSE_THRESHOLD_N;
 use crate::model::DOF;
 use crate::plot::{Figure, Panel, Series};
-use crate::strike::PULSE_THRESHOLD_N;
-use crate::trial::{ExpRow, REACTION_WINDOW_S};
+use crate::trial::{ExpRow, REACTION_WINDOW_S, contact_window_end, in_contact_window};
 
 /// The components, in the order of [`Decomposition::components`].
 pub const COMPONENTS: [&str; 5] = ["measured", "lift", "return", "interface", "reaction"];
@@ -104,11 +104,10 @@ impl Decomposition {
     }
 
     /// Whether the tick starting at `t` (s) lies in the reaction window (the rule of
-    /// [`crate::trial::Trial`]'s reaction peaks: tick midpoints within [`REACTION_WINDOW_S`]).
+    /// [`crate::trial::Trial`]'s reaction peaks, [`in_contact_window`]).
     fn in_window(&self, t: f64, period: f64) -> Option<bool> {
         let tc = self.t_contact?;
-        let s = t - tc + 0.5 * period;
-        Some((0.0..REACTION_WINDOW_S).contains(&s))
+        Some(in_contact_window(t, tc, period, REACTION_WINDOW_S))
     }
 
     /// Each component's [`ComponentPeaks`], in the order of [`COMPONENTS`]; `None` without a
@@ -127,7 +126,7 @@ impl Decomposition {
                 (best, at) = (m.abs(), k);
             }
         }
-        let after_start = self.t_contact? + REACTION_WINDOW_S - 0.5 * period;
+        let after_start = contact_window_end(self.t_contact?, period, REACTION_WINDOW_S);
         Some(self.components().map(|x| {
             let mut p = ComponentPeaks {
                 at_peak: x[at],

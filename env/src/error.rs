@@ -59,11 +59,13 @@ pub enum Error {
     #[error(
         "{}: another hammer run is writing this output directory (it holds {}); wait for it to finish or choose another --out",
         dir.display(),
-        dir.join(crate::trace::LOCK_FILE).display()
+        lock.display()
     )]
     Locked {
         /// The output directory.
         dir: PathBuf,
+        /// The lock file in it.
+        lock: PathBuf,
     },
     /// An I/O failure while writing results.
     #[error("{path}: {source}")]

@@ -17,6 +17,7 @@ pub mod experiment;
 pub mod franka_log;
 pub mod hammer;
 pub mod loadcell;
+pub mod metrics;
 pub mod mjcf;
 pub mod plot;
 pub mod reduced;

@@ -5,10 +5,9 @@
 use std::sync::Arc;
 
 use crate::config::{ConfigFile, ConfigSource};
+use crate::controller::Gains;
 use crate::error::{Error, Result};
-use crate::gearbox::{
-    DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxSet, Transmission,
-};
+use crate::gearbox::{DEFAULT_CUTOFF_HZ, ExtTorqueEstimator, GearState, GearboxConfig, GearboxSet};
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
 use crate::model::{self, JointVec, Kinematics, RobotModel};
@@ -32,6 +31,8 @@ pub struct SimConfig {
     pub sim: SimParams,
     /// The joints' gearboxes and torque sensors (`configs/gearbox.toml`).
     pub gearbox: GearboxSet,
+    /// The controller's joint PD gains, Table I (`configs/gains.toml`).
+    pub gains: Gains,
 }
 
 impl SimConfig {
@@ -43,6 +44,7 @@ impl SimConfig {
             loadcell: LoadCellParams::load(source)?,
             sim: SimParams::load(source)?,
             gearbox: load_gearbox(source)?,
+            gains: Gains::load(source)?,
         })
     }
 
@@ -316,13 +318,7 @@ impl Sim {
         if implicit_sensors {
             // With the grip, link 7 alone rings between its sensor spring and the grip far above
             // any explicit step: the sensors are implicit, as in the reduced grip world.
-            let gears = cfg.transmissions();
-            let (mut k, mut d) = (JointVec::zeros(), JointVec::zeros());
-            for i in 0..7 {
-                if let Transmission::Geared(p) = gears.transmission(i) {
-                    (k[i], d[i]) = (p.stiffness, p.damping);
-                }
-            }
+            let (k, d) = cfg.transmissions().sensor_springs();
             world.set_sensor_springs(&k, &d);
         }
         world.set_arm_state(q, qd);

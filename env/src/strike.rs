@@ -1,7 +1,8 @@
 //! The simple PD strike of `hammer simulate`: a joint-space plan through the impact posture,
-//! tracked by PD at 1 kHz through the torque interface, and the figures of the strike.
+//! tracked by PD (the gains of `configs/gains.toml`) at 1 kHz through the torque interface; its
+//! figures are [`crate::metrics`]'.
 //!
-//! The plan (as the MuJoCo reference strike, `shared/tools/mujoco_ref/strike_core.py`): rest at
+//! The plan (as the MuJoCo reference strike, `scripts/mujoco_strike.py`): rest at
 //! `q_impact`; a cubic backswing `[0, t1]`, `t1 = t_impact - t_const`, to
 //! `(q_impact - t_const qd_s, qd_s)`; constant joint velocity `qd_s` through `q_impact` at
 //! `t_impact`; then hold `q_impact`. `qd_s` is the least-squares joint velocity of the moving
@@ -15,8 +16,12 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Check, ConfigFile};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
+use crate::metrics::MetricsAccumulator;
 use crate::model::{DOF, JointVec, Kinematics, RobotModel};
-use crate::sim::{Sim, StepCounts, TickOutput};
+use crate::sim::{Sim, TickOutput};
+
+/// The figures the strike returns (and the contact threshold they use).
+pub use crate::metrics::{PULSE_THRESHOLD_N, StrikeMetrics};
 
 /// `configs/strike.toml`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -208,14 +213,6 @@ impl StrikePlan {
     }
 }
 
-/// PD gains of the paper's Table I (N m/rad, N m s/rad).
-pub fn table1_gains() -> (JointVec, JointVec) {
-    (
-        JointVec::from_column_slice(&[1000.0, 1000.0, 1500.0, 2500.0, 750.0, 700.0, 600.0]),
-        JointVec::from_column_slice(&[50.0, 50.0, 50.0, 60.0, 30.0, 25.0, 8.0]),
-    )
-}
-
 /// One row of the per-tick trace.
 #[derive(Clone, Copy, Debug)]
 pub struct TraceRow {
@@ -231,82 +228,16 @@ pub struct TraceRow {
     pub out: TickOutput,
 }
 
-/// The figures of one strike.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct StrikeMetrics {
-    /// Largest load-cell reading (N).
-    #[serde(rename = "peak_force_N")]
-    pub peak_force_n: f64,
-    /// Impulse of the first load pulse: from the first reading above 0.5 N to the first return
-    /// below 0.5 N after it, at the physics substeps (N s).
-    #[serde(rename = "impulse_first_pulse_Ns")]
-    pub impulse_ns: f64,
-    /// Impulse of the positive reading over the whole episode (N s).
-    #[serde(rename = "impulse_total_Ns")]
-    pub impulse_total_ns: f64,
-    /// Per joint, the peak of `|tau_J - g(q)|` from the strike phase on (N m).
-    #[serde(rename = "peak_tau_Nm")]
-    pub peak_tau_nm: [f64; DOF],
-    /// Time of the first reading above 0.5 N (s), if any.
-    pub contact_time_s: Option<f64>,
-    /// Physics steps taken.
-    pub coarse_steps: u64,
-    /// Fine physics steps taken.
-    pub fine_steps: u64,
-    /// Resting-contact physics steps taken.
-    pub contact_steps: u64,
-    /// Free-flight ticks integrated by the analytic model (no rapier step).
-    pub flight_steps: u64,
-}
-
-pub use crate::sim::PULSE_THRESHOLD_N;
-
-/// Accumulates [`StrikeMetrics`] tick by tick.
-#[derive(Clone, Debug, Default)]
-pub struct MetricsAccumulator {
-    m: StrikeMetrics,
-}
-
-impl MetricsAccumulator {
-    /// Adds one tick that started at `t`; `count_torque` selects the phases that count.
-    pub fn add(&mut self, t: f64, out: &TickOutput, count_torque: bool) {
-        let m = &mut self.m;
-        m.peak_force_n = m.peak_force_n.max(out.force_peak);
-        m.impulse_total_ns += out.impulse;
-        m.impulse_ns += out.pulse_impulse;
-        if m.contact_time_s.is_none() && out.force_peak > PULSE_THRESHOLD_N {
-            m.contact_time_s = Some(t);
-        }
-        if count_torque {
-            for i in 0..DOF {
-                m.peak_tau_nm[i] = m.peak_tau_nm[i].max((out.tau_j[i] - out.gravity[i]).abs());
-            }
-        }
-    }
-
-    /// The figures so far (the step counts are filled in by [`MetricsAccumulator::finish`]).
-    pub fn current(&self) -> &StrikeMetrics {
-        &self.m
-    }
-
-    /// The figures, with the step counts.
-    pub fn finish(mut self, counts: StepCounts) -> StrikeMetrics {
-        self.m.coarse_steps = counts.coarse;
-        self.m.fine_steps = counts.fine;
-        self.m.contact_steps = counts.contact;
-        self.m.flight_steps = counts.flight;
-        self.m
-    }
-}
-
-/// Runs the PD strike of `plan` on `sim` from rest; returns the figures and the per-tick trace.
+/// Runs the PD strike of `plan` on `sim` from rest under the gains of its config
+/// ([`crate::controller::Gains`]); returns the figures and the per-tick trace.
 pub fn run_pd_strike(
     sim: &mut Sim,
     plan: &StrikePlan,
     t_end: f64,
     trace: Option<&mut Vec<TraceRow>>,
 ) -> Result<StrikeMetrics> {
-    let (kp, kd) = table1_gains();
+    let gains = &sim.config().gains;
+    let (kp, kd) = (gains.kp(), gains.kd());
     sim.reset(&plan.q_impact, &JointVec::zeros())?;
     let period = sim.config().sim.control.period;
     let n = (t_end / period).round() as usize;

@@ -9,9 +9,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
+use crate::metrics::StrikeMetrics;
 use crate::model::{DOF, JointVec};
 use crate::sim::TickOutput;
-use crate::strike::{StrikeMetrics, TraceRow};
+use crate::strike::TraceRow;
 use crate::trial::ExpRow;
 
 /// Writes `bytes` to `path` atomically, creating the parent directory: the bytes go to a
@@ -106,6 +107,7 @@ impl DirLock {
             Ok(false) => {
                 return Err(Error::Locked {
                     dir: dir.to_path_buf(),
+                    lock: path,
                 });
             }
             Err(e) => return Err(Error::io(&path, e)),
@@ -239,7 +241,7 @@ pub fn write_trace<'a>(path: &Path, ticks: impl IntoIterator<Item = TraceTick<'a
     write_atomic(path, trace_csv(ticks).as_bytes())
 }
 
-/// `summary.json` of `hammer simulate` (keys of DESIGN.md, "Interfaces", plus more).
+/// `summary.json` of `hammer simulate` (the keys of `docs/research/design.md`, "Interfaces", plus more).
 ///
 /// `contact` is `false` when the hammer never touched the load cell (then the peaks are zero
 /// and `warning` says so).

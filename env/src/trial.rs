@@ -17,9 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, ControllerParams, ControllerState, Mode, Plan};
 use crate::error::Result;
+use crate::metrics::{MetricsAccumulator, PULSE_THRESHOLD_N, StrikeMetrics};
 use crate::model::{DOF, JointVec};
 use crate::sim::{Sim, SimConfig, TickOutput};
-use crate::strike::{MetricsAccumulator, StrikeMetrics};
 
 /// `[variation]` of an experiment file: seeded trial-to-trial variation.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
@@ -84,6 +84,18 @@ pub const IMPULSE_WINDOW_S: f64 = 0.005;
 /// post-impact part, before Eq. (25)'s ramped return to `q_ini` carries most of the command.
 pub const REACTION_WINDOW_S: f64 = 0.05;
 
+/// Whether the tick starting at `t` (s) lies in the `window` (s) from the first contact tick
+/// `t_contact` (s): its midpoint `t + period / 2` in `[t_contact, t_contact + window)`. The rule
+/// of every windowed figure ([`IMPULSE_WINDOW_S`], [`REACTION_WINDOW_S`]).
+pub fn in_contact_window(t: f64, t_contact: f64, period: f64, window: f64) -> bool {
+    (0.0..window).contains(&(t - t_contact + 0.5 * period))
+}
+
+/// The start time (s) from which a tick lies past that window: `t_contact + window - period / 2`.
+pub fn contact_window_end(t_contact: f64, period: f64, window: f64) -> f64 {
+    t_contact + window - 0.5 * period
+}
+
 /// A trial in progress: the controller, the simulator and the running figures. A clone
 /// continues bit-identically to the original.
 #[derive(Clone)]
@@ -133,7 +145,7 @@ impl Trial {
         for (c, e) in cfg.loadcell.pose.surface_center.iter_mut().zip(err) {
             *c += e;
         }
-        let ctrl = Controller::new(params, plan.clone(), &cfg.robot, &cfg.hammer);
+        let ctrl = Controller::new(params, plan.clone(), &cfg.gains, &cfg.robot, &cfg.hammer);
         let period = cfg.sim.control.period;
         let mut sim = Sim::new(cfg)?;
         sim.reset(&plan.q_ini, &JointVec::zeros())?;
@@ -194,14 +206,18 @@ impl Trial {
         self.tau_ext_7 = out.tau_ext[6];
         let counts = self.st.mode >= Mode::M2;
         self.acc.add(t, &out, counts);
-        if self.t_contact.is_none() && out.force_peak > crate::strike::PULSE_THRESHOLD_N {
+        if self.t_contact.is_none() && out.force_peak > PULSE_THRESHOLD_N {
             self.t_contact = Some(t);
         }
-        let since_contact = self.t_contact.map(|tc| t - tc + 0.5 * self.period);
-        if since_contact.is_some_and(|s| s < IMPULSE_WINDOW_S) {
+        let in_window = |window| {
+            self.t_contact
+                .is_some_and(|tc| in_contact_window(t, tc, self.period, window))
+        };
+        let (in_impulse, in_reaction) = (in_window(IMPULSE_WINDOW_S), in_window(REACTION_WINDOW_S));
+        if in_impulse {
             self.impulse += out.impulse;
         }
-        if since_contact.is_some_and(|s| s < REACTION_WINDOW_S) {
+        if in_reaction {
             for i in 0..DOF {
                 let r = (out.tau_j[i] - out.gravity[i]).abs();
                 self.peak_reaction[i] = self.peak_reaction[i].max(r);
@@ -310,7 +326,7 @@ impl Trial {
     /// Whether the impulse window has closed (the delivered impulse is final).
     pub fn impulse_final(&self) -> bool {
         self.t_contact
-            .is_some_and(|tc| self.time() >= tc + IMPULSE_WINDOW_S - 0.5 * self.period)
+            .is_some_and(|tc| self.time() >= contact_window_end(tc, self.period, IMPULSE_WINDOW_S))
     }
 
     /// The trial's result.

@@ -71,7 +71,7 @@ fn a_locked_directory_refuses_a_second_lock_until_released() {
     let dir = scratch("lock");
     let first = DirLock::acquire(&dir).unwrap();
     match DirLock::acquire(&dir) {
-        Err(Error::Locked { dir: d }) => assert_eq!(d, dir),
+        Err(Error::Locked { dir: d, .. }) => assert_eq!(d, dir),
         other => panic!("expected Error::Locked, found {other:?}"),
     }
     let msg = DirLock::acquire(&dir).unwrap_err().to_string();

@@ -283,7 +283,13 @@ fn pulse_respects_rate_limiter_and_torque_limit() {
     let mut prev = 0.0;
     let mut peak_lift: f64 = 0.0;
     let sign = {
-        let c = Controller::new(p1.clone(), e.plan.clone(), &e.sim.robot, &e.sim.hammer);
+        let c = Controller::new(
+            p1.clone(),
+            e.plan.clone(),
+            &e.sim.gains,
+            &e.sim.robot,
+            &e.sim.hammer,
+        );
         c.lift_sign_7
     };
     let t_peak = e.plan.timing.t_h - p1.t_margin;

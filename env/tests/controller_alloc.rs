@@ -11,7 +11,13 @@ mod counting_alloc;
 fn command_does_not_allocate() {
     let e = Experiment::load(&ConfigSource::embedded(), "exp2").unwrap();
     let p1 = e.presets.iter().find(|p| p.name == "P1").unwrap().clone();
-    let c = Controller::new(p1, e.plan.clone(), &e.sim.robot, &e.sim.hammer);
+    let c = Controller::new(
+        p1,
+        e.plan.clone(),
+        &e.sim.gains,
+        &e.sim.robot,
+        &e.sim.hammer,
+    );
     let mut st = ControllerState::default();
     let q = e.plan.q_ini;
     let qd = e.plan.qd_t;

@@ -38,7 +38,7 @@ fn a_held_posture_settles_with_the_springs_carrying_gravity() {
     let mut q_start = q0;
     q_start[1] -= 0.2; // away from the load cell
     sim.reset(&q_start, &JointVec::zeros()).unwrap();
-    let (kp, kd) = strike::table1_gains();
+    let (kp, kd) = (sim.config().gains.kp(), sim.config().gains.kd());
     let mut last = None;
     for _ in 0..1000 {
         let tau = kp.component_mul(&(q_start - sim.q())) - kd.component_mul(&sim.qd());

@@ -66,7 +66,13 @@ fn the_table_acts_in_its_window_and_the_command_keeps_the_limits() {
         .map(|i| if i % 2 == 0 { 20.0 } else { -20.0 })
         .collect();
     let p = b_with(PulseTable::new(t0, 0.001, values).unwrap());
-    let c = Controller::new(p.clone(), e.plan.clone(), &e.sim.robot, &e.sim.hammer);
+    let c = Controller::new(
+        p.clone(),
+        e.plan.clone(),
+        &e.sim.gains,
+        &e.sim.robot,
+        &e.sim.hammer,
+    );
     assert_eq!(c.pulse(t0), c.lift_sign_7 * 20.0);
     assert_eq!(c.pulse(t0 + 0.001), -c.lift_sign_7 * 20.0);
     assert_eq!(c.pulse(t0 - 0.001), 0.0);
@@ -135,8 +141,20 @@ fn a_table_adds_to_the_exponential_pulse() {
     let t0 = 0.84;
     let mut both = p1.clone();
     both.pulse_table = Some(PulseTable::new(t0, 0.001, vec![0.5, -0.25]).unwrap());
-    let c1 = Controller::new(p1, e.plan.clone(), &e.sim.robot, &e.sim.hammer);
-    let c2 = Controller::new(both, e.plan.clone(), &e.sim.robot, &e.sim.hammer);
+    let c1 = Controller::new(
+        p1,
+        e.plan.clone(),
+        &e.sim.gains,
+        &e.sim.robot,
+        &e.sim.hammer,
+    );
+    let c2 = Controller::new(
+        both,
+        e.plan.clone(),
+        &e.sim.gains,
+        &e.sim.robot,
+        &e.sim.hammer,
+    );
     let s = c1.lift_sign_7;
     assert_eq!(c2.pulse(t0 - 0.001), c1.pulse(t0 - 0.001));
     assert_eq!(c2.pulse(t0), c1.pulse(t0) + s * 0.5);

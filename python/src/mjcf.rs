@@ -5,10 +5,11 @@
 use std::path::PathBuf;
 
 use hammer_env::config::{ConfigFile, ConfigSource};
+use hammer_env::controller::Gains;
 use hammer_env::hammer::HammerParams;
 use hammer_env::model::RobotModel;
 use hammer_env::sim_params::SimParams;
-use hammer_env::strike::{StrikeParams, StrikePlan, table1_gains};
+use hammer_env::strike::{StrikeParams, StrikePlan};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -51,7 +52,7 @@ pub fn export_mjcf(config_dir: Option<PathBuf>, model: Option<String>) -> PyResu
     Ok(catch(|| hammer_env::mjcf::export(&s))?)
 }
 
-/// The PD strike of `hammer simulate` (`strike.toml`'s plan, Table 1 gains) at its control ticks.
+/// The PD strike of `hammer simulate` (`strike.toml`'s plan, Table I gains of `gains.toml`) at its control ticks.
 ///
 /// Args:
 ///     config_dir: as for `export_mjcf`.
@@ -76,13 +77,13 @@ pub fn strike_plan<'py>(
     model: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = source(config_dir, model.as_deref())?;
-    let (robot, plan, params, sim) = catch(|| {
+    let (robot, plan, params, sim, gains) = catch(|| {
         let robot = RobotModel::load(&s)?;
         let hammer = HammerParams::load(&s)?;
         let params = StrikeParams::load(&s)?;
         let sim = SimParams::load(&s)?;
         let plan = StrikePlan::new(&robot, &hammer, &params)?;
-        Ok((robot, plan, params, sim))
+        Ok((robot, plan, params, sim, Gains::load(&s)?))
     })?;
     let period = sim.control.period;
     let n = (params.t_end / period).round() as usize;
@@ -92,7 +93,7 @@ pub fn strike_plan<'py>(
             (t, plan.eval(t))
         })
         .collect();
-    let (kp, kd) = table1_gains();
+    let (kp, kd) = (gains.kp(), gains.kd());
     let ti = &sim.torque_interface;
     let iface = hammer_env::torque_interface::TorqueInterface::new(&robot, *ti, period);
     let d = PyDict::new(py);

@@ -28,6 +28,7 @@ const EMBEDDED: &[(&str, &str)] = &[
         include_str!("../../../configs/gearbox.toml"),
     ),
     ("tune.toml", include_str!("../../../configs/tune.toml")),
+    ("gains.toml", include_str!("../../../configs/gains.toml")),
     (
         "controllers.toml",
         include_str!("../../../configs/controllers.toml"),

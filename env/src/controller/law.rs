@@ -5,13 +5,13 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::gains::Gains;
 use super::plan::{Plan, face_jacobian};
 use super::pulse::{PulseTable, PulseToml};
 use crate::config::{Check, ConfigSource};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
 use crate::model::{JointVec, RobotModel};
-use crate::strike::table1_gains;
 
 /// What M3 commands.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -240,14 +240,15 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller for `plan` with the Table I gains.
+    /// A controller for `plan` with the joint PD `gains` (Table I: `configs/gains.toml`).
     pub fn new(
         params: ControllerParams,
         plan: Plan,
+        gains: &Gains,
         robot: &RobotModel,
         hammer: &HammerParams,
     ) -> Self {
-        let (kp, kd) = table1_gains();
+        let (kp, kd) = (gains.kp(), gains.kd());
         let j = face_jacobian(robot, hammer, &plan.q_t);
         let lift_sign_7 = if j[(2, 6)] >= 0.0 { 1.0 } else { -1.0 };
         Self {

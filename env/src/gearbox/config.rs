@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::params::{GEARBOX_FILE, GearParams, Transmission};
 use super::step::GearState;
 use crate::error::{Error, Result};
+use crate::model::JointVec;
 
 /// Number of FR3 joints.
 pub const N_JOINTS: usize = 7;
@@ -167,6 +168,18 @@ impl GearboxSet {
     /// The transmission of joint `i` (0-based).
     pub fn transmission(&self, i: usize) -> &Transmission {
         &self.joints[i].transmission
+    }
+
+    /// Per joint, the torque-sensor spring's stiffness `k` (N m/rad) and damping `d`
+    /// (N m s/rad) of Eq. (4); zero for a rigid joint.
+    pub fn sensor_springs(&self) -> (JointVec, JointVec) {
+        let (mut k, mut d) = (JointVec::zeros(), JointVec::zeros());
+        for (i, j) in self.joints.iter().enumerate() {
+            if let Transmission::Geared(p) = &j.transmission {
+                (k[i], d[i]) = (p.stiffness, p.damping);
+            }
+        }
+        (k, d)
     }
 
     /// Every joint rigid: `tau_J = tau_m` (ablation).

@@ -42,7 +42,7 @@ use nalgebra::{
 };
 
 use super::{ContactGeometry, PlateFlow};
-use crate::gearbox::{GearboxSet, Transmission};
+use crate::gearbox::GearboxSet;
 use crate::hammer::HammerParams;
 use crate::model::{
     DOF, Inertial, JointVec, Kinematics, RobotModel, chain_mass_matrix, chain_rnea,
@@ -92,13 +92,7 @@ impl GripModel {
             *l = Inertial::zero();
         }
         let only = only.with_payload(&hammer.inertial());
-        let mut k = JointVec::zeros();
-        let mut d = JointVec::zeros();
-        for (i, (k, d)) in k.iter_mut().zip(d.iter_mut()).enumerate() {
-            if let Transmission::Geared(p) = gears.transmission(i) {
-                (*k, *d) = (p.stiffness, p.damping);
-            }
-        }
+        let (k, d) = gears.sensor_springs();
         Self {
             arm: robot.clone(),
             hammer_body: only.links[DOF - 1],
