@@ -89,7 +89,7 @@ fn tune_writes_report_and_preset_and_resumes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// DESIGN.md's form `hammer tune ... --out FILE.json`: the final report at that path, the other
+/// `docs/research/design.md`'s form `hammer tune ... --out FILE.json`: the final report at that path, the other
 /// files beside it in `FILE/`.
 #[test]
 fn an_out_path_ending_in_json_is_the_report() {

@@ -1,5 +1,5 @@
 //! The paper's mechanism on the 1-DOF bench (env/src/gearbox/bench1dof.rs), and the 1-DOF
-//! study's command-path checks (research/gear_mechanism_1dof.md).
+//! study's command-path checks (docs/research/gear_mechanism_1dof.md).
 
 use hammer_env::gearbox::bench1dof::{Bench1Dof, FrictionSetting, Impact, PulseMode};
 
@@ -58,7 +58,7 @@ fn rate_limiter_passes_the_pulse_exactly_as_libfranka_would() {
 
 #[test]
 fn study_command_figures_with_the_pd_in_the_loop() {
-    // research/gear_mechanism_1dof.md: limiter on, 2 ms margin: 5.9 N m peak, 4.9 N m at
+    // docs/research/gear_mechanism_1dof.md: limiter on, 2 ms margin: 5.9 N m peak, 4.9 N m at
     // contact, positive for about 5 ms; limiter off: 9.5 N m peak, 3.2 N m at contact.
     let b = load_cell();
     let g = b.gear;

@@ -1,4 +1,4 @@
-//! The analytic FR3 model against `shared/fr3/reference_dynamics.json` (Pinocchio 4.1 RNEA/CRBA,
+//! The analytic FR3 model against `env/tests/data/reference_dynamics.json` (Pinocchio 4.1 RNEA/CRBA,
 //! cross-checked with MuJoCo): poses, Jacobian and mass matrix to 1e-9, torques to 1e-7 N m.
 
 #![allow(clippy::needless_range_loop)] // index loops read best for matrix comparisons

@@ -124,7 +124,7 @@ fn commands_respect_the_rate_limiter_and_the_torque_limits() {
 
 #[test]
 fn plan_matches_the_mujoco_reference_strike() {
-    // shared/tools/mujoco_ref/results.json: qd_strike (1.18269, 0.32007) rad/s on joints 2 and 4
+    // The MuJoCo reference strike (scripts/mujoco_strike.py, docs/testing.md): qd_strike (1.18269, 0.32007) rad/s on joints 2 and 4
     // for a face velocity of (0, 0, -0.65) m/s; the face center at (0.65, -0.25, 0.27) m.
     let cfg = SimConfig::embedded();
     let p = StrikeParams::load(&ConfigSource::embedded()).unwrap();

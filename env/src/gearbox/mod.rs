@@ -1,6 +1,6 @@
 //! Gear transmission and torque-sensor model of each joint (the paper's Fig. 1, Eq. 1-4),
 //! after Kikuuwe's two-cart model with asymmetric load-dependent friction (Mech. Mach. Theory
-//! 179, 2023), as reconstructed in `research/gear_model_and_franka.md`.
+//! 179, 2023), as reconstructed in `docs/research/gear_model_and_franka.md`.
 //!
 //! # Model (output-referred, per joint)
 //!

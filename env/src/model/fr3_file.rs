@@ -1,4 +1,4 @@
-//! The schema of `configs/fr3.toml` (a copy of `shared/fr3/fr3_model.toml`, sources kept).
+//! The schema of `configs/fr3.toml` (the project's FR3 model, its sources kept in the file; notes: `docs/research/fr3.md`).
 
 use serde::Deserialize;
 

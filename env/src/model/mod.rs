@@ -1,6 +1,6 @@
 //! The constant FR3 model: kinematics, inertials and limits, and the rigid-body algorithms on it.
 //!
-//! Conventions (as `shared/fr3/`): SI units; world = link0 (base) frame; joint `i` rotates link
+//! Conventions (as `docs/research/fr3.md`): SI units; world = link0 (base) frame; joint `i` rotates link
 //! `i` about its own +z axis; the pose of link `i` in link `i-1` is
 //! `Trans(origin_xyz) * Rot(origin_rpy) * Rot_z(q_i)`; the flange (link8) is link7 translated by
 //! 0.107 m along its z axis. The model never changes during an episode; per-episode state lives

@@ -1,6 +1,6 @@
 //! The rapier world: the FR3 as a multibody (f64), the hammer, and the spring-mounted load cell.
 //!
-//! Choices (see `shared/research/rapier_facts.md`):
+//! Choices (see `docs/research/rapier_facts.md`):
 //! - each joint is a revolute multibody joint whose free axis (rapier's joint-frame X) is mapped
 //!   onto the link's +z; rapier's default joint damping is removed; the arm has no colliders
 //!   except the hammer face, so there is no self-collision;
