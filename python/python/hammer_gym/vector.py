@@ -29,7 +29,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from hammer_gym._core import TickVecCore
-from hammer_gym.envs._options import SHARED_KEYS, check_unknown, seed_int, task_options
+from hammer_gym.envs._options import (
+    SHARED_KEYS,
+    check_no_reset_options,
+    check_unknown,
+    sub_env_seeds,
+    task_options,
+)
 from hammer_gym.envs.tick_v0 import TICK_KEYS, observation_bounds
 
 __all__ = ["FR3HammerVectorEnv", "tick_options"]
@@ -121,26 +127,15 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
         seed: int | Sequence[int] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        if options:
-            raise ValueError(
-                f"reset options: expected none (options are keyword arguments of make_vec), "
-                f"found {sorted(options)}"
-            )
+        check_no_reset_options(options)
         seeds: list[int] | None
         if seed is None:
             seeds = None
             if not self._seeded:
                 rng = np.random.default_rng()
                 seeds = [int(s) for s in rng.integers(0, 2**63 - 1, size=self.num_envs)]
-        elif isinstance(seed, (int, np.integer)):
-            base = seed_int(seed)
-            seeds = [seed_int(base + i, f"seed + {i}") for i in range(self.num_envs)]
         else:
-            seeds = [seed_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
-            if len(seeds) != self.num_envs:
-                raise ValueError(
-                    f"seed: expected an int or {self.num_envs} ints, found {len(seeds)} ints"
-                )
+            seeds = sub_env_seeds(seed, self.num_envs)
         if seeds is not None:
             self._seeded = True
         return self._core.reset(seeds), {}

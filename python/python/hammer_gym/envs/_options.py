@@ -136,6 +136,32 @@ def seed_int(seed: Any, name: str = "seed") -> int:
     return value
 
 
+def sub_env_seeds(seed: int | Sequence[int], num_envs: int) -> list[int]:
+    """The seeds of a batch's `num_envs` sub-environments: `seed + i` for an int `seed`, else
+    the sequence's own, each checked by :func:`seed_int`.
+
+    Raises:
+        TypeError, ValueError: a seed that is not an int in [0, 2**64), or a sequence whose
+            length is not `num_envs`.
+    """
+    if isinstance(seed, (int, np.integer)):
+        base = seed_int(seed)
+        return [seed_int(base + i, f"seed + {i}") for i in range(num_envs)]
+    seeds = [seed_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
+    if len(seeds) != num_envs:
+        raise ValueError(f"seed: expected an int or {num_envs} ints, found {len(seeds)} ints")
+    return seeds
+
+
+def check_no_reset_options(options: dict[str, Any] | None) -> None:
+    """Raises ValueError for reset options of a batch (its options are `make_vec`'s keywords)."""
+    if options:
+        raise ValueError(
+            f"reset options: expected none (options are keyword arguments of make_vec), "
+            f"found {sorted(options)}"
+        )
+
+
 def check_unknown(env: str, unknown: dict[str, Any], known: Sequence[str]) -> None:
     """Raises TypeError naming unknown keyword arguments and the accepted ones."""
     if unknown:
