@@ -4,7 +4,7 @@
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the MuJoCo scene and the
 //! strike plan ([`mjcf`]), the PD strike ([`simulate`]), the pulse task's single and batched
 //! cores ([`pulse`], [`pulse_vec`]), the tick task's single and batched cores
-//! ([`tick`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
+//! ([`tick`], [`tick_vec`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
 //! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
 //! stubs are `python/hammer_gym/_core.pyi`.
@@ -21,6 +21,7 @@ pub mod pulse;
 pub mod pulse_vec;
 pub mod simulate;
 pub mod tick;
+pub mod tick_vec;
 pub mod tune;
 
 use pyo3::prelude::*;
@@ -46,7 +47,9 @@ mod _core {
     #[pymodule_export]
     use crate::simulate::simulate;
     #[pymodule_export]
-    use crate::tick::{TickEnvCore, TickVecCore};
+    use crate::tick::TickEnvCore;
+    #[pymodule_export]
+    use crate::tick_vec::TickVecCore;
     #[pymodule_export]
     use crate::tune::tune;
     use pyo3::prelude::*;

@@ -1,6 +1,5 @@
-//! `TickEnvCore` and `TickVecCore`: the per-tick task of `hammer_env::task` for
-//! `hammer_gym.envs.tick_v0` (one episode) and `hammer_gym.vector` / `hammer_gym.sb3` (N
-//! episodes stepped in parallel).
+//! `TickEnvCore`: the per-tick task of `hammer_env::task` for `hammer_gym.envs.tick_v0` (one
+//! episode), and the helpers it shares with the batch, `TickVecCore` ([`crate::tick_vec`]).
 //!
 //! Gymnasium and SB3 semantics (spaces, infos) live in Python; these classes check the actions,
 //! step with the GIL released in one call, write into fresh numpy arrays and pickle (the
@@ -9,10 +8,9 @@
 
 use std::path::PathBuf;
 
-use hammer_env::model::DOF;
 use hammer_env::task::{
-    Autoreset, EpisodeSeeds, TICK_OBS_NAMES, TICK_PRIVILEGED_NAMES, TargetKind, TickEpisode,
-    TickOptions, TickTask, VecOutput, VecTickTask,
+    EpisodeSeeds, TICK_OBS_NAMES, TICK_PRIVILEGED_NAMES, TargetKind, TickEpisode, TickOptions,
+    TickTask,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -23,7 +21,7 @@ use crate::convert::py_shape;
 use crate::errors::catch;
 
 /// Builds the task of an options dict.
-fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<TickTask> {
+pub(crate) fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<TickTask> {
     let mut tick = TickOptions::default();
     let (task, source) = crate::options::parse(options, tick.task.clone(), Some(&mut tick))?;
     tick.task = task;
@@ -41,7 +39,11 @@ fn target_key(kind: TargetKind) -> &'static str {
 
 /// Reads a float array of `n` finite entries (any shape with `n` entries where `shapes` allows)
 /// into `out`; float32 and float64 arrays are read without a copy.
-fn read_actions(obj: &Bound<'_, PyAny>, shapes: &[&[usize]], out: &mut [f64]) -> PyResult<()> {
+pub(crate) fn read_actions(
+    obj: &Bound<'_, PyAny>,
+    shapes: &[&[usize]],
+    out: &mut [f64],
+) -> PyResult<()> {
     let expected = shapes
         .iter()
         .map(|s| py_shape(s))
@@ -389,249 +391,5 @@ impl TickEnvCore {
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
         Ok(format!("TickEnvCore({})", self.options.bind(py).repr()?))
-    }
-}
-
-/// N per-tick strike episodes stepped in parallel on all cores (rayon, GIL released).
-///
-/// Args:
-///     num_envs: number of environments (>= 1).
-///     options: as for ``TickEnvCore``.
-///     autoreset: "next_step" (Gymnasium 1.x) or "same_step" (Stable-Baselines3).
-#[pyclass(module = "hammer_gym._core", name = "TickVecCore")]
-pub struct TickVecCore {
-    vec: VecTickTask,
-    options: Py<PyDict>,
-    autoreset: String,
-    actions: Vec<f64>,
-    out: OutBuffers,
-}
-
-/// The batch's output buffers (reused; each step copies them into fresh numpy arrays).
-struct OutBuffers {
-    obs: Vec<f32>,
-    final_obs: Vec<f32>,
-    /// reward, reward_tau, reward_target (3 x N).
-    rewards: Vec<f64>,
-    /// terminated, reset (2 x N).
-    flags: Vec<bool>,
-    peak_tau: Vec<f64>,
-    /// peak force, impulse (2 x N).
-    figures: Vec<f64>,
-    steps: Vec<u64>,
-}
-
-impl OutBuffers {
-    fn new(n: usize, d: usize) -> Self {
-        Self {
-            obs: vec![0.0; n * d],
-            final_obs: vec![0.0; n * d],
-            rewards: vec![0.0; 3 * n],
-            flags: vec![false; 2 * n],
-            peak_tau: vec![0.0; n * DOF],
-            figures: vec![0.0; 2 * n],
-            steps: vec![0; n],
-        }
-    }
-}
-
-/// A fresh numpy array of shape `shape` holding `data`.
-fn fresh<'py, T: numpy::Element + Copy>(
-    py: Python<'py>,
-    data: &[T],
-    shape: [usize; 2],
-) -> PyResult<Bound<'py, PyAny>> {
-    let a = PyArray2::<T>::zeros(py, shape, false);
-    a.readwrite().as_slice_mut()?.copy_from_slice(data);
-    Ok(a.into_any())
-}
-
-fn fresh1<'py, T: numpy::Element + Copy>(
-    py: Python<'py>,
-    data: &[T],
-) -> PyResult<Bound<'py, PyAny>> {
-    let a = PyArray1::<T>::zeros(py, data.len(), false);
-    a.readwrite().as_slice_mut()?.copy_from_slice(data);
-    Ok(a.into_any())
-}
-
-#[pymethods]
-impl TickVecCore {
-    #[new]
-    #[pyo3(signature = (num_envs, options = None, autoreset = "next_step"))]
-    fn new(
-        py: Python<'_>,
-        num_envs: usize,
-        options: Option<Bound<'_, PyDict>>,
-        autoreset: &str,
-    ) -> PyResult<Self> {
-        let mode = match autoreset {
-            "next_step" => Autoreset::NextStep,
-            "same_step" => Autoreset::SameStep,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "autoreset: expected \"next_step\" or \"same_step\", found {other:?}"
-                )));
-            }
-        };
-        let task = build_task(options.as_ref())?;
-        let vec = catch(|| VecTickTask::new(task, num_envs, mode))?;
-        let out = OutBuffers::new(num_envs, vec.task().obs_dim());
-        let options = match options {
-            Some(d) => d.copy()?.unbind(),
-            None => PyDict::new(py).unbind(),
-        };
-        Ok(Self {
-            vec,
-            options,
-            autoreset: autoreset.to_string(),
-            actions: vec![0.0; num_envs],
-            out,
-        })
-    }
-
-    /// Number of environments.
-    #[getter]
-    fn num_envs(&self) -> usize {
-        self.vec.num_envs()
-    }
-
-    /// Length of one environment's observation.
-    #[getter]
-    fn obs_dim(&self) -> usize {
-        self.vec.task().obs_dim()
-    }
-
-    /// "force" or "impulse".
-    #[getter]
-    fn target_kind(&self) -> &'static str {
-        match self.vec.task().target_kind() {
-            TargetKind::Force => "force",
-            TargetKind::Impulse => "impulse",
-        }
-    }
-
-    /// Resets every environment (in parallel, GIL released): environment i is seeded with
-    /// ``seeds[i]`` first if given. Returns the observations (float32 (N, D), fresh).
-    #[pyo3(signature = (seeds = None))]
-    fn reset<'py>(
-        &mut self,
-        py: Python<'py>,
-        seeds: Option<Vec<Bound<'py, PyAny>>>,
-    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let seeds = seeds
-            .map(|v| {
-                v.iter()
-                    .enumerate()
-                    .map(|(i, s)| crate::convert::seed(&format!("seeds[{i}]"), s))
-                    .collect::<PyResult<Vec<u64>>>()
-            })
-            .transpose()?;
-        let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
-        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
-        {
-            let mut w = obs.readwrite();
-            let slice = w.as_slice_mut()?;
-            let v = &mut self.vec;
-            py.detach(|| catch(|| v.reset(seeds.as_deref(), slice)))?;
-        }
-        Ok(obs)
-    }
-
-    /// Steps every environment (actions of shape (N, 1) or (N,), finite) in parallel with the
-    /// GIL released. Returns fresh arrays ``(obs (N, D) float32, rewards (3, N) float64: reward,
-    /// reward_tau, reward_target; flags (2, N) bool: terminated, reset; final)`` where ``final``
-    /// is None unless an episode ended, else ``(final_obs (N, D) float32, peak_tau_Nm (N, 7),
-    /// figures (2, N): peak_force_N, impulse_Ns; episode_steps (N,) uint64)``, valid where
-    /// terminated.
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
-        let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
-        read_actions(actions, &[&[n, 1], &[n]], &mut self.actions)?;
-        if !self.vec.is_started() {
-            return Err(PyRuntimeError::new_err(
-                "step() called before reset(): call reset() first",
-            ));
-        }
-        {
-            let o = &mut self.out;
-            let (reward, rest) = o.rewards.split_at_mut(n);
-            let (reward_tau, reward_target) = rest.split_at_mut(n);
-            let (terminated, reset) = o.flags.split_at_mut(n);
-            let (peak_force_n, impulse_ns) = o.figures.split_at_mut(n);
-            let out = VecOutput {
-                obs: &mut o.obs,
-                reward,
-                reward_tau,
-                reward_target,
-                terminated,
-                reset,
-                final_obs: &mut o.final_obs,
-                peak_tau_nm: &mut o.peak_tau,
-                peak_force_n,
-                impulse_ns,
-                episode_steps: &mut o.steps,
-            };
-            let (v, a) = (&mut self.vec, &self.actions);
-            py.detach(|| catch(|| v.step(a, out)))?;
-        }
-        let o = &self.out;
-        let ended = o.flags[..n].iter().any(|&t| t);
-        let last = if ended {
-            PyTuple::new(
-                py,
-                [
-                    fresh(py, &o.final_obs, [n, d])?,
-                    fresh(py, &o.peak_tau, [n, DOF])?,
-                    fresh(py, &o.figures, [2, n])?,
-                    fresh1(py, &o.steps)?,
-                ],
-            )?
-            .into_any()
-        } else {
-            py.None().into_bound(py)
-        };
-        PyTuple::new(
-            py,
-            [
-                fresh(py, &o.obs, [n, d])?,
-                fresh(py, &o.rewards, [3, n])?,
-                fresh(py, &o.flags, [2, n])?,
-                last,
-            ],
-        )
-    }
-
-    fn __getnewargs__<'py>(&self, py: Python<'py>) -> (usize, Bound<'py, PyDict>, String) {
-        (
-            self.vec.num_envs(),
-            self.options.bind(py).clone(),
-            self.autoreset.clone(),
-        )
-    }
-
-    fn __getstate__(&self) -> Vec<(u64, u64)> {
-        self.vec.seeds().iter().map(|s| (s.base, s.drawn)).collect()
-    }
-
-    /// Restores the seed streams; the environments restart at the next reset or step.
-    fn __setstate__(&mut self, state: Vec<(u64, u64)>) -> PyResult<()> {
-        let seeds: Vec<EpisodeSeeds> = state
-            .into_iter()
-            .map(|(base, drawn)| EpisodeSeeds { base, drawn })
-            .collect();
-        Ok(catch(|| self.vec.set_seeds(&seeds))?)
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        Ok(format!(
-            "TickVecCore({}, {}, autoreset={:?})",
-            self.vec.num_envs(),
-            self.options.bind(py).repr()?,
-            self.autoreset
-        ))
     }
 }
