@@ -197,25 +197,12 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
         seed: int | Sequence[int] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        if options:
-            raise ValueError(
-                f"reset options: expected none (options are keyword arguments of make_vec), "
-                f"found {sorted(options)}"
-            )
+        check_no_reset_options(options)
         if seed is None:
             if not self._rngs:
                 self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
-        elif isinstance(seed, (int, np.integer)):
-            base = seed_int(seed)
-            seeds = [seed_int(base + i, f"seed + {i}") for i in range(self.num_envs)]
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
         else:
-            seeds = [seed_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
-            if len(seeds) != self.num_envs:
-                raise ValueError(
-                    f"seed: expected an int or {self.num_envs} ints, found {len(seeds)} ints"
-                )
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+            self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
         self._obs = self._core.reset(self._draw())
         return self._obs.copy(), {}
 
