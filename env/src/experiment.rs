@@ -247,7 +247,21 @@ impl Experiment {
             .to_string();
         let sim = SimConfig::load(source)?;
         let presets = load_presets(source)?;
-        Self::build(stem, file, spec, sim, &presets)
+        let c = Check { file: &file };
+        // The file's own plan that cannot be made names the file and the tables it comes from
+        // (a replanning for another speed keeps its error).
+        let wrap = |e: Error| match e {
+            Error::Infeasible(m) => c.fail(
+                "[plan] and [target]",
+                format!("expected a strike that can be planned, found: {m}"),
+            ),
+            Error::InvalidArgument { what, message } => c.fail(
+                "[plan] and [target]",
+                format!("expected a strike that can be planned, found: {what}: {message}"),
+            ),
+            e => e,
+        };
+        Self::build(stem, file.clone(), spec, sim, &presets).map_err(wrap)
     }
 
     /// The text of experiment `name` and its label: a path (it holds a path separator or ends
@@ -320,13 +334,34 @@ impl Experiment {
             })?;
             chosen.push(p.clone());
         }
+        let tm = &spec.timing;
+        c.finite("timing", &[tm.t_p, tm.t_b, tm.t_s, tm.t_h, tm.t_l])?;
         spec.timing.check().map_err(|m| c.fail("timing", m))?;
+        c.within(
+            "timing.t_l",
+            tm.t_l,
+            (0.0, crate::strike::MAX_EPISODE_S),
+            true,
+            "s",
+        )?;
         let v = &spec.variation;
         c.non_negative("variation.q_noise_rad", v.q_noise_rad, "rad")?;
         c.non_negative("variation.qd_noise_rad_s", v.qd_noise_rad_s, "rad/s")?;
         c.non_negative("variation.target_error_m", v.target_error_m, "m")?;
+        // Plausible trial variation (the paper's: 2e-5 rad, 1e-3 rad/s, 1 mm): noise of 1e300
+        // rad once diverged half a second into the trial.
+        c.within("variation.q_noise_rad", v.q_noise_rad, (0.0, 0.1), false, "rad")?;
+        c.within("variation.qd_noise_rad_s", v.qd_noise_rad_s, (0.0, 1.0), false, "rad/s")?;
+        c.within("variation.target_error_m", v.target_error_m, (0.0, 0.1), false, "m")?;
         c.finite("target.surface_center", &spec.target.surface_center)?;
         c.finite("plan.v_t", &spec.plan.v_t)?;
+        // Every other number the plan reads: a NaN would reach the IK and the SVD of the strike
+        // velocity (which panicked on it) instead of being named here.
+        c.finite("plan.q_default", &spec.plan.q_default)?;
+        c.finite("plan.handle", &spec.plan.handle)?;
+        c.finite("target.inclination_deg", &[spec.target.inclination_deg])?;
+        c.finite("target.inclination_axis", &spec.target.inclination_axis)?;
+        c.finite("target.standoff", &[spec.target.standoff])?;
         if Vector3::from(spec.target.inclination_axis).norm() < 1e-9 {
             return Err(c.fail("target.inclination_axis", "expected a non-zero axis"));
         }
@@ -344,6 +379,19 @@ impl Experiment {
         if let Some(t) = spec.transmission {
             sim.sim.joints.transmission = t;
         }
+        let plan = Self::plan(&spec, &mut sim)?;
+        Ok(Self {
+            name,
+            file,
+            spec,
+            sim,
+            plan,
+            presets: chosen,
+        })
+    }
+
+    /// The plan of `spec` on `sim` (whose load cell it moves to the target).
+    fn plan(spec: &ExperimentToml, sim: &mut SimConfig) -> Result<Plan> {
         // The load cell of the simulation sits at the planned target.
         let t = &spec.target;
         sim.loadcell.pose.surface_center = t.surface_center;
@@ -385,14 +433,7 @@ impl Experiment {
                 "the initial posture q_ini leaves the limits: {m}"
             )));
         }
-        Ok(Self {
-            name,
-            file,
-            spec,
-            sim,
-            plan,
-            presets: chosen,
-        })
+        Ok(plan)
     }
 
     /// The experiment as preset `params` runs it: itself, or, if the preset sets its own strike

@@ -70,6 +70,8 @@ impl ConfigFile for StrikeParams {
                 ),
             ));
         }
+        // A strike of at most a minute: `t_end = 1e300` once ran (for ever) instead of failing.
+        c.within("t_end", self.t_end, (0.0, MAX_EPISODE_S), true, "s")?;
         if self.joints.is_empty() || self.joints.iter().any(|&j| j == 0 || j > DOF) {
             return Err(c.fail(
                 "joints",
@@ -81,6 +83,9 @@ impl ConfigFile for StrikeParams {
 }
 
 impl StrikeParams {}
+
+/// The longest strike or trial a config may ask for (s): 60,000 control ticks.
+pub const MAX_EPISODE_S: f64 = 60.0;
 
 /// The joint-space strike plan.
 #[derive(Clone, Debug)]

@@ -269,13 +269,47 @@ pub fn embedded(name: &str) -> Result<(PathBuf, String)> {
 }
 
 /// Parses TOML `text` (from file `label`) into `T`, reporting the key path of any error.
+///
+/// A NaN or an infinity anywhere in the file is refused first, naming its key: no config value
+/// means anything as NaN, and one a check misses (an unused key, a key checked only for its
+/// sign) would reach the simulation silently (issue 14's config fuzz found `fr3.toml`'s
+/// `flange.origin_rpy = [nan, ...]` loading and panicking in the first strike).
 pub fn parse<T: DeserializeOwned>(label: &Path, text: &str) -> Result<T> {
     let de = toml::Deserializer::parse(text).map_err(|e| toml_error(label, "", text, &e))?;
+    if let Ok(table) = text.parse::<toml::Table>() {
+        if let Some((key, v)) = non_finite(&toml::Value::Table(table), String::new()) {
+            return Err(Error::config(
+                label,
+                key,
+                format!("expected a finite number, found {v}"),
+            ));
+        }
+    }
     serde_path_to_error::deserialize(de).map_err(|e| {
         let key = e.path().to_string();
         let key = if key == "." { String::new() } else { key };
         toml_error(label, &key, text, e.inner())
     })
+}
+
+/// The dotted key (`a.b[2].c`) and value of the first NaN or infinity in `v`.
+fn non_finite(v: &toml::Value, key: String) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(f) if !f.is_finite() => Some((key, *f)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, x)| {
+            let key = if key.is_empty() {
+                k.clone()
+            } else {
+                format!("{key}.{k}")
+            };
+            non_finite(x, key)
+        }),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| non_finite(x, format!("{key}[{i}]"))),
+        _ => None,
+    }
 }
 
 fn toml_error(label: &Path, key: &str, text: &str, e: &toml::de::Error) -> Error {

@@ -119,6 +119,9 @@ impl RobotModel {
         for (i, j) in raw.joint.iter().enumerate() {
             let key = |k: &str| format!("joint[{i}].{k}");
             check.finite(&key("origin_xyz"), &j.origin_xyz)?;
+            for (a, &x) in j.origin_xyz.iter().enumerate() {
+                check.within(&key(&format!("origin_xyz[{a}]")), x, ORIGIN_RANGE_M, false, "m")?;
+            }
             check.finite(&key("origin_rpy"), &j.origin_rpy)?;
             if j.kind != "revolute" {
                 return Err(check.fail(
@@ -164,11 +167,18 @@ impl RobotModel {
             .filter(|(_, l)| l.name != "link0")
         {
             let key = format!("link[{i}]");
+            for (a, &x) in l.com.iter().enumerate() {
+                check.within(&format!("{key}.com[{a}]"), x, COM_RANGE_M, false, "m")?;
+            }
             let inertial = link_inertial(l);
             inertial.validate(file, &key)?;
             links.push(inertial);
         }
         check.non_negative("flange.mass", raw.flange.mass, "kg")?;
+        check.finite("flange.origin_xyz", &raw.flange.origin_xyz)?;
+        for (a, &x) in raw.flange.origin_xyz.iter().enumerate() {
+            check.within(&format!("flange.origin_xyz[{a}]"), x, ORIGIN_RANGE_M, false, "m")?;
+        }
         check.positive(
             "global_limits.control_period",
             raw.global_limits.control_period,
@@ -239,6 +249,12 @@ pub fn base_inertial(source: &ConfigSource) -> Result<Inertial> {
     inertial.validate(&file, &format!("link[{i}]"))?;
     Ok(inertial)
 }
+
+/// Plausible joint and flange offsets (m, each coordinate; the FR3's are below 0.4 m): a typo
+/// (`1e300`) is named here instead of a mass matrix that "lost positive definiteness".
+const ORIGIN_RANGE_M: (f64, f64) = (-2.0, 2.0);
+/// Plausible link centres of mass (m, each coordinate, in the link frame; the FR3's within 0.1 m).
+const COM_RANGE_M: (f64, f64) = (-1.0, 1.0);
 
 fn link_inertial(l: &fr3_file::LinkEntry) -> Inertial {
     let t = &l.inertia;
