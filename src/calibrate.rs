@@ -41,7 +41,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         spec_file: a.file.clone(),
         budget: a.budget,
         out: Some(a.out.clone()),
-        resume: a.resume,
+        resume: common::resume_state(&a.out, a.resume),
     };
     let outcome = calibrate::calibrate(&req, |p| {
         eprint!(

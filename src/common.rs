@@ -26,3 +26,18 @@ pub fn lock_out(dir: &Path) -> Result<DirLock, hammer_env::Error> {
 pub fn warn(message: &str) {
     eprintln!("warning: {message}");
 }
+
+/// `--resume` into `dir` without `dir/cmaes_state.json` (a run stopped before its first
+/// generation was saved, or a first run): said on stderr, and the search starts from the
+/// beginning (which is what the stopped run had done). Returns whether to resume.
+pub fn resume_state(dir: &Path, resume: bool) -> bool {
+    let state = dir.join("cmaes_state.json");
+    if resume && !state.exists() {
+        warn(&format!(
+            "--resume: {} does not exist (no generation of an earlier run was saved); starting the search from the beginning",
+            state.display()
+        ));
+        return false;
+    }
+    resume
+}

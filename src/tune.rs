@@ -115,7 +115,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         target,
         weights: parse_weights(&a.joints)?,
         out: Some(dir.clone()),
-        resume: a.resume,
+        resume: common::resume_state(&dir, a.resume),
     };
     let budget = cfg.search.budget;
     let iterations = cfg.refine.iterations;

@@ -73,6 +73,63 @@ fn try_lock(_file: &File) -> std::io::Result<bool> {
     Ok(true)
 }
 
+/// Removes what killed runs left of their atomic writes in `dir`: the temporary files
+/// `.NAME.PID.N.tmp` of [`write_atomic`] whose process `PID` is gone (a run killed between
+/// writing a temporary file and renaming it). Called with the directory's lock held, so no live
+/// run writes there; subdirectories are searched too (calibrate's `config/`), except those
+/// holding a lock file of their own (another run's output directory).
+fn remove_stale_temporaries(dir: &Path) {
+    fn walk(dir: &Path, depth: usize) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let Ok(kind) = entry.file_type() else {
+                continue;
+            };
+            if kind.is_dir() {
+                if depth < 4 && !path.join(LOCK_FILE).exists() {
+                    walk(&path, depth + 1);
+                }
+            } else if let Some(pid) = temporary_owner(&name) {
+                if pid != std::process::id() && !process_alive(pid) {
+                    let _ = std::fs::remove_file(&path);
+                }
+            }
+        }
+    }
+    walk(dir, 0);
+}
+
+/// The process id in a temporary file name of [`write_atomic`] (`.NAME.PID.N.tmp`).
+fn temporary_owner(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = rest.rsplitn(3, '.');
+    let (n, pid, file) = (parts.next()?, parts.next()?, parts.next()?);
+    if file.is_empty() || n.is_empty() || !n.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+#[cfg(unix)]
+fn process_alive(pid: u32) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return false;
+    };
+    // SAFETY: signal 0 only checks whether the process exists (and may be signalled).
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+/// Elsewhere every owner counts as alive: nothing is removed.
+#[cfg(not(unix))]
+fn process_alive(_pid: u32) -> bool {
+    true
+}
+
 /// The name of the lock file [`DirLock`] holds in an output directory.
 pub const LOCK_FILE: &str = ".hammer.lock";
 
@@ -110,6 +167,7 @@ impl DirLock {
             }
             Err(e) => return Err(Error::io(&path, e)),
         }
+        remove_stale_temporaries(dir);
         // Prove the directory writable now, not after the run.
         let probe = dir.join(format!(".hammer.probe.{}", std::process::id()));
         std::fs::write(&probe, b"").map_err(|e| Error::io(&probe, e))?;

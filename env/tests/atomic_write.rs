@@ -95,3 +95,40 @@ fn an_unwritable_directory_is_refused_at_once() {
     assert!(err.to_string().contains("a-file"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A run killed between writing a temporary file and renaming it leaves `.NAME.PID.N.tmp`; the
+/// next run that locks the directory removes it (its process is gone), also in a subdirectory,
+/// but keeps a live process's, other hidden files, and a subdirectory that is another run's
+/// locked output directory.
+#[test]
+fn the_next_lock_removes_temporaries_of_dead_runs() {
+    let dir = scratch("stale");
+    // A pid no process has: above the kernel's pid_max (at most 2^22).
+    let dead = 4_194_999u32;
+    let live = std::process::id();
+    let stale = [
+        dir.join(format!(".report.json.{dead}.0.tmp")),
+        dir.join(format!("config/.hammer.toml.{dead}.17.tmp")),
+        dir.join(format!("config/experiments/.exp1.toml.{dead}.3.tmp")),
+    ];
+    let kept = [
+        dir.join(format!(".report.json.{live}.0.tmp")),
+        dir.join(".hidden.tmp"),
+        dir.join(format!("report.json.{dead}.0.tmp")),
+        dir.join(format!("other/.summary.json.{dead}.1.tmp")),
+    ];
+    for f in stale.iter().chain(&kept) {
+        std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+        std::fs::write(f, b"{\"torn").unwrap();
+    }
+    std::fs::write(dir.join("other/.hammer.lock"), b"").unwrap();
+    let lock = DirLock::acquire(&dir).unwrap();
+    for f in &stale {
+        assert!(!f.exists(), "{} left", f.display());
+    }
+    for f in &kept {
+        assert!(f.exists(), "{} removed", f.display());
+    }
+    drop(lock);
+    let _ = std::fs::remove_dir_all(&dir);
+}

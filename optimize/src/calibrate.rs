@@ -877,7 +877,13 @@ pub fn calibrate(
                      remove it or use another --out",
                 )));
             }
-            CmaEs::from_snapshot(state.snapshot, Some(&options))?
+            CmaEs::from_snapshot(state.snapshot, Some(&options)).map_err(|e| {
+                Error::from(hammer_env::Error::config(
+                    p,
+                    "snapshot",
+                    format!("cannot resume: {e}; remove it or use another --out"),
+                ))
+            })?
         }
         _ => CmaEs::new(&x0, spec.search.sigma, &options)?,
     };

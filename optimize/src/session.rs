@@ -62,6 +62,9 @@ pub struct TuneOutcome {
     pub preset: String,
 }
 
+/// The key of `cmaes_state.json` that holds the report's history up to the saved generation.
+const HISTORY_KEY: &str = "history";
+
 /// The key of `cmaes_state.json` that records what the search was started with.
 pub const REQUEST_KEY: &str = "tune_request";
 
@@ -140,18 +143,24 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         })?;
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::Env(hammer_env::Error::config(path, "<root>", e.to_string())))?;
-        // Keep the history of the interrupted run, if its report is there.
-        if let Some(h) = req
-            .out
-            .as_ref()
-            .and_then(|d| std::fs::read_to_string(d.join("report.json")).ok())
-            .and_then(|t| serde_json::from_str::<Value>(&t).ok())
-            .and_then(|v| v.get("history").and_then(Value::as_array).cloned())
-        {
-            history = h;
-        }
         let mut state: Value = serde_json::from_str(&text)
             .map_err(|e| Error::Env(hammer_env::Error::config(path, "<root>", e.to_string())))?;
+        // The history of the interrupted run up to the saved generation, from the state itself
+        // (so that a run killed after writing a report but before its state repeats nothing);
+        // an older state's, from its report.
+        let saved = state
+            .as_object_mut()
+            .and_then(|o| o.remove(HISTORY_KEY))
+            .and_then(|h| h.as_array().cloned());
+        if let Some(h) = saved.or_else(|| {
+            req.out
+                .as_ref()
+                .and_then(|d| std::fs::read_to_string(d.join("report.json")).ok())
+                .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+                .and_then(|v| v.get("history").and_then(Value::as_array).cloned())
+        }) {
+            history = h;
+        }
         check_resume(
             path,
             state.as_object_mut().and_then(|o| o.remove(REQUEST_KEY)),
@@ -200,6 +209,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         }
         if let (Some(mut s), Some(p)) = (snapshot, &state_path) {
             s[REQUEST_KEY] = record.clone();
+            s[HISTORY_KEY] = history.into();
             results.push(write_json(p, &s));
         }
         for r in results {
@@ -208,7 +218,8 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             }
         }
     };
-    let (searched, cma_evaluations) = problem.run(resume, |p| {
+    let resumed = resume.is_some();
+    let searched = problem.run(resume, |p| {
         history.push(
             json!({"stage": "cmaes", "evaluations": p.evaluations, "best_objective": p.best_f}),
         );
@@ -226,7 +237,21 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             );
         }
         progress(Stage::Search(p));
-    })?;
+    });
+    let (searched, cma_evaluations) = match (searched, &state_path) {
+        // A state that parses but does not restore (edited, corrupted, another search's
+        // dimensions): named with its file.
+        (Err(Error::InvalidSnapshot { reason }), Some(path)) if resumed => {
+            return Err(Error::Env(hammer_env::Error::config(
+                path,
+                "<snapshot>",
+                format!(
+                    "cannot resume: {reason}; rerun without --resume to start over"
+                ),
+            )));
+        }
+        (r, _) => r?,
+    };
     if let Some(e) = write_error.take() {
         return Err(e);
     }

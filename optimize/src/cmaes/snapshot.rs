@@ -160,7 +160,9 @@ impl CmaEs {
         }
         let n = s.x0.len();
         let options = options.cloned().unwrap_or(s.options);
-        options.validate(n)?;
+        options.validate(n).map_err(|e| Error::InvalidSnapshot {
+            reason: format!("x0 of length {n} does not fit the search: {e}"),
+        })?;
         let r = s.run;
         let lengths = [
             ("best_x", s.best_x.len(), n),
@@ -178,6 +180,31 @@ impl CmaEs {
         }
         if n == 0 || r.population_size < 2 || r.history.best.len() != r.history.median.len() {
             return bad("empty x0, population below 2 or unequal histories".into());
+        }
+        // An edited or corrupted state must not resume a search on NaN (every later candidate
+        // would be NaN) or on a zero or negative step size.
+        let finite = [
+            ("x0", &s.x0),
+            ("best_x", &s.best_x),
+            ("run.mean", &r.mean),
+            ("run.c", &r.c),
+            ("run.b", &r.b),
+            ("run.d", &r.d),
+            ("run.p_sigma", &r.p_sigma),
+            ("run.p_c", &r.p_c),
+        ];
+        for (what, v) in finite {
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return bad(format!("{what}: expected finite numbers, found {x}"));
+            }
+        }
+        for (what, v) in [("sigma0", s.sigma0), ("run.sigma", r.sigma)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{what}: expected a positive step size, found {v}"));
+            }
+        }
+        if r.d.iter().any(|&x| x < 0.0) {
+            return bad("run.d: expected non-negative axis lengths".into());
         }
         if let Some(p) = &s.pending {
             if p.len() != r.population_size || p.iter().any(|x| x.len() != n) {
