@@ -63,6 +63,7 @@ pub fn calibrate<'py>(
         .map_err(|e| PyFileNotFoundError::new_err(format!("file: {}: {e}", file.display())))?;
     // Checked here first, so that a malformed file is a ConfigError naming file and key.
     catch(|| CalibrationSpec::parse(&file, &spec_text).map(|_| ())).map_err(PyErr::from)?;
+    let _lock = crate::options::lock_out(out.as_deref())?;
     let req = CalibrateRequest {
         source,
         spec_text,

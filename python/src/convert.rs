@@ -35,6 +35,7 @@ pub fn py_shape(shape: &[usize]) -> String {
 /// `ValueError("q: expected finite values, found nan at index 2")`; an object numpy cannot
 /// convert keeps numpy's exception type (`TypeError` or `ValueError`), prefixed with `what`.
 pub fn joint_vec(what: &str, obj: &Bound<'_, PyAny>) -> PyResult<JointVec> {
+    reject_complex(what, obj, &format!("an array-like of {DOF} real floats"))?;
     let array = obj
         .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
         .map_err(|e: PyErr| {
@@ -139,6 +140,29 @@ pub fn seed(what: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
 /// for a `numpy.uint64` they build a uint64 array).
 pub fn uint64<'py>(py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyAny>> {
     py.import("numpy")?.getattr("uint64")?.call1((seed,))
+}
+
+/// A `TypeError` if `obj` holds complex numbers (numpy's cast to float64 would drop their
+/// imaginary parts with no more than a `ComplexWarning`). A float64 array passes at once.
+fn reject_complex(what: &str, obj: &Bound<'_, PyAny>, expected: &str) -> PyResult<()> {
+    if obj.extract::<PyReadonlyArrayDyn<'_, f64>>().is_ok() {
+        return Ok(());
+    }
+    let np = obj.py().import("numpy")?;
+    // Anything numpy cannot read as an array is left to the caller's conversion (its error).
+    let Ok(arr) = np.call_method1("asarray", (obj,)) else {
+        return Ok(());
+    };
+    let dtype = arr.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if kind == "c" {
+        return Err(PyTypeError::new_err(format!(
+            "{what}: expected {expected}, found {} of dtype {} (complex numbers: the imaginary parts would be dropped)",
+            type_name(obj),
+            dtype.str()?
+        )));
+    }
+    Ok(())
 }
 
 /// `obj` as a float64 array of real numbers: a float64 array is read in place; anything else

@@ -68,6 +68,7 @@ pub fn experiment<'py>(
         ));
     }
     let source = crate::options::config_source(config_dir)?;
+    let _lock = crate::options::lock_out(out.as_deref())?;
     let (presets, controllers) = (presets.unwrap_or_default(), controllers.unwrap_or_default());
     let text = py.detach(|| {
         catch(|| {

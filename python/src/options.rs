@@ -43,16 +43,28 @@ pub const TICK_KEYS: [&str; 4] = [
 ];
 
 /// The config source of a `config_dir` argument: the embedded defaults, or a directory whose
-/// files override them file by file (`FileNotFoundError` if it is not a directory).
+/// files override them file by file, checked as strictly as the CLI's `--config`
+/// ([`ConfigSource::checked_dir`]): a missing directory is `FileNotFoundError`; a regular file,
+/// an empty directory or one holding a misspelled config file name (`hammr.toml`) is a
+/// `ConfigError` naming the path, never a silent run on the embedded defaults.
 pub fn config_source(config_dir: Option<PathBuf>) -> PyResult<ConfigSource> {
     match config_dir {
         None => Ok(ConfigSource::embedded()),
-        Some(dir) if dir.is_dir() => Ok(ConfigSource::dir(dir)),
-        Some(dir) => Err(PyFileNotFoundError::new_err(format!(
-            "config_dir: no such directory: {}",
+        Some(dir) if !dir.exists() => Err(PyFileNotFoundError::new_err(format!(
+            "config_dir: no such directory: {}; expected a directory holding at least one config file",
             dir.display()
         ))),
+        Some(dir) => ConfigSource::checked_dir(dir).map_err(crate::errors::to_pyerr),
     }
+}
+
+/// Locks the output directory `out` (created if needed) as the CLI's `--out` is
+/// ([`hammer_env::trace::DirLock`]): a second writer (a CLI run or another call) is refused
+/// while this one writes it, and an unwritable directory fails before any work.
+pub fn lock_out(out: Option<&std::path::Path>) -> PyResult<Option<hammer_env::trace::DirLock>> {
+    out.map(hammer_env::trace::DirLock::acquire)
+        .transpose()
+        .map_err(crate::errors::to_pyerr)
 }
 
 fn get<'py, T: FromPyObjectOwned<'py>>(

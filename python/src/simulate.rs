@@ -56,12 +56,15 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
 ///     first load pulse, N s), `impulse_total_Ns` (whole strike, N s), `peak_tau_Nm` (list of 7: per joint the
 ///     peak of |tau_J - g(q)| from the strike phase on, N m), `contact_time_s` (first reading
 ///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps`, `contact_steps` (physics steps), `flight_steps`
-///     (free-flight steps of the analytic model) and `wall_s`
-///     (wall-clock time of the strike, s).
+///     (free-flight steps of the analytic model), `wall_s`
+///     (wall-clock time of the strike, s) and `contact` (whether the hammer touched the load
+///     cell); a strike that never touched it also carries `warning` (as `hammer simulate`'s
+///     summary.json does) and warns (UserWarning).
 ///
 /// Raises:
-///     FileNotFoundError: config_dir is not a directory.
-///     ConfigError: a config file is malformed (the message names the file and the key).
+///     FileNotFoundError: config_dir does not exist.
+///     ConfigError: a config file is malformed (the message names the file and the key), or
+///         config_dir is a regular file, empty or holds a misspelled config file name.
 ///     ValueError: fine_dt is not a valid step.
 ///     SimulationError: the strike is infeasible or the simulation diverged.
 #[pyfunction]
@@ -82,16 +85,20 @@ pub fn simulate<'py>(
     let (m, wall_s) = py
         .detach(|| catch(|| run(&source, fine_dt)))
         .map_err(PyErr::from)?;
-    let d = PyDict::new(py);
-    d.set_item("peak_force_N", m.peak_force_n)?;
-    d.set_item("impulse_first_pulse_Ns", m.impulse_ns)?;
-    d.set_item("impulse_total_Ns", m.impulse_total_ns)?;
-    d.set_item("peak_tau_Nm", m.peak_tau_nm.to_vec())?;
-    d.set_item("contact_time_s", m.contact_time_s)?;
-    d.set_item("coarse_steps", m.coarse_steps)?;
-    d.set_item("fine_steps", m.fine_steps)?;
-    d.set_item("contact_steps", m.contact_steps)?;
-    d.set_item("flight_steps", m.flight_steps)?;
-    d.set_item("wall_s", wall_s)?;
+    // The CLI's summary.json, key for key (`contact`, and `warning` for a strike that never
+    // touched the load cell, which is also a Python warning).
+    let summary = hammer_env::trace::summary_json(&m, wall_s);
+    if let Some(w) = summary.get("warning").and_then(|w| w.as_str()) {
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &std::ffi::CString::new(w).expect("the warning holds no NUL"),
+            1,
+        )?;
+    }
+    let d = py
+        .import("json")?
+        .call_method1("loads", (summary.to_string(),))?
+        .cast_into::<PyDict>()?;
     Ok(d)
 }

@@ -126,6 +126,7 @@ pub fn tune<'py>(
             })
         })
         .map_err(PyErr::from)?;
+    let _lock = crate::options::lock_out(out.as_deref())?;
     let req = TuneRequest {
         source,
         config,

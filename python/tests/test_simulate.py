@@ -19,6 +19,7 @@ KEYS = {
     "contact_steps",
     "flight_steps",
     "wall_s",
+    "contact",
 }
 
 
@@ -62,13 +63,11 @@ def test_deterministic(summary: hammer_gym.StrikeSummary) -> None:
     assert a == b
 
 
-def test_empty_config_dir_is_the_embedded_default(
-    tmp_path: Path, summary: hammer_gym.StrikeSummary
-) -> None:
-    got = hammer_gym.simulate(str(tmp_path))
-    assert {k: v for k, v in got.items() if k != "wall_s"} == {
-        k: v for k, v in summary.items() if k != "wall_s"
-    }
+def test_empty_config_dir_is_refused_like_the_cli(tmp_path: Path) -> None:
+    """An empty directory once ran the embedded defaults silently (issue 14); like ``hammer
+    --config``, it is now refused naming the path."""
+    with pytest.raises(hammer_gym.ConfigError, match="holds no config file"):
+        hammer_gym.simulate(str(tmp_path))
 
 
 def test_fine_dt_override_changes_the_step_count(summary: hammer_gym.StrikeSummary) -> None:

@@ -3,7 +3,11 @@
 from typing import Any, TypedDict
 
 
-class StrikeSummary(TypedDict):
+class _NoContactWarning(TypedDict, total=False):
+    warning: str
+
+
+class StrikeSummary(_NoContactWarning):
     """What :func:`hammer_gym.simulate` returns (the keys of ``hammer simulate``'s summary.json).
 
     Attributes:
@@ -20,6 +24,9 @@ class StrikeSummary(TypedDict):
         contact_steps: resting-contact physics steps taken.
         flight_steps: free-flight (RK4) steps of the analytic model.
         wall_s: wall-clock time of the strike (s); the only figure that varies between runs.
+        contact: whether the hammer touched the load cell.
+        warning: present only when it never did (the figures are then zero and mean nothing);
+            :func:`hammer_gym.simulate` also warns (UserWarning).
     """
 
     peak_force_N: float
@@ -32,6 +39,7 @@ class StrikeSummary(TypedDict):
     contact_steps: int
     flight_steps: int
     wall_s: float
+    contact: bool
 
 
 class TuneCandidate(TypedDict, total=False):

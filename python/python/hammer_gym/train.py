@@ -166,6 +166,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         model = PPO.load(model_path, env=venv, device="cpu")
         if report_path.exists():
             report = json.loads(report_path.read_text())
+            # Only evaluations up to the checkpoint (a report is never ahead of it; see
+            # checkpoint() for one behind it).
+            report["history"] = [
+                h for h in report["history"] if h["timesteps"] <= model.num_timesteps
+            ]
     else:
         model = PPO(
             "MlpPolicy",
@@ -183,13 +188,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     def checkpoint(timesteps: int) -> None:
         ret, info = evaluate(eval_env, model, args.eval_seed)
         figures = _figures(ret, info) | {"timesteps": timesteps}
+        # The checkpoint first, the report last: a run killed in between leaves a report
+        # behind the checkpoint, and --resume redoes this evaluation (deterministic) before
+        # training on, so the best files and the report always agree.
+        _save_model(model, model_path)
         report["history"].append(figures)
         best = report["best"]
         if best is None or ret > best["return"]:
             report["best"] = figures
             _save_model(model, out / "best_model.zip")
             eval_env.export_pulse(out / "learned.toml")
-        _save_model(model, model_path)
         report["timesteps"] = timesteps
         report["wall_s"] = wall0 + time.perf_counter() - start
         _write_json(report_path, report)
@@ -217,6 +225,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         def _on_step(self) -> bool:
             return True
 
+    if args.resume and report["timesteps"] != model.num_timesteps:
+        checkpoint(model.num_timesteps)
     remaining = args.steps - model.num_timesteps
     try:
         if remaining > 0:
