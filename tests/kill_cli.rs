@@ -96,8 +96,8 @@ fn all_parse(dir: &Path) -> usize {
             continue;
         }
         let path = dir.join(&rel);
-        let text = String::from_utf8(bytes)
-            .unwrap_or_else(|_| panic!("{}: not UTF-8", path.display()));
+        let text =
+            String::from_utf8(bytes).unwrap_or_else(|_| panic!("{}: not UTF-8", path.display()));
         match rel.extension().and_then(|e| e.to_str()) {
             Some("json") => {
                 serde_json::from_str::<serde_json::Value>(&text)
@@ -163,7 +163,11 @@ fn kill_and_resume(tag: &str, args: &[String]) {
     resume.push("--resume".into());
     let (mut parsed, mut finished_early) = (0, 0);
     for k in 0..runs {
-        let signal = if k % 2 == 0 { libc::SIGINT } else { libc::SIGKILL };
+        let signal = if k % 2 == 0 {
+            libc::SIGINT
+        } else {
+            libc::SIGKILL
+        };
         // Anywhere in the run, up to its end.
         let delay = wall.mul_f64(rng.uniform() * 1.05);
         let dir = base.join(format!("run{k}"));

@@ -63,10 +63,16 @@ fn damaged(state: &[u8], offsets: usize, extra: Vec<(String, Vec<u8>)>) -> Vec<(
     let n = state.len();
     for k in 0..offsets {
         let at = k * n / offsets;
-        out.push((format!("truncated at byte {at} of {n}"), state[..at].to_vec()));
+        out.push((
+            format!("truncated at byte {at} of {n}"),
+            state[..at].to_vec(),
+        ));
     }
     // The last byte (a newline, or the closing brace).
-    out.push((format!("truncated at byte {} of {n}", n - 1), state[..n - 1].to_vec()));
+    out.push((
+        format!("truncated at byte {} of {n}", n - 1),
+        state[..n - 1].to_vec(),
+    ));
     for (what, bytes) in [
         ("empty", b"".to_vec()),
         ("whitespace", b" \n\t".to_vec()),
@@ -75,7 +81,10 @@ fn damaged(state: &[u8], offsets: usize, extra: Vec<(String, Vec<u8>)>) -> Vec<(
         ("a string", b"\"state\"".to_vec()),
         ("an empty object", b"{}".to_vec()),
         ("not UTF-8", vec![0xff, 0xfe, 0x00, 0x7b, 0x80]),
-        ("binary garbage", (0..512u32).map(|i| (i * 131 % 251) as u8).collect()),
+        (
+            "binary garbage",
+            (0..512u32).map(|i| (i * 131 % 251) as u8).collect(),
+        ),
         ("doubled", [state, state].concat()),
         ("a huge number", b"{\"version\": 1e400}".to_vec()),
     ] {
@@ -89,34 +98,75 @@ fn damaged(state: &[u8], offsets: usize, extra: Vec<(String, Vec<u8>)>) -> Vec<(
     };
     // The snapshot's fields sit at the top (tune) or under "snapshot" (calibrate).
     let on = |f: fn(&mut serde_json::Value)| move |w: &mut serde_json::Value| f(snapshot_of(w));
-    out.push(edit("another format version", &on(|s| s["version"] = 999.into())));
-    out.push(edit("version removed", &on(|s| {
-        s.as_object_mut().unwrap().remove("version");
-    })));
-    out.push(edit("run removed", &on(|s| {
-        s.as_object_mut().unwrap().remove("run");
-    })));
-    out.push(edit("sigma a string", &on(|s| s["run"]["sigma"] = "big".into())));
+    out.push(edit(
+        "another format version",
+        &on(|s| s["version"] = 999.into()),
+    ));
+    out.push(edit(
+        "version removed",
+        &on(|s| {
+            s.as_object_mut().unwrap().remove("version");
+        }),
+    ));
+    out.push(edit(
+        "run removed",
+        &on(|s| {
+            s.as_object_mut().unwrap().remove("run");
+        }),
+    ));
+    out.push(edit(
+        "sigma a string",
+        &on(|s| s["run"]["sigma"] = "big".into()),
+    ));
     out.push(edit("sigma zero", &on(|s| s["run"]["sigma"] = 0.0.into())));
-    out.push(edit("sigma negative", &on(|s| s["run"]["sigma"] = (-0.5).into())));
-    out.push(edit("mean shorter", &on(|s| {
-        s["run"]["mean"].as_array_mut().unwrap().pop();
-    })));
-    out.push(edit("mean longer", &on(|s| {
-        s["run"]["mean"].as_array_mut().unwrap().push(0.5.into());
-    })));
-    out.push(edit("mean null", &on(|s| s["run"]["mean"][0] = serde_json::Value::Null)));
+    out.push(edit(
+        "sigma negative",
+        &on(|s| s["run"]["sigma"] = (-0.5).into()),
+    ));
+    out.push(edit(
+        "mean shorter",
+        &on(|s| {
+            s["run"]["mean"].as_array_mut().unwrap().pop();
+        }),
+    ));
+    out.push(edit(
+        "mean longer",
+        &on(|s| {
+            s["run"]["mean"].as_array_mut().unwrap().push(0.5.into());
+        }),
+    ));
+    out.push(edit(
+        "mean null",
+        &on(|s| s["run"]["mean"][0] = serde_json::Value::Null),
+    ));
     out.push(edit("x0 emptied", &on(|s| s["x0"] = serde_json::json!([]))));
-    out.push(edit("rng seed short", &on(|s| s["rng_seed"] = serde_json::json!([1, 2, 3]))));
-    out.push(edit("word position not a number", &on(|s| s["rng_word_pos"] = "x".into())));
-    out.push(edit("negative evaluations", &on(|s| s["evaluations"] = (-3).into())));
-    out.push(edit("an unknown field in run", &on(|s| s["run"]["extra"] = 1.into())));
+    out.push(edit(
+        "rng seed short",
+        &on(|s| s["rng_seed"] = serde_json::json!([1, 2, 3])),
+    ));
+    out.push(edit(
+        "word position not a number",
+        &on(|s| s["rng_word_pos"] = "x".into()),
+    ));
+    out.push(edit(
+        "negative evaluations",
+        &on(|s| s["evaluations"] = (-3).into()),
+    ));
+    out.push(edit(
+        "an unknown field in run",
+        &on(|s| s["run"]["extra"] = 1.into()),
+    ));
     out.extend(extra);
     out
 }
 
 /// Resumes from each damaged state in a copy of `finished`; checks the property.
-fn fuzz(tag: &str, args: &[&str], finished: &Path, extra: Vec<(String, Vec<u8>)>) -> (usize, usize) {
+fn fuzz(
+    tag: &str,
+    args: &[&str],
+    finished: &Path,
+    extra: Vec<(String, Vec<u8>)>,
+) -> (usize, usize) {
     let offsets: usize = std::env::var("RESUME_FUZZ_OFFSETS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -141,7 +191,11 @@ fn fuzz(tag: &str, args: &[&str], finished: &Path, extra: Vec<(String, Vec<u8>)>
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!err.contains("panicked"), "{tag}, {what}: a panic: {err}");
         if o.status.success() {
-            assert_eq!(report(&dir), want, "{tag}, {what}: resumed to another result");
+            assert_eq!(
+                report(&dir),
+                want,
+                "{tag}, {what}: resumed to another result"
+            );
             resumed += 1;
         } else {
             assert_eq!(o.status.code(), Some(1), "{tag}, {what}: {err}");
@@ -164,7 +218,9 @@ fn fuzz(tag: &str, args: &[&str], finished: &Path, extra: Vec<(String, Vec<u8>)>
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    println!("{tag}: {refused} damaged states refused naming the file, {resumed} resumed to the same report");
+    println!(
+        "{tag}: {refused} damaged states refused naming the file, {resumed} resumed to the same report"
+    );
     (refused, resumed)
 }
 
@@ -221,7 +277,11 @@ fn damaged_resume_files_are_refused_naming_the_file_or_resume_exactly() {
     t1300[2] = "1300";
     ok(&t1300, &other_target);
     let other_spec = base.join("other.toml");
-    std::fs::write(&other_spec, CALIBRATION.replace("value = 11.0", "value = 12.0")).unwrap();
+    std::fs::write(
+        &other_spec,
+        CALIBRATION.replace("value = 11.0", "value = 12.0"),
+    )
+    .unwrap();
     let other_cal = base.join("calibrate-other");
     ok(&["calibrate", other_spec.to_str().unwrap()], &other_cal);
     let state = |d: &Path| std::fs::read(d.join("cmaes_state.json")).unwrap();
@@ -231,7 +291,10 @@ fn damaged_resume_files_are_refused_naming_the_file_or_resume_exactly() {
         ("a calibration's state".to_string(), state(&cal_dir)),
     ];
     let cal_extra = vec![
-        ("another calibration file's state".to_string(), state(&other_cal)),
+        (
+            "another calibration file's state".to_string(),
+            state(&other_cal),
+        ),
         ("a tuning's state".to_string(), state(&tune_dir)),
     ];
     let (a, _) = fuzz("tune", &TUNE, &tune_dir, tune_extra);

@@ -350,9 +350,27 @@ impl Experiment {
         c.non_negative("variation.target_error_m", v.target_error_m, "m")?;
         // Plausible trial variation (the paper's: 2e-5 rad, 1e-3 rad/s, 1 mm): noise of 1e300
         // rad once diverged half a second into the trial.
-        c.within("variation.q_noise_rad", v.q_noise_rad, (0.0, 0.1), false, "rad")?;
-        c.within("variation.qd_noise_rad_s", v.qd_noise_rad_s, (0.0, 1.0), false, "rad/s")?;
-        c.within("variation.target_error_m", v.target_error_m, (0.0, 0.1), false, "m")?;
+        c.within(
+            "variation.q_noise_rad",
+            v.q_noise_rad,
+            (0.0, 0.1),
+            false,
+            "rad",
+        )?;
+        c.within(
+            "variation.qd_noise_rad_s",
+            v.qd_noise_rad_s,
+            (0.0, 1.0),
+            false,
+            "rad/s",
+        )?;
+        c.within(
+            "variation.target_error_m",
+            v.target_error_m,
+            (0.0, 0.1),
+            false,
+            "m",
+        )?;
         c.finite("target.surface_center", &spec.target.surface_center)?;
         c.finite("plan.v_t", &spec.plan.v_t)?;
         // Every other number the plan reads: a NaN would reach the IK and the SVD of the strike

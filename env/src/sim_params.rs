@@ -111,7 +111,13 @@ impl ConfigFile for SimParams {
         c.positive("control.period", self.control.period, "s")?;
         // 10 kHz to 100 Hz (the FCI runs at 1 kHz): a period of 1e300 s would give strikes of
         // no tick, one of 1e-9 s a billion ticks a second.
-        c.within("control.period", self.control.period, (1e-4, 1e-2), false, "s")?;
+        c.within(
+            "control.period",
+            self.control.period,
+            (1e-4, 1e-2),
+            false,
+            "s",
+        )?;
         for (key, dt) in [
             ("stepping.coarse_dt", self.stepping.coarse_dt),
             ("stepping.fine_dt", self.stepping.fine_dt),

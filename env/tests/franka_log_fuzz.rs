@@ -120,7 +120,11 @@ fn every_bad_log_is_refused_naming_file_line_and_column() {
             f.join(",")
         };
         let text = join(&base.iter().map(drop).collect::<Vec<_>>());
-        t.refused(&format!("column {name} removed"), &text, &[format!("column {name}")]);
+        t.refused(
+            &format!("column {name} removed"),
+            &text,
+            &[format!("column {name}")],
+        );
         let mut renamed = base.clone();
         let mut h: Vec<String> = renamed[0].split(',').map(String::from).collect();
         h[c] = format!("{name}_");
@@ -134,7 +138,9 @@ fn every_bad_log_is_refused_naming_file_line_and_column() {
     // A bad field at every column of three rows.
     for k in [0, ROWS / 2, ROWS - 1] {
         for (c, name) in cols.iter().enumerate() {
-            for bad in ["nan", "NaN", "inf", "-inf", "", "abc", "1e400", "0x10", "1,5"] {
+            for bad in [
+                "nan", "NaN", "inf", "-inf", "", "abc", "1e400", "0x10", "1,5",
+            ] {
                 let mut ls = base.clone();
                 let mut f: Vec<String> = ls[k + 1].split(',').map(String::from).collect();
                 f[c] = bad.into();
@@ -166,7 +172,11 @@ fn every_bad_log_is_refused_naming_file_line_and_column() {
             for x in &mut l.time[k..] {
                 *x += shift;
             }
-            t.refused(&format!("row {k} {what}"), &l.to_csv(), &[line.clone()]);
+            t.refused(
+                &format!("row {k} {what}"),
+                &l.to_csv(),
+                std::slice::from_ref(&line),
+            );
         }
         // Two rows swapped.
         let mut ls = base.clone();
@@ -184,7 +194,11 @@ fn every_bad_log_is_refused_naming_file_line_and_column() {
         let mut ls = base.clone();
         let cut = ls[k + 1].rfind(',').unwrap();
         ls[k + 1].truncate(cut);
-        t.refused(&format!("row {k} short"), &join(&ls), &[line.clone()]);
+        t.refused(
+            &format!("row {k} short"),
+            &join(&ls),
+            std::slice::from_ref(&line),
+        );
         let mut ls = base.clone();
         ls[k + 1].push_str(",0");
         t.refused(&format!("row {k} long"), &join(&ls), &[line]);
@@ -196,7 +210,11 @@ fn every_bad_log_is_refused_naming_file_line_and_column() {
         ("header only", join(&base[..1]), "<rows>"),
         ("one row", join(&base[..2]), "<rows>"),
         ("one column", "time\n0.0\n0.001\n".to_string(), "column q1"),
-        ("not a CSV", "\u{0}\u{1}binary\u{7f}".to_string(), "column time"),
+        (
+            "not a CSV",
+            "\u{0}\u{1}binary\u{7f}".to_string(),
+            "column time",
+        ),
     ] {
         t.refused(what, &text, &[part.to_string()]);
     }

@@ -245,9 +245,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             return Err(Error::Env(hammer_env::Error::config(
                 path,
                 "<snapshot>",
-                format!(
-                    "cannot resume: {reason}; rerun without --resume to start over"
-                ),
+                format!("cannot resume: {reason}; rerun without --resume to start over"),
             )));
         }
         (r, _) => r?,

@@ -106,7 +106,12 @@ fn cases(table: &toml::Table) -> Vec<(Vec<Seg>, Mutation)> {
         }
     }
     let mut out = Vec::new();
-    walk(&Value::Table(table.clone()), &mut Vec::new(), &mut out, false);
+    walk(
+        &Value::Table(table.clone()),
+        &mut Vec::new(),
+        &mut out,
+        false,
+    );
     out
 }
 
@@ -194,7 +199,8 @@ fn mutate(table: &toml::Table, path: &[Seg], m: Mutation) -> Option<toml::Table>
 /// What the simulation of a loaded setup gave.
 #[derive(Debug)]
 enum SimOutcome {
-    Finite,
+    /// Finite figures; `false`: the hammer never touched the load cell (the CLI's warning).
+    Finite(bool),
     Error(String),
 }
 
@@ -224,7 +230,9 @@ fn load(source: &ConfigSource, name: &str) -> hammer_env::Result<Vec<Job>> {
         "tune.toml" => {
             TuneConfig::load(source)?;
         }
-        "controllers.toml" | "experiments/exp1.toml" | "experiments/exp2.toml"
+        "controllers.toml"
+        | "experiments/exp1.toml"
+        | "experiments/exp2.toml"
         | "experiments/exp3.toml" => {
             let (exp_name, only): (&str, Option<Vec<String>>) = match name {
                 // Each preset of the mutated file, in exp2's setting.
@@ -258,7 +266,7 @@ fn load(source: &ConfigSource, name: &str) -> hammer_env::Result<Vec<Job>> {
                                     && r.peak_tau_ext_nm.iter().all(|v| v.is_finite())
                                     && r.impulse_ns.is_finite();
                                 if ok {
-                                    Ok(SimOutcome::Finite)
+                                    Ok(SimOutcome::Finite(r.metrics.contact_time_s.is_some()))
                                 } else {
                                     Err(format!("{}: non-finite figures {:?}", p.name, r.metrics))
                                 }
@@ -286,7 +294,9 @@ fn load(source: &ConfigSource, name: &str) -> hammer_env::Result<Vec<Job>> {
                         Err(e) => return Ok(SimOutcome::Error(e.to_string())),
                     };
                     match strike::run_pd_strike(&mut sim, &plan, params.t_end, None) {
-                        Ok(m) if finite_metrics(&m) => Ok(SimOutcome::Finite),
+                        Ok(m) if finite_metrics(&m) => {
+                            Ok(SimOutcome::Finite(m.contact_time_s.is_some()))
+                        }
                         Ok(m) => Err(format!("non-finite figures {m:?}")),
                         Err(e) => Ok(SimOutcome::Error(e.to_string())),
                     }
@@ -325,8 +335,8 @@ fn clear_error(msg: &str, name: &str, path: &[Seg], m: Mutation) -> Result<(), S
         "no preset",
         "violate",
     ]
-        .iter()
-        .any(|w| msg.contains(w));
+    .iter()
+    .any(|w| msg.contains(w));
     if !explains {
         return Err("says nothing of what was expected".into());
     }
@@ -341,6 +351,7 @@ struct Tally {
     distinct: usize,
     sims: usize,
     sims_finite: usize,
+    no_contact: usize,
     sims_error: usize,
     by_mutation: BTreeMap<String, (usize, usize)>,
     failures: Vec<String>,
@@ -378,7 +389,9 @@ fn fuzz_model(
             let loaded = catch_unwind(AssertUnwindSafe(|| load(&source, name)));
             let jobs = match loaded {
                 Err(_) => {
-                    tally.failures.push(format!("{case}: panicked while loading"));
+                    tally
+                        .failures
+                        .push(format!("{case}: panicked while loading"));
                     continue;
                 }
                 Ok(Err(e)) => {
@@ -429,13 +442,22 @@ fn simulate(pending: Vec<(String, Job)>, cap: usize, tally: &mut Tally) {
             println!("{case}: simulated in {:?}: {outcome:?}", start.elapsed());
         }
         match outcome {
-            Err(_) => tally.failures.push(format!("{case}: the simulation panicked")),
+            Err(_) => tally
+                .failures
+                .push(format!("{case}: the simulation panicked")),
             Ok(Err(why)) => tally.failures.push(format!("{case}: {why}")),
-            Ok(Ok(SimOutcome::Finite)) => tally.sims_finite += 1,
+            Ok(Ok(SimOutcome::Finite(contact))) => {
+                tally.sims_finite += 1;
+                if !contact {
+                    tally.no_contact += 1;
+                }
+            }
             Ok(Ok(SimOutcome::Error(msg))) => {
                 tally.sims_error += 1;
                 if msg.trim().is_empty() || (msg.contains("NaN") && !msg.contains("diverged")) {
-                    tally.failures.push(format!("{case}: unclear error {msg:?}"));
+                    tally
+                        .failures
+                        .push(format!("{case}: unclear error {msg:?}"));
                 }
             }
         }
@@ -469,13 +491,14 @@ fn every_key_of_every_config_file_mutated_is_refused_clearly_or_simulates_finite
     fuzz_model("stiff", &stiff, &mut tally, &mut seen, &mut pending);
     simulate(pending, cap, &mut tally);
     println!(
-        "config fuzz: {} mutated files, {} refused with a clear error, {} loaded ({} distinct setups); {} simulated: {} finite, {} clear errors; {} failures",
+        "config fuzz: {} mutated files, {} refused with a clear error, {} loaded ({} distinct setups); {} simulated: {} finite ({} with the no-contact warning), {} clear errors; {} failures",
         tally.cases,
         tally.refused,
         tally.loaded,
         tally.distinct,
         tally.sims,
         tally.sims_finite,
+        tally.no_contact,
         tally.sims_error,
         tally.failures.len()
     );

@@ -120,7 +120,13 @@ impl RobotModel {
             let key = |k: &str| format!("joint[{i}].{k}");
             check.finite(&key("origin_xyz"), &j.origin_xyz)?;
             for (a, &x) in j.origin_xyz.iter().enumerate() {
-                check.within(&key(&format!("origin_xyz[{a}]")), x, ORIGIN_RANGE_M, false, "m")?;
+                check.within(
+                    &key(&format!("origin_xyz[{a}]")),
+                    x,
+                    ORIGIN_RANGE_M,
+                    false,
+                    "m",
+                )?;
             }
             check.finite(&key("origin_rpy"), &j.origin_rpy)?;
             if j.kind != "revolute" {
@@ -177,7 +183,13 @@ impl RobotModel {
         check.non_negative("flange.mass", raw.flange.mass, "kg")?;
         check.finite("flange.origin_xyz", &raw.flange.origin_xyz)?;
         for (a, &x) in raw.flange.origin_xyz.iter().enumerate() {
-            check.within(&format!("flange.origin_xyz[{a}]"), x, ORIGIN_RANGE_M, false, "m")?;
+            check.within(
+                &format!("flange.origin_xyz[{a}]"),
+                x,
+                ORIGIN_RANGE_M,
+                false,
+                "m",
+            )?;
         }
         check.positive(
             "global_limits.control_period",
