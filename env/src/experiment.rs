@@ -367,7 +367,7 @@ impl Experiment {
         c.within(
             "variation.target_error_m",
             v.target_error_m,
-            (0.0, 0.1),
+            (0.0, 1.0),
             false,
             "m",
         )?;
