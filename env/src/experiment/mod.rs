@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::config::ConfigSource;
+use crate::config::{Check, ConfigSource};
 use crate::controller::{ControllerParams, Plan, load_presets};
 use crate::error::{Error, Result};
 use crate::sim::SimConfig;
@@ -68,7 +68,21 @@ impl Experiment {
             .to_string();
         let sim = SimConfig::load(source)?;
         let presets = load_presets(source)?;
-        Self::build(stem, file, spec, sim, &presets)
+        let c = Check { file: &file };
+        // The file's own plan that cannot be made names the file and the tables it comes from
+        // (a replanning for another speed keeps its error).
+        let wrap = |e: Error| match e {
+            Error::Infeasible(m) => c.fail(
+                "[plan] and [target]",
+                format!("expected a strike that can be planned, found: {m}"),
+            ),
+            Error::InvalidArgument { what, message } => c.fail(
+                "[plan] and [target]",
+                format!("expected a strike that can be planned, found: {what}: {message}"),
+            ),
+            e => e,
+        };
+        Self::build(stem, file.clone(), spec, sim, &presets).map_err(wrap)
     }
 
     /// Plans `spec` on `sim` (its load-cell pose replaced by the target) with presets from

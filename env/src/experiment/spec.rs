@@ -150,13 +150,52 @@ impl ExperimentToml {
             })?;
             chosen.push(p.clone());
         }
+        let tm = &self.timing;
+        c.finite("timing", &[tm.t_p, tm.t_b, tm.t_s, tm.t_h, tm.t_l])?;
         self.timing.check().map_err(|m| c.fail("timing", m))?;
+        c.within(
+            "timing.t_l",
+            tm.t_l,
+            (0.0, crate::strike::MAX_EPISODE_S),
+            true,
+            "s",
+        )?;
         let v = &self.variation;
         c.non_negative("variation.q_noise_rad", v.q_noise_rad, "rad")?;
         c.non_negative("variation.qd_noise_rad_s", v.qd_noise_rad_s, "rad/s")?;
         c.non_negative("variation.target_error_m", v.target_error_m, "m")?;
+        // Plausible trial variation (the paper's: 2e-5 rad, 1e-3 rad/s, 1 mm): noise of 1e300
+        // rad once diverged half a second into the trial.
+        c.within(
+            "variation.q_noise_rad",
+            v.q_noise_rad,
+            (0.0, 0.1),
+            false,
+            "rad",
+        )?;
+        c.within(
+            "variation.qd_noise_rad_s",
+            v.qd_noise_rad_s,
+            (0.0, 1.0),
+            false,
+            "rad/s",
+        )?;
+        c.within(
+            "variation.target_error_m",
+            v.target_error_m,
+            (0.0, 1.0),
+            false,
+            "m",
+        )?;
         c.finite("target.surface_center", &self.target.surface_center)?;
         c.finite("plan.v_t", &self.plan.v_t)?;
+        // Every other number the plan reads: a NaN would reach the IK and the SVD of the strike
+        // velocity (which panicked on it) instead of being named here.
+        c.finite("plan.q_default", &self.plan.q_default)?;
+        c.finite("plan.handle", &self.plan.handle)?;
+        c.finite("target.inclination_deg", &[self.target.inclination_deg])?;
+        c.finite("target.inclination_axis", &self.target.inclination_axis)?;
+        c.finite("target.standoff", &[self.target.standoff])?;
         if Vector3::from(self.target.inclination_axis).norm() < 1e-9 {
             return Err(c.fail("target.inclination_axis", "expected a non-zero axis"));
         }

@@ -325,6 +325,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         model = algo.load(model_path, env=venv, device="cpu")
         if report_path.exists():
             report = json.loads(report_path.read_text())
+            # Only evaluations up to the checkpoint (a report is never ahead of it; see
+            # checkpoint() for one behind it).
+            report["history"] = [
+                h for h in report["history"] if h["timesteps"] <= model.num_timesteps
+            ]
         if args.algo == "sac" and (out / "replay.pkl").exists():
             model.load_replay_buffer(out / "replay.pkl")
     elif args.algo == "ppo":
@@ -371,17 +376,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         figures = run_evals(model) | {"timesteps": timesteps}
         if pulse and args.constraint == "lagrangian":
             figures["multiplier"] = float(report["multiplier"])
+        # The checkpoint first, the report last: a run killed in between leaves a report
+        # behind the checkpoint, and --resume redoes this evaluation (deterministic) before
+        # training on, so the best files and the report always agree.
+        _save_model(model, model_path)
+        if args.algo == "sac":
+            tmp = out / "replay.tmp.pkl"
+            model.save_replay_buffer(tmp)
+            os.replace(tmp, out / "replay.pkl")
         report["history"].append(figures)
         best = report["best"]
         if best is None or figures["return"] > best["return"]:
             report["best"] = figures
             _save_model(model, out / "best_model.zip")
             export(model)
-        _save_model(model, model_path)
-        if args.algo == "sac":
-            tmp = out / "replay.tmp.pkl"
-            model.save_replay_buffer(tmp)
-            os.replace(tmp, out / "replay.pkl")
         report["timesteps"] = timesteps
         report["wall_s"] = wall0 + time.perf_counter() - start
         _write_json(report_path, report)
@@ -427,6 +435,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 self._due()
             return True
 
+    if args.resume and report["timesteps"] != model.num_timesteps:
+        checkpoint(model.num_timesteps)
     remaining = d["steps"] - model.num_timesteps
     try:
         if remaining > 0:
