@@ -55,7 +55,7 @@ __all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
 # Defaults per environment (a flag left unset takes its environment's).
 DEFAULTS: dict[str, dict[str, Any]] = {
     "pulse": {
-        "steps": 24576,
+        "steps": 49152,
         "num_envs": 8,
         "n_steps": 32,
         "batch_size": 64,
