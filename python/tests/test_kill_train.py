@@ -30,7 +30,19 @@ import tomllib
 
 pytest.importorskip("stable_baselines3")
 
-SMALL = ["--num-envs", "2", "--n-steps", "64", "--eval-every", "256", "--steps", "768"]
+# The tick trainer (the per-tick environment, a table pulse exported), small.
+SMALL = [
+    "--env",
+    "tick",
+    "--num-envs",
+    "2",
+    "--n-steps",
+    "64",
+    "--eval-every",
+    "256",
+    "--steps",
+    "768",
+]
 
 
 def _train(out: Path, *extra: str) -> subprocess.Popen[bytes]:
@@ -69,6 +81,10 @@ def _all_parse(out: Path) -> int:
                 assert all(len(r) == len(rows[0]) for r in rows), path
         elif path.suffix == ".svg":
             assert path.read_text().rstrip().endswith("</svg>"), path
+        elif path.name.startswith("events.out.tfevents."):
+            # TensorBoard's own append-only record log (when tensorboard is installed): its
+            # reader skips a record torn by a kill; the file must hold at least its header.
+            assert path.parent.name == "logs" and path.stat().st_size > 0, path
         else:
             raise AssertionError(f"{path}: an unexpected file")
         n += 1
