@@ -24,8 +24,8 @@ from hammer_gym import PulseEnvCore, TickEnvCore, TickVecCore
 from hammer_gym.envs import FR3HammerEnv, FR3HammerPulseEnv
 from hammer_gym.vector import FR3HammerVectorEnv
 
-TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v1"]
-PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v1"]
+TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v2"]
+PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v2"]
 HELD_IDS = ["hammer_gym/FR3HammerPulseHeld-v0"]
 INT64 = np.iinfo(np.int64)
 EnvFactory = Callable[..., gymnasium.Env[Any, Any]]
