@@ -35,27 +35,22 @@ __all__ = ["FR3HammerPulseHeldVectorEnv", "FR3HammerPulseVectorEnv"]
 _PARAMS = ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")
 
 
-class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
-    """N ``FR3HammerPulse`` environments struck in parallel in Rust.
-
-    Args:
-        num_envs: number of sub-environments.
-        autoreset_mode: only ``"same_step"`` (an episode is one step).
-        render_mode: only None (render a single ``FR3HammerPulse``).
-        **kwargs: the keyword arguments of ``FR3HammerPulse`` (same defaults; ``model`` as the
-            registered id sets it).
-    """
+class _StrikeBatch(VectorEnv[Any, Any, Any]):
+    """What the one-strike batches share: the argument checks, the spaces of a single
+    environment, the seed streams of the sub-environments, and the same-step autoreset's info
+    (every episode ends with its one step)."""
 
     def __init__(
         self,
-        num_envs: int = 1,
-        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
-        render_mode: str | None = None,
-        **kwargs: Any,
+        num_envs: int,
+        autoreset_mode: AutoresetMode | str,
+        render_mode: str | None,
+        single: Any,
+        options: dict[str, Any],
     ) -> None:
         if render_mode is not None:
             raise ValueError(
-                "render_mode: expected None (render a single FR3HammerPulse), "
+                f"render_mode: expected None (render a single {type(single).__name__}), "
                 f"found {render_mode!r}"
             )
         if autoreset_mode not in (AutoresetMode.SAME_STEP, "same_step", "SAME_STEP"):
@@ -63,10 +58,6 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
                 f"autoreset_mode: expected AutoresetMode.SAME_STEP (an episode is one strike), "
                 f"found {autoreset_mode!r}"
             )
-        # One single environment checks the keyword arguments and gives the spaces and the
-        # core's options.
-        single = FR3HammerPulseEnv(**kwargs)
-        (options,) = single._core.__getnewargs__()
         self._core = PulseVecCore(int(num_envs), options)
         self.num_envs = self._core.num_envs
         self.render_mode = None
@@ -75,12 +66,8 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
         self.single_action_space = single.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        keys = ("target_impulse_Ns", "target_impulse_range_Ns")
-        impulse = any(options.get(k) is not None for k in keys)
-        self._target_key = "reward_impulse" if impulse else "reward_force"
         self._rngs: list[np.random.Generator] = []
         self._obs: npt.NDArray[np.float32] | None = None
-        single.close()
 
     def _draw(self) -> list[int]:
         """The next episode seed of every sub-environment (as a single one's reset draws it)."""
@@ -101,6 +88,71 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
         self._obs = self._core.reset(self._draw())
         return self._obs.copy(), {}
 
+    def _check_reset(self) -> None:
+        if self._obs is None:
+            raise RuntimeError("step() called before reset(): call reset() first")
+
+    def _ended(
+        self,
+        obs: npt.NDArray[np.float32],
+        reward: npt.NDArray[np.float64],
+        values: dict[str, Any],
+        params: npt.NDArray[np.float64],
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        """The step's return for `values` (the info of every sub-environment, whose episodes all
+        ended) and the strikes' parameters `params` (one row per sub-environment)."""
+        everywhere = np.ones(self.num_envs, dtype=np.bool_)
+        values = values | {name: params[:, k] for k, name in enumerate(_PARAMS)}
+        info: dict[str, Any] = {}
+        for k, v in values.items():
+            info[k] = v
+            info[f"_{k}"] = everywhere.copy()
+        final_info = dict(info)
+        # A strike task observes only the plan and the episode's target: the ended episodes'
+        # last observation is their first.
+        info["final_obs"] = self._obs
+        info["_final_obs"] = everywhere.copy()
+        info["final_info"] = final_info
+        info["_final_info"] = everywhere.copy()
+        self._obs = obs.copy()
+        truncated = np.zeros(self.num_envs, dtype=np.bool_)
+        return obs, reward, everywhere.copy(), truncated, info
+
+
+class FR3HammerPulseVectorEnv(_StrikeBatch):
+    """N ``FR3HammerPulse`` environments struck in parallel in Rust.
+
+    Args:
+        num_envs: number of sub-environments.
+        autoreset_mode: only ``"same_step"`` (an episode is one step).
+        render_mode: only None (render a single ``FR3HammerPulse``).
+        **kwargs: the keyword arguments of ``FR3HammerPulse`` (same defaults; ``model`` as the
+            registered id sets it).
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        # One single environment checks the keyword arguments and gives the spaces and the
+        # core's options.
+        single = FR3HammerPulseEnv(**kwargs)
+        (options,) = single._core.__getnewargs__()
+        super().__init__(num_envs, autoreset_mode, render_mode, single, options)
+        keys = ("target_impulse_Ns", "target_impulse_range_Ns")
+        impulse = any(options.get(k) is not None for k in keys)
+        self._target_key = "reward_impulse" if impulse else "reward_force"
+        single.close()
+
     def step(
         self, actions: npt.ArrayLike
     ) -> tuple[
@@ -110,10 +162,8 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
         npt.NDArray[np.bool_],
         dict[str, Any],
     ]:
-        if self._obs is None:
-            raise RuntimeError("step() called before reset(): call reset() first")
+        self._check_reset()
         obs, rewards, peak_tau, figures, params, seeds = self._core.step(actions, self._draw())
-        everywhere = np.ones(self.num_envs, dtype=np.bool_)
         values: dict[str, Any] = {
             "reward_tau": rewards[1],
             self._target_key: rewards[2],
@@ -122,25 +172,10 @@ class FR3HammerPulseVectorEnv(VectorEnv[Any, Any, Any]):
             "impulse_Ns": figures[1],
             "seed": seeds,
         }
-        values.update({name: params[:, k] for k, name in enumerate(_PARAMS)})
-        info: dict[str, Any] = {}
-        for k, v in values.items():
-            info[k] = v
-            info[f"_{k}"] = everywhere.copy()
-        final_info = dict(info)
-        # The pulse task observes only the plan and the episode's target: the ended episodes'
-        # last observation is their first.
-        info["final_obs"] = self._obs
-        info["_final_obs"] = everywhere.copy()
-        info["final_info"] = final_info
-        info["_final_info"] = everywhere.copy()
-        self._obs = obs.copy()
-        terminated = everywhere.copy()
-        truncated = np.zeros(self.num_envs, dtype=np.bool_)
-        return obs, rewards[0], terminated, truncated, info
+        return self._ended(obs, rewards[0], values, params)
 
 
-class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
+class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
     """N ``FR3HammerPulseHeld-v0`` environments struck in parallel in Rust (rayon, GIL released).
 
     Same-step autoreset as :class:`FR3HammerPulseVectorEnv`; sub-environment ``i`` reset with
@@ -165,46 +200,12 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
     ) -> None:
         from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
-        if render_mode is not None:
-            raise ValueError(f"render_mode: expected None, found {render_mode!r}")
-        if autoreset_mode not in (AutoresetMode.SAME_STEP, "same_step", "SAME_STEP"):
-            raise ValueError(
-                f"autoreset_mode: expected AutoresetMode.SAME_STEP (an episode is one strike), "
-                f"found {autoreset_mode!r}"
-            )
         self.single = FR3HammerPulseHeldEnv(**kwargs)
-        self._core = PulseVecCore(int(num_envs), self.single._options)
-        self.num_envs = self._core.num_envs
-        self.render_mode = None
-        self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
-        self.single_observation_space = self.single.observation_space
-        self.single_action_space = self.single.action_space
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._rngs: list[np.random.Generator] = []
-        self._obs: npt.NDArray[np.float32] | None = None
+        super().__init__(num_envs, autoreset_mode, render_mode, self.single, self.single._options)
 
     def set_multiplier(self, value: float) -> None:
         """Sets the penalty's multiplier of every sub-environment."""
         self.single.set_multiplier(value)
-
-    def _draw(self) -> list[int]:
-        return [int(r.integers(0, 2**63 - 1)) for r in self._rngs]
-
-    def reset(
-        self,
-        *,
-        seed: int | Sequence[int] | None = None,
-        options: dict[str, Any] | None = None,
-    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        check_no_reset_options(options)
-        if seed is None:
-            if not self._rngs:
-                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
-        else:
-            self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
-        self._obs = self._core.reset(self._draw())
-        return self._obs.copy(), {}
 
     def step(
         self, actions: npt.ArrayLike
@@ -217,8 +218,7 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
     ]:
         from hammer_gym.envs.pulse_held import check_actions
 
-        if self._obs is None:
-            raise RuntimeError("step() called before reset(): call reset() first")
+        self._check_reset()
         a = check_actions(actions, (self.num_envs, *self.single.action_shape))
         values, speeds = self.single.values_and_speeds(a)
         speed_list = None if speeds is None else [float(s) for s in speeds]
@@ -227,10 +227,8 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
         )
         target = self.single.target_force_N
         reward_force, err, in_band = self.single.force_terms(figures[0], target)
-        reward = rewards[1] + reward_force
-        everywhere = np.ones(self.num_envs, dtype=np.bool_)
         speed = np.full(self.num_envs, self.single.start_speed_m_s) if speeds is None else speeds
-        values_out: dict[str, Any] = {
+        info: dict[str, Any] = {
             "reward_tau": rewards[1],
             "reward_force": reward_force,
             "peak_tau_Nm": peak_tau,
@@ -241,15 +239,4 @@ class FR3HammerPulseHeldVectorEnv(VectorEnv[Any, Any, Any]):
             "speed_m_s": speed,
             "seed": seeds,
         }
-        values_out.update({name: params[:, k] for k, name in enumerate(_PARAMS)})
-        info: dict[str, Any] = {}
-        for k, v in values_out.items():
-            info[k] = v
-            info[f"_{k}"] = everywhere.copy()
-        final_info = dict(info)
-        info["final_obs"] = self._obs
-        info["_final_obs"] = everywhere.copy()
-        info["final_info"] = final_info
-        info["_final_info"] = everywhere.copy()
-        self._obs = obs.copy()
-        return obs, reward, everywhere.copy(), np.zeros(self.num_envs, dtype=np.bool_), info
+        return self._ended(obs, rewards[1] + reward_force, info, params)
