@@ -221,33 +221,11 @@ fn tune_killed_anywhere_resumes_to_the_uninterrupted_result() {
     );
 }
 
-const CALIBRATION: &str = r#"
-[search]
-seed = 3
-budget = 24
-sigma = 0.3
-
-[[parameter]]
-name = "k_g"
-keys = ["hammer.toml:mount.stiffness"]
-lower = 200.0
-upper = 800.0
-log = true
-
-[[target]]
-name = "Exp 2 B joint 7"
-experiment = "exp2"
-controller = "B"
-quantity = "tau"
-joint = 7
-value = 11.0
-"#;
-
 #[test]
 fn calibrate_killed_anywhere_resumes_to_the_uninterrupted_result() {
     let dir = cli::scratch("kill-calibrate-spec");
     let spec = dir.join("small.toml");
-    std::fs::write(&spec, CALIBRATION).unwrap();
+    std::fs::write(&spec, cli::small_calibration(24)).unwrap();
     kill_and_resume(
         "calibrate",
         &strings(&["calibrate", spec.to_str().unwrap()]),

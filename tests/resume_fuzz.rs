@@ -236,33 +236,11 @@ const TUNE: [&str; 9] = [
     "0",
 ];
 
-const CALIBRATION: &str = r#"
-[search]
-seed = 3
-budget = 12
-sigma = 0.3
-
-[[parameter]]
-name = "k_g"
-keys = ["hammer.toml:mount.stiffness"]
-lower = 200.0
-upper = 800.0
-log = true
-
-[[target]]
-name = "Exp 2 B joint 7"
-experiment = "exp2"
-controller = "B"
-quantity = "tau"
-joint = 7
-value = 11.0
-"#;
-
 #[test]
 fn damaged_resume_files_are_refused_naming_the_file_or_resume_exactly() {
     let base = cli::scratch("resume-fuzz");
     let spec = base.join("small.toml");
-    std::fs::write(&spec, CALIBRATION).unwrap();
+    std::fs::write(&spec, cli::small_calibration(12)).unwrap();
     let cal_args = ["calibrate", spec.to_str().unwrap()];
     // Finished runs, and the states of other searches.
     let (tune_dir, cal_dir) = (base.join("tune"), base.join("calibrate"));
@@ -279,7 +257,7 @@ fn damaged_resume_files_are_refused_naming_the_file_or_resume_exactly() {
     let other_spec = base.join("other.toml");
     std::fs::write(
         &other_spec,
-        CALIBRATION.replace("value = 11.0", "value = 12.0"),
+        cli::small_calibration(12).replace("value = 11.0", "value = 12.0"),
     )
     .unwrap();
     let other_cal = base.join("calibrate-other");

@@ -86,3 +86,31 @@ pub fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     assert!(!rows.is_empty(), "{}: no rows", path.display());
     (header, rows)
 }
+
+/// A small calibration file (`hammer calibrate`): the grip stiffness fitted to Exp 2 B's joint
+/// 7 with a budget of `budget` evaluations, for the kill and resume tests.
+pub fn small_calibration(budget: usize) -> String {
+    format!(
+        r#"
+[search]
+seed = 3
+budget = {budget}
+sigma = 0.3
+
+[[parameter]]
+name = "k_g"
+keys = ["hammer.toml:mount.stiffness"]
+lower = 200.0
+upper = 800.0
+log = true
+
+[[target]]
+name = "Exp 2 B joint 7"
+experiment = "exp2"
+controller = "B"
+quantity = "tau"
+joint = 7
+value = 11.0
+"#
+    )
+}
