@@ -75,13 +75,13 @@ pub type GripMat = SMatrix<f64, 8, 8>;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GripScheme {
-    /// Backward Euler: L-stable, first order. The contact steps (25-100 us, where the impulse
+    /// Backward Euler: L-stable, first order. The contact steps (25-250 us, where the impulse
     /// must see the grip's end-of-step velocity) use it.
     BackwardEuler,
     /// The trapezoidal rule: the grip torque averaged over the step, `phi` advanced by the mean
-    /// rate. Second order and free of numerical damping in the grip's own (slow) mode, which
-    /// backward Euler damps by `omega dt / 2` (at 0.5 ms about 0.025, as much as the fitted grip's
-    /// own damping ratio of 0.03). The flight steps use it.
+    /// rate. Free of numerical damping in the grip's own (slow) mode, which backward Euler damps
+    /// by `omega dt / 2` (at 0.5 ms about 0.025, as much as the grip's own damping ratio of
+    /// 0.03-0.045 in the fits). The flight steps use it.
     Trapezoidal,
 }
 
@@ -367,8 +367,8 @@ impl GripWorld {
     }
 
     /// One step on `terms` (evaluated at most a few steps ago, for their step length): the
-    /// linearly implicit step of the arm and grip (the grip by `terms`' scheme) under the sensor torques `tau_j` (N m)
-    /// from the gear step and, if `contact`, the speculative contact impulse (N s, returned) and
+    /// linearly implicit step of the arm and grip (the grip by `terms`' scheme) under the sensor
+    /// torques `tau_j` (N m) from the gear step and, if `contact`, the speculative contact impulse (N s, returned) and
     /// the plate's step (its exact `flow`, or its semi-implicit step with the head). Without
     /// `contact` the plate is left to the caller.
     pub fn step(
