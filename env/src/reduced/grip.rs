@@ -368,9 +368,9 @@ impl GripWorld {
 
     /// One step on `terms` (evaluated at most a few steps ago, for their step length): the
     /// linearly implicit step of the arm and grip (the grip by `terms`' scheme) under the sensor
-    /// torques `tau_j` (N m) from the gear step and, if `contact`, the speculative contact impulse (N s, returned) and
-    /// the plate's step (its exact `flow`, or its semi-implicit step with the head). Without
-    /// `contact` the plate is left to the caller.
+    /// torques `tau_j` (N m) from the gear step and, if `contact`, the speculative contact
+    /// impulse (N s, returned) and the plate's step (its exact `flow`, or its semi-implicit step
+    /// with the head). Without `contact` the plate is left to the caller.
     pub fn step(
         &mut self,
         terms: &GripTerms,
