@@ -39,7 +39,49 @@ from hammer_gym.vector import tick_options
 __all__ = ["HammerVecEnv", "PulseHeldVecEnv"]
 
 
-class HammerVecEnv(VecEnv):
+class _RustBatch(VecEnv):
+    """What the SB3 views of the native batches share: the sub-environments live in Rust, so
+    they have no wrappers, images, methods to call or attributes to set (``_set_attr_hint`` says
+    what to use instead)."""
+
+    _set_attr_hint = "they have no settable attributes"
+
+    def close(self) -> None:
+        pass
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(
+            f"set_attr({attr_name!r}): the sub-environments of {type(self).__name__} live in "
+            f"Rust; {self._set_attr_hint}"
+        )
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        raise AttributeError(
+            f"env_method({method_name!r}): the sub-environments of {type(self).__name__} live "
+            "in Rust and have no methods to call"
+        )
+
+    def env_is_wrapped(self, wrapper_class: type[Any], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]
+
+
+class HammerVecEnv(_RustBatch):
     """N ``FR3Hammer-v0`` environments stepped in parallel in Rust, as an SB3 ``VecEnv``.
 
     Args:
@@ -106,46 +148,12 @@ class HammerVecEnv(VecEnv):
         reward = rewards[0].astype(np.float32)
         return obs, reward, terminated.copy(), infos
 
-    def close(self) -> None:
-        pass
-
-    def _indices(self, indices: VecEnvIndices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
-
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         value = getattr(self, attr_name)
         return [value for _ in self._indices(indices)]
 
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        raise AttributeError(
-            f"set_attr({attr_name!r}): the sub-environments of HammerVecEnv live in Rust and "
-            "have no settable attributes"
-        )
 
-    def env_method(
-        self,
-        method_name: str,
-        *method_args: Any,
-        indices: VecEnvIndices = None,
-        **method_kwargs: Any,
-    ) -> list[Any]:
-        raise AttributeError(
-            f"env_method({method_name!r}): the sub-environments of HammerVecEnv live in Rust "
-            "and have no methods to call"
-        )
-
-    def env_is_wrapped(self, wrapper_class: type[Any], indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
-
-    def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None for _ in range(self.num_envs)]
-
-
-class PulseHeldVecEnv(VecEnv):
+class PulseHeldVecEnv(_RustBatch):
     """N ``FR3HammerPulseHeld-v0`` strikes in parallel in Rust, as an SB3 ``VecEnv``.
 
     The batch :class:`hammer_gym.pulse_vector.FR3HammerPulseHeldVectorEnv` with SB3's
@@ -159,6 +167,8 @@ class PulseHeldVecEnv(VecEnv):
         num_envs: number of sub-environments.
         **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v0``.
     """
+
+    _set_attr_hint = "use set_multiplier()"
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
         from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
@@ -215,43 +225,10 @@ class PulseHeldVecEnv(VecEnv):
             infos.append(d)
         return obs, reward.astype(np.float32), terminated.copy(), infos
 
-    def close(self) -> None:
-        pass
-
-    def _indices(self, indices: VecEnvIndices) -> list[int]:
-        if indices is None:
-            return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
-
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         value = getattr(self.batch.single, attr_name)
         return [value for _ in self._indices(indices)]
 
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        raise AttributeError(
-            f"set_attr({attr_name!r}): the sub-environments of PulseHeldVecEnv live in Rust; "
-            "use set_multiplier()"
-        )
-
     def set_multiplier(self, value: float) -> None:
         """Sets the Lagrangian multiplier of every sub-environment."""
         self.batch.set_multiplier(value)
-
-    def env_method(
-        self,
-        method_name: str,
-        *method_args: Any,
-        indices: VecEnvIndices = None,
-        **method_kwargs: Any,
-    ) -> list[Any]:
-        raise AttributeError(
-            f"env_method({method_name!r}): the sub-environments of PulseHeldVecEnv live in Rust"
-        )
-
-    def env_is_wrapped(self, wrapper_class: type[Any], indices: VecEnvIndices = None) -> list[bool]:
-        return [False for _ in self._indices(indices)]
-
-    def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None for _ in range(self.num_envs)]

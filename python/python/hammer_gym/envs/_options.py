@@ -153,11 +153,12 @@ def sub_env_seeds(seed: int | Sequence[int], num_envs: int) -> list[int]:
     return seeds
 
 
-def check_no_reset_options(options: dict[str, Any] | None) -> None:
-    """Raises ValueError for reset options of a batch (its options are `make_vec`'s keywords)."""
+def check_no_reset_options(options: dict[str, Any] | None, maker: str = "make_vec") -> None:
+    """Raises ValueError for reset options: an environment's options are keywords of `maker`
+    (`make` for a single one, `make_vec` for a batch)."""
     if options:
         raise ValueError(
-            f"reset options: expected none (options are keyword arguments of make_vec), "
+            f"reset options: expected none (options are keyword arguments of {maker}), "
             f"found {sorted(options)}"
         )
 

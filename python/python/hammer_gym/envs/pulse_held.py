@@ -12,7 +12,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
-from hammer_gym.envs._options import check_seed, check_unknown
+from hammer_gym.envs._options import check_no_reset_options, check_seed, check_unknown
 from hammer_gym.envs._render import draw_scene
 from hammer_gym.envs.pulse_v0 import _OBS_HIGH
 
@@ -280,11 +280,7 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         seed = check_seed(seed)
-        if options:
-            raise ValueError(
-                f"reset options: expected none (options are keyword arguments of make), "
-                f"found {sorted(options)}"
-            )
+        check_no_reset_options(options, "make")
         super().reset(seed=seed)
         episode_seed = int(self.np_random.integers(0, 2**63 - 1))
         obs = self._core.reset(episode_seed)

@@ -14,6 +14,7 @@ from gymnasium import spaces
 from hammer_gym._core import PulseEnvCore
 from hammer_gym.envs._options import (
     SHARED_KEYS,
+    check_no_reset_options,
     check_seed,
     check_unknown,
     expand_shared_doc,
@@ -246,11 +247,7 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         seed = check_seed(seed)
-        if options:
-            raise ValueError(
-                f"reset options: expected none (options are keyword arguments of make), "
-                f"found {sorted(options)}"
-            )
+        check_no_reset_options(options, "make")
         super().reset(seed=seed)
         episode_seed = int(self.np_random.integers(0, 2**63 - 1))
         obs = self._core.reset(episode_seed)

@@ -15,6 +15,7 @@ from gymnasium import spaces
 from hammer_gym._core import TickEnvCore
 from hammer_gym.envs._options import (
     SHARED_KEYS,
+    check_no_reset_options,
     check_seed,
     check_unknown,
     expand_shared_doc,
@@ -273,11 +274,7 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         seed = check_seed(seed)
-        if options:
-            raise ValueError(
-                f"reset options: expected none (options are keyword arguments of make), "
-                f"found {sorted(options)}"
-            )
+        check_no_reset_options(options, "make")
         super().reset(seed=seed)
         if seed is not None:
             self._core.seed(seed)
