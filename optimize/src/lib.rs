@@ -6,6 +6,8 @@
 //! - [`settings`]: `configs/tune.toml` (bounds, search, refinement).
 //! - [`objective`]: the tuning problem: a strike scored against the target.
 //! - [`tune`]: `hammer tune`'s search, CMA-ES over full simulated strikes.
+//! - [`draws`]: one pulse over a distribution of tasks, and one per task (the baselines of
+//!   learning that adapts).
 //! - [`refine`]: the free-form joint-7 pulse refined by sequential clarabel QPs.
 //! - [`session`]: a whole tuning run (search, refinement, report, files): the CLI's and
 //!   Python's entry point.
@@ -13,6 +15,7 @@
 
 pub mod calibrate;
 pub mod cmaes;
+pub mod draws;
 mod error;
 pub mod objective;
 pub mod refine;

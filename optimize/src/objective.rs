@@ -110,7 +110,20 @@ impl Problem {
         target: Target,
         weights: [f64; DOF],
     ) -> Result<Self, Error> {
-        let mut exp = Experiment::load(source, &cfg.search.experiment)?;
+        let exp = Experiment::load(source, &cfg.search.experiment)?;
+        Self::with_experiment(source, exp, cfg, target, weights)
+    }
+
+    /// As [`Problem::new`] in the experiment `exp` (for example one draw of a task
+    /// distribution, [`crate::draws::DrawSet`]) in place of `cfg.search.experiment`'s; the base
+    /// preset still comes from `source`'s `controllers.toml`.
+    pub fn with_experiment(
+        source: &ConfigSource,
+        mut exp: Experiment,
+        cfg: TuneConfig,
+        target: Target,
+        weights: [f64; DOF],
+    ) -> Result<Self, Error> {
         exp.spec.variation.q_noise_rad = 0.0;
         exp.spec.variation.qd_noise_rad_s = 0.0;
         exp.spec.variation.target_error_m = 0.0;

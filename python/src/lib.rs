@@ -3,7 +3,7 @@
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the MuJoCo scene and the
 //! strike plan ([`mjcf`]), the PD strike ([`simulate`]), the pulse task's single and batched
-//! cores ([`pulse`], [`pulse_vec`]), the tick task's single and batched cores
+//! cores ([`pulse`], [`pulse_vec`]), the draws of a task distribution ([`draws`]), the tick task's single and batched cores
 //! ([`tick`], [`tick_vec`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
 //! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
@@ -12,6 +12,7 @@
 
 pub mod calibrate;
 pub mod convert;
+pub mod draws;
 pub mod errors;
 pub mod experiment;
 pub mod fr3;
@@ -31,6 +32,8 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     use crate::calibrate::calibrate;
+    #[pymodule_export]
+    use crate::draws::DrawsCore;
     #[pymodule_export]
     use crate::experiment::experiment;
     #[pymodule_export]

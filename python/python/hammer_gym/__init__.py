@@ -99,6 +99,14 @@ if "hammer_gym/FR3HammerPulseHeld-v0" not in gymnasium.registry:
         entry_point="hammer_gym.envs.pulse_held:FR3HammerPulseHeldEnv",
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseHeldVectorEnv",
     )
+# The pulse chosen per target after a probe strike, on a task distribution (stiffness x10,
+# height, tilt, target force): learning that adapts.
+if "hammer_gym/FR3HammerPulseAdapt-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3HammerPulseAdapt-v0",
+        entry_point="hammer_gym.envs.pulse_adapt:FR3HammerPulseAdaptEnv",
+        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseAdaptVectorEnv",
+    )
 
 __all__ = [
     "ConfigError",

@@ -1,7 +1,7 @@
 """Stubs of the compiled module hammer_gym._core (hand-written; checked by mypy.stubtest)."""
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Final, TypeAlias
 
 import numpy as np
@@ -13,6 +13,7 @@ from hammer_gym._types import StrikeSummary, TuneReport
 __all__ = [
     "DOF",
     "ConfigError",
+    "DrawsCore",
     "HammerError",
     "PulseEnvCore",
     "PulseVecCore",
@@ -124,6 +125,39 @@ def experiment(
     franka_logs: bool = False,
 ) -> dict[str, Any]:
     """Run an experiment or comparison (``hammer experiment``/``compare``); return the summary."""
+
+@final
+class DrawsCore:
+    """The draws of a task distribution, one tuning problem each (the varying-target
+    comparison's baselines, ``hammer_gym.adapt``); every method strikes at each draw's target
+    force (the speed iterated, within 0.5 %) with the GIL released."""
+
+    def __new__(cls, options: dict[str, Any], seeds: Sequence[int]) -> Self: ...
+    def episodes(self) -> list[dict[str, Any]]:
+        """The draws (seed, stiffness_scale, height_offset_m, inclination_offset_deg,
+        target_force_N)."""
+    def at_target(self, values: Sequence[float]) -> dict[str, Any]:
+        """Every draw struck with the five values: peak_tau_Nm (N, 7), peak_force_N, speed_m_s,
+        objective, feasible."""
+    def at_target_each(self, values: Sequence[Sequence[float]]) -> dict[str, Any]:
+        """As ``at_target`` with one row of values per draw."""
+    def tune_fixed(
+        self,
+        start: Sequence[float],
+        budget: int,
+        seed: int,
+        progress: Callable[[int, int, float], object] | None = None,
+    ) -> dict[str, Any]:
+        """The single best fixed pulse over the draws (CMA-ES): ``at_target``'s keys plus
+        values (1, 5) and evaluations."""
+    def tune_each(
+        self,
+        start: Sequence[float],
+        budget: int,
+        seed: int,
+        progress: Callable[[int, int, float], object] | None = None,
+    ) -> dict[str, Any]:
+        """A pulse tuned per draw: ``at_target``'s keys plus values (N, 5) and evaluations."""
 
 @final
 class PulseVecCore:

@@ -30,7 +30,11 @@ from hammer_gym._core import PulseVecCore
 from hammer_gym.envs._options import check_no_reset_options, sub_env_seeds
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
 
-__all__ = ["FR3HammerPulseHeldVectorEnv", "FR3HammerPulseVectorEnv"]
+__all__ = [
+    "FR3HammerPulseAdaptVectorEnv",
+    "FR3HammerPulseHeldVectorEnv",
+    "FR3HammerPulseVectorEnv",
+]
 
 _PARAMS = ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")
 
@@ -239,4 +243,110 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
             "speed_m_s": speed,
             "seed": seeds,
         }
+        return self._ended(obs, rewards[1] + reward_force, info, params)
+
+
+class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
+    """N ``FR3HammerPulseAdapt-v0`` environments struck in parallel in Rust (rayon, GIL released).
+
+    Same-step autoreset as :class:`FR3HammerPulseVectorEnv`: each step strikes every
+    sub-environment's target with its action, draws the next targets and runs their probes (a
+    second batched strike), so one step costs two strikes per sub-environment. Sub-environment
+    ``i`` reset with ``seed + i`` reproduces a single ``FR3HammerPulseAdapt-v0`` reset with
+    ``seed + i``, bit for bit.
+
+    Args:
+        num_envs: number of sub-environments.
+        autoreset_mode: only ``"same_step"``.
+        render_mode: only None.
+        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v0``.
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        from hammer_gym.envs.pulse_adapt import FR3HammerPulseAdaptEnv
+
+        self.single = FR3HammerPulseAdaptEnv(**kwargs)
+        super().__init__(num_envs, autoreset_mode, render_mode, self.single, self.single._options)
+        self._targets = np.zeros(self.num_envs)
+
+    def _probe(self, seeds: Sequence[int]) -> npt.NDArray[np.float32]:
+        """Probes the episodes ``seeds`` (the core's present ones), restarts them, and returns
+        their observations."""
+        from hammer_gym.envs.pulse_adapt import probe_obs
+
+        center = np.tile(self.single.center, (self.num_envs, 1))
+        _, _, peak_tau, figures, _, _ = self._core.strike(center, None, list(seeds))
+        draws = self.single._core
+        targets = []
+        for s in seeds:
+            draws.reset(s)
+            episode = draws.episode()
+            assert episode is not None  # reset above
+            targets.append(float(episode["target_force_N"]))
+        self._targets = np.array(targets)
+        return probe_obs(self._targets, figures[0], figures[1], peak_tau)
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
+        check_no_reset_options(options)
+        if seed is None:
+            if not self._rngs:
+                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        else:
+            self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
+        seeds = self._draw()
+        self._core.reset(seeds)
+        self._obs = self._probe(seeds)
+        return self._obs.copy(), {}
+
+    def set_multiplier(self, value: float) -> None:
+        """Sets the penalty's multiplier of every sub-environment."""
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"multiplier: expected a finite value >= 0, found {value}")
+        self.single.multiplier = float(value)
+
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        from hammer_gym.envs.pulse_held import check_actions
+
+        self._check_reset()
+        assert self._obs is not None
+        a = check_actions(actions, (self.num_envs, *self.single.action_shape))
+        values, speeds = self.single.values_and_speeds(a, self.single.start_speeds(self._obs))
+        next_seeds = self._draw()
+        _, rewards, peak_tau, figures, params, seeds = self._core.strike(
+            values, [float(s) for s in speeds], next_seeds
+        )
+        targets = self._targets
+        reward_force, err, in_band = self.single.force_terms(figures[0], targets)
+        info: dict[str, Any] = {
+            "reward_tau": rewards[1],
+            "reward_force": reward_force,
+            "peak_tau_Nm": peak_tau,
+            "peak_force_N": figures[0],
+            "impulse_Ns": figures[1],
+            "force_error": err,
+            "in_band": in_band,
+            "speed_m_s": speeds,
+            "target_force_N": targets,
+            "seed": seeds,
+        }
+        obs = self._probe(next_seeds)
         return self._ended(obs, rewards[1] + reward_force, info, params)

@@ -36,7 +36,7 @@ from hammer_gym.envs._options import seed_int
 from hammer_gym.envs.tick_v0 import observation_bounds
 from hammer_gym.vector import tick_options
 
-__all__ = ["HammerVecEnv", "PulseHeldVecEnv"]
+__all__ = ["HammerVecEnv", "PulseAdaptVecEnv", "PulseHeldVecEnv"]
 
 
 class _RustBatch(VecEnv):
@@ -173,7 +173,11 @@ class PulseHeldVecEnv(_RustBatch):
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
         from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
 
-        self.batch = FR3HammerPulseHeldVectorEnv(num_envs, **kwargs)
+        self._wrap(FR3HammerPulseHeldVectorEnv(num_envs, **kwargs))
+
+    def _wrap(self, batch: Any) -> None:
+        """Wraps the Gymnasium batch ``batch`` (one of ``hammer_gym.pulse_vector``'s)."""
+        self.batch = batch
         self.render_mode = None
         super().__init__(
             self.batch.num_envs, self.batch.single_observation_space, self.batch.single_action_space
@@ -205,7 +209,8 @@ class PulseHeldVecEnv(_RustBatch):
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = [{} for _ in range(self.num_envs)]
-        return obs
+        out: npt.NDArray[np.float32] = obs
+        return out
 
     def step_async(self, actions: npt.NDArray[Any]) -> None:
         self._actions = np.asarray(actions)
@@ -232,3 +237,19 @@ class PulseHeldVecEnv(_RustBatch):
     def set_multiplier(self, value: float) -> None:
         """Sets the Lagrangian multiplier of every sub-environment."""
         self.batch.set_multiplier(value)
+
+
+class PulseAdaptVecEnv(PulseHeldVecEnv):
+    """N ``FR3HammerPulseAdapt-v0`` strikes in parallel in Rust, as an SB3 ``VecEnv``: the batch
+    :class:`hammer_gym.pulse_vector.FR3HammerPulseAdaptVectorEnv` with the semantics of
+    :class:`PulseHeldVecEnv` (each info also holds the struck draw's ``target_force_N``).
+
+    Args:
+        num_envs: number of sub-environments.
+        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v0``.
+    """
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        from hammer_gym.pulse_vector import FR3HammerPulseAdaptVectorEnv
+
+        self._wrap(FR3HammerPulseAdaptVectorEnv(num_envs, **kwargs))

@@ -7,6 +7,11 @@ Two environments (``--env``), each with its own defaults:
   the speed as a sixth action), the force held in a +-1 % band (``--constraint``: ``band``,
   ``lagrangian`` or ``soft``). Target: P1's own force unless ``--target-force``. The native
   batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
+- ``adapt``: ``FR3HammerPulseAdapt-v0``, one strike on a drawn target (stiffness x10, height,
+  tilt, target force) after a probe strike: the policy adapts the pulse, lift-up and speed to
+  what the probe shows (:class:`hammer_gym.sb3.PulseAdaptVecEnv`). No single preset can stand
+  for it: ``python -m hammer_gym.adapt --learned OUT/best_model.zip`` compares it with B, P1,
+  the best fixed pulse and per-draw tuned pulses on seeded draws.
 - ``tick``: ``FR3Hammer-v2``, an extra joint-7 torque every 1 kHz tick on top of preset B
   (:class:`hammer_gym.sb3.HammerVecEnv`), the learned torques exported as a table pulse.
 
@@ -61,6 +66,18 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "batch_size": 64,
         "eval_every": 512,
         "eval_episodes": 5,
+        "preset": "P1",
+        "target_weight": 10.0,
+        "log_std_init": -1.0,
+        "learning_starts": 256,
+    },
+    "adapt": {
+        "steps": 40960,
+        "num_envs": 8,
+        "n_steps": 64,
+        "batch_size": 128,
+        "eval_every": 4096,
+        "eval_episodes": 16,
         "preset": "P1",
         "target_weight": 10.0,
         "log_std_init": -1.0,
@@ -158,7 +175,9 @@ def _parser() -> argparse.ArgumentParser:
         "for `hammer compare`. Unset flags take their environment's defaults "
         f"(pulse: {DEFAULTS['pulse']}; tick: {DEFAULTS['tick']}).",
     )
-    p.add_argument("--env", choices=["pulse", "tick"], default="pulse", help="the environment")
+    p.add_argument(
+        "--env", choices=["pulse", "adapt", "tick"], default="pulse", help="the environment"
+    )
     p.add_argument("--algo", choices=["ppo", "sac"], default="ppo", help="the learner")
     p.add_argument("--steps", type=int, default=None, help="environment steps in all")
     p.add_argument("--out", type=Path, default=Path("out/train"), help="output directory")
@@ -217,6 +236,13 @@ def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
             "model": "fitted",
             "config_dir": config_dir,
         }
+    if args.env == "adapt":
+        return {
+            "experiment": args.experiment,
+            "target_weight": d["target_weight"],
+            "band": args.band,
+            "config_dir": config_dir,
+        }
     options: dict[str, Any] = {
         "preset": d["preset"],
         "experiment": args.experiment,
@@ -241,7 +267,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.logger import configure
 
-        from hammer_gym.sb3 import HammerVecEnv, PulseHeldVecEnv
+        from hammer_gym.sb3 import HammerVecEnv, PulseAdaptVecEnv, PulseHeldVecEnv
     except ImportError as e:
         print(f"hammer_gym.train needs stable-baselines3 (pip install stable-baselines3): {e}")
         return 2
@@ -268,11 +294,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(1)
     options = _env_options(args, d)
     pulse = args.env == "pulse"
+    adapt = args.env == "adapt"
     try:
-        if pulse:
+        if adapt:
+            from hammer_gym.envs.pulse_adapt import FR3HammerPulseAdaptEnv
+
+            venv: Any = PulseAdaptVecEnv(d["num_envs"], **options)
+            eval_env: Any = FR3HammerPulseAdaptEnv(**(options | {"target_weight": EVAL_WEIGHT}))
+            run_eval = evaluate_pulse
+            env_id = "hammer_gym/FR3HammerPulseAdapt-v0"
+        elif pulse:
             from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
-            venv: Any = PulseHeldVecEnv(d["num_envs"], **options)
+            venv = PulseHeldVecEnv(d["num_envs"], **options)
             # Fix the target to the resolved one (P1's force if unset) for every env after.
             options["target_force_N"] = venv.single.target_force_N
             eval_options = options | {
@@ -280,7 +314,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "target_weight": EVAL_WEIGHT,
                 "sensor_noise": True,
             }
-            eval_env: Any = FR3HammerPulseHeldEnv(**eval_options)
+            eval_env = FR3HammerPulseHeldEnv(**eval_options)
             run_eval = evaluate_pulse
             env_id = "hammer_gym/FR3HammerPulseHeld-v0"
         else:
@@ -363,6 +397,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall0 = float(report["wall_s"])
 
     def export(policy: Any) -> None:
+        if adapt:
+            return  # a policy of the draw, not one preset: python -m hammer_gym.adapt
         if pulse:
             action, _ = policy.predict(eval_env.reset(seed=eval_seeds[0])[0], deterministic=True)
             text = eval_env.preset_file(
@@ -452,6 +488,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     if not report["history"] or report["history"][-1]["timesteps"] != model.num_timesteps:
         checkpoint(model.num_timesteps)
+    b = report["best"]
+    if adapt:
+        report["wall_s"] = wall0 + time.perf_counter() - start
+        _write_json(report_path, report)
+        print(
+            f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "
+            f"{b['peak_tau_Nm'][6]:.2f} N m (P1 at the start speed "
+            f"{baseline['peak_tau_Nm'][6]:.2f}) over {len(eval_seeds)} held-out draws; wrote "
+            f"{out / 'best_model.zip'} and {report_path}; compare it: python -m hammer_gym.adapt "
+            f"--learned {out / 'best_model.zip'}"
+        )
+        return 0
     # The best policy's controller, on the experiment's seeded trials beside B and P1.
     presets = list(dict.fromkeys(["B", "P1", d["preset"]]))
     comparison = experiment(
@@ -465,7 +513,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     report["wall_s"] = wall0 + time.perf_counter() - start
     _write_json(report_path, report)
     print(comparison["table"], end="")
-    b = report["best"]
     print(
         f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "
         f"{b['peak_tau_Nm'][6]:.2f} N m (preset {d['preset']} alone "

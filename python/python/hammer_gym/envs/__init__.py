@@ -6,10 +6,18 @@
   five parameters of the paper's controller), one full strike per step.
 - ``hammer_gym/FR3HammerPulseHeld-v0``: :class:`FR3HammerPulseHeldEnv`, the same at a held force
   (the strike speed in the action, a residual on P1, a band penalty on the force).
+- ``hammer_gym/FR3HammerPulseAdapt-v0``: :class:`FR3HammerPulseAdaptEnv`, one strike on a drawn
+  target (stiffness, height, tilt, force) after a probe strike whose figures it observes.
 """
 
+from hammer_gym.envs.pulse_adapt import FR3HammerPulseAdaptEnv
 from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
 from hammer_gym.envs.tick_v0 import FR3HammerEnv
 
-__all__ = ["FR3HammerEnv", "FR3HammerPulseEnv", "FR3HammerPulseHeldEnv"]
+__all__ = [
+    "FR3HammerEnv",
+    "FR3HammerPulseAdaptEnv",
+    "FR3HammerPulseEnv",
+    "FR3HammerPulseHeldEnv",
+]

@@ -1,0 +1,296 @@
+"""``python -m hammer_gym.adapt``: B, P1, the best fixed pulse, a learned policy and per-draw
+tuned pulses on the same seeded draws of a task distribution.
+
+The distribution is ``FR3HammerPulseAdapt-v0``'s (``DISTRIBUTION``: load-cell stiffness scale
+in [0.3, 3], height +-1 cm, tilt +-15 deg, target force U(900, 1500) N). Draw ``k`` is the
+episode of ``FR3HammerPulseAdapt-v0`` reset with ``seed + k``, so the learned policy and every
+baseline strike the same targets. The controllers:
+
+- ``B`` and ``P1``: the paper's presets;
+- ``fixed``: the single best fixed pulse over the draws: one set of pulse and lift-up values,
+  CMA-ES (seeded, ``--budget`` controllers) on the mean joint-7 peak over the draws
+  (:meth:`hammer_gym._core.DrawsCore.tune_fixed`);
+- ``learned`` (with ``--learned MODEL``, from ``python -m hammer_gym.train --env adapt``): the
+  policy's pulse per draw from what its probe strike showed. Reported twice: ``learned`` at the
+  speed the policy chose (one shot: its force error is reported), and ``learned@F*`` with the
+  policy's pulse and lift-up but the speed set as for every other controller;
+- ``per-draw``: a pulse tuned per draw (``--each-budget`` controllers each), the upper bound.
+
+**Equal force.** Every controller but ``learned`` strikes each draw at its target force: the
+speed iterated on the controller's own strikes until the peak force is within 0.5 % (at most 5
+strikes; :func:`hammer_optimize`'s ``Problem::at_target``). The table gives each one's mean
+joint-7 peak ``|tau_J7 - g7|`` over the draws, against B, P1 and the fixed pulse, and its force
+errors. Files in ``--out`` (atomically): ``adapt.json`` (every draw and controller) and
+``adapt.svg`` (joint-7 peak against the stiffness scale, one line per controller). The same
+arguments give the same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hammer_gym._core import DrawsCore, HammerError
+from hammer_gym.envs.pulse_adapt import DISTRIBUTION, FR3HammerPulseAdaptEnv
+
+__all__ = ["adapt", "main"]
+
+B_VALUES = [0.0, 100.0, 0.002, 60.0, 100.0]  # B: no pulse (alpha 0), Eq. 25's lift-up
+COLORS = {
+    "B": "#444444",
+    "P1": "#1f77b4",
+    "fixed": "#2ca02c",
+    "learned": "#d62728",
+    "learned@F*": "#ff9896",
+    "per-draw": "#9467bd",
+}
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _load_policy(path: Path) -> Any:
+    from stable_baselines3 import PPO, SAC
+
+    report = path.parent / "report.json"
+    algo = json.loads(report.read_text()).get("algo", "ppo") if report.exists() else "ppo"
+    return (SAC if algo == "sac" else PPO).load(path, device="cpu")
+
+
+def _svg(stiffness: np.ndarray, rows: dict[str, np.ndarray], title: str) -> str:
+    """Joint-7 peak (N m) against the stiffness scale (log axis), one polyline per controller."""
+    w, h, left, top, right, bottom = 720, 420, 70, 40, 150, 50
+    order = np.argsort(stiffness)
+    xs = np.log(stiffness[order])
+    x0, x1 = float(xs.min()), float(xs.max())
+    vals = np.concatenate(list(rows.values()))
+    lo, hi = float(vals.min()), float(vals.max())
+    pad = 0.05 * (hi - lo or 1.0)
+    lo, hi = lo - pad, hi + pad
+
+    def x(v: float) -> float:
+        return left + (v - x0) / (x1 - x0 or 1.0) * (w - left - right)
+
+    def y(v: float) -> float:
+        return top + (1.0 - (v - lo) / (hi - lo)) * (h - top - bottom)
+
+    out = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
+        f'font-family="sans-serif" font-size="11">',
+        f'<rect width="{w}" height="{h}" fill="white"/>',
+        f'<text x="{left}" y="20" font-size="13">{title}</text>',
+        f'<rect x="{left}" y="{top}" width="{w - left - right}" height="{h - top - bottom}" '
+        f'fill="none" stroke="#999"/>',
+    ]
+    for s in (0.3, 0.5, 1.0, 2.0, 3.0):
+        if x0 <= np.log(s) <= x1:
+            xv = x(float(np.log(s)))
+            out.append(f'<text x="{xv:.1f}" y="{h - bottom + 15}" text-anchor="middle">{s}</text>')
+    out.append(
+        f'<text x="{(left + w - right) / 2}" y="{h - 12}" text-anchor="middle">load-cell '
+        "stiffness scale (log)</text>"
+    )
+    for v in np.linspace(lo + pad, hi - pad, 5):
+        out.append(f'<text x="{left - 6}" y="{y(v) + 4:.1f}" text-anchor="end">{v:.1f}</text>')
+    out.append(
+        f'<text x="14" y="{(top + h - bottom) / 2}" transform="rotate(-90 14 '
+        f'{(top + h - bottom) / 2})" text-anchor="middle">peak |tau_J7 - g7| (N m)</text>'
+    )
+    for k, (name, v) in enumerate(rows.items()):
+        color = COLORS.get(name, "#8c564b")
+        pts = " ".join(f"{x(a):.1f},{y(b):.1f}" for a, b in zip(xs, v[order], strict=True))
+        dash = ' stroke-dasharray="5,3"' if name in ("per-draw", "learned@F*") else ""
+        out.append(
+            f'<polyline points="{pts}" fill="none" stroke="{color}" stroke-width="1.4"{dash}/>'
+        )
+        out.append(
+            f'<text x="{w - right + 10}" y="{top + 16 * k + 10}" fill="{color}">{name}</text>'
+        )
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+def adapt(
+    learned: str | os.PathLike[str] | None = None,
+    draws: int = 32,
+    seed: int = 20_000,
+    budget: int = 240,
+    each_budget: int = 96,
+    tune_seed: int = 1,
+    out: str | os.PathLike[str] = "out/adapt",
+    config_dir: str | os.PathLike[str] | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """The comparison on ``draws`` seeded draws (``seed + k``); returns ``adapt.json``'s dict
+    with ``table`` (the printed text). ``each_budget=0`` skips the per-draw tuning."""
+    if draws < 1 or budget < 1 or each_budget < 0:
+        raise ValueError(
+            f"expected draws >= 1, budget >= 1 and each_budget >= 0, found {draws}, {budget}, "
+            f"{each_budget}"
+        )
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    env_kwargs: dict[str, Any] = {} if config_dir is None else {"config_dir": config_dir}
+    env = FR3HammerPulseAdaptEnv(**env_kwargs)
+    policy = None if learned is None else _load_policy(Path(learned))
+    obs_rows, probes = [], []
+    for k in range(draws):
+        obs, info = env.reset(seed=seed + k)
+        obs_rows.append(obs)
+        probes.append(info)
+    episode_seeds = [int(p["seed"]) for p in probes]
+
+    def say(text: str) -> None:
+        if progress:
+            print(text, file=sys.stderr, flush=True)
+
+    options = dict(env._options)
+    core = DrawsCore(options, episode_seeds)
+    episodes = core.episodes()
+    stiffness = np.array([e["stiffness_scale"] for e in episodes])
+    targets = np.array([e["target_force_N"] for e in episodes])
+    results: dict[str, dict[str, Any]] = {}
+    say(f"{draws} draws: B and P1 at each target force")
+    results["B"] = core.at_target(B_VALUES)
+    results["P1"] = core.at_target(list(env.center))
+    say(f"the best fixed pulse over the draws (CMA-ES, {budget} controllers)")
+    fixed = core.tune_fixed(
+        list(env.center),
+        budget,
+        tune_seed,
+        (lambda _d, e, b: say(f"  fixed: {e}/{budget}, mean objective {b:.3f}"))
+        if progress
+        else None,
+    )
+    results["fixed"] = fixed
+    if policy is not None:
+        actions = np.array([policy.predict(o, deterministic=True)[0] for o in obs_rows])
+        values, _ = env.values_and_speeds(
+            actions.astype(np.float64), env.start_speeds(np.array(obs_rows))
+        )
+        one_shot: dict[str, list[Any]] = {"peak_tau_Nm": [], "peak_force_N": [], "speed_m_s": []}
+        for k in range(draws):
+            env.reset(seed=seed + k)
+            _, _, _, _, info = env.step(actions[k])
+            one_shot["peak_tau_Nm"].append(info["peak_tau_Nm"])
+            one_shot["peak_force_N"].append(info["peak_force_N"])
+            one_shot["speed_m_s"].append(info["speed_m_s"])
+        results["learned"] = {k: np.asarray(v) for k, v in one_shot.items()} | {
+            "values": values,
+            "actions": actions,
+        }
+        results["learned@F*"] = core.at_target_each(values.tolist()) | {"values": values}
+    if each_budget > 0:
+        say(f"a pulse tuned per draw (CMA-ES, {each_budget} controllers each)")
+        results["per-draw"] = core.tune_each(
+            list(env.center),
+            each_budget,
+            tune_seed,
+            (lambda d, e, b: say(f"  draw {d + 1}/{draws}: {e}/{each_budget}, best {b:.3f}"))
+            if progress
+            else None,
+        )
+    tau7 = {name: np.asarray(r["peak_tau_Nm"])[:, 6] for name, r in results.items()}
+    rows: dict[str, Any] = {}
+    for name, r in results.items():
+        t = tau7[name]
+        err = np.asarray(r["peak_force_N"]) / targets - 1.0
+        rows[name] = {
+            "mean_tau7_Nm": float(t.mean()),
+            "tau7_vs_B": float(t.mean() / tau7["B"].mean() - 1.0),
+            "tau7_vs_P1": float(t.mean() / tau7["P1"].mean() - 1.0),
+            "tau7_vs_fixed": float(t.mean() / tau7["fixed"].mean() - 1.0),
+            "mean_abs_force_error": float(np.abs(err).mean()),
+            "max_abs_force_error": float(np.abs(err).max()),
+            "within_2pct": float(np.mean(np.abs(err) <= 0.02)),
+            "tau7_Nm": t.tolist(),
+            "force_error": err.tolist(),
+        }
+        if "values" in r:
+            rows[name]["values"] = np.asarray(r["values"]).tolist()
+    lines = [
+        f"{draws} draws (seeds {seed}..{seed + draws - 1}) of FR3HammerPulseAdapt-v0's "
+        "distribution, joint 7's peak at each target force:",
+        f"{'ctrl':<11} {'|tau7-g| N m':>13} {'vs B':>7} {'vs P1':>7} {'vs fixed':>9} "
+        f"{'|force err|':>12} {'max':>6}  within 2 %",
+    ]
+    for name, r in rows.items():
+        lines.append(
+            f"{name:<11} {r['mean_tau7_Nm']:>13.3f} {100 * r['tau7_vs_B']:>+6.1f}% "
+            f"{100 * r['tau7_vs_P1']:>+6.1f}% {100 * r['tau7_vs_fixed']:>+8.1f}% "
+            f"{100 * r['mean_abs_force_error']:>11.2f}% {100 * r['max_abs_force_error']:>5.1f}%"
+            f"  {100 * r['within_2pct']:.0f} %"
+        )
+    lines.append(
+        "(learned: one shot at the policy's speed; every other row at the target force, the "
+        "speed iterated on its own strikes)"
+    )
+    table = "\n".join(lines) + "\n"
+    result = {
+        "distribution": DISTRIBUTION,
+        "seed": seed,
+        "draws": [{k: float(v) if k != "seed" else int(v) for k, v in e.items()} for e in episodes],
+        "budget": budget,
+        "each_budget": each_budget,
+        "tune_seed": tune_seed,
+        "learned": None if learned is None else os.fspath(learned),
+        "controllers": rows,
+    }
+    _write_text(out_dir / "adapt.json", json.dumps(result, indent=2) + "\n")
+    _write_text(
+        out_dir / "adapt.svg",
+        _svg(stiffness, tau7, f"joint-7 peak against the load-cell stiffness, {draws} draws"),
+    )
+    return result | {"table": table}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The command; returns the exit status."""
+    p = argparse.ArgumentParser(
+        prog="python -m hammer_gym.adapt",
+        description="B, P1, the best fixed pulse, a learned policy and per-draw tuned pulses on "
+        "seeded draws of FR3HammerPulseAdapt-v0's task distribution: table, adapt.json, "
+        "adapt.svg.",
+    )
+    p.add_argument("--learned", default=None, help="a policy (best_model.zip of --env adapt)")
+    p.add_argument("--draws", type=int, default=32, help="draws (default 32)")
+    p.add_argument("--seed", type=int, default=20_000, help="seed of the first draw")
+    p.add_argument("--budget", type=int, default=240, help="controllers for the fixed pulse")
+    p.add_argument(
+        "--each-budget", type=int, default=96, help="controllers per draw for per-draw (0: skip)"
+    )
+    p.add_argument("--tune-seed", type=int, default=1, help="seed of the CMA-ES searches")
+    p.add_argument("--out", default="out/adapt", help="output directory")
+    p.add_argument("--config-dir", default=None, help="configs overriding the defaults")
+    args = p.parse_args(argv)
+    try:
+        r = adapt(
+            learned=args.learned,
+            draws=args.draws,
+            seed=args.seed,
+            budget=args.budget,
+            each_budget=args.each_budget,
+            tune_seed=args.tune_seed,
+            out=args.out,
+            config_dir=args.config_dir,
+        )
+    except (ValueError, TypeError, FileNotFoundError, HammerError) as e:
+        print(f"hammer_gym.adapt: {e}")
+        return 2
+    print(r["table"], end="")
+    print(f"wrote {Path(args.out) / 'adapt.json'} and {Path(args.out) / 'adapt.svg'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

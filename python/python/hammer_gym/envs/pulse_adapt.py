@@ -1,0 +1,270 @@
+"""``hammer_gym/FR3HammerPulseAdapt-v0``: one pulse per target, chosen after a probe strike."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
+from gymnasium import spaces
+
+from hammer_gym._core import PulseEnvCore
+from hammer_gym.envs._options import check_no_reset_options, check_seed, check_unknown
+from hammer_gym.envs._render import draw_scene
+from hammer_gym.envs.pulse_held import (
+    PARAM_HIGH,
+    PARAM_LOW,
+    SPEED_RATIO,
+    _residual,
+    check_actions,
+)
+
+__all__ = ["DISTRIBUTION", "OBS_NAMES", "FR3HammerPulseAdaptEnv", "probe_obs"]
+
+ObsType = npt.NDArray[np.float32]
+ActType = npt.NDArray[np.float32]
+
+# The task distribution's defaults (issue 12's varying targets): the load cell's stiffness over
+# a factor of 10 (its damping with the square root, the damping ratio kept), its height +-1 cm
+# and its tilt +-15 deg about the planned (|tilt| 0-15 deg), the target force U(900, 1500) N.
+DISTRIBUTION: dict[str, Any] = {
+    "stiffness_scale_range": (0.3, 3.0),
+    "height_offset_m": 0.01,
+    "inclination_deg": 15.0,
+    "target_force_range_N": (900.0, 1500.0),
+}
+
+# The observation: what the robot knows before its strike (scaled to order 1).
+OBS_NAMES = (
+    "target_force_kN",  # the target F* (kN)
+    "probe_force_ratio",  # the probe's peak load-cell force / F*
+    "probe_duration_ms",  # the probe's 5 ms impulse / its peak force (ms): the contact's width
+    "probe_tau2",  # the probe's peak |tau_J - g| of joints 2, 4, 7 (N m) / 10
+    "probe_tau4",
+    "probe_tau7",
+    "start_speed_ratio",  # the start speed / the plan's (= F* / the probe's force)
+)
+_OBS_HIGH = np.array([10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 10.0], dtype=np.float32)
+
+
+def probe_obs(
+    target: npt.ArrayLike, force: npt.ArrayLike, impulse: npt.ArrayLike, peak_tau: npt.ArrayLike
+) -> npt.NDArray[np.float32]:
+    """The observations (N, 7) of probes with peak forces ``force`` (N,), 5 ms impulses
+    ``impulse`` (N,) and peaks ``peak_tau`` (N, 7) at targets ``target`` (N,); a probe without
+    contact (force 0) reads as ratio 0 and start ratio 1."""
+    f = np.asarray(force, dtype=np.float64)
+    t = np.asarray(target, dtype=np.float64)
+    tau = np.asarray(peak_tau, dtype=np.float64)
+    hit = f > 0.0
+    safe = np.where(hit, f, 1.0)
+    obs = np.stack(
+        [
+            t / 1000.0,
+            f / t,
+            np.where(hit, 1000.0 * np.asarray(impulse, dtype=np.float64) / safe, 0.0),
+            tau[:, 1] / 10.0,
+            tau[:, 3] / 10.0,
+            tau[:, 6] / 10.0,
+            np.where(hit, t / safe, 1.0),
+        ],
+        axis=1,
+    )
+    clipped: npt.NDArray[np.float32] = np.clip(obs, -_OBS_HIGH, _OBS_HIGH).astype(np.float32)
+    return clipped
+
+
+class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
+    r"""One strike of the FR3 on a drawn target at a drawn force, after a probe strike.
+
+    ## Description
+
+    The paper's controller (experiment ``exp2``'s plan, the fitted model) on a task
+    distribution (``DISTRIBUTION``): each episode draws the load cell's stiffness (a scale in
+    [0.3, 3], a factor of 10), its height (+-1 cm) and its tilt (+-15 deg) against the planned
+    plate, which the plan does not know, and the target peak force (U(900, 1500) N), which the
+    policy is given. Before the policy's strike the robot strikes the target once with P1 at the
+    plan's speed (the *probe*); the policy sees what the robot can know of it, then picks the
+    pulse (Eq. 14), the lift-up (Eq. 25) and the speed of one strike.
+
+    The policy sees only what the robot could know: the target force, and from the probe the
+    load-cell force peak and its 5 ms impulse (the setup's load cell, as in the paper, and what
+    a robot holding a force needs) and the robot's own joint-torque peaks ``|tau_J - g|`` of
+    joints 2, 4 and 7 (its torque sensors). Never the stiffness, height or tilt themselves.
+
+    ## Action Space
+
+    ``Box(-1, 1, (6,), float32)``: actions 0-4 a residual on P1 over ``hammer tune``'s box
+    (``FR3HammerPulseHeld-v0``'s table: 0 is P1, -1 and +1 the bounds); action 5 the speed as a
+    ratio in [0.8, 1.2] to the *start speed* (the plan's speed scaled by target / the probe's
+    force, the rule ``hammer tune`` starts from), 0 the start speed. Each strike is replanned
+    at its speed (from rest).
+
+    ## Observation Space
+
+    ``Box((7,), float32)`` (``OBS_NAMES``): target (kN), probe force / target, probe contact
+    width (5 ms impulse / peak, ms), the probe's joint-2, 4 and 7 peaks / 10 N m, start speed /
+    plan speed.
+
+    ## Rewards
+
+    As ``FR3HammerPulseHeld-v0``'s band: ``r = -sum_j peak_j / tau_max_j - lambda max(0, e -
+    b)`` with ``e = |F - F*| / F*``, ``b = band`` (0.01) and ``lambda = target_weight`` (10).
+
+    ## Starting State, Episode End
+
+    One step: the probe runs at ``reset``, the policy's strike at ``step``
+    (``terminated=True``, ``truncated=False``). Episode ``seed`` draws the target as
+    ``FR3HammerPulse``'s ``randomize`` and ``target_force_range_N`` do: the same seed, the same
+    draw, for every controller (``python -m hammer_gym.adapt`` compares on them).
+
+    ## Info
+
+    At reset: the draw (``seed``, ``stiffness_scale``, ``height_offset_m``,
+    ``inclination_offset_deg``, ``target_force_N``) and the probe's figures (``probe_*``).
+    After the step: ``FR3HammerPulseHeld-v0``'s keys and the draw.
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |-----------|------|---------|-------------|
+    | ``stiffness_scale_range`` | (float, float) | (0.3, 3.0) | the cell stiffness scale |
+    | ``height_offset_m`` | float | 0.01 | half-width of the plate height offset (m) |
+    | ``inclination_deg`` | float | 15 | half-width of the plate tilt offset (deg) |
+    | ``target_force_range_N`` | (float, float) | (900, 1500) | the target force (N) |
+    | ``band``, ``target_weight`` | float | 0.01, 10 | the band penalty |
+    | ``reward_joints``, ``tau_weight`` | | (7,), 1 | the torque term |
+    | ``model``, ``config_dir``, ``experiment`` | | "fitted", None, "exp2" | the model |
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1}  # noqa: RUF012
+
+    def __init__(
+        self,
+        stiffness_scale_range: tuple[float, float] = DISTRIBUTION["stiffness_scale_range"],
+        height_offset_m: float = DISTRIBUTION["height_offset_m"],
+        inclination_deg: float = DISTRIBUTION["inclination_deg"],
+        target_force_range_N: tuple[float, float] = DISTRIBUTION["target_force_range_N"],
+        band: float = 0.01,
+        target_weight: float = 10.0,
+        tau_weight: float = 1.0,
+        reward_joints: tuple[int, ...] = (7,),
+        experiment: str = "exp2",
+        model: str = "fitted",
+        config_dir: str | os.PathLike[str] | None = None,
+        render_mode: str | None = None,
+        **unknown: Any,
+    ) -> None:
+        known = [
+            "stiffness_scale_range", "height_offset_m", "inclination_deg",
+            "target_force_range_N", "band", "target_weight", "tau_weight", "reward_joints",
+            "experiment", "model", "config_dir", "render_mode",
+        ]  # fmt: skip
+        check_unknown("FR3HammerPulseAdapt-v0", unknown, known)
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
+        for name, v in (("band", band), ("target_weight", target_weight)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise TypeError(f"{name}: expected a finite float, found {v!r}")
+        if not 0.0 <= band < 1.0:
+            raise ValueError(f"band: expected a relative half-width in [0, 1), found {band}")
+        if target_weight < 0:
+            raise ValueError(f"target_weight: expected a weight >= 0, found {target_weight}")
+        self.render_mode = render_mode
+        self.band = float(band)
+        self.multiplier = float(target_weight)
+        self._options: dict[str, Any] = {
+            "randomize": True,
+            "stiffness_scale_range": tuple(stiffness_scale_range),
+            "height_offset_m": height_offset_m,
+            "inclination_deg": inclination_deg,
+            "target_force_range_N": tuple(target_force_range_N),
+            "reward_joints": tuple(reward_joints),
+            "tau_weight": tau_weight,
+            "target_weight": 0.0,  # the force term is this class's
+            "preset": "P1",
+            "experiment": experiment,
+            "model": model,
+        }
+        if config_dir is not None:
+            self._options["config_dir"] = os.fspath(config_dir)
+        self._core = PulseEnvCore(self._options)
+        self.center = np.asarray(self._core.base_values, dtype=np.float64)
+        self.plan_speed_m_s = float(self._core.base_speed_m_s)
+        self.action_shape: tuple[int] = (6,)
+        self.observation_space = spaces.Box(low=-_OBS_HIGH, high=_OBS_HIGH, dtype=np.float32)
+        self.action_space = spaces.Box(low=-1.0, high=1.0, shape=(6,), dtype=np.float32)
+        self._episode: dict[str, Any] | None = None
+
+    def values_and_speeds(
+        self, actions: npt.NDArray[np.float64], start_speeds: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Physical (alpha, gamma, t_margin, beta, zeta) (N, 5) and face speeds (N,) m/s of
+        actions (N, 6) at start speeds (N,)."""
+        values = _residual(actions[:, :5], self.center, PARAM_LOW, PARAM_HIGH)
+        ratio = _residual(actions[:, 5], 1.0, SPEED_RATIO[0], SPEED_RATIO[1])
+        return values, np.asarray(start_speeds, dtype=np.float64) * ratio
+
+    def force_terms(self, force: Any, target: Any) -> tuple[Any, Any, Any]:
+        """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``."""
+        err = (np.asarray(force) - target) / target
+        over = np.maximum(0.0, np.abs(err) - self.band)
+        return -self.multiplier * over, err, np.abs(err) <= self.band
+
+    def start_speeds(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
+        """The start speeds (m/s) of observations (N, 7): the plan's scaled by F* / probe."""
+        ratio = np.asarray(obs, dtype=np.float64)[:, 6]
+        return self.plan_speed_m_s * ratio
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsType, dict[str, Any]]:
+        seed = check_seed(seed)
+        check_no_reset_options(options, "make")
+        super().reset(seed=seed)
+        episode_seed = int(self.np_random.integers(0, 2**63 - 1))
+        self._core.reset(episode_seed)
+        _, _, _, probe = self._core.strike(self.center)
+        self._core.reset(episode_seed)
+        episode = self._core.episode()
+        assert episode is not None  # reset above
+        draw = dict(episode)
+        obs = probe_obs(
+            [draw["target_force_N"]],
+            [probe["peak_force_N"]],
+            [probe["impulse_Ns"]],
+            [probe["peak_tau_Nm"]],
+        )[0]
+        self._obs = obs
+        info = draw | {
+            "probe_peak_force_N": float(probe["peak_force_N"]),
+            "probe_impulse_Ns": float(probe["impulse_Ns"]),
+            "probe_peak_tau_Nm": list(probe["peak_tau_Nm"]),
+        }
+        self._episode = info
+        return obs.copy(), info
+
+    def step(self, action: Any) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
+        if self._episode is None:
+            raise RuntimeError("step() called before reset(): call reset() first")
+        a = check_actions(action, self.action_shape)
+        values, speeds = self.values_and_speeds(a[None, :], self.start_speeds(self._obs[None, :]))
+        _, _, _, info = self._core.strike(values[0], float(speeds[0]))
+        target = float(self._episode["target_force_N"])
+        reward_force, err, in_band = self.force_terms(info["peak_force_N"], target)
+        info["reward_force"] = float(reward_force)
+        info["force_error"] = float(err)
+        info["in_band"] = bool(in_band)
+        return self._obs.copy(), float(info["reward_tau"] + reward_force), True, False, info
+
+    def render(self) -> npt.NDArray[np.uint8] | None:
+        """The arm at the planned impact posture over the episode's load cell (rgb_array)."""
+        if self.render_mode != "rgb_array":
+            return None
+        return draw_scene(self._core.render_points())
