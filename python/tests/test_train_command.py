@@ -127,3 +127,22 @@ def test_evaluate_without_a_policy_is_the_preset_alone() -> None:
     ret2, info2 = evaluate(env, None, 0)
     assert ret == ret2 and np.isfinite(ret)
     assert info["peak_tau_Nm"] == info2["peak_tau_Nm"]
+
+
+def test_a_second_run_into_a_locked_output_directory_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hammer_gym._core import HammerError
+    from hammer_gym._lock import OutputLock
+    from hammer_gym.adapt import adapt
+
+    out = tmp_path / "run"
+    with OutputLock(out):
+        assert main(["--steps", "16", "--out", str(out), *PULSE]) == 2
+        assert "another hammer run is writing this output directory" in capsys.readouterr().out
+        with pytest.raises(HammerError, match="another hammer run"):
+            adapt(out=out, draws=1, budget=1, each_budget=0, progress=False)
+        assert sorted(p.name for p in out.iterdir()) == [".hammer.lock"], "nothing written"
+    # Released: the same run now goes ahead.
+    assert main(["--steps", "16", "--out", str(out), *PULSE]) == 0
+    assert (out / "report.json").is_file()

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from hammer_gym._core import DrawsCore, HammerError
+from hammer_gym._lock import OutputLock
 from hammer_gym.envs.pulse_adapt import DISTRIBUTION, FR3HammerPulseAdaptEnv
 
 __all__ = ["adapt", "main"]
@@ -139,7 +140,22 @@ def adapt(
             f"{each_budget}"
         )
     out_dir = Path(out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with OutputLock(out_dir):
+        return _adapt(learned, draws, seed, budget, each_budget, tune_seed, out_dir, config_dir,
+                      progress)  # fmt: skip
+
+
+def _adapt(
+    learned: str | os.PathLike[str] | None,
+    draws: int,
+    seed: int,
+    budget: int,
+    each_budget: int,
+    tune_seed: int,
+    out_dir: Path,
+    config_dir: str | os.PathLike[str] | None,
+    progress: bool,
+) -> dict[str, Any]:
     env_kwargs: dict[str, Any] = {} if config_dir is None else {"config_dir": config_dir}
     env = FR3HammerPulseAdaptEnv(**env_kwargs)
     policy = None if learned is None else _load_policy(Path(learned))

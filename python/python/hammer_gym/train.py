@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from hammer_gym._core import HammerError, experiment
+from hammer_gym._lock import OutputLock
 
 __all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
 
@@ -328,7 +329,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # A bad option or config: the environment's own message names it; nothing is written.
         print(f"hammer_gym.train: {e}")
         return 2
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        # Held until main returns: a second run into OUT is refused, as the CLI's --out is.
+        lock = OutputLock(out)  # noqa: F841
+    except (HammerError, OSError) as e:
+        print(f"hammer_gym.train: {e}")
+        return 2
     venv.seed(args.seed)
     eval_seeds = [args.eval_seed + k for k in range(d["eval_episodes"])]
 
