@@ -5,11 +5,9 @@
 
 use std::path::PathBuf;
 
-use hammer_env::gearbox::bench1dof::{
-    Bench1Dof, FrictionSetting, Impact, PulseMode, SweepRow, pulse_sweep,
-};
 use hammer_env::plot::{Figure, Panel, Series};
 use hammer_env::trace::{write_atomic, write_json};
+use hammer_gearbox_bench::{Bench1Dof, FrictionSetting, Impact, PulseMode, SweepRow, pulse_sweep};
 
 /// Options of `hammer gearbox-demo`.
 #[derive(clap::Args)]

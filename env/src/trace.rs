@@ -6,7 +6,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use crate::error::{Error, Result};
 use crate::metrics::StrikeMetrics;
@@ -299,24 +299,17 @@ pub fn write_trace<'a>(path: &Path, ticks: impl IntoIterator<Item = TraceTick<'a
     write_atomic(path, trace_csv(ticks).as_bytes())
 }
 
-/// `summary.json` of `hammer simulate` (the keys of `docs/research/design.md`, "Interfaces", plus more).
+/// `summary.json` of `hammer simulate` (the keys of `docs/research/design.md`, "Interfaces", plus more):
+/// [`StrikeMetrics`]'s serde names (the one source of the keys: `hammer_gym.simulate()` returns
+/// this object, and `python/tests/test_simulate.py` checks the `StrikeSummary` typed dict
+/// against it), plus `contact`, `wall_s` and, without contact, `warning`.
 ///
 /// `contact` is `false` when the hammer never touched the load cell (then the peaks are zero
 /// and `warning` says so).
 pub fn summary_json(m: &StrikeMetrics, wall_s: f64) -> Value {
-    let mut v = json!({
-        "contact": m.contact_time_s.is_some(),
-        "peak_force_N": m.peak_force_n,
-        "impulse_first_pulse_Ns": m.impulse_ns,
-        "impulse_total_Ns": m.impulse_total_ns,
-        "peak_tau_Nm": m.peak_tau_nm,
-        "contact_time_s": m.contact_time_s,
-        "coarse_steps": m.coarse_steps,
-        "fine_steps": m.fine_steps,
-        "contact_steps": m.contact_steps,
-        "flight_steps": m.flight_steps,
-        "wall_s": wall_s,
-    });
+    let mut v = serde_json::to_value(m).expect("strike metrics serialize");
+    v["contact"] = m.contact_time_s.is_some().into();
+    v["wall_s"] = wall_s.into();
     if m.contact_time_s.is_none() {
         v["warning"] = NO_CONTACT_WARNING.into();
     }

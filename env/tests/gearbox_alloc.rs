@@ -1,27 +1,21 @@
 //! The gearbox step allocates nothing (counted by a wrapping global allocator, on the test's
-//! own thread only: the test harness may allocate on its threads meanwhile).
+//! own thread only: the test harness may allocate on its threads meanwhile). The 1-DOF bench's
+//! step: `gearbox_bench/tests/alloc.rs`.
 
 use hammer_env::gearbox::GearboxSet;
-use hammer_env::gearbox::bench1dof::{BenchState, step_implicit};
 #[path = "common/counting_alloc.rs"]
 mod counting_alloc;
 
 #[test]
-fn step_all_and_the_bench_step_do_not_allocate() {
+fn step_all_does_not_allocate() {
     let set = GearboxSet::nominal();
     let q = [0.0, -0.4, 0.0, -2.0, 0.0, 1.6, 0.8];
     let mut states = set.initial_states(&q, &[1.0; 7]);
-    let g = *match set.transmission(6) {
-        hammer_env::gearbox::Transmission::Geared(p) => p,
-        hammer_env::gearbox::Transmission::Rigid => unreachable!(),
-    };
-    let mut s = BenchState::default();
     let (acc, allocations) = counting_alloc::count(|| {
         let mut acc = 0.0;
         for k in 0..10_000 {
             let tau_m = [(k % 13) as f64 - 6.0; 7];
             acc += set.step_all(&mut states, &tau_m, &q, &[0.1; 7], 1e-4)[6];
-            acc += step_implicit(&g, 0.03, &mut s, tau_m[0], 1.0, 0.0, 1e-5);
         }
         acc
     });

@@ -93,44 +93,8 @@ impl ConfigFile for TuneConfig {
                 return Err(fail(key, "expected a name, found an empty string".into()));
             }
         }
-        let r = &self.refine;
-        for (key, v) in [
-            ("refine.fd_step", r.fd_step),
-            ("refine.trust_radius", r.trust_radius),
-            ("refine.trust_radius_max", r.trust_radius_max),
-            ("refine.trust_radius_min", r.trust_radius_min),
-            ("refine.u_max", r.u_max),
-            ("refine.rate_max", r.rate_max),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(fail(key, format!("expected a positive number, found {v}")));
-            }
-        }
-        for (key, v) in [
-            ("refine.row_fraction", r.row_fraction),
-            ("refine.band", r.band),
-        ] {
-            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
-                return Err(fail(
-                    key,
-                    format!("expected a fraction in (0, 1], found {v}"),
-                ));
-            }
-        }
-        if !(r.trust_radius_min <= r.trust_radius && r.trust_radius <= r.trust_radius_max) {
-            return Err(fail(
-                "refine.trust_radius",
-                format!(
-                    "expected trust_radius_min <= trust_radius <= trust_radius_max, found {} <= {} <= {}",
-                    r.trust_radius_min, r.trust_radius, r.trust_radius_max
-                ),
-            ));
-        }
-        if r.iterations > 0 && r.ticks_before + r.ticks_after == 0 {
-            return Err(fail(
-                "refine.ticks_before",
-                "expected at least one pulse value (ticks_before + ticks_after > 0)".into(),
-            ));
+        if let Err((key, message)) = self.refine.check() {
+            return Err(fail(key, message));
         }
         Ok(())
     }
@@ -223,17 +187,11 @@ impl Default for RefineConfig {
 }
 
 impl RefineConfig {
-    /// Checks the values.
-    pub fn validate(&self) -> Result<(), Error> {
-        let bad =
-            |name: &'static str, reason: String| Err(Error::InvalidParameter { name, reason });
-        if self.ticks_before + self.ticks_after == 0 {
-            return bad(
-                "refine.ticks_before",
-                "expected a window of at least one tick".into(),
-            );
-        }
-        for (name, v) in [
+    /// The one check of the values (`tune.toml`'s `[refine]` and the API's): every step and
+    /// radius positive and finite, the fractions in (0, 1], the radii ordered, a window of at
+    /// least one tick when it refines; `Err((key, what was expected and found))`.
+    pub(crate) fn check(&self) -> Result<(), (&'static str, String)> {
+        for (key, v) in [
             ("refine.fd_step", self.fd_step),
             ("refine.trust_radius", self.trust_radius),
             ("refine.trust_radius_max", self.trust_radius_max),
@@ -241,22 +199,41 @@ impl RefineConfig {
             ("refine.u_max", self.u_max),
             ("refine.rate_max", self.rate_max),
         ] {
-            if v.is_nan() || v <= 0.0 || !v.is_finite() {
-                return bad(name, format!("expected a positive value, found {v}"));
+            if !(v.is_finite() && v > 0.0) {
+                return Err((key, format!("expected a positive number, found {v}")));
             }
         }
-        if !(self.row_fraction > 0.0 && self.row_fraction <= 1.0) {
-            return bad(
-                "refine.row_fraction",
-                format!("expected a value in (0, 1], found {}", self.row_fraction),
-            );
+        for (key, v) in [
+            ("refine.row_fraction", self.row_fraction),
+            ("refine.band", self.band),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                return Err((key, format!("expected a fraction in (0, 1], found {v}")));
+            }
         }
-        if !(self.band > 0.0 && self.band <= 1.0) {
-            return bad(
-                "refine.band",
-                format!("expected a value in (0, 1], found {}", self.band),
-            );
+        if !(self.trust_radius_min <= self.trust_radius
+            && self.trust_radius <= self.trust_radius_max)
+        {
+            return Err((
+                "refine.trust_radius",
+                format!(
+                    "expected trust_radius_min <= trust_radius <= trust_radius_max, found {} <= {} <= {}",
+                    self.trust_radius_min, self.trust_radius, self.trust_radius_max
+                ),
+            ));
+        }
+        if self.iterations > 0 && self.ticks_before + self.ticks_after == 0 {
+            return Err((
+                "refine.ticks_before",
+                "expected at least one pulse value (ticks_before + ticks_after > 0)".into(),
+            ));
         }
         Ok(())
+    }
+
+    /// [`Self::check`] as the optimizer's error.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.check()
+            .map_err(|(name, reason)| Error::InvalidParameter { name, reason })
     }
 }

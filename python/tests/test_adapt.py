@@ -13,6 +13,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import pytest
+import tomllib
 
 import hammer_gym
 from hammer_gym._core import DrawsCore, PulseEnvCore
@@ -167,11 +168,18 @@ def test_training_on_the_adapt_env_evaluates_and_compares(tmp_path: Path) -> Non
 
     torch.set_num_threads(1)
     out = tmp_path / "run"
+    # The centre: the fixed pulse of other draws than the comparison's (its fixed.toml).
+    adapt(out=tmp_path / "centre", seed=30_000, draws=2, budget=3, each_budget=0, progress=False)
+    fixed = tomllib.loads((tmp_path / "centre" / "fixed.toml").read_text())["fixed"]
     args = ["--env", "adapt", "--steps", "32", "--num-envs", "2", "--n-steps", "8",
-            "--batch-size", "8", "--eval-every", "16", "--eval-episodes", "2"]  # fmt: skip
+            "--batch-size", "8", "--eval-every", "16", "--eval-episodes", "2",
+            "--center", str(tmp_path / "centre" / "fixed.toml")]  # fmt: skip
     assert main([*args, "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["env"] == ID
+    keys = ("alpha", "gamma", "t_margin", "beta", "zeta")
+    assert report["options"]["center"] == [fixed[k] for k in keys]
+    assert main(["--env", "pulse", "--center", "x.toml", "--out", str(tmp_path / "bad")]) == 2
     assert [h["timesteps"] for h in report["history"]] == [16, 32]
     assert all(np.isfinite(h["return"]) for h in report["history"])
     r = adapt(learned=out / "best_model.zip", out=tmp_path / "cmp", draws=2, budget=2,
@@ -179,3 +187,18 @@ def test_training_on_the_adapt_env_evaluates_and_compares(tmp_path: Path) -> Non
     rows = r["controllers"]
     assert list(rows) == ["B", "P1", "fixed", "learned", "learned@F*"]
     assert rows["learned@F*"]["max_abs_force_error"] <= 0.005
+
+
+def test_a_centre_moves_action_zero_but_not_the_probe(env: FR3HammerPulseAdaptEnv) -> None:
+    center = [11.9, 220.0, 0.0027, 75.0, 110.0]
+    centred = FR3HammerPulseAdaptEnv(center=center)
+    obs_p1, _ = env.reset(seed=8)
+    obs_c, _ = centred.reset(seed=8)
+    assert np.array_equal(obs_p1, obs_c), "the probe is P1 whatever the centre"
+    _, _, _, _, info = centred.step(np.zeros(6))
+    got = [info[k] for k in ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")]
+    assert got == center
+    with pytest.raises(ValueError, match="within hammer tune's bounds"):
+        FR3HammerPulseAdaptEnv(center=[13.0, 220.0, 0.0027, 75.0, 110.0])
+    with pytest.raises(ValueError, match="5 finite values"):
+        FR3HammerPulseAdaptEnv(center=[1.0, 2.0])

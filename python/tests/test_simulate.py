@@ -8,19 +8,10 @@ import pytest
 import hammer_gym
 from hammer_gym import ConfigError, HammerError, SimulationError
 
-KEYS = {
-    "peak_force_N",
-    "impulse_first_pulse_Ns",
-    "impulse_total_Ns",
-    "peak_tau_Nm",
-    "contact_time_s",
-    "coarse_steps",
-    "fine_steps",
-    "contact_steps",
-    "flight_steps",
-    "wall_s",
-    "contact",
-}
+# The typed dict's keys (with the stubs' return type, the Python side of the keys) must be the
+# keys Rust writes (`summary_json`: `StrikeMetrics`'s serde names, `contact`, `wall_s`); the
+# optional `warning` only without contact.
+KEYS = set(hammer_gym.StrikeSummary.__required_keys__)
 
 
 @pytest.fixture(scope="module")

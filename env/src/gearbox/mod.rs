@@ -42,14 +42,14 @@
 //! start (advanced as `q + dt qd` inside the step) and returns `tau_J` to apply to the link over
 //! the substep; [`GearboxSet::step_all`] does the seven joints. On the link side this is a
 //! semi-implicit (symplectic) coupling: stable for `dt < 2 / sqrt(k / J_link)`
-//! (3.5 ms for `k = 1e4`, `J = 0.03`). [`bench1dof`] is the fully implicit 1-DOF version.
+//! (3.5 ms for `k = 1e4`, `J = 0.03`). The fully implicit 1-DOF version is the research bench of
+//! `hammer gearbox-demo`, outside the core: the `hammer-gearbox-bench` crate (`gearbox_bench/`).
 //!
 //! # Signals (as in libfranka's `RobotState`)
 //!
 //! [`GearState::tau_j`] (`tau_J`), [`GearState::theta`] and [`GearState::dtheta`] (`theta`,
 //! `dtheta`, here output-referred), and [`ExtTorqueEstimator`] (`tau_ext_hat_filtered`).
 
-pub mod bench1dof;
 mod config;
 mod estimator;
 mod params;

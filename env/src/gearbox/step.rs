@@ -102,7 +102,7 @@ impl GearParams {
 
     /// The step for a sensor torque affine in the new motor velocity, `tau_J = c0 + b v`
     /// (`b > 0`, N m s/rad), as given by the link state ([`GearParams::step`]) or by a fully
-    /// implicit link ([`crate::gearbox::bench1dof`]). Updates `s`, returns `tau_J` (N m).
+    /// implicit link (the 1-DOF bench, `gearbox_bench/`). Updates `s`, returns `tau_J` (N m).
     ///
     /// Discretisation (output-referred, `M_r = N^2 M`, `m` the output inertia, `v0` the old
     /// velocity): `(M_r + m)(v - v0)/dt = tau_m - tau_J - F_f`,

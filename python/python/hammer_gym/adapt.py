@@ -14,13 +14,15 @@ baseline strike the same targets. The controllers:
   policy's pulse per draw from what its probe strike showed. Reported twice: ``learned`` at the
   speed the policy chose (one shot: its force error is reported), and ``learned@F*`` with the
   policy's pulse and lift-up but the speed set as for every other controller;
-- ``per-draw``: a pulse tuned per draw (``--each-budget`` controllers each), the upper bound.
+- ``per-draw``: a pulse tuned per draw (``--each-budget`` controllers each, from the fixed
+  pulse, keeping the better), the upper bound.
 
 **Equal force.** Every controller but ``learned`` strikes each draw at its target force: the
 speed iterated on the controller's own strikes until the peak force is within 0.5 % (at most 5
 strikes; :func:`hammer_optimize`'s ``Problem::at_target``). The table gives each one's mean
 joint-7 peak ``|tau_J7 - g7|`` over the draws, against B, P1 and the fixed pulse, and its force
-errors. Files in ``--out`` (atomically): ``adapt.json`` (every draw and controller) and
+errors. Files in ``--out`` (atomically): ``adapt.json`` (every draw and controller),
+``fixed.toml`` (the fixed pulse as preset ``[fixed]``, for ``train --env adapt --center``) and
 ``adapt.svg`` (joint-7 peak against the stiffness scale, one line per controller). The same
 arguments give the same numbers.
 """
@@ -60,12 +62,16 @@ def _write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _load_policy(path: Path) -> Any:
+def _load_policy(path: Path) -> tuple[Any, list[float] | None]:
+    """The policy in ``path`` and the residual centre it was trained with (from the
+    ``report.json`` beside it; None: P1)."""
     from stable_baselines3 import PPO, SAC
 
-    report = path.parent / "report.json"
-    algo = json.loads(report.read_text()).get("algo", "ppo") if report.exists() else "ppo"
-    return (SAC if algo == "sac" else PPO).load(path, device="cpu")
+    report_path = path.parent / "report.json"
+    report = json.loads(report_path.read_text()) if report_path.exists() else {}
+    algo = report.get("algo", "ppo")
+    center = report.get("options", {}).get("center")
+    return (SAC if algo == "sac" else PPO).load(path, device="cpu"), center
 
 
 def _svg(stiffness: np.ndarray, rows: dict[str, np.ndarray], title: str) -> str:
@@ -158,7 +164,7 @@ def _adapt(
 ) -> dict[str, Any]:
     env_kwargs: dict[str, Any] = {} if config_dir is None else {"config_dir": config_dir}
     env = FR3HammerPulseAdaptEnv(**env_kwargs)
-    policy = None if learned is None else _load_policy(Path(learned))
+    policy, center = (None, None) if learned is None else _load_policy(Path(learned))
     obs_rows, probes = [], []
     for k in range(draws):
         obs, info = env.reset(seed=seed + k)
@@ -189,15 +195,28 @@ def _adapt(
         else None,
     )
     results["fixed"] = fixed
+    fixed_values = [float(v) for v in np.asarray(fixed["values"])[0]]
+    _write_text(
+        out_dir / "fixed.toml",
+        env._core.preset_file(
+            fixed_values,
+            None,
+            "fixed",
+            f"the best fixed pulse over {draws} draws (seeds {seed}..) of FR3HammerPulseAdapt-v0's "
+            "distribution, by python -m hammer_gym.adapt;\nits speed is set per target "
+            "(python -m hammer_gym.train --env adapt --center FILE centres a policy on it)",
+        ),
+    )
     if policy is not None:
+        learned_env = FR3HammerPulseAdaptEnv(**env_kwargs, center=center)
         actions = np.array([policy.predict(o, deterministic=True)[0] for o in obs_rows])
-        values, _ = env.values_and_speeds(
-            actions.astype(np.float64), env.start_speeds(np.array(obs_rows))
+        values, _ = learned_env.values_and_speeds(
+            actions.astype(np.float64), learned_env.start_speeds(np.array(obs_rows))
         )
         one_shot: dict[str, list[Any]] = {"peak_tau_Nm": [], "peak_force_N": [], "speed_m_s": []}
         for k in range(draws):
-            env.reset(seed=seed + k)
-            _, _, _, _, info = env.step(actions[k])
+            learned_env.reset(seed=seed + k)
+            _, _, _, _, info = learned_env.step(actions[k])
             one_shot["peak_tau_Nm"].append(info["peak_tau_Nm"])
             one_shot["peak_force_N"].append(info["peak_force_N"])
             one_shot["speed_m_s"].append(info["speed_m_s"])
@@ -209,7 +228,7 @@ def _adapt(
     if each_budget > 0:
         say(f"a pulse tuned per draw (CMA-ES, {each_budget} controllers each)")
         results["per-draw"] = core.tune_each(
-            list(env.center),
+            fixed_values,
             each_budget,
             tune_seed,
             (lambda d, e, b: say(f"  draw {d + 1}/{draws}: {e}/{each_budget}, best {b:.3f}"))

@@ -280,7 +280,7 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
         their observations."""
         from hammer_gym.envs.pulse_adapt import probe_obs
 
-        center = np.tile(self.single.center, (self.num_envs, 1))
+        center = np.tile(self.single.probe_values, (self.num_envs, 1))
         _, _, peak_tau, figures, _, _ = self._core.strike(center, None, list(seeds))
         draws = self.single._core
         targets = []

@@ -214,6 +214,12 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="pulse: the strike speed as a sixth action (default: fixed at the target's speed)",
     )
+    p.add_argument(
+        "--center",
+        type=Path,
+        default=None,
+        help="adapt: centre the residual on this preset file's pulse (adapt's fixed.toml)",
+    )
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
     p.add_argument("--log-std-init", type=float, default=None, help="initial log std (PPO)")
@@ -243,6 +249,7 @@ def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
             "target_weight": d["target_weight"],
             "band": args.band,
             "config_dir": config_dir,
+            "center": None if args.center is None else _center(args.center),
         }
     options: dict[str, Any] = {
         "preset": d["preset"],
@@ -257,6 +264,25 @@ def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
     if args.target_force is not None:
         options["target_force_N"] = args.target_force
     return options
+
+
+def _center(path: Path) -> list[float]:
+    """The pulse and lift-up values (alpha, gamma, t_margin, beta, zeta) of the one preset in
+    the ``controllers.toml`` file ``path``; ValueError naming the file otherwise."""
+    import tomllib
+
+    try:
+        presets = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        raise ValueError(f"--center {path}: expected a controllers.toml preset file: {e}") from e
+    if len(presets) != 1:
+        raise ValueError(f"--center {path}: expected one preset table, found {sorted(presets)}")
+    (p,) = presets.values()
+    keys = ("alpha", "gamma", "t_margin", "beta", "zeta")
+    missing = [k for k in keys if not isinstance(p.get(k), (int, float))]
+    if missing:
+        raise ValueError(f"--center {path}: expected numbers for {missing} in the preset")
+    return [float(p[k]) for k in keys]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -293,7 +319,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"--resume: expected a checkpoint at {model_path}, found none")
         return 2
     torch.set_num_threads(1)
-    options = _env_options(args, d)
+    if args.center is not None and args.env != "adapt":
+        print("--center: only with --env adapt (the pulse env centres on --preset)")
+        return 2
+    try:
+        options = _env_options(args, d)
+    except ValueError as e:
+        print(f"hammer_gym.train: {e}")
+        return 2
     pulse = args.env == "pulse"
     adapt = args.env == "adapt"
     try:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -96,8 +97,10 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
 
     ## Action Space
 
-    ``Box(-1, 1, (6,), float32)``: actions 0-4 a residual on P1 over ``hammer tune``'s box
-    (``FR3HammerPulseHeld-v0``'s table: 0 is P1, -1 and +1 the bounds); action 5 the speed as a
+    ``Box(-1, 1, (6,), float32)``: actions 0-4 a residual on ``center`` (default P1's values)
+    over ``hammer tune``'s box (``FR3HammerPulseHeld-v0``'s table: 0 is the centre, -1 and +1
+    the bounds; ``center`` may be the best fixed pulse of ``python -m hammer_gym.adapt``, so
+    that a fresh policy starts there and learns what to change per target); action 5 the speed as a
     ratio in [0.8, 1.2] to the *start speed* (the plan's speed scaled by target / the probe's
     force, the rule ``hammer tune`` starts from), 0 the start speed. Each strike is replanned
     at its speed (from rest).
@@ -134,6 +137,8 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
     | ``height_offset_m`` | float | 0.01 | half-width of the plate height offset (m) |
     | ``inclination_deg`` | float | 15 | half-width of the plate tilt offset (deg) |
     | ``target_force_range_N`` | (float, float) | (900, 1500) | the target force (N) |
+    | ``center`` | 5 floats | None (P1) | the residual's centre (alpha, gamma, T_margin, |
+    | | | | beta, zeta) |
     | ``band``, ``target_weight`` | float | 0.01, 10 | the band penalty |
     | ``reward_joints``, ``tau_weight`` | | (7,), 1 | the torque term |
     | ``model``, ``config_dir``, ``experiment`` | | "fitted", None, "exp2" | the model |
@@ -151,6 +156,7 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
         height_offset_m: float = DISTRIBUTION["height_offset_m"],
         inclination_deg: float = DISTRIBUTION["inclination_deg"],
         target_force_range_N: tuple[float, float] = DISTRIBUTION["target_force_range_N"],
+        center: Sequence[float] | None = None,
         band: float = 0.01,
         target_weight: float = 10.0,
         tau_weight: float = 1.0,
@@ -163,8 +169,8 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
     ) -> None:
         known = [
             "stiffness_scale_range", "height_offset_m", "inclination_deg",
-            "target_force_range_N", "band", "target_weight", "tau_weight", "reward_joints",
-            "experiment", "model", "config_dir", "render_mode",
+            "target_force_range_N", "center", "band", "target_weight", "tau_weight",
+            "reward_joints", "experiment", "model", "config_dir", "render_mode",
         ]  # fmt: skip
         check_unknown("FR3HammerPulseAdapt-v0", unknown, known)
         if render_mode not in (None, "rgb_array"):
@@ -195,7 +201,22 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
         if config_dir is not None:
             self._options["config_dir"] = os.fspath(config_dir)
         self._core = PulseEnvCore(self._options)
-        self.center = np.asarray(self._core.base_values, dtype=np.float64)
+        # The probe is always P1; the residual's centre is P1 unless given.
+        self.probe_values = np.asarray(self._core.base_values, dtype=np.float64)
+        self.center = self.probe_values.copy()
+        if center is not None:
+            c = np.asarray(center, dtype=np.float64)
+            if c.shape != (5,) or not np.all(np.isfinite(c)):
+                raise ValueError(
+                    f"center: expected 5 finite values (alpha, gamma, T_margin, beta, zeta), "
+                    f"found {center!r}"
+                )
+            if np.any(c < PARAM_LOW) or np.any(c > PARAM_HIGH):
+                raise ValueError(
+                    f"center: expected values within hammer tune's bounds {PARAM_LOW.tolist()} "
+                    f"- {PARAM_HIGH.tolist()}, found {c.tolist()}"
+                )
+            self.center = c
         self.plan_speed_m_s = float(self._core.base_speed_m_s)
         self.action_shape: tuple[int] = (6,)
         self.observation_space = spaces.Box(low=-_OBS_HIGH, high=_OBS_HIGH, dtype=np.float32)
@@ -230,7 +251,7 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
         super().reset(seed=seed)
         episode_seed = int(self.np_random.integers(0, 2**63 - 1))
         self._core.reset(episode_seed)
-        _, _, _, probe = self._core.strike(self.center)
+        _, _, _, probe = self._core.strike(self.probe_values)
         self._core.reset(episode_seed)
         episode = self._core.episode()
         assert episode is not None  # reset above

@@ -1,6 +1,8 @@
 //! A 1-DOF bench of joint 7: motor, gear, torque-sensor spring and the hammer as a rotating
 //! cart (the paper's Fig. 1), PD-controlled at 1 kHz through libfranka's rate limiter, hit by
-//! an impulsive external torque. Shared by the tests and `examples/gearbox_demo.rs`.
+//! an impulsive external torque: the research harness of `hammer gearbox-demo` and of its tests
+//! (`gearbox_bench/tests`), on the core's gear model ([`hammer_env::gearbox`]) but outside the
+//! core library (it has its own PD loop and rate limiter, which the simulator does not use).
 //!
 //! Coordinates: hammer (link) angle `p` (rad) about joint 7, positive in the hammer-*lifting*
 //! direction, which is also the direction of the impact torque on the hammer and of the
@@ -13,8 +15,7 @@
 
 use serde::Serialize;
 
-use super::params::GearParams;
-use super::step::GearState;
+use hammer_env::gearbox::{GearParams, GearState};
 
 /// How the impact is applied to the hammer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -1,7 +1,7 @@
-//! The paper's mechanism on the 1-DOF bench (env/src/gearbox/bench1dof.rs), and the 1-DOF
+//! The paper's mechanism on the 1-DOF bench (gearbox_bench/src/lib.rs), and the 1-DOF
 //! study's command-path checks (docs/research/gear_mechanism_1dof.md).
 
-use hammer_env::gearbox::bench1dof::{Bench1Dof, FrictionSetting, Impact, PulseMode};
+use hammer_gearbox_bench::{Bench1Dof, FrictionSetting, Impact, PulseMode};
 
 fn load_cell() -> Bench1Dof {
     Bench1Dof {
