@@ -10,9 +10,10 @@ use hammer_env::config::ConfigSource;
 use crate::common;
 use hammer_env::controller::{ControllerParams, parse_presets};
 use hammer_env::experiment::{Experiment, Variant, write_trace};
+use hammer_env::metrics::StrikeMetrics;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::Integrator;
-use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};
+use hammer_env::strike::{self, StrikeParams, StrikePlan};
 use hammer_env::trace;
 
 /// Options of `hammer simulate`.

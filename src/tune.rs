@@ -8,8 +8,9 @@ use std::io::Write as _;
 use std::path::PathBuf;
 
 use hammer_env::config::ConfigFile as _;
+use hammer_optimize::objective::{Candidate, Target};
 use hammer_optimize::session::{self, Stage, TuneRequest};
-use hammer_optimize::tune::{Candidate, Target, TuneConfig};
+use hammer_optimize::settings::TuneConfig;
 
 use crate::common;
 

@@ -20,9 +20,9 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::experiment::Comparison;
-use crate::metrics::PULSE_THRESHOLD_N;
 use crate::model::DOF;
 use crate::plot::{Figure, Panel, Series};
+use crate::sim::PULSE_THRESHOLD_N;
 use crate::trial::{ExpRow, REACTION_WINDOW_S, contact_window_end, in_contact_window};
 
 /// The components, in the order of [`Decomposition::components`].

@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::model::DOF;
-use crate::sim::{StepCounts, TickOutput};
+use crate::sim::{PULSE_THRESHOLD_N, StepCounts, TickOutput};
 
 /// The figures of one strike.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -34,8 +34,6 @@ pub struct StrikeMetrics {
     /// Free-flight ticks integrated by the analytic model (no rapier step).
     pub flight_steps: u64,
 }
-
-pub use crate::sim::PULSE_THRESHOLD_N;
 
 /// Accumulates [`StrikeMetrics`] tick by tick.
 #[derive(Clone, Debug, Default)]

@@ -21,7 +21,7 @@ use crate::model::{DOF, JointVec, Kinematics, RobotModel};
 use crate::sim::{Sim, TickOutput};
 
 /// The figures the strike returns (and the contact threshold they use).
-pub use crate::metrics::{PULSE_THRESHOLD_N, StrikeMetrics};
+use crate::metrics::StrikeMetrics;
 
 /// `configs/strike.toml`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]

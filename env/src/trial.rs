@@ -17,9 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, ControllerParams, ControllerState, Mode, Plan};
 use crate::error::Result;
-use crate::metrics::{MetricsAccumulator, PULSE_THRESHOLD_N, StrikeMetrics};
+use crate::metrics::{MetricsAccumulator, StrikeMetrics};
 use crate::model::{DOF, JointVec};
-use crate::sim::{Sim, SimConfig, TickOutput};
+use crate::sim::{PULSE_THRESHOLD_N, Sim, SimConfig, TickOutput};
 
 /// `[variation]` of an experiment file: seeded trial-to-trial variation.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]

@@ -307,3 +307,45 @@ fn the_grip_needs_a_trigger_above_the_paper_s() {
         "switch {early} s, contact {contact} s"
     );
 }
+
+/// The step converges at both ends of `FR3HammerPulseAdapt-v0`'s stiffness range (the load
+/// cell's stiffness scaled by 0.3 and 3, its damping by the square root): every step divided
+/// by 4 moves B's peak force and joint-7 reaction by under 1 %, and P1's effect by under 1
+/// point (measured: 0.2 % and 0.3 %, 0.5 points at 0.3; 0.7 % and 0.1 %, 0.0 points at 3).
+#[test]
+fn the_step_converges_at_the_ends_of_the_adapt_stiffness_range() {
+    let run = |scale: f64, refine: f64| {
+        let mut e = Experiment::load(&fitted(), "exp2").unwrap();
+        let s = &mut e.sim.sim.stepping;
+        s.coarse_dt /= refine;
+        s.contact_dt /= refine;
+        s.fine_dt /= refine;
+        s.terms_dt /= refine;
+        let lc = &mut e.sim.loadcell.spring;
+        lc.stiffness *= scale;
+        lc.damping *= scale.sqrt();
+        let r: Vec<TrialResult> = e
+            .presets
+            .iter()
+            .map(|p| e.run_trial(p, 0, 1, &Variant::nominal(), false).unwrap())
+            .collect();
+        assert_eq!(
+            (e.presets[0].name.as_str(), e.presets[1].name.as_str()),
+            ("B", "P1")
+        );
+        let effect = 100.0 * (r[1].peak_tau_reaction_nm[6] / r[0].peak_tau_reaction_nm[6] - 1.0);
+        (
+            r[0].metrics.peak_force_n,
+            r[0].peak_tau_reaction_nm[6],
+            effect,
+        )
+    };
+    for scale in [0.3, 3.0] {
+        let ((f, t, e), (f4, t4, e4)) = (run(scale, 1.0), run(scale, 4.0));
+        assert!(
+            rel(f, f4) < 0.01 && rel(t, t4) < 0.01 && (e - e4).abs() < 1.0,
+            "stiffness x{scale}: force {f:.1} / {f4:.1} N, joint 7 {t:.3} / {t4:.3} N m, P1/B \
+             {e:.2} / {e4:.2} % at the default / every step divided by 4"
+        );
+    }
+}

@@ -126,7 +126,7 @@ fn external_torque_estimate_is_quiet_in_flight_and_fires_at_contact() {
     let rows = strike_with(&[0, 1, 2, 3, 4, 5, 6]);
     let contact = rows
         .iter()
-        .position(|r| r.out.force_peak > strike::PULSE_THRESHOLD_N)
+        .position(|r| r.out.force_peak > hammer_env::sim::PULSE_THRESHOLD_N)
         .expect("a contact");
     // Skip the start (the head starts 0.1 mm above the plate) and the last 3 ticks before contact.
     let flight = &rows[100..contact - 3];

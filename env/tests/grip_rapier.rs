@@ -446,7 +446,7 @@ fn the_rapier_grip_strike_is_bit_identical_after_a_reset() {
     let mut sim = Sim::new(cfg).unwrap();
     let a = strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap();
     let b = strike::run_pd_strike(&mut sim, &plan, p.t_end, None).unwrap();
-    let bits = |m: &hammer_env::strike::StrikeMetrics| -> Vec<u64> {
+    let bits = |m: &hammer_env::metrics::StrikeMetrics| -> Vec<u64> {
         m.peak_tau_nm
             .iter()
             .chain([m.peak_force_n, m.impulse_ns, m.impulse_total_ns].iter())

@@ -4,10 +4,10 @@
 use std::sync::Arc;
 
 use hammer_env::experiment::{Experiment, Variant};
+use hammer_env::metrics::StrikeMetrics;
 use hammer_env::model::{self, JointVec, Kinematics};
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::{Integrator, TransmissionModel};
-use hammer_env::strike::StrikeMetrics;
 
 #[path = "common/figures.rs"]
 mod figures;

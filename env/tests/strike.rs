@@ -5,9 +5,10 @@
 
 use hammer_env::config::ConfigFile;
 use hammer_env::config::ConfigSource;
+use hammer_env::metrics::StrikeMetrics;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::{Integrator, TransmissionModel};
-use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan, TraceRow};
+use hammer_env::strike::{self, StrikeParams, StrikePlan, TraceRow};
 
 /// The default strike with its per-tick trace.
 fn run() -> (StrikeMetrics, Vec<TraceRow>) {

@@ -15,8 +15,9 @@
 use hammer_env::config::ConfigSource;
 use hammer_env::controller::{PulseTable, TaskRow};
 use hammer_env::experiment::{Experiment, Variant};
+use hammer_optimize::objective::{Candidate, Params, Problem, Target};
 use hammer_optimize::refine::qp::{PulseLimits, project};
-use hammer_optimize::tune::{Candidate, Params, Problem, Target, TuneConfig};
+use hammer_optimize::settings::TuneConfig;
 
 /// The speed at which `run` delivers `target` (secant steps from `s0`), and that strike.
 fn match_force(target: f64, s0: f64, run: impl Fn(f64) -> (f64, f64)) -> (f64, f64, f64) {

@@ -37,7 +37,7 @@ use std::time::Instant;
 use hammer_env::config::ConfigSource;
 use hammer_env::experiment::{Experiment, PresetStats, Variant};
 use hammer_env::franka_log::{FrankaLog, PERIOD_S, Signal};
-use hammer_env::strike::PULSE_THRESHOLD_N;
+use hammer_env::sim::PULSE_THRESHOLD_N;
 use hammer_env::trace::{write_atomic, write_json};
 use hammer_env::trial::{Trial, Variation};
 use serde::{Deserialize, Serialize};

@@ -109,6 +109,7 @@ pub struct DrawSet {
     problems: Vec<Problem>,
     episodes: Vec<Episode>,
     bounds: [[f64; 2]; 5],
+    restarts: usize,
 }
 
 /// The result of a search over a [`DrawSet`].
@@ -160,6 +161,7 @@ impl DrawSet {
             problems,
             episodes,
             bounds: [b.alpha, b.gamma, b.t_margin, b.beta, b.zeta],
+            restarts: cfg.search.restarts,
         })
     }
 
@@ -232,18 +234,20 @@ impl DrawSet {
         sum / self.problems.len() as f64
     }
 
-    fn options(budget: usize, seed: u64) -> Options {
+    /// CMA-ES's options: `hammer tune`'s (`tune.toml`'s IPOP restarts, a strict budget).
+    fn options(&self, budget: usize, seed: u64) -> Options {
         Options {
             seed,
             bounds: Some(Bounds::new(vec![0.0; 5], vec![1.0; 5])),
-            restarts: 0,
+            restarts: self.restarts,
             max_fevals: Some(budget.max(1)),
             strict_budget: true,
             ..Options::default()
         }
     }
 
-    /// The single best fixed pulse over the draws: CMA-ES (seeded, `budget` controllers, each
+    /// The single best fixed pulse over the draws: CMA-ES (seeded, with `tune.toml`'s IPOP
+    /// restarts, `budget` controllers in all, each
     /// struck at every draw's target) from `start`, the better of its best and `start`;
     /// `progress(evaluations, best mean objective)` after every generation.
     pub fn tune_fixed(
@@ -253,7 +257,7 @@ impl DrawSet {
         seed: u64,
         mut progress: impl FnMut(usize, f64),
     ) -> Result<DrawsTuned, Error> {
-        let mut es = CmaEs::new(&self.encode(start), 0.25, &Self::options(budget, seed))?;
+        let mut es = CmaEs::new(&self.encode(start), 0.25, &self.options(budget, seed))?;
         let outcome = es.run(
             |u| self.mean_objective(&self.decode(u)),
             |p| {
@@ -285,7 +289,7 @@ impl DrawSet {
     ) -> Result<DrawsTuned, Error> {
         let (mut values, mut candidates, mut evaluations) = (Vec::new(), Vec::new(), 0);
         for (i, p) in self.problems.iter().enumerate() {
-            let mut es = CmaEs::new(&self.encode(start), 0.25, &Self::options(budget, seed))?;
+            let mut es = CmaEs::new(&self.encode(start), 0.25, &self.options(budget, seed))?;
             let outcome = es.run(
                 |u| p.at_target(&self.decode(u)).objective,
                 |pr| {

@@ -9,8 +9,7 @@ use hammer_env::controller::ControllerParams;
 use crate::cmaes::{Bounds, CmaEs, Options, Progress, Snapshot};
 use crate::error::Error;
 
-pub use crate::objective::{Candidate, Params, Problem, Target};
-pub use crate::settings::{SearchConfig, TuneBounds, TuneConfig};
+use crate::objective::{Candidate, Problem};
 
 impl Problem {
     /// CMA-ES options of the search.

@@ -19,9 +19,10 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use hammer_env::config::{ConfigFile, ConfigSource};
 use hammer_env::experiment::{Experiment, Variant};
+use hammer_env::metrics::StrikeMetrics;
 use hammer_env::sim::{Sim, SimConfig};
-use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};
-use hammer_optimize::tune::TuneConfig;
+use hammer_env::strike::{self, StrikeParams, StrikePlan};
+use hammer_optimize::settings::TuneConfig;
 use toml::Value;
 
 /// One step of a key path.

@@ -4,8 +4,9 @@
 
 use hammer_env::config::ConfigSource;
 use hammer_env::controller::Mode;
+use hammer_optimize::objective::{Problem, Target};
 use hammer_optimize::refine::{RefineConfig, refine};
-use hammer_optimize::tune::{Problem, Target, TuneConfig};
+use hammer_optimize::settings::TuneConfig;
 
 fn problem() -> Problem {
     let source = ConfigSource::embedded();

@@ -3,7 +3,8 @@
 
 use hammer_env::config::ConfigSource;
 use hammer_optimize::cmaes::Snapshot;
-use hammer_optimize::tune::{Problem, Target, TuneConfig};
+use hammer_optimize::objective::{Problem, Target};
+use hammer_optimize::settings::TuneConfig;
 
 /// P1's own peak force in the tuned setting (Experiment 2, trial variation off).
 fn p1_force() -> f64 {

@@ -5,8 +5,9 @@
 use std::path::Path;
 
 use hammer_env::config::{ConfigFile, ConfigSource};
+use hammer_optimize::objective::Target;
 use hammer_optimize::session::{self, TuneRequest};
-use hammer_optimize::tune::{Target, TuneConfig};
+use hammer_optimize::settings::TuneConfig;
 
 fn edited(from: &str, to: &str) -> hammer_env::Result<TuneConfig> {
     let (_, text) = hammer_env::config::embedded("tune.toml").unwrap();

@@ -7,8 +7,9 @@
 //! defaults the stiff sensor spring sets joint 7's peak and the tuner reaches about -3 %.)
 
 use hammer_env::config::ConfigSource;
+use hammer_optimize::objective::{Problem, Target};
 use hammer_optimize::session::{TuneRequest, run};
-use hammer_optimize::tune::{Problem, Target, TuneConfig};
+use hammer_optimize::settings::TuneConfig;
 
 #[test]
 fn the_tuned_controller_beats_p1_at_p1s_force() {

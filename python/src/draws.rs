@@ -4,7 +4,7 @@
 
 use hammer_optimize::draws::{DrawSet, DrawsTuned, Values};
 use hammer_optimize::objective::Candidate;
-use hammer_optimize::tune::TuneConfig;
+use hammer_optimize::settings::TuneConfig;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -4,8 +4,9 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use hammer_optimize::objective::Target;
 use hammer_optimize::session::{self, TuneRequest};
-use hammer_optimize::tune::{Target, TuneConfig};
+use hammer_optimize::settings::TuneConfig;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 

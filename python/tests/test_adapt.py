@@ -148,15 +148,16 @@ def test_the_comparison_is_seeded_and_its_files_read_back(tmp_path: Path) -> Non
     assert a["table"] == b["table"]
     written = json.loads((tmp_path / "a" / "adapt.json").read_text())
     assert written["controllers"] == a["controllers"]
-    assert list(written["controllers"]) == ["B", "P1", "fixed"]
+    assert list(written["controllers"]) == ["B", "P1", "fixed", "fixed-hindsight"]
     for name, row in written["controllers"].items():
         assert row["max_abs_force_error"] <= 0.005, name
         assert len(row["tau7_Nm"]) == 2
-    assert written["controllers"]["fixed"]["mean_tau7_Nm"] <= (
+    assert written["controllers"]["fixed-hindsight"]["mean_tau7_Nm"] <= (
         written["controllers"]["P1"]["mean_tau7_Nm"] + 1e-9
-    ), "the fixed pulse starts at P1 and keeps the better"
+    ), "the hindsight fixed pulse starts at P1 and keeps the better on these draws"
+    assert written["fixed_seed"] == 30_000
     svg = (tmp_path / "a" / "adapt.svg").read_text()
-    assert svg.startswith("<svg") and svg.count("<polyline") == 3
+    assert svg.startswith("<svg") and svg.count("<polyline") == 4
     with pytest.raises(ValueError, match="draws >= 1"):
         adapt(out=tmp_path / "c", draws=0)
 
@@ -185,7 +186,7 @@ def test_training_on_the_adapt_env_evaluates_and_compares(tmp_path: Path) -> Non
     r = adapt(learned=out / "best_model.zip", out=tmp_path / "cmp", draws=2, budget=2,
               each_budget=0, progress=False)  # fmt: skip
     rows = r["controllers"]
-    assert list(rows) == ["B", "P1", "fixed", "learned", "learned@F*"]
+    assert list(rows) == ["B", "P1", "fixed", "fixed-hindsight", "learned", "learned@F*"]
     assert rows["learned@F*"]["max_abs_force_error"] <= 0.005
 
 

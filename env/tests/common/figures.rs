@@ -1,8 +1,9 @@
 //! The default PD strike's figures and their comparison, shared by the strike and world tests.
 
 use hammer_env::config::{ConfigFile, ConfigSource};
+use hammer_env::metrics::StrikeMetrics;
 use hammer_env::sim::{Sim, SimConfig};
-use hammer_env::strike::{self, StrikeMetrics, StrikeParams, StrikePlan};
+use hammer_env::strike::{self, StrikeParams, StrikePlan};
 
 /// The figures of the default strike on `cfg`.
 pub fn figures(cfg: SimConfig) -> StrikeMetrics {

@@ -7,15 +7,17 @@ episode of ``FR3HammerPulseAdapt-v0`` reset with ``seed + k``, so the learned po
 baseline strike the same targets. The controllers:
 
 - ``B`` and ``P1``: the paper's presets;
-- ``fixed``: the single best fixed pulse over the draws: one set of pulse and lift-up values,
-  CMA-ES (seeded, ``--budget`` controllers) on the mean joint-7 peak over the draws
-  (:meth:`hammer_gym._core.DrawsCore.tune_fixed`);
+- ``fixed``: the single best fixed pulse of the distribution: one set of pulse and lift-up
+  values, CMA-ES (seeded, ``--budget`` controllers) on the mean joint-7 peak over as many
+  *training* draws (seeds ``--fixed-seed + k``, default 30000...; the policy too is trained on
+  other draws than these) (:meth:`hammer_gym._core.DrawsCore.tune_fixed`), struck on these;
+- ``fixed-hindsight``: the same search on these very draws: the best fixed pulse in hindsight;
 - ``learned`` (with ``--learned MODEL``, from ``python -m hammer_gym.train --env adapt``): the
   policy's pulse per draw from what its probe strike showed. Reported twice: ``learned`` at the
   speed the policy chose (one shot: its force error is reported), and ``learned@F*`` with the
   policy's pulse and lift-up but the speed set as for every other controller;
-- ``per-draw``: a pulse tuned per draw (``--each-budget`` controllers each, from the fixed
-  pulse, keeping the better), the upper bound.
+- ``per-draw``: a pulse tuned per draw (``--each-budget`` controllers each, from the hindsight
+  fixed pulse, keeping the better), the upper bound.
 
 **Equal force.** Every controller but ``learned`` strikes each draw at its target force: the
 speed iterated on the controller's own strikes until the peak force is within 0.5 % (at most 5
@@ -50,6 +52,7 @@ COLORS = {
     "B": "#444444",
     "P1": "#1f77b4",
     "fixed": "#2ca02c",
+    "fixed-hindsight": "#98df8a",
     "learned": "#d62728",
     "learned@F*": "#ff9896",
     "per-draw": "#9467bd",
@@ -116,7 +119,11 @@ def _svg(stiffness: np.ndarray, rows: dict[str, np.ndarray], title: str) -> str:
     for k, (name, v) in enumerate(rows.items()):
         color = COLORS.get(name, "#8c564b")
         pts = " ".join(f"{x(a):.1f},{y(b):.1f}" for a, b in zip(xs, v[order], strict=True))
-        dash = ' stroke-dasharray="5,3"' if name in ("per-draw", "learned@F*") else ""
+        dash = (
+            ' stroke-dasharray="5,3"'
+            if name in ("per-draw", "learned@F*", "fixed-hindsight")
+            else ""
+        )
         out.append(
             f'<polyline points="{pts}" fill="none" stroke="{color}" stroke-width="1.4"{dash}/>'
         )
@@ -131,9 +138,10 @@ def adapt(
     learned: str | os.PathLike[str] | None = None,
     draws: int = 32,
     seed: int = 20_000,
-    budget: int = 240,
+    budget: int = 480,
     each_budget: int = 96,
     tune_seed: int = 1,
+    fixed_seed: int = 30_000,
     out: str | os.PathLike[str] = "out/adapt",
     config_dir: str | os.PathLike[str] | None = None,
     progress: bool = True,
@@ -147,8 +155,8 @@ def adapt(
         )
     out_dir = Path(out)
     with OutputLock(out_dir):
-        return _adapt(learned, draws, seed, budget, each_budget, tune_seed, out_dir, config_dir,
-                      progress)  # fmt: skip
+        return _adapt(learned, draws, seed, budget, each_budget, tune_seed, fixed_seed, out_dir,
+                      config_dir, progress)  # fmt: skip
 
 
 def _adapt(
@@ -158,6 +166,7 @@ def _adapt(
     budget: int,
     each_budget: int,
     tune_seed: int,
+    fixed_seed: int,
     out_dir: Path,
     config_dir: str | os.PathLike[str] | None,
     progress: bool,
@@ -171,6 +180,7 @@ def _adapt(
         obs_rows.append(obs)
         probes.append(info)
     episode_seeds = [int(p["seed"]) for p in probes]
+    training_seeds = [int(env.reset(seed=fixed_seed + k)[1]["seed"]) for k in range(draws)]
 
     def say(text: str) -> None:
         if progress:
@@ -185,28 +195,38 @@ def _adapt(
     say(f"{draws} draws: B and P1 at each target force")
     results["B"] = core.at_target(B_VALUES)
     results["P1"] = core.at_target(list(env.center))
-    say(f"the best fixed pulse over the draws (CMA-ES, {budget} controllers)")
-    fixed = core.tune_fixed(
-        list(env.center),
-        budget,
-        tune_seed,
-        (lambda _d, e, b: say(f"  fixed: {e}/{budget}, mean objective {b:.3f}"))
-        if progress
-        else None,
+
+    def tune(name: str, on: Any) -> list[float]:
+        say(f"the best fixed pulse over {name} (CMA-ES, {budget} controllers)")
+        t = on.tune_fixed(
+            list(env.center),
+            budget,
+            tune_seed,
+            (lambda _d, e, b: say(f"  {e}/{budget}, mean objective {b:.3f}")) if progress else None,
+        )
+        return [float(v) for v in np.asarray(t["values"])[0]]
+
+    # The fixed pulse a user deploys: tuned on other draws of the distribution (as the policy
+    # is trained on other draws), then struck on these.
+    fixed_values = tune(
+        f"{draws} training draws (seeds {fixed_seed}..)", DrawsCore(options, training_seeds)
     )
-    results["fixed"] = fixed
-    fixed_values = [float(v) for v in np.asarray(fixed["values"])[0]]
     _write_text(
         out_dir / "fixed.toml",
         env._core.preset_file(
             fixed_values,
             None,
             "fixed",
-            f"the best fixed pulse over {draws} draws (seeds {seed}..) of FR3HammerPulseAdapt-v0's "
-            "distribution, by python -m hammer_gym.adapt;\nits speed is set per target "
-            "(python -m hammer_gym.train --env adapt --center FILE centres a policy on it)",
+            f"the best fixed pulse over {draws} draws (seeds {fixed_seed}..) of "
+            "FR3HammerPulseAdapt-v0's distribution, by python -m hammer_gym.adapt;\nits speed is "
+            "set per target (python -m hammer_gym.train --env adapt --center FILE centres a "
+            "policy on it)",
         ),
     )
+    results["fixed"] = core.at_target(fixed_values) | {"values": [fixed_values]}
+    # The best fixed pulse in hindsight: tuned on these very draws.
+    hindsight = tune("these draws (in hindsight)", core)
+    results["fixed-hindsight"] = core.at_target(hindsight) | {"values": [hindsight]}
     if policy is not None:
         learned_env = FR3HammerPulseAdaptEnv(**env_kwargs, center=center)
         actions = np.array([policy.predict(o, deterministic=True)[0] for o in obs_rows])
@@ -228,7 +248,7 @@ def _adapt(
     if each_budget > 0:
         say(f"a pulse tuned per draw (CMA-ES, {each_budget} controllers each)")
         results["per-draw"] = core.tune_each(
-            fixed_values,
+            hindsight,
             each_budget,
             tune_seed,
             (lambda d, e, b: say(f"  draw {d + 1}/{draws}: {e}/{each_budget}, best {b:.3f}"))
@@ -256,12 +276,12 @@ def _adapt(
     lines = [
         f"{draws} draws (seeds {seed}..{seed + draws - 1}) of FR3HammerPulseAdapt-v0's "
         "distribution, joint 7's peak at each target force:",
-        f"{'ctrl':<11} {'|tau7-g| N m':>13} {'vs B':>7} {'vs P1':>7} {'vs fixed':>9} "
+        f"{'ctrl':<16} {'|tau7-g| N m':>13} {'vs B':>7} {'vs P1':>7} {'vs fixed':>9} "
         f"{'|force err|':>12} {'max':>6}  within 2 %",
     ]
     for name, r in rows.items():
         lines.append(
-            f"{name:<11} {r['mean_tau7_Nm']:>13.3f} {100 * r['tau7_vs_B']:>+6.1f}% "
+            f"{name:<16} {r['mean_tau7_Nm']:>13.3f} {100 * r['tau7_vs_B']:>+6.1f}% "
             f"{100 * r['tau7_vs_P1']:>+6.1f}% {100 * r['tau7_vs_fixed']:>+8.1f}% "
             f"{100 * r['mean_abs_force_error']:>11.2f}% {100 * r['max_abs_force_error']:>5.1f}%"
             f"  {100 * r['within_2pct']:.0f} %"
@@ -278,6 +298,7 @@ def _adapt(
         "budget": budget,
         "each_budget": each_budget,
         "tune_seed": tune_seed,
+        "fixed_seed": fixed_seed,
         "learned": None if learned is None else os.fspath(learned),
         "controllers": rows,
     }
@@ -300,11 +321,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--learned", default=None, help="a policy (best_model.zip of --env adapt)")
     p.add_argument("--draws", type=int, default=32, help="draws (default 32)")
     p.add_argument("--seed", type=int, default=20_000, help="seed of the first draw")
-    p.add_argument("--budget", type=int, default=240, help="controllers for the fixed pulse")
+    p.add_argument("--budget", type=int, default=480, help="controllers for each fixed pulse")
     p.add_argument(
         "--each-budget", type=int, default=96, help="controllers per draw for per-draw (0: skip)"
     )
     p.add_argument("--tune-seed", type=int, default=1, help="seed of the CMA-ES searches")
+    p.add_argument(
+        "--fixed-seed", type=int, default=30_000, help="seed of the fixed pulse's training draws"
+    )
     p.add_argument("--out", default="out/adapt", help="output directory")
     p.add_argument("--config-dir", default=None, help="configs overriding the defaults")
     args = p.parse_args(argv)
@@ -316,6 +340,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             budget=args.budget,
             each_budget=args.each_budget,
             tune_seed=args.tune_seed,
+            fixed_seed=args.fixed_seed,
             out=args.out,
             config_dir=args.config_dir,
         )
