@@ -9,11 +9,12 @@ which joints 2 and 4 swing the hammer). Good enough for videos with Gymnasium's 
 from __future__ import annotations
 
 from itertools import pairwise
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["draw_scene"]
+__all__ = ["SceneRender", "draw_scene"]
 
 WIDTH, HEIGHT = 320, 240
 _BG = np.array([245, 245, 240], dtype=np.uint8)
@@ -92,3 +93,28 @@ def draw_scene(points: npt.NDArray[np.float64]) -> npt.NDArray[np.uint8]:
     back = hp[1] + (hp[1] - hp[2])
     _segment(img, back, hp[2], 4.0, _HEAD)
     return img
+
+
+class _Points(Protocol):
+    def render_points(self) -> Any: ...
+
+
+class _Rendered(Protocol):
+    render_mode: str | None
+
+    @property
+    def _core(self) -> _Points: ...
+
+
+class SceneRender:
+    """The ``render`` of every environment: the arm over the episode's load cell, drawn from the
+    Rust core's ``render_points()`` (``render_mode="rgb_array"``; None otherwise). A mixin
+    listed before ``gymnasium.Env``."""
+
+    def render(self: _Rendered) -> npt.NDArray[np.uint8] | None:
+        """The arm at its true joint angles over the episode's load cell (rgb_array): the
+        planned impact posture for the one-strike environments, the present tick's for the
+        per-tick one."""
+        if self.render_mode != "rgb_array":
+            return None
+        return draw_scene(np.asarray(self._core.render_points(), dtype=np.float64))

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
 from hammer_gym.envs._options import check_no_reset_options, check_seed, check_unknown
-from hammer_gym.envs._render import draw_scene
+from hammer_gym.envs._render import SceneRender
 from hammer_gym.envs.pulse_held import (
     PARAM_HIGH,
     PARAM_LOW,
@@ -77,7 +77,7 @@ def probe_obs(
     return clipped
 
 
-class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
+class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
     r"""One strike of the FR3 on a drawn target at a drawn force, after a probe strike.
 
     ## Description
@@ -283,9 +283,3 @@ class FR3HammerPulseAdaptEnv(gym.Env[ObsType, ActType]):
         info["force_error"] = float(err)
         info["in_band"] = bool(in_band)
         return self._obs.copy(), float(info["reward_tau"] + reward_force), True, False, info
-
-    def render(self) -> npt.NDArray[np.uint8] | None:
-        """The arm at the planned impact posture over the episode's load cell (rgb_array)."""
-        if self.render_mode != "rgb_array":
-            return None
-        return draw_scene(self._core.render_points())

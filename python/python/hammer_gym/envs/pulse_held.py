@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
 from hammer_gym.envs._options import check_no_reset_options, check_seed, check_unknown
-from hammer_gym.envs._render import draw_scene
+from hammer_gym.envs._render import SceneRender
 from hammer_gym.envs.pulse_v0 import _OBS_HIGH
 
 __all__ = ["CONSTRAINTS", "PARAM_HIGH", "PARAM_LOW", "FR3HammerPulseHeldEnv", "check_actions"]
@@ -54,7 +54,7 @@ def _residual(u: npt.NDArray[np.float64], center: Any, lo: Any, hi: Any) -> Any:
     return np.where(u < 0.0, center + u * (center - lo), center + u * (hi - center))
 
 
-class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
+class FR3HammerPulseHeldEnv(SceneRender, gym.Env[ObsType, ActType]):
     r"""One strike of the FR3 with the hammer on the load cell at a held force, one decision.
 
     ## Description
@@ -311,9 +311,3 @@ class FR3HammerPulseHeldEnv(gym.Env[ObsType, ActType]):
         values, speeds = self.values_and_speeds(a[None, :])
         speed = self.start_speed_m_s if speeds is None else float(speeds[0])
         return self._probe.preset_file(values[0], speed, name, comment)
-
-    def render(self) -> npt.NDArray[np.uint8] | None:
-        """The arm at the planned impact posture over the episode's load cell (rgb_array)."""
-        if self.render_mode != "rgb_array":
-            return None
-        return draw_scene(self._core.render_points())

@@ -20,7 +20,7 @@ from hammer_gym.envs._options import (
     expand_shared_doc,
     task_options,
 )
-from hammer_gym.envs._render import draw_scene
+from hammer_gym.envs._render import SceneRender
 
 __all__ = ["FR3HammerPulseEnv"]
 
@@ -34,7 +34,7 @@ _PRIV_LOW = np.array([-1.0, 0.0, -90.0], dtype=np.float32)
 _PRIV_HIGH = np.array([1.0, 10.0, 90.0], dtype=np.float32)
 
 
-class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
+class FR3HammerPulseEnv(SceneRender, gym.Env[ObsType, ActType]):
     r"""One strike of a Franka FR3 with a hammer on a load cell, one decision per episode.
 
     ## Description
@@ -257,12 +257,6 @@ class FR3HammerPulseEnv(gym.Env[ObsType, ActType]):
     def step(self, action: ActType) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, info = self._core.step(action)
         return obs, float(reward), bool(terminated), False, info
-
-    def render(self) -> npt.NDArray[np.uint8] | None:
-        """The arm at the planned impact posture over the episode's load cell (rgb_array)."""
-        if self.render_mode != "rgb_array":
-            return None
-        return draw_scene(self._core.render_points())
 
 
 FR3HammerPulseEnv.__doc__ = expand_shared_doc(FR3HammerPulseEnv.__doc__)

@@ -21,7 +21,7 @@ from hammer_gym.envs._options import (
     expand_shared_doc,
     task_options,
 )
-from hammer_gym.envs._render import draw_scene
+from hammer_gym.envs._render import SceneRender
 
 __all__ = ["TICK_KEYS", "FR3HammerEnv", "observation_bounds"]
 
@@ -49,7 +49,7 @@ def observation_bounds(privileged: bool) -> tuple[ObsType, ObsType]:
     return _LOW.copy(), _HIGH.copy()
 
 
-class FR3HammerEnv(gym.Env[ObsType, ActType]):
+class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     r"""One strike of a Franka FR3 with a hammer on a load cell, shaped tick by tick.
 
     ## Description
@@ -287,11 +287,6 @@ class FR3HammerEnv(gym.Env[ObsType, ActType]):
     def step(self, action: ActType) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, info = self._core.step(action)
         return obs, float(reward), bool(terminated), False, info
-
-    def render(self) -> npt.NDArray[np.uint8] | None:
-        if self.render_mode != "rgb_array":
-            return None
-        return draw_scene(self._core.render_points())
 
     def export_pulse(self, path: str | os.PathLike[str], name: str = "learned") -> Path:
         """Writes the extra joint-7 torques of the current (or just finished) episode as a
