@@ -71,3 +71,14 @@ def test_bad_arguments_raise_value_error() -> None:
         hammer_gym.tune(target_force=1000.0, joints={9: 1.0})
     with pytest.raises(FileNotFoundError):
         hammer_gym.tune(target_force=1000.0, config_dir="/nonexistent/dir")
+
+
+def test_the_typed_dicts_name_the_reports_keys(report: hammer_gym.TuneReport) -> None:
+    # The Rust report (optimize/src/session.rs, the candidates' serde names) is the source; the
+    # typed dicts (and through them the stubs) must name exactly its keys.
+    keys = set(hammer_gym.TuneReport.__annotations__)
+    assert set(report) == keys - {"target_impulse_Ns"}, "a force target"
+    candidate = set(hammer_gym.TuneCandidate.__annotations__)
+    for key in ("best", "baseline"):
+        assert set(report[key]) <= candidate
+        assert candidate - set(report[key]) <= {"pulse_table"}

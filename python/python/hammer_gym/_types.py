@@ -76,6 +76,10 @@ class TuneReport(TypedDict, total=False):
             ``tuned.toml`` and ``controllers.toml`` are not written).
         best: the best controller (the QP-refined pulse if it beat CMA-ES).
         baseline: the base preset (P1).
+        baseline_scaled_speed: the base preset at the speed scaled to the target (where the
+            search starts: the fair comparison for a target far from the preset's own force).
+        base_preset: the base preset's name (``tune.toml``'s ``search.base``).
+        experiment: the setting (``tune.toml``'s ``search.experiment``).
         evaluations: strikes simulated (CMA-ES plus refinement).
         wall_s: wall-clock time (s).
         history: best objective after each generation and refinement step.
@@ -91,6 +95,7 @@ class TuneReport(TypedDict, total=False):
     feasible: bool
     best: TuneCandidate
     baseline: TuneCandidate
+    baseline_scaled_speed: TuneCandidate
     base_preset: str
     experiment: str
     evaluations: int
