@@ -204,12 +204,8 @@ fn experiments_converge_in_the_step() {
 fn the_pulse_effect_converges_in_the_flight_step() {
     let effect = |refine: f64, ring: u32| {
         let mut e = Experiment::load(&fitted(), "exp2").unwrap();
-        let s = &mut e.sim.sim.stepping;
-        s.coarse_dt /= refine;
-        s.contact_dt /= refine;
-        s.fine_dt /= refine;
-        s.terms_dt /= refine;
-        s.ring_substeps = ring;
+        refine_steps(&mut e, refine);
+        e.sim.sim.stepping.ring_substeps = ring;
         let j7: Vec<f64> = e
             .presets
             .iter()
@@ -308,6 +304,15 @@ fn the_grip_needs_a_trigger_above_the_paper_s() {
     );
 }
 
+/// Every step of `e`'s stepping divided by `refine`.
+fn refine_steps(e: &mut Experiment, refine: f64) {
+    let s = &mut e.sim.sim.stepping;
+    s.coarse_dt /= refine;
+    s.contact_dt /= refine;
+    s.fine_dt /= refine;
+    s.terms_dt /= refine;
+}
+
 /// The step converges at both ends of `FR3HammerPulseAdapt-v0`'s stiffness range (the load
 /// cell's stiffness scaled by 0.3 and 3, its damping by the square root): every step divided
 /// by 4 moves B's peak force and joint-7 reaction by under 1 %, and P1's effect by under 1
@@ -316,11 +321,7 @@ fn the_grip_needs_a_trigger_above_the_paper_s() {
 fn the_step_converges_at_the_ends_of_the_adapt_stiffness_range() {
     let run = |scale: f64, refine: f64| {
         let mut e = Experiment::load(&fitted(), "exp2").unwrap();
-        let s = &mut e.sim.sim.stepping;
-        s.coarse_dt /= refine;
-        s.contact_dt /= refine;
-        s.fine_dt /= refine;
-        s.terms_dt /= refine;
+        refine_steps(&mut e, refine);
         let lc = &mut e.sim.loadcell.spring;
         lc.stiffness *= scale;
         lc.damping *= scale.sqrt();

@@ -19,7 +19,9 @@ from hammer_gym.envs.pulse_held import (
     PARAM_LOW,
     SPEED_RATIO,
     _residual,
+    band_terms,
     check_actions,
+    check_band,
 )
 
 __all__ = ["DISTRIBUTION", "OBS_NAMES", "FR3HammerPulseAdaptEnv", "probe_obs"]
@@ -175,13 +177,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
         check_unknown("FR3HammerPulseAdapt-v0", unknown, known)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
-        for name, v in (("band", band), ("target_weight", target_weight)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-                raise TypeError(f"{name}: expected a finite float, found {v!r}")
-        if not 0.0 <= band < 1.0:
-            raise ValueError(f"band: expected a relative half-width in [0, 1), found {band}")
-        if target_weight < 0:
-            raise ValueError(f"target_weight: expected a weight >= 0, found {target_weight}")
+        check_band(band, target_weight)
         self.render_mode = render_mode
         self.band = float(band)
         self.multiplier = float(target_weight)
@@ -234,9 +230,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
 
     def force_terms(self, force: Any, target: Any) -> tuple[Any, Any, Any]:
         """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``."""
-        err = (np.asarray(force) - target) / target
-        over = np.maximum(0.0, np.abs(err) - self.band)
-        return -self.multiplier * over, err, np.abs(err) <= self.band
+        return band_terms(force, target, self.band, self.multiplier)
 
     def start_speeds(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
         """The start speeds (m/s) of observations (N, 7): the plan's scaled by F* / probe."""

@@ -16,7 +16,15 @@ from hammer_gym.envs._options import check_no_reset_options, check_seed, check_u
 from hammer_gym.envs._render import SceneRender
 from hammer_gym.envs.pulse_v0 import _OBS_HIGH
 
-__all__ = ["CONSTRAINTS", "PARAM_HIGH", "PARAM_LOW", "FR3HammerPulseHeldEnv", "check_actions"]
+__all__ = [
+    "CONSTRAINTS",
+    "PARAM_HIGH",
+    "PARAM_LOW",
+    "FR3HammerPulseHeldEnv",
+    "band_terms",
+    "check_actions",
+    "check_band",
+]
 
 ObsType = npt.NDArray[np.float32]
 ActType = npt.NDArray[np.float32]
@@ -46,6 +54,26 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> npt.NDArray[np.float6
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise ValueError(f"action: expected {what}, found {arr[tuple(bad)]} at index {tuple(bad)}")
     return arr
+
+
+def check_band(band: Any, target_weight: Any) -> None:
+    """The band penalty's arguments: ``band`` a relative half-width in [0, 1) and
+    ``target_weight`` a weight >= 0, both finite floats (TypeError, ValueError otherwise)."""
+    for name, v in (("band", band), ("target_weight", target_weight)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise TypeError(f"{name}: expected a finite float, found {v!r}")
+    if not 0.0 <= band < 1.0:
+        raise ValueError(f"band: expected a relative half-width in [0, 1), found {band}")
+    if target_weight < 0:
+        raise ValueError(f"target_weight: expected a weight >= 0, found {target_weight}")
+
+
+def band_terms(force: Any, target: Any, band: float, weight: float) -> tuple[Any, Any, Any]:
+    """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``: the error
+    ``e = (F - F*) / F*`` and the exact penalty ``-weight max(0, |e| - band)``."""
+    err = (np.asarray(force) - target) / target
+    over = np.maximum(0.0, np.abs(err) - band)
+    return -weight * over, err, np.abs(err) <= band
 
 
 def _residual(u: npt.NDArray[np.float64], center: Any, lo: Any, hi: Any) -> Any:
@@ -191,13 +219,7 @@ class FR3HammerPulseHeldEnv(SceneRender, gym.Env[ObsType, ActType]):
             raise ValueError(f"constraint: expected one of {CONSTRAINTS}, found {constraint!r}")
         if not isinstance(speed_action, (bool, np.bool_)):
             raise TypeError(f"speed_action: expected a bool, found {speed_action!r}")
-        for name, v in (("band", band), ("target_weight", target_weight)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-                raise TypeError(f"{name}: expected a finite float, found {v!r}")
-        if not 0.0 <= band < 1.0:
-            raise ValueError(f"band: expected a relative half-width in [0, 1), found {band}")
-        if target_weight < 0:
-            raise ValueError(f"target_weight: expected a weight >= 0, found {target_weight}")
+        check_band(band, target_weight)
         self.render_mode = render_mode
         self.constraint = constraint
         self.band = 0.0 if constraint == "soft" else float(band)
@@ -266,9 +288,7 @@ class FR3HammerPulseHeldEnv(SceneRender, gym.Env[ObsType, ActType]):
 
     def force_terms(self, force: Any, target: Any) -> tuple[Any, Any, Any]:
         """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``."""
-        err = (np.asarray(force) - target) / target
-        over = np.maximum(0.0, np.abs(err) - self.band)
-        return -self.multiplier * over, err, np.abs(err) <= self.band
+        return band_terms(force, target, self.band, self.multiplier)
 
     def set_multiplier(self, value: float) -> None:
         """Sets the penalty's multiplier (the Lagrangian's, adapted by the trainer)."""
