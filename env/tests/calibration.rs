@@ -316,7 +316,8 @@ fn refine_steps(e: &mut Experiment, refine: f64) {
 /// The step converges at both ends of `FR3HammerPulseAdapt-v0`'s stiffness range (the load
 /// cell's stiffness scaled by 0.3 and 3, its damping by the square root): every step divided
 /// by 4 moves B's peak force and joint-7 reaction by under 1 %, and P1's effect by under 1
-/// point (measured: 0.2 % and 0.3 %, 0.5 points at 0.3; 0.7 % and 0.1 %, 0.0 points at 3).
+/// point (printed with `--nocapture`; measured: 0.24 %, 0.14 % and 0.14 points at 0.3, 0.71 %,
+/// 0.14 % and 0.01 points at 3).
 #[test]
 fn the_step_converges_at_the_ends_of_the_adapt_stiffness_range() {
     let run = |scale: f64, refine: f64| {
@@ -343,6 +344,12 @@ fn the_step_converges_at_the_ends_of_the_adapt_stiffness_range() {
     };
     for scale in [0.3, 3.0] {
         let ((f, t, e), (f4, t4, e4)) = (run(scale, 1.0), run(scale, 4.0));
+        eprintln!(
+            "stiffness x{scale}: force {:.2} %, joint 7 {:.2} %, P1/B {:.2} points",
+            100.0 * rel(f, f4),
+            100.0 * rel(t, t4),
+            (e - e4).abs()
+        );
         assert!(
             rel(f, f4) < 0.01 && rel(t, t4) < 0.01 && (e - e4).abs() < 1.0,
             "stiffness x{scale}: force {f:.1} / {f4:.1} N, joint 7 {t:.3} / {t4:.3} N m, P1/B \

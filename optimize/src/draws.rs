@@ -246,40 +246,51 @@ impl DrawSet {
         }
     }
 
-    /// The single best fixed pulse over the draws: CMA-ES (seeded, with `tune.toml`'s IPOP
-    /// restarts, `budget` controllers in all, each
-    /// struck at every draw's target) from `start`, the better of its best and `start`;
-    /// `progress(evaluations, best mean objective)` after every generation.
-    pub fn tune_fixed(
+    /// CMA-ES on `f` (the objective of a pulse) from `start` in the unit box (seeded, `budget`
+    /// evaluations at most, `tune.toml`'s restarts; the population evaluated in parallel):
+    /// the better of its best and `start` (CMA-ES samples around its start, never evaluates
+    /// it), and the evaluations. `progress(evaluations, best)` after every generation.
+    fn search(
         &self,
         start: &Values,
         budget: usize,
         seed: u64,
+        f: impl Fn(&Values) -> f64 + Sync,
         mut progress: impl FnMut(usize, f64),
-    ) -> Result<DrawsTuned, Error> {
+    ) -> Result<(Values, usize), Error> {
         let mut es = CmaEs::new(&self.encode(start), 0.25, &self.options(budget, seed))?;
         let outcome = es.run(
-            |u| self.mean_objective(&self.decode(u)),
+            |u| f(&self.decode(u)),
             |p| {
                 progress(p.evaluations, p.best_f);
                 ControlFlow::Continue(())
             },
         )?;
         let found = self.decode(&outcome.x);
-        let values = if self.mean_objective(start) < outcome.f {
-            *start
-        } else {
-            found
-        };
+        let best = if f(start) < outcome.f { *start } else { found };
+        Ok((best, outcome.evaluations))
+    }
+
+    /// The single best fixed pulse over the draws: [`Self::search`] on the mean objective over
+    /// the draws (each struck at its target); `progress(evaluations, best mean objective)`.
+    pub fn tune_fixed(
+        &self,
+        start: &Values,
+        budget: usize,
+        seed: u64,
+        progress: impl FnMut(usize, f64),
+    ) -> Result<DrawsTuned, Error> {
+        let (values, evaluations) =
+            self.search(start, budget, seed, |v| self.mean_objective(v), progress)?;
         Ok(DrawsTuned {
             values: vec![values],
             candidates: self.at_target(&values),
-            evaluations: outcome.evaluations,
+            evaluations,
         })
     }
 
     /// A pulse tuned per draw (the upper bound of any fixed or adaptive pulse of this family):
-    /// one CMA-ES per draw as [`Self::tune_fixed`]; `progress(draw, evaluations, best)`.
+    /// one [`Self::search`] per draw on its objective; `progress(draw, evaluations, best)`.
     pub fn tune_each(
         &self,
         start: &Values,
@@ -289,24 +300,16 @@ impl DrawSet {
     ) -> Result<DrawsTuned, Error> {
         let (mut values, mut candidates, mut evaluations) = (Vec::new(), Vec::new(), 0);
         for (i, p) in self.problems.iter().enumerate() {
-            let mut es = CmaEs::new(&self.encode(start), 0.25, &self.options(budget, seed))?;
-            let outcome = es.run(
-                |u| p.at_target(&self.decode(u)).objective,
-                |pr| {
-                    progress(i, pr.evaluations, pr.best_f);
-                    ControlFlow::Continue(())
-                },
+            let (v, n) = self.search(
+                start,
+                budget,
+                seed,
+                |v| p.at_target(v).objective,
+                |e, b| progress(i, e, b),
             )?;
-            let found = self.decode(&outcome.x);
-            let (c_found, c_start) = (p.at_target(&found), p.at_target(start));
-            let (v, c) = if c_start.objective < c_found.objective {
-                (*start, c_start)
-            } else {
-                (found, c_found)
-            };
             values.push(v);
-            candidates.push(c);
-            evaluations += outcome.evaluations;
+            candidates.push(p.at_target(&v));
+            evaluations += n;
         }
         Ok(DrawsTuned {
             values,

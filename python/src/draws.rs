@@ -88,8 +88,7 @@ impl DrawsCore {
     #[new]
     #[pyo3(signature = (options, seeds))]
     fn new(py: Python<'_>, options: Bound<'_, PyDict>, seeds: Vec<u64>) -> PyResult<Self> {
-        let task = crate::pulse::build_task(Some(&options))?;
-        let (_, source) = crate::options::parse(Some(&options), task.options().clone(), None)?;
+        let (task, source) = crate::pulse::build_task_and_source(Some(&options))?;
         let cfg = py
             .detach(|| catch(|| source.load::<TuneConfig>("tune.toml").map(|(_, c)| c)))
             .map_err(PyErr::from)?;

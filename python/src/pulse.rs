@@ -9,6 +9,7 @@
 use std::sync::Arc;
 
 use hammer_env::Error;
+use hammer_env::config::ConfigSource;
 use hammer_env::error::check_finite;
 use hammer_env::task::{ACTION_DIM, Episode, PARAM_NAMES, PulseOptions, PulseTask, TargetKind};
 use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
@@ -66,12 +67,20 @@ fn target_keys(kind: TargetKind) -> (&'static str, &'static str) {
 
 /// The pulse task of an options dict (the single and the batched core's).
 pub(crate) fn build_task(options: Option<&Bound<'_, PyDict>>) -> PyResult<PulseTask> {
+    Ok(build_task_and_source(options)?.0)
+}
+
+/// [`build_task`] and the config source the options name (`config_dir`, `model`).
+pub(crate) fn build_task_and_source(
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(PulseTask, ConfigSource)> {
     let defaults = PulseOptions::default();
     let (task, source) = crate::options::parse(options, defaults.task.clone(), None)?;
-    Ok(catch(|| {
+    let task = catch(|| {
         PulseTask::with_source(&source, PulseOptions { task, ..defaults })
             .map_err(crate::options::with_python_names)
-    })?)
+    })?;
+    Ok((task, source))
 }
 
 #[pymethods]

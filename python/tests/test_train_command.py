@@ -133,7 +133,7 @@ def test_a_second_run_into_a_locked_output_directory_is_refused(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from hammer_gym._core import HammerError
-    from hammer_gym._lock import OutputLock
+    from hammer_gym._output import OutputLock
     from hammer_gym.adapt import adapt
 
     out = tmp_path / "run"

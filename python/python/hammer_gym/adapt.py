@@ -40,9 +40,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium.utils import seeding
 
 from hammer_gym._core import DrawsCore, HammerError
-from hammer_gym._lock import OutputLock
+from hammer_gym._output import OutputLock, write_json, write_text
+from hammer_gym.envs._options import draw_episode_seed
 from hammer_gym.envs.pulse_adapt import DISTRIBUTION, FR3HammerPulseAdaptEnv
 
 __all__ = ["adapt", "main"]
@@ -57,12 +59,6 @@ COLORS = {
     "learned@F*": "#ff9896",
     "per-draw": "#9467bd",
 }
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def _load_policy(path: Path) -> tuple[Any, list[float] | None]:
@@ -180,7 +176,8 @@ def _adapt(
         obs_rows.append(obs)
         probes.append(info)
     episode_seeds = [int(p["seed"]) for p in probes]
-    training_seeds = [int(env.reset(seed=fixed_seed + k)[1]["seed"]) for k in range(draws)]
+    # The training draws' episode seeds, as the env's reset draws them (no probe needed).
+    training_seeds = [draw_episode_seed(seeding.np_random(fixed_seed + k)[0]) for k in range(draws)]
 
     def say(text: str) -> None:
         if progress:
@@ -211,7 +208,7 @@ def _adapt(
     fixed_values = tune(
         f"{draws} training draws (seeds {fixed_seed}..)", DrawsCore(options, training_seeds)
     )
-    _write_text(
+    write_text(
         out_dir / "fixed.toml",
         env._core.preset_file(
             fixed_values,
@@ -302,8 +299,8 @@ def _adapt(
         "learned": None if learned is None else os.fspath(learned),
         "controllers": rows,
     }
-    _write_text(out_dir / "adapt.json", json.dumps(result, indent=2) + "\n")
-    _write_text(
+    write_json(out_dir / "adapt.json", result)
+    write_text(
         out_dir / "adapt.svg",
         _svg(stiffness, tau7, f"joint-7 peak against the load-cell stiffness, {draws} draws"),
     )

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -26,16 +25,11 @@ from pathlib import Path
 from typing import Any
 
 from hammer_gym._core import HammerError, experiment, tune
+from hammer_gym._output import write_json, write_text
 
 __all__ = ["compare", "main"]
 
 COLORS = ["#444444", "#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def _trace(path: Path) -> dict[str, list[float]]:
@@ -202,7 +196,7 @@ def compare(
         if path.exists():
             traces[name] = _trace(path)
     if traces:
-        _write_text(
+        write_text(
             out_dir / "compare.svg",
             _svg(
                 traces,
@@ -218,7 +212,7 @@ def compare(
         "tune_target_force_N": p1_force,
         "controllers": rows,
     }
-    _write_text(out_dir / "compare.json", json.dumps(result, indent=2) + "\n")
+    write_json(out_dir / "compare.json", result)
     return result | {"table": table, "experiment_table": summary["table"]}
 
 

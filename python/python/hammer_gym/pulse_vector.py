@@ -26,8 +26,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from hammer_gym._core import PulseVecCore
-from hammer_gym.envs._options import check_no_reset_options, sub_env_seeds
+from hammer_gym._core import PulseEnvCore, PulseVecCore
+from hammer_gym.envs._options import check_no_reset_options, draw_episode_seed, sub_env_seeds
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
 
 __all__ = [
@@ -75,7 +75,19 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
 
     def _draw(self) -> list[int]:
         """The next episode seed of every sub-environment (as a single one's reset draws it)."""
-        return [int(r.integers(0, 2**63 - 1)) for r in self._rngs]
+        return [draw_episode_seed(r) for r in self._rngs]
+
+    def _start(self, seed: int | Sequence[int] | None, options: dict[str, Any] | None) -> list[int]:
+        """``reset``'s start: checks the options (none), seeds the sub-environments' streams
+        (``seed + i``; None keeps them, or seeds them afresh the first time), and returns their
+        first episode seeds."""
+        check_no_reset_options(options)
+        if seed is None:
+            if not self._rngs:
+                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
+        else:
+            self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
+        return self._draw()
 
     def reset(
         self,
@@ -83,13 +95,7 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
         seed: int | Sequence[int] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        check_no_reset_options(options)
-        if seed is None:
-            if not self._rngs:
-                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
-        else:
-            self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
-        self._obs = self._core.reset(self._draw())
+        self._obs = self._core.reset(self._start(seed, options))
         return self._obs.copy(), {}
 
     def _check_reset(self) -> None:
@@ -274,6 +280,8 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
         self.single = FR3HammerPulseAdaptEnv(**kwargs)
         super().__init__(num_envs, autoreset_mode, render_mode, self.single, self.single._options)
         self._targets = np.zeros(self.num_envs)
+        # Reads each episode's draw (its target) without striking: a core of its own.
+        self._draws = PulseEnvCore(self.single._options)
 
     def _probe(self, seeds: Sequence[int]) -> npt.NDArray[np.float32]:
         """Probes the episodes ``seeds`` (the core's present ones), restarts them, and returns
@@ -282,11 +290,10 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
 
         center = np.tile(self.single.probe_values, (self.num_envs, 1))
         _, _, peak_tau, figures, _, _ = self._core.strike(center, None, list(seeds))
-        draws = self.single._core
         targets = []
         for s in seeds:
-            draws.reset(s)
-            episode = draws.episode()
+            self._draws.reset(s)
+            episode = self._draws.episode()
             assert episode is not None  # reset above
             targets.append(float(episode["target_force_N"]))
         self._targets = np.array(targets)
@@ -298,22 +305,14 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
         seed: int | Sequence[int] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        check_no_reset_options(options)
-        if seed is None:
-            if not self._rngs:
-                self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
-        else:
-            self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
-        seeds = self._draw()
+        seeds = self._start(seed, options)
         self._core.reset(seeds)
         self._obs = self._probe(seeds)
         return self._obs.copy(), {}
 
     def set_multiplier(self, value: float) -> None:
         """Sets the penalty's multiplier of every sub-environment."""
-        if not (np.isfinite(value) and value >= 0):
-            raise ValueError(f"multiplier: expected a finite value >= 0, found {value}")
-        self.single.multiplier = float(value)
+        self.single.set_multiplier(value)
 
     def step(
         self, actions: npt.ArrayLike

@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 
 from hammer_gym._core import HammerError, experiment
-from hammer_gym._lock import OutputLock
+from hammer_gym._output import OutputLock, write_json, write_text
 
 __all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
 
@@ -98,18 +98,6 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     },
 }
 EVAL_WEIGHT = 10.0  # the band reward's weight of every pulse evaluation
-
-
-def _write_json(path: Path, value: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(value, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
-def _write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def _save_model(model: Any, path: Path) -> None:
@@ -443,7 +431,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             text = eval_env.preset_file(
                 action, "learned", f"learned by python -m hammer_gym.train ({args.algo})"
             )
-            _write_text(out / "learned.toml", text)
+            write_text(out / "learned.toml", text)
         else:
             eval_env.export_pulse(out / "learned.toml")
 
@@ -467,7 +455,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             export(model)
         report["timesteps"] = timesteps
         report["wall_s"] = wall0 + time.perf_counter() - start
-        _write_json(report_path, report)
+        write_json(report_path, report)
         b = report["best"]
         print(
             f"[{timesteps:>8}/{d['steps']}] return {figures['return']:+.4f}, joint 7 "
@@ -530,7 +518,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     b = report["best"]
     if adapt:
         report["wall_s"] = wall0 + time.perf_counter() - start
-        _write_json(report_path, report)
+        write_json(report_path, report)
         print(
             f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "
             f"{b['peak_tau_Nm'][6]:.2f} N m (P1 at the start speed "
@@ -550,7 +538,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     report["comparison"] = {k: v for k, v in comparison.items() if k != "table"}
     report["wall_s"] = wall0 + time.perf_counter() - start
-    _write_json(report_path, report)
+    write_json(report_path, report)
     print(comparison["table"], end="")
     print(
         f"best: return {b['return']:+.4f} at {b['timesteps']} steps, joint 7 "

@@ -12,14 +12,18 @@ import os
 from collections.abc import Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 __all__ = [
+    "MODEL_VERSIONS_DOC",
     "SEED_RANGE",
     "SHARED_DOC",
     "SHARED_KEYS",
+    "begin_episode",
     "check_seed",
     "check_unknown",
+    "draw_episode_seed",
     "expand_shared_doc",
     "seed_int",
     "task_options",
@@ -163,6 +167,22 @@ def check_no_reset_options(options: dict[str, Any] | None, maker: str = "make_ve
         )
 
 
+def draw_episode_seed(rng: np.random.Generator) -> int:
+    """The next episode seed of the seeded stream ``rng``, in [0, 2**63 - 1): how a single
+    environment and each sub-environment of a batch draw their episodes, so that they agree."""
+    return int(rng.integers(0, 2**63 - 1))
+
+
+def begin_episode(env: gym.Env[Any, Any], seed: Any, options: dict[str, Any] | None) -> int:
+    """The start of a one-strike environment's ``reset``: checks ``seed`` and ``options`` (none
+    are accepted), seeds ``env.np_random`` as ``gymnasium.Env.reset`` does, and returns the
+    episode's seed (:func:`draw_episode_seed`)."""
+    seed = check_seed(seed)
+    check_no_reset_options(options, "make")
+    gym.Env.reset(env, seed=seed)
+    return draw_episode_seed(env.np_random)
+
+
 def check_unknown(env: str, unknown: dict[str, Any], known: Sequence[str]) -> None:
     """Raises TypeError naming unknown keyword arguments and the accepted ones."""
     if unknown:
@@ -172,12 +192,29 @@ def check_unknown(env: str, unknown: dict[str, Any], known: Sequence[str]) -> No
         )
 
 
+# The version-history entries both environments share (the models of -v2 and -v1).
+MODEL_VERSIONS_DOC = """\
+- v2: the dynamics of the refitted model (``model="fitted"``, the embedded default of the
+  CLI): the grip integrated by the trapezoidal rule in flight and the flight stepped finely
+  for 20 ms after every contact, where the pulse's effect converges (it was overstated by
+  about 2.5 points), and the parameters fitted again on that step (grip 330 N m/rad and
+  0.259 N m s/rad, joint 7's sensor at 8,760 N m/rad, the strike posture;
+  ``docs/calibration.md``). Spaces and reward unchanged.
+- v1: the dynamics of the model first fitted to the paper (``model="fitted_v1"``,
+  ``configs/fitted_v1``): the hammer held in the gripper as an eighth coordinate, joint 7's
+  sensor at 8,940 N m/rad, the fitted strike posture and the 1 N m M3 trigger, on the
+  first-order flight step. Spaces and reward as v0."""
+
+_PLACEHOLDERS = {"{shared}": SHARED_DOC, "{model_versions}": MODEL_VERSIONS_DOC}
+
+
 def expand_shared_doc(doc: str | None) -> str:
-    """`doc` with its ``{shared}`` line replaced by the shared arguments' table rows."""
+    """`doc` with its ``{shared}`` line replaced by the shared arguments' table rows and its
+    ``{model_versions}`` line by the shared version-history entries, at the line's indent."""
     text = doc or ""
     for line in text.splitlines():
-        if line.strip() == "{shared}":
+        rows = _PLACEHOLDERS.get(line.strip())
+        if rows is not None:
             indent = line[: len(line) - len(line.lstrip())]
-            rows = "\n".join(indent + row for row in SHARED_DOC.splitlines())
-            return text.replace(line, rows)
+            text = text.replace(line, "\n".join(indent + row for row in rows.splitlines()), 1)
     return text

@@ -12,16 +12,15 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
-from hammer_gym.envs._options import check_no_reset_options, check_seed, check_unknown
+from hammer_gym.envs._options import begin_episode, check_unknown
 from hammer_gym.envs._render import SceneRender
 from hammer_gym.envs.pulse_held import (
     PARAM_HIGH,
     PARAM_LOW,
     SPEED_RATIO,
+    BandPenalty,
     _residual,
-    band_terms,
     check_actions,
-    check_band,
 )
 
 __all__ = ["DISTRIBUTION", "OBS_NAMES", "FR3HammerPulseAdaptEnv", "probe_obs"]
@@ -79,7 +78,7 @@ def probe_obs(
     return clipped
 
 
-class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
+class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]):
     r"""One strike of the FR3 on a drawn target at a drawn force, after a probe strike.
 
     ## Description
@@ -177,10 +176,8 @@ class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
         check_unknown("FR3HammerPulseAdapt-v0", unknown, known)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
-        check_band(band, target_weight)
+        self._init_band(band, target_weight)
         self.render_mode = render_mode
-        self.band = float(band)
-        self.multiplier = float(target_weight)
         self._options: dict[str, Any] = {
             "randomize": True,
             "stiffness_scale_range": tuple(stiffness_scale_range),
@@ -228,10 +225,6 @@ class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
         ratio = _residual(actions[:, 5], 1.0, SPEED_RATIO[0], SPEED_RATIO[1])
         return values, np.asarray(start_speeds, dtype=np.float64) * ratio
 
-    def force_terms(self, force: Any, target: Any) -> tuple[Any, Any, Any]:
-        """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``."""
-        return band_terms(force, target, self.band, self.multiplier)
-
     def start_speeds(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
         """The start speeds (m/s) of observations (N, 7): the plan's scaled by F* / probe."""
         ratio = np.asarray(obs, dtype=np.float64)[:, 6]
@@ -240,10 +233,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, gym.Env[ObsType, ActType]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
-        seed = check_seed(seed)
-        check_no_reset_options(options, "make")
-        super().reset(seed=seed)
-        episode_seed = int(self.np_random.integers(0, 2**63 - 1))
+        episode_seed = begin_episode(self, seed, options)
         self._core.reset(episode_seed)
         _, _, _, probe = self._core.strike(self.probe_values)
         self._core.reset(episode_seed)

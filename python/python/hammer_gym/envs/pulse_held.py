@@ -12,7 +12,7 @@ import numpy.typing as npt
 from gymnasium import spaces
 
 from hammer_gym._core import PulseEnvCore
-from hammer_gym.envs._options import check_no_reset_options, check_seed, check_unknown
+from hammer_gym.envs._options import begin_episode, check_unknown
 from hammer_gym.envs._render import SceneRender
 from hammer_gym.envs.pulse_v0 import _OBS_HIGH
 
@@ -20,10 +20,9 @@ __all__ = [
     "CONSTRAINTS",
     "PARAM_HIGH",
     "PARAM_LOW",
+    "BandPenalty",
     "FR3HammerPulseHeldEnv",
-    "band_terms",
     "check_actions",
-    "check_band",
 ]
 
 ObsType = npt.NDArray[np.float32]
@@ -56,24 +55,39 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> npt.NDArray[np.float6
     return arr
 
 
-def check_band(band: Any, target_weight: Any) -> None:
-    """The band penalty's arguments: ``band`` a relative half-width in [0, 1) and
-    ``target_weight`` a weight >= 0, both finite floats (TypeError, ValueError otherwise)."""
-    for name, v in (("band", band), ("target_weight", target_weight)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-            raise TypeError(f"{name}: expected a finite float, found {v!r}")
-    if not 0.0 <= band < 1.0:
-        raise ValueError(f"band: expected a relative half-width in [0, 1), found {band}")
-    if target_weight < 0:
-        raise ValueError(f"target_weight: expected a weight >= 0, found {target_weight}")
+class BandPenalty:
+    """The force held in a band: ``r_force = -multiplier max(0, |e| - band)`` with the relative
+    error ``e = (F - F*) / F*`` (free within the band, an exact penalty outside it). Shared by
+    ``FR3HammerPulseHeld-v0`` and ``FR3HammerPulseAdapt-v0``; the multiplier is the penalty
+    weight, or the Lagrangian's that the trainer adapts (:meth:`set_multiplier`)."""
 
+    band: float
+    multiplier: float
 
-def band_terms(force: Any, target: Any, band: float, weight: float) -> tuple[Any, Any, Any]:
-    """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``: the error
-    ``e = (F - F*) / F*`` and the exact penalty ``-weight max(0, |e| - band)``."""
-    err = (np.asarray(force) - target) / target
-    over = np.maximum(0.0, np.abs(err) - band)
-    return -weight * over, err, np.abs(err) <= band
+    def _init_band(self, band: Any, target_weight: Any) -> None:
+        """Checks ``band`` (a relative half-width in [0, 1)) and ``target_weight`` (>= 0), both
+        finite floats (TypeError, ValueError otherwise), and sets them."""
+        for name, v in (("band", band), ("target_weight", target_weight)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise TypeError(f"{name}: expected a finite float, found {v!r}")
+        if not 0.0 <= band < 1.0:
+            raise ValueError(f"band: expected a relative half-width in [0, 1), found {band}")
+        if target_weight < 0:
+            raise ValueError(f"target_weight: expected a weight >= 0, found {target_weight}")
+        self.band = float(band)
+        self.multiplier = float(target_weight)
+
+    def force_terms(self, force: Any, target: Any) -> tuple[Any, Any, Any]:
+        """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``."""
+        err = (np.asarray(force) - target) / target
+        over = np.maximum(0.0, np.abs(err) - self.band)
+        return -self.multiplier * over, err, np.abs(err) <= self.band
+
+    def set_multiplier(self, value: float) -> None:
+        """Sets the penalty's multiplier (the Lagrangian's, adapted by the trainer)."""
+        if not (np.isfinite(value) and value >= 0):
+            raise ValueError(f"multiplier: expected a finite value >= 0, found {value}")
+        self.multiplier = float(value)
 
 
 def _residual(u: npt.NDArray[np.float64], center: Any, lo: Any, hi: Any) -> Any:
@@ -82,7 +96,7 @@ def _residual(u: npt.NDArray[np.float64], center: Any, lo: Any, hi: Any) -> Any:
     return np.where(u < 0.0, center + u * (center - lo), center + u * (hi - center))
 
 
-class FR3HammerPulseHeldEnv(SceneRender, gym.Env[ObsType, ActType]):
+class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]):
     r"""One strike of the FR3 with the hammer on the load cell at a held force, one decision.
 
     ## Description
@@ -219,11 +233,11 @@ class FR3HammerPulseHeldEnv(SceneRender, gym.Env[ObsType, ActType]):
             raise ValueError(f"constraint: expected one of {CONSTRAINTS}, found {constraint!r}")
         if not isinstance(speed_action, (bool, np.bool_)):
             raise TypeError(f"speed_action: expected a bool, found {speed_action!r}")
-        check_band(band, target_weight)
+        self._init_band(band, target_weight)
         self.render_mode = render_mode
         self.constraint = constraint
-        self.band = 0.0 if constraint == "soft" else float(band)
-        self.multiplier = float(target_weight)
+        if constraint == "soft":
+            self.band = 0.0
         self.speed_action = bool(speed_action)
         options: dict[str, Any] = {
             "target_force_N": 1200.0 if target_force_N is None else target_force_N,
@@ -286,23 +300,10 @@ class FR3HammerPulseHeldEnv(SceneRender, gym.Env[ObsType, ActType]):
             u = np.append(u, s)
         return u.astype(np.float32)
 
-    def force_terms(self, force: Any, target: Any) -> tuple[Any, Any, Any]:
-        """(reward_force, force_error, in_band) of peak forces ``force`` at ``target``."""
-        return band_terms(force, target, self.band, self.multiplier)
-
-    def set_multiplier(self, value: float) -> None:
-        """Sets the penalty's multiplier (the Lagrangian's, adapted by the trainer)."""
-        if not (np.isfinite(value) and value >= 0):
-            raise ValueError(f"multiplier: expected a finite value >= 0, found {value}")
-        self.multiplier = float(value)
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
-        seed = check_seed(seed)
-        check_no_reset_options(options, "make")
-        super().reset(seed=seed)
-        episode_seed = int(self.np_random.integers(0, 2**63 - 1))
+        episode_seed = begin_episode(self, seed, options)
         obs = self._core.reset(episode_seed)
         info = self._core.episode()
         return obs, dict(info) if info is not None else {}

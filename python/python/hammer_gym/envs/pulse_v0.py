@@ -14,8 +14,7 @@ from gymnasium import spaces
 from hammer_gym._core import PulseEnvCore
 from hammer_gym.envs._options import (
     SHARED_KEYS,
-    check_no_reset_options,
-    check_seed,
+    begin_episode,
     check_unknown,
     expand_shared_doc,
     task_options,
@@ -154,16 +153,7 @@ class FR3HammerPulseEnv(SceneRender, gym.Env[ObsType, ActType]):
     a ``height_offset_m`` above 0.05 m, a ``seed`` outside [0, 2**64)). -v1 had not been
     released when it changed; v2 did not exist.
 
-    - v2: the dynamics of the refitted model (``model="fitted"``, the embedded default of the
-      CLI): the grip integrated by the trapezoidal rule in flight and the flight stepped finely
-      for 20 ms after every contact, where the pulse's effect converges (it was overstated by
-      about 2.5 points), and the parameters fitted again on that step (grip 330 N m/rad and
-      0.259 N m s/rad, joint 7's sensor at 8,760 N m/rad, the strike posture;
-      ``docs/calibration.md``). Spaces and reward unchanged.
-    - v1: the dynamics of the model first fitted to the paper (``model="fitted_v1"``,
-      ``configs/fitted_v1``): the hammer held in the gripper as an eighth coordinate, joint 7's
-      sensor at 8,940 N m/rad, the fitted strike posture and the 1 N m M3 trigger, on the
-      first-order flight step. Spaces and reward as v0.
+    {model_versions}
     - v0: initial version; the hammer rigid on link 7 on the stiff sensor (``model="stiff"``,
       ``configs/stiff``), which this class keeps as its default.
       ``hammer_gym/FR3HammerPulse-v0`` keeps the earlier dynamics.
@@ -246,10 +236,7 @@ class FR3HammerPulseEnv(SceneRender, gym.Env[ObsType, ActType]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
-        seed = check_seed(seed)
-        check_no_reset_options(options, "make")
-        super().reset(seed=seed)
-        episode_seed = int(self.np_random.integers(0, 2**63 - 1))
+        episode_seed = begin_episode(self, seed, options)
         obs = self._core.reset(episode_seed)
         info = self._core.episode()
         return obs, dict(info) if info is not None else {}
