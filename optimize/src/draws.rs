@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use crate::cmaes::{Bounds, CmaEs, Options};
 use crate::error::Error;
-use crate::objective::{Candidate, Params, Problem, Target};
+use crate::objective::{Candidate, Params, Problem, Target, lerp, unlerp};
 use crate::settings::TuneConfig;
 
 /// The most strikes [`Problem::at_target`] spends on one controller in one draw.
@@ -58,16 +58,18 @@ impl Problem {
     /// contact, a limit) is halved back towards the last working one.
     pub fn at_target(&self, values: &Values) -> Candidate {
         let want = self.target_value();
+        let figure = |c: &Candidate| match self.target() {
+            Target::ForceN(_) => c.peak_force_N,
+            Target::ImpulseNs(_) => c.impulse_Ns,
+        };
+        let err = |f: f64| (f / want - 1.0).abs();
         let mut speed = self.start_params().speed_m_s;
+        // The working strike nearest the target so far, and the last one's (speed, figure).
         let mut best: Option<Candidate> = None;
-        let mut last: Option<(f64, f64)> = None; // (speed, figure) of the last working strike
+        let mut last: Option<(f64, f64)> = None;
         for _ in 0..AT_TARGET_STRIKES {
             let c = self.evaluate_params(&self.params_at(values, speed));
-            let got = match self.target() {
-                Target::ForceN(_) => c.peak_force_N,
-                Target::ImpulseNs(_) => c.impulse_Ns,
-            };
-            let err = |f: f64| (f / want - 1.0).abs();
+            let got = figure(&c);
             if !(c.objective.is_finite() && got > 0.0) {
                 // Back towards the last working speed (or the scaled start).
                 speed = match last {
@@ -76,14 +78,7 @@ impl Problem {
                 };
                 continue;
             }
-            let better = best.as_ref().is_none_or(|b| {
-                let bf = match self.target() {
-                    Target::ForceN(_) => b.peak_force_N,
-                    Target::ImpulseNs(_) => b.impulse_Ns,
-                };
-                !(b.objective.is_finite() && bf > 0.0) || err(got) < err(bf)
-            });
-            if better {
+            if best.as_ref().is_none_or(|b| err(got) < err(figure(b))) {
                 best = Some(c);
             }
             if err(got) <= AT_TARGET_TOLERANCE {
@@ -177,24 +172,12 @@ impl DrawSet {
 
     /// The values of unit-box coordinates `u` (5).
     pub fn decode(&self, u: &[f64]) -> Values {
-        std::array::from_fn(|k| {
-            let [lo, hi] = self.bounds[k];
-            lo + (hi - lo) * u[k].clamp(0.0, 1.0)
-        })
+        std::array::from_fn(|k| lerp(self.bounds[k], u[k]))
     }
 
     /// The unit-box coordinates of `v`.
     pub fn encode(&self, v: &Values) -> Vec<f64> {
-        (0..5)
-            .map(|k| {
-                let [lo, hi] = self.bounds[k];
-                if hi > lo {
-                    ((v[k] - lo) / (hi - lo)).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                }
-            })
-            .collect()
+        (0..5).map(|k| unlerp(self.bounds[k], v[k])).collect()
     }
 
     /// Every draw's candidate of `values` at its target, in parallel.

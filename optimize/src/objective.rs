@@ -89,11 +89,13 @@ pub struct Problem {
     scale: f64,
 }
 
-fn lerp(b: [f64; 2], u: f64) -> f64 {
+/// The point `u` in [0, 1] (clamped) of the bounds `b`.
+pub(crate) fn lerp(b: [f64; 2], u: f64) -> f64 {
     b[0] + (b[1] - b[0]) * u.clamp(0.0, 1.0)
 }
 
-fn unlerp(b: [f64; 2], v: f64) -> f64 {
+/// The unit coordinate of `v` within the bounds `b` (clamped; 0 for equal bounds).
+pub(crate) fn unlerp(b: [f64; 2], v: f64) -> f64 {
     if b[1] > b[0] {
         ((v - b[0]) / (b[1] - b[0])).clamp(0.0, 1.0)
     } else {
