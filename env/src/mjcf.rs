@@ -44,7 +44,7 @@ use crate::config::{ConfigFile, ConfigSource};
 use crate::error::Result;
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
-use crate::model::{DOF, Inertial, JointVec, RobotModel};
+use crate::model::{DOF, Inertial, JointVec, RobotModel, quaternion_pose};
 use crate::strike::StrikeParams;
 
 /// Natural frequency (Hz) of the exported head-plate contact in MuJoCo's mass-normalised units.
@@ -122,7 +122,7 @@ impl Scene {
                 x,
                 "{pad}<body name=\"link{}\" {}>",
                 i + 1,
-                pose_attrs(&j.origin)
+                pose_attrs(&quaternion_pose(&j.origin))
             );
             let _ = writeln!(x, "{pad}  {}", inertial(l));
             let _ = writeln!(
@@ -137,7 +137,11 @@ impl Scene {
             indent += 2;
         }
         let pad = " ".repeat(indent);
-        let _ = writeln!(x, "{pad}<body name=\"flange\" {}>", pose_attrs(&r.flange));
+        let _ = writeln!(
+            x,
+            "{pad}<body name=\"flange\" {}>",
+            pose_attrs(&quaternion_pose(&r.flange))
+        );
         let _ = writeln!(x, "{pad}  <site name=\"flange\" size=\"0.002\"/>");
         self.write_hammer(&mut x, indent + 2);
         let _ = writeln!(x, "{pad}</body>");

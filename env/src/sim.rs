@@ -258,6 +258,10 @@ pub struct Sim {
     /// the last fine or contact tick.
     ring_until: f64,
     counts: StepCounts,
+    /// `g(q)` of the loaded arm at the joint angles where the last tick ended (computed there
+    /// beside the estimator's inverse dynamics, from the same joint transforms): the next tick's
+    /// gravity compensation when it starts at those angles (bit for bit).
+    gravity_at: Option<(JointVec, JointVec)>,
 }
 
 impl Sim {
@@ -288,6 +292,7 @@ impl Sim {
             fine_hold: 0,
             ring_until: f64::NEG_INFINITY,
             counts: StepCounts::default(),
+            gravity_at: None,
         })
     }
 
@@ -386,6 +391,7 @@ impl Sim {
         self.fine_hold = 0;
         self.ring_until = f64::NEG_INFINITY;
         self.counts = StepCounts::default();
+        self.gravity_at = None;
         Ok(())
     }
 
@@ -519,7 +525,10 @@ impl Sim {
     pub fn tick(&mut self, tau_d: &JointVec) -> Result<TickOutput> {
         let q = self.q();
         let qd_start = self.qd();
-        let gravity = model::gravity(&self.loaded, &q);
+        let gravity = match self.gravity_at {
+            Some((at, g)) if at == q => g,
+            _ => model::gravity(&self.loaded, &q),
+        };
         let tau_cmd = self.iface.apply(&mut self.iface_state, tau_d);
         let tau = if self.cfg.sim.torque_interface.gravity_compensation {
             tau_cmd + gravity
@@ -565,7 +574,9 @@ impl Sim {
         out.tau_j = tau_j;
         let period = self.cfg.sim.control.period;
         let (q1, qd1) = (self.q(), self.qd());
-        let expected = model::rnea(&self.loaded, &q1, &qd1, &((qd1 - qd_start) / period));
+        let (expected, g1) =
+            model::rnea_and_gravity(&self.loaded, &q1, &qd1, &((qd1 - qd_start) / period));
+        self.gravity_at = Some((q1, g1));
         for i in 0..7 {
             out.tau_ext[i] = self.estimators[i].update(tau_j[i], expected[i], period);
         }

@@ -94,7 +94,11 @@ fn check(source: &ConfigSource) {
         };
         let up_name = up.attribute("name").unwrap_or(up.tag_name().name());
         assert_eq!(up_name, expected_parent, "parent of link{}", i + 1);
-        assert_pose_eq(&format!("link{}", i + 1), &pose(body), &j.origin);
+        assert_pose_eq(
+            &format!("link{}", i + 1),
+            &pose(body),
+            &model::quaternion_pose(&j.origin),
+        );
         assert_eq!(inertial(body), *l, "link{} inertial", i + 1);
         let joint = child(body, "joint");
         assert_eq!(
@@ -110,7 +114,11 @@ fn check(source: &ConfigSource) {
     }
     let flange = named(&doc, "body", "flange");
     assert_eq!(flange.parent().unwrap().attribute("name"), Some("link7"));
-    assert_pose_eq("flange", &pose(flange), &robot.flange);
+    assert_pose_eq(
+        "flange",
+        &pose(flange),
+        &model::quaternion_pose(&robot.flange),
+    );
 
     // The hammer at the flange, welded or on the grip's hinge.
     let h = named(&doc, "body", "hammer");

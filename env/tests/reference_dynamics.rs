@@ -48,7 +48,7 @@ fn forward_kinematics_of_every_link_and_the_flange() {
         for i in 0..8 {
             let frame = &c["link_frames"][format!("fr3_link{}", i + 1)];
             let pose = if i < 7 { k.links[i] } else { k.flange };
-            let r = pose.rotation.to_rotation_matrix();
+            let r = pose.rotation;
             let want_r = mat(&frame["rot"]);
             for a in 0..3 {
                 assert_close(

@@ -4,6 +4,7 @@
 
 use hammer_env::model::{self, JointVec, Kinematics, RobotModel};
 use hammer_env::world::{World, forward_dynamics};
+use nalgebra::UnitQuaternion;
 use serde_json::Value;
 
 fn cases() -> Vec<(JointVec, JointVec)> {
@@ -30,7 +31,9 @@ fn world_link_poses_match_forward_kinematics() {
         let k = Kinematics::new(&m, &q);
         for (i, p) in w.link_poses().iter().enumerate() {
             let d = (p.translation.vector - k.links[i].translation.vector).norm();
-            let a = p.rotation.angle_to(&k.links[i].rotation);
+            let a = p
+                .rotation
+                .angle_to(&UnitQuaternion::from_rotation_matrix(&k.links[i].rotation));
             assert!(d < 1e-12 && a < 1e-9, "link {}: {d} m, {a} rad", i + 1);
         }
     }

@@ -123,7 +123,7 @@ pub fn face_pose(
         k.flange
             .transform_point(&hammer.face_center().into())
             .coords,
-        k.flange.rotation,
+        UnitQuaternion::from_rotation_matrix(&k.flange.rotation),
     )
 }
 

@@ -3,7 +3,7 @@
 
 use nalgebra::Cholesky;
 
-use super::{DOF, JointVec, Kinematics, RobotModel, mass_matrix_at, rnea_at};
+use super::{DOF, JointVec, Kinematics, RobotModel, cholesky_solve, mass_matrix_at, rnea_at};
 
 /// What forward dynamics needs at one state, computed once: the kinematics, the Cholesky factor
 /// of `M(q)` and the bias `C(q, qd) qd + g(q)` (N m).
@@ -31,7 +31,7 @@ impl DynamicsTerms {
 
     /// Joint accelerations (rad/s^2) under joint torques `tau` (N m).
     pub fn accelerations(&self, tau: &JointVec) -> JointVec {
-        self.mass.solve(&(tau - self.bias))
+        cholesky_solve(&self.mass, &(tau - self.bias))
     }
 }
 

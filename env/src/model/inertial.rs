@@ -2,7 +2,9 @@
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
+
+use super::Pose;
 
 use crate::config::Check;
 use crate::error::Result;
@@ -52,8 +54,8 @@ impl Inertial {
     }
 
     /// The same body expressed in a parent frame in which this body's frame has pose `pose`.
-    pub fn transformed(&self, pose: &Isometry3<f64>) -> Self {
-        let r = pose.rotation.to_rotation_matrix();
+    pub fn transformed(&self, pose: &Pose) -> Self {
+        let r = pose.rotation;
         Self {
             mass: self.mass,
             com: pose.transform_point(&self.com.into()).coords,

@@ -6,6 +6,7 @@
 //! 0.107 m along its z axis. The model never changes during an episode; per-episode state lives
 //! elsewhere.
 
+mod cholesky;
 mod crba;
 mod forward_dynamics;
 mod fr3_file;
@@ -15,21 +16,26 @@ mod rnea;
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+pub use cholesky::cholesky_solve;
 pub(crate) use crba::chain_mass_matrix;
 pub use crba::{mass_matrix, mass_matrix_at};
 pub use forward_dynamics::{DynamicsTerms, forward_dynamics};
 pub use inertial::Inertial;
-pub use kinematics::{FlangePose, Kinematics, flange_jacobian, forward_kinematics};
+pub use kinematics::{FlangePose, Kinematics, axis_rotation, flange_jacobian, forward_kinematics};
 pub(crate) use rnea::chain_rnea;
-pub use rnea::{coriolis, gravity, rnea, rnea_at};
+pub use rnea::{coriolis, gravity, rnea, rnea_and_gravity, rnea_at};
 
 use crate::config::{Check, ConfigSource};
 use crate::error::{Error, Result};
 
 /// Number of arm joints.
 pub const DOF: usize = 7;
+
+/// A rigid transform with its rotation as a matrix, `p_parent = R p_child + t` (m): the form
+/// the rigid-body algorithms compose and multiply (no quaternion products in the inner loop).
+pub type Pose = IsometryMatrix3<f64>;
 
 /// Joint-space vector of the arm.
 pub type JointVec = nalgebra::SVector<f64, DOF>;
@@ -44,7 +50,7 @@ pub struct Joint {
     /// Name as in franka_description without the `fr3_` prefix (`joint1` ...).
     pub name: String,
     /// Pose of the child link frame in the parent link frame at q = 0.
-    pub origin: Isometry3<f64>,
+    pub origin: Pose,
     /// Rotation axis in the child link frame (unit; +z for every FR3 joint).
     pub axis: Vector3<f64>,
     /// Lower position limit (rad).
@@ -67,7 +73,7 @@ pub struct RobotModel {
     /// Inertials of links 1..7 (link frames); link7 may carry a rigid payload.
     pub links: [Inertial; DOF],
     /// Pose of the flange (link8) in the link7 frame.
-    pub flange: Isometry3<f64>,
+    pub flange: Pose,
     /// Gravity in the world frame (m/s^2), (0, 0, -9.81).
     pub gravity: Vector3<f64>,
     /// FCI control period (s), 1 ms.
@@ -156,7 +162,7 @@ impl RobotModel {
             check.positive(&key("torque_rate_max"), j.torque_rate_max, "N m/s")?;
             joints.push(Joint {
                 name: j.name.clone(),
-                origin: isometry(j.origin_xyz, j.origin_rpy),
+                origin: pose(j.origin_xyz, j.origin_rpy),
                 axis,
                 q_min: j.position_lower,
                 q_max: j.position_upper,
@@ -203,7 +209,7 @@ impl RobotModel {
             links: links
                 .try_into()
                 .map_err(|_| Error::config(file, "link", "expected 7 links"))?,
-            flange: isometry(raw.flange.origin_xyz, raw.flange.origin_rpy),
+            flange: pose(raw.flange.origin_xyz, raw.flange.origin_rpy),
             gravity: Vector3::new(0.0, 0.0, -GRAVITY),
             control_period: raw.global_limits.control_period,
         })
@@ -277,6 +283,20 @@ fn link_inertial(l: &fr3_file::LinkEntry) -> Inertial {
             t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
         ),
     }
+}
+
+/// [`isometry`] as a [`Pose`] (the rotation matrix of the same roll-pitch-yaw).
+pub fn pose(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+    let iso = isometry(xyz, rpy);
+    Pose::from_parts(iso.translation, iso.rotation.to_rotation_matrix())
+}
+
+/// A [`Pose`] with its rotation as a unit quaternion (for rapier and the MJCF export).
+pub fn quaternion_pose(p: &Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        p.translation,
+        UnitQuaternion::from_rotation_matrix(&p.rotation),
+    )
 }
 
 /// `Trans(xyz) * Rot(rpy)` with URDF fixed-axis roll-pitch-yaw, `Rz(yaw) Ry(pitch) Rx(roll)`.

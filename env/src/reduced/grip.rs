@@ -47,15 +47,14 @@
 //! with the grip torque at `T_s` and the slip advanced by the elastic element's own
 //! backward-Euler step.
 
-use nalgebra::{
-    Cholesky, Const, Isometry3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3,
-};
+use nalgebra::{Cholesky, Const, SMatrix, SVector, Translation3, Vector3};
 
 use super::{ContactGeometry, PlateFlow};
 use crate::gearbox::GearboxSet;
 use crate::hammer::HammerParams;
 use crate::model::{
-    DOF, Inertial, JointVec, Kinematics, RobotModel, chain_mass_matrix, chain_rnea,
+    DOF, Inertial, JointVec, Kinematics, Pose, RobotModel, axis_rotation, chain_mass_matrix,
+    chain_rnea, cholesky_solve,
 };
 use crate::world::ContactProbe;
 
@@ -159,10 +158,7 @@ impl GripModel {
         let last = DOF - 1;
         let kin = Kinematics::new(&self.arm, &w.q);
         let axis = self.arm.joints[last].axis;
-        let grip = Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_scaled_axis(axis * w.phi),
-        );
+        let grip = Pose::from_parts(Translation3::identity(), axis_rotation(&axis, w.phi));
         let hammer_pose = kin.links[last] * grip;
         let bodies: [Inertial; N] = std::array::from_fn(|i| {
             if i < DOF {
@@ -171,14 +167,13 @@ impl GripModel {
                 self.hammer_body
             }
         });
-        let poses: [Isometry3<f64>; N] =
+        let poses: [Pose; N] =
             std::array::from_fn(|i| if i < DOF { kin.links[i] } else { hammer_pose });
         let axes: [Vector3<f64>; N] = std::array::from_fn(|i| kin.axes[i.min(last)]);
         let origins: [Vector3<f64>; N] =
             std::array::from_fn(|i| kin.links[i.min(last)].translation.vector);
         let m = chain_mass_matrix(&poses, &axes, &origins, &bodies);
-        let local: [Isometry3<f64>; N] =
-            std::array::from_fn(|i| if i < DOF { kin.local[i] } else { grip });
+        let local: [Pose; N] = std::array::from_fn(|i| if i < DOF { kin.local[i] } else { grip });
         let joint_axes: [Vector3<f64>; N] =
             std::array::from_fn(|i| self.arm.joints[i.min(last)].axis);
         let h = chain_rnea(
@@ -258,7 +253,7 @@ impl GripTerms {
             .fixed_view_mut::<3, 1>(0, DOF)
             .copy_from(&jc.fixed_view::<3, 1>(0, DOF - 1));
         let jn = crown_jacobian.tr_mul(&g.normal);
-        let minv_jn = eff.solve(&jn);
+        let minv_jn = cholesky_solve(&eff, &jn);
         Some(Self {
             x: state.coordinates(),
             mass,
@@ -401,7 +396,7 @@ impl GripWorld {
         let mut f = GripVec::zeros();
         f.fixed_rows_mut::<7>(0).copy_from(tau_j);
         f[DOF] = -kg * elastic - explicit_rate * self.phid;
-        let dv_free = terms.eff.solve(&((f - terms.bias) * dt));
+        let dv_free = cholesky_solve(&terms.eff, &((f - terms.bias) * dt));
         let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.coordinates() - terms.x);
         let gap = if contact {
@@ -427,8 +422,8 @@ impl GripWorld {
             let mut c = model.compliance(dt, terms.scheme);
             c[DOF] = 0.0;
             if let Some(eff) = (terms.mass + GripMat::from_diagonal(&(c * dt))).cholesky() {
-                let dv = eff.solve(&((f - terms.bias) * dt));
-                let minv_jn = eff.solve(&terms.jn);
+                let dv = cholesky_solve(&eff, &((f - terms.bias) * dt));
+                let minv_jn = cholesky_solve(&eff, &terms.jn);
                 (impulse, v1) = impulse_for(&dv, &minv_jn, terms.jn.dot(&minv_jn));
                 let phi1 = phi_end(v1[DOF]);
                 // The elastic element's own backward-Euler step at torque `ts`.

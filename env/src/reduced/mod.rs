@@ -37,7 +37,7 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::hammer::HammerParams;
 use crate::loadcell::LoadCellParams;
-use crate::model::{DynamicsTerms, JointVec, Kinematics, RobotModel};
+use crate::model::{DynamicsTerms, JointVec, Kinematics, RobotModel, cholesky_solve};
 use crate::world::ContactProbe;
 
 /// The exact flow over one step of the plate's spring-damper, `(y, y')(t + dt) = Phi (y, y')(t)`.
@@ -258,7 +258,7 @@ impl ContactTerms {
         let crown_jacobian: nalgebra::SMatrix<f64, 3, 7> =
             kin.point_jacobian(&crown).fixed_rows::<3>(0).into_owned();
         let jn = crown_jacobian.tr_mul(&g.normal);
-        let minv_jn = terms.mass.solve(&jn);
+        let minv_jn = cholesky_solve(&terms.mass, &jn);
         Some(Self {
             q: state.q,
             w_arm: jn.dot(&minv_jn),
@@ -362,7 +362,7 @@ impl ReducedWorld {
         tau: &JointVec,
         dt: f64,
     ) -> f64 {
-        let qd_free = self.qd + terms.mass.solve(&(tau - terms.bias)) * dt;
+        let qd_free = self.qd + cholesky_solve(&terms.mass, &(tau - terms.bias)) * dt;
         let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.q - terms.q);
         let gap = g.gap(&crown, self.x);

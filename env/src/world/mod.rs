@@ -34,7 +34,7 @@ use convert::{mass_properties, pose, vec};
 use crate::error::{Error, Result};
 use crate::hammer::{HammerParams, MountKind};
 use crate::loadcell::LoadCellParams;
-use crate::model::{DOF, Inertial, JointVec, RobotModel};
+use crate::model::{DOF, Inertial, JointVec, RobotModel, quaternion_pose};
 
 /// The spatial index of a revolute joint's free axis (angular X) in rapier's joint coordinates.
 const ANG_X: usize = 3;
@@ -170,7 +170,11 @@ impl World {
             );
             links[i + 1] = body;
             let h = physics
-                .insert_multibody_joint(links[i], body, revolute_z(&model.joints[i].origin))
+                .insert_multibody_joint(
+                    links[i],
+                    body,
+                    revolute_z(&quaternion_pose(&model.joints[i].origin)),
+                )
                 .ok_or_else(|| Error::InvalidArgument {
                     what: "world".into(),
                     message: format!("rapier refused joint {}", i + 1),
@@ -194,7 +198,11 @@ impl World {
                             .can_sleep(false),
                     );
                     // Spring and damper are set on the multibody below (implicit).
-                    physics.insert_multibody_joint(links[DOF], body, revolute_z(&model.flange));
+                    physics.insert_multibody_joint(
+                        links[DOF],
+                        body,
+                        revolute_z(&quaternion_pose(&model.flange)),
+                    );
                     (body, crown_flange, Some(0))
                 }
             };
@@ -212,7 +220,7 @@ impl World {
                     mass: inertial.mass,
                     com: inertial.com,
                     stiffness: h.mount.stiffness,
-                    flange: model.flange,
+                    flange: quaternion_pose(&model.flange),
                 }
             });
             let slider = h
