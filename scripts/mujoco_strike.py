@@ -14,9 +14,11 @@ within 5 ms of the first contact, sampled at every physics step) by less than 1 
 the whole strike is reported too: a gripped hammer can strike the plate again later, and that
 restrike's size is sensitive to the step. Then the strike
 at that dt is timed (single thread, the 1 kHz controller in Python, ``mujoco.mj_step`` over the
-substeps of each tick; min of ``--repeats``), beside ``hammer_gym.simulate`` on the same configs.
+substeps of each tick; min of ``--repeats``), beside ``hammer_gym.simulate`` on the same configs
+(the min of ``--our-repeats``: its strike is some 40 times shorter, so it gets more samples of
+the same machine).
 
-    python scripts/mujoco_strike.py [--config DIR] [--repeats 3] [--json FILE]
+    python scripts/mujoco_strike.py [--config DIR] [--repeats 3] [--our-repeats 30] [--json FILE]
 """
 
 from __future__ import annotations
@@ -173,7 +175,14 @@ def converge(xml: str, plan: dict[str, Any]) -> tuple[list[dict[str, Any]], dict
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", type=Path, help="config directory (default: the embedded one)")
-    ap.add_argument("--repeats", type=int, default=3, help="timed strikes (the min is reported)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed MuJoCo strikes (the min)")
+    ap.add_argument(
+        "--our-repeats",
+        type=int,
+        default=30,
+        help="timed hammer_gym strikes (the min; each takes about 10 ms, so three would sample"
+        " only 30 ms of a shared machine against MuJoCo's 1.5 s)",
+    )
     ap.add_argument("--json", type=Path, help="also write the results here")
     a = ap.parse_args()
     xml = hammer_gym.export_mjcf(a.config)
@@ -183,7 +192,8 @@ def main() -> None:
         raise SystemExit(f"the impact peak did not converge to {TOL:.0%} by dt {rows[-1]['dt']:g}")
     strike = Strike(xml, plan, best["dt"])
     wall = min(strike.time_strike() for _ in range(a.repeats))
-    ours = min((hammer_gym.simulate(a.config) for _ in range(a.repeats)), key=lambda s: s["wall_s"])
+    runs = (hammer_gym.simulate(a.config) for _ in range(a.our_repeats))
+    ours = min(runs, key=lambda s: s["wall_s"])
     out = {
         "mujoco": mujoco.__version__,
         "python": platform.python_version(),
@@ -206,7 +216,8 @@ def main() -> None:
     )
     print(
         f"hammer_gym.simulate: peak {ours['peak_force_N']:.2f} N, {ours['wall_s'] * 1e3:.1f} ms"
-        f" per strike; MuJoCo / hammer-gym = {out['ratio_mujoco_over_hammer_gym']:.1f}"
+        f" per strike (min of {a.our_repeats}); MuJoCo / hammer-gym ="
+        f" {out['ratio_mujoco_over_hammer_gym']:.1f}"
     )
     if a.json:
         a.json.write_text(json.dumps(out, indent=1) + "\n")

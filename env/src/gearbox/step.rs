@@ -35,14 +35,18 @@ pub fn solve_mesh(a: f64, b: f64, l0: f64, l1: f64) -> f64 {
         return 0.0;
     }
     let mut best = f64::NAN;
+    // The candidate of a sign pair depends only on its product sigma: two divisions, not four.
+    let candidate = |sigma: f64| {
+        let den = a + sigma * l1;
+        (den != 0.0).then(|| (b - sigma * l0) / den)
+    };
+    let (v_plus, v_minus) = (candidate(1.0), candidate(-1.0));
     for s_v in [1.0_f64, -1.0] {
         for s_l in [1.0_f64, -1.0] {
-            let sigma = s_v * s_l;
-            let den = a + sigma * l1;
-            if den == 0.0 {
+            let v = if s_v * s_l > 0.0 { v_plus } else { v_minus };
+            let Some(v) = v else {
                 continue;
-            }
-            let v = (b - sigma * l0) / den;
+            };
             if v * s_v > 0.0
                 && (l0 + l1 * v) * s_l >= 0.0
                 && (best.is_nan() || v.abs() < best.abs())

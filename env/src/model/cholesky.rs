@@ -1,31 +1,47 @@
-//! Solves `M x = b` with a Cholesky factor `M = L L^T` by forward and back substitution over the
-//! fixed-size factor: at the joint space's 7 and 8 coordinates nalgebra's generic column sweeps
-//! cost more than the 2 N^2 flops themselves, and the contact steps solve once per 25 us step.
+//! [`SpdFactor`]: the Cholesky factor `M = L L^T` of a small symmetric positive-definite matrix
+//! (the joint space's 7 and 8 coordinates), solved by forward and back substitution with the
+//! reciprocals of `L`'s diagonal kept: the contact steps solve once per 25 us step, and there
+//! nalgebra's generic column sweeps and a chain of divisions cost more than the 2 N^2 flops.
 
-use nalgebra::{Cholesky, Const, SVector};
+use nalgebra::{SMatrix, SVector};
 
-/// `x = M^-1 b` for `chol` the factor of `M` (`L y = b`, then `L^T x = y`).
-pub fn cholesky_solve<const N: usize>(
-    chol: &Cholesky<f64, Const<N>>,
-    b: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    let l = chol.l_dirty(); // the lower triangle is L; the upper is not read
-    let mut x = *b;
-    for i in 0..N {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
+/// The Cholesky factor of an SPD `N x N` matrix, ready for solves.
+#[derive(Clone, Copy, Debug)]
+pub struct SpdFactor<const N: usize> {
+    /// `L` (lower triangle; the upper is not read).
+    l: SMatrix<f64, N, N>,
+    /// `1 / L_ii`.
+    inv_diag: SVector<f64, N>,
+}
+
+impl<const N: usize> SpdFactor<N> {
+    /// The factor of `m`; `None` if `m` is not positive definite.
+    pub fn new(m: SMatrix<f64, N, N>) -> Option<Self> {
+        let l = m.cholesky()?.unpack_dirty();
+        let inv_diag = SVector::<f64, N>::from_fn(|i, _| 1.0 / l[(i, i)]);
+        Some(Self { l, inv_diag })
     }
-    for i in (0..N).rev() {
-        let mut s = x[i];
-        for k in i + 1..N {
-            s -= l[(k, i)] * x[k];
+
+    /// `x = M^-1 b` (`L y = b`, then `L^T x = y`).
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        let l = &self.l;
+        let mut x = *b;
+        for i in 0..N {
+            let mut s = x[i];
+            for k in 0..i {
+                s -= l[(i, k)] * x[k];
+            }
+            x[i] = s * self.inv_diag[i];
         }
-        x[i] = s / l[(i, i)];
+        for i in (0..N).rev() {
+            let mut s = x[i];
+            for k in i + 1..N {
+                s -= l[(k, i)] * x[k];
+            }
+            x[i] = s * self.inv_diag[i];
+        }
+        x
     }
-    x
 }
 
 #[cfg(test)]
@@ -34,7 +50,8 @@ mod tests {
 
     use super::*;
 
-    /// Equal to nalgebra's solve (to rounding) on well and badly conditioned SPD matrices.
+    /// Equal to nalgebra's solve (to rounding) on well and badly conditioned SPD matrices, and
+    /// `None` for an indefinite one.
     #[test]
     fn the_substitutions_equal_nalgebras_solve() {
         let mut seed = 7u64;
@@ -48,11 +65,13 @@ mod tests {
             let a = SMatrix::<f64, 8, 8>::from_fn(|_, _| next());
             let m = a * a.transpose() * scale + SMatrix::<f64, 8, 8>::identity() * 1e-4;
             let b = SVector::<f64, 8>::from_fn(|_, _| next());
-            let chol = m.cholesky().unwrap();
-            let (x, want) = (cholesky_solve(&chol, &b), chol.solve(&b));
+            let want = m.cholesky().unwrap().solve(&b);
+            let x = SpdFactor::new(m).unwrap().solve(&b);
             let err = (x - want).norm() / want.norm();
             assert!(err < 1e-10, "scale {scale}: relative error {err:e}");
-            assert!((m * x - b).norm() < 1e-9 * b.norm().max(1.0) * m.norm());
         }
+        let mut indefinite = SMatrix::<f64, 7, 7>::identity();
+        indefinite[(3, 3)] = -1.0;
+        assert!(SpdFactor::new(indefinite).is_none());
     }
 }

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, IsometryMatrix3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-pub use cholesky::cholesky_solve;
+pub use cholesky::SpdFactor;
 pub(crate) use crba::chain_mass_matrix;
 pub use crba::{mass_matrix, mass_matrix_at};
 pub use forward_dynamics::{DynamicsTerms, forward_dynamics};

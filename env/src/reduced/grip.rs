@@ -47,14 +47,14 @@
 //! with the grip torque at `T_s` and the slip advanced by the elastic element's own
 //! backward-Euler step.
 
-use nalgebra::{Cholesky, Const, SMatrix, SVector, Translation3, Vector3};
+use nalgebra::{SMatrix, SVector, Translation3, Vector3};
 
 use super::{ContactGeometry, PlateFlow};
 use crate::gearbox::GearboxSet;
 use crate::hammer::HammerParams;
 use crate::model::{
-    DOF, Inertial, JointVec, Kinematics, Pose, RobotModel, axis_rotation, chain_mass_matrix,
-    chain_rnea, cholesky_solve,
+    DOF, Inertial, JointVec, Kinematics, Pose, RobotModel, SpdFactor, axis_rotation,
+    chain_mass_matrix, chain_rnea,
 };
 use crate::world::ContactProbe;
 
@@ -214,7 +214,7 @@ pub struct GripTerms {
     /// The grip's integration scheme the factor is for.
     scheme: GripScheme,
     /// `M + dt C`, factored.
-    eff: Cholesky<f64, Const<8>>,
+    eff: SpdFactor<8>,
     /// Crown center (m, world).
     crown: Vector3<f64>,
     /// Its 3x8 translational Jacobian (m/rad).
@@ -239,7 +239,7 @@ impl GripTerms {
     ) -> Option<Self> {
         let (mass, bias, kin_h) = model.mass_and_bias(state);
         let eff =
-            (mass + GripMat::from_diagonal(&(model.compliance(dt, scheme) * dt))).cholesky()?;
+            SpdFactor::new(mass + GripMat::from_diagonal(&(model.compliance(dt, scheme) * dt)))?;
         let crown = kin_h
             .flange
             .transform_point(&model.crown_flange.into())
@@ -253,7 +253,7 @@ impl GripTerms {
             .fixed_view_mut::<3, 1>(0, DOF)
             .copy_from(&jc.fixed_view::<3, 1>(0, DOF - 1));
         let jn = crown_jacobian.tr_mul(&g.normal);
-        let minv_jn = cholesky_solve(&eff, &jn);
+        let minv_jn = eff.solve(&jn);
         Some(Self {
             x: state.coordinates(),
             mass,
@@ -396,7 +396,7 @@ impl GripWorld {
         let mut f = GripVec::zeros();
         f.fixed_rows_mut::<7>(0).copy_from(tau_j);
         f[DOF] = -kg * elastic - explicit_rate * self.phid;
-        let dv_free = cholesky_solve(&terms.eff, &((f - terms.bias) * dt));
+        let dv_free = terms.eff.solve(&((f - terms.bias) * dt));
         let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.coordinates() - terms.x);
         let gap = if contact {
@@ -421,9 +421,9 @@ impl GripWorld {
             f[DOF] = -ts;
             let mut c = model.compliance(dt, terms.scheme);
             c[DOF] = 0.0;
-            if let Some(eff) = (terms.mass + GripMat::from_diagonal(&(c * dt))).cholesky() {
-                let dv = cholesky_solve(&eff, &((f - terms.bias) * dt));
-                let minv_jn = cholesky_solve(&eff, &terms.jn);
+            if let Some(eff) = SpdFactor::new(terms.mass + GripMat::from_diagonal(&(c * dt))) {
+                let dv = eff.solve(&((f - terms.bias) * dt));
+                let minv_jn = eff.solve(&terms.jn);
                 (impulse, v1) = impulse_for(&dv, &minv_jn, terms.jn.dot(&minv_jn));
                 let phi1 = phi_end(v1[DOF]);
                 // The elastic element's own backward-Euler step at torque `ts`.

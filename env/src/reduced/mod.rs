@@ -37,7 +37,7 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::hammer::HammerParams;
 use crate::loadcell::LoadCellParams;
-use crate::model::{DynamicsTerms, JointVec, Kinematics, RobotModel, cholesky_solve};
+use crate::model::{DynamicsTerms, JointVec, Kinematics, RobotModel, SpdFactor};
 use crate::world::ContactProbe;
 
 /// The exact flow over one step of the plate's spring-damper, `(y, y')(t + dt) = Phi (y, y')(t)`.
@@ -234,7 +234,7 @@ pub struct ContactTerms {
     /// Joint positions of the evaluation (rad).
     pub q: JointVec,
     /// `M(q) = L L^T`.
-    pub mass: nalgebra::Cholesky<f64, nalgebra::Const<7>>,
+    pub mass: SpdFactor<7>,
     /// `C(q, qd) qd + g(q)` (N m).
     pub bias: JointVec,
     /// Crown center (m, world).
@@ -258,7 +258,7 @@ impl ContactTerms {
         let crown_jacobian: nalgebra::SMatrix<f64, 3, 7> =
             kin.point_jacobian(&crown).fixed_rows::<3>(0).into_owned();
         let jn = crown_jacobian.tr_mul(&g.normal);
-        let minv_jn = cholesky_solve(&terms.mass, &jn);
+        let minv_jn = terms.mass.solve(&jn);
         Some(Self {
             q: state.q,
             w_arm: jn.dot(&minv_jn),
@@ -362,7 +362,7 @@ impl ReducedWorld {
         tau: &JointVec,
         dt: f64,
     ) -> f64 {
-        let qd_free = self.qd + cholesky_solve(&terms.mass, &(tau - terms.bias)) * dt;
+        let qd_free = self.qd + terms.mass.solve(&(tau - terms.bias)) * dt;
         let plate = g.plate_free(self.x, self.v, dt);
         let crown = terms.crown + terms.crown_jacobian * (self.q - terms.q);
         let gap = g.gap(&crown, self.x);
