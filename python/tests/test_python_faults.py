@@ -5,7 +5,8 @@
   misspelled (``hammr.toml``) is a ConfigError naming the path (each once ran the embedded
   defaults silently);
 - the functions that write an output directory (``tune``, ``calibrate``, ``experiment``) take the
-  CLI's output lock (``OUT/.hammer.lock``): a second writer is refused while one writes;
+  CLI's output lock (``OUT/.hammer.lock``): a second writer is refused while one writes; the
+  Python commands' lock removes the temporaries of dead runs, as the CLI's does;
 - ``simulate()``'s summary carries ``contact`` and, for a strike that never touched the load
   cell, ``warning`` (and a UserWarning), as ``hammer simulate``'s summary.json does;
 - ``hammer_gym.fr3`` refuses complex inputs (TypeError) instead of dropping the imaginary parts.
@@ -127,6 +128,33 @@ def test_writers_take_the_output_lock(tmp_path: Path) -> None:
         write(out)
         assert len(list(out.iterdir())) > 1, name
         os.close(_held(out))
+
+
+def test_the_python_lock_removes_the_temporaries_of_dead_runs(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    from hammer_gym._output import OutputLock, temporary
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    pid = int(dead.stdout)
+    names = {
+        f".model.zip.{pid}.0.tmp": False,  # a dead run's: removed
+        f"logs/.progress.csv.{pid}.3.tmp": False,
+        f".report.json.{os.getpid()}.1.tmp": True,  # this process's: kept
+        f"compare/.summary.json.{pid}.0.tmp": True,  # another lock's directory: kept
+        f".model.zip.{pid}.x.tmp": True,  # not a temporary's name
+        "model.zip": True,
+    }
+    (tmp_path / "compare").mkdir()
+    (tmp_path / "compare" / ".hammer.lock").touch()
+    (tmp_path / "logs").mkdir()
+    for name in names:
+        (tmp_path / name).write_text("torn")
+    with OutputLock(tmp_path):
+        assert {n: (tmp_path / n).exists() for n in names} == names
+    assert temporary(tmp_path / "a.json").name.startswith(f".a.json.{os.getpid()}.")
 
 
 def test_simulate_summary_says_whether_the_hammer_touched_the_plate(tmp_path: Path) -> None:

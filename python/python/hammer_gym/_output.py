@@ -6,7 +6,10 @@ its atomic writes.
   of any of them write one directory at once. A second run is refused at once with a message
   naming the directory; the lock goes with the object (``close``, the end of a ``with`` block,
   or its last reference) and with the process (also when it is killed). Where ``fcntl`` does
-  not exist (Windows), none is taken.
+  not exist (Windows), none is taken. Locked, it removes what killed runs left of their atomic
+  writes, as the Rust lock does: the temporaries ``.NAME.PID.N.tmp`` whose process is gone (in
+  the directory and its subdirectories but those with a lock of their own).
+- :func:`temporary`: such a temporary's name, for a writer of its own (SB3's ``save``).
 - :func:`write_text`, :func:`write_json`: a file written whole or not at all, through a
   temporary file of its own in the same directory (``.NAME.PID.N.tmp``, as the Rust writer's),
   renamed over the target: a reader sees the old or the new file, never a torn one, and two
@@ -25,7 +28,7 @@ from typing_extensions import Self
 
 from hammer_gym._core import HammerError
 
-__all__ = ["LOCK_FILE", "OutputLock", "write_json", "write_text"]
+__all__ = ["LOCK_FILE", "OutputLock", "temporary", "write_json", "write_text"]
 
 LOCK_FILE = ".hammer.lock"
 
@@ -55,6 +58,7 @@ class OutputLock:
                 f"{self.directory}: another hammer run is writing this output directory (it "
                 f"holds {self.path}); wait for it to finish or choose another --out"
             ) from None
+        _remove_stale_temporaries(self.directory)
 
     def close(self) -> None:
         """Releases the lock (closing the file releases the ``flock``)."""
@@ -75,10 +79,53 @@ class OutputLock:
 _COUNTER = itertools.count()
 
 
+def temporary(path: str | os.PathLike[str]) -> Path:
+    """A temporary file's path for an atomic write of ``path``: ``.NAME.PID.N.tmp`` beside it,
+    unique to this process and call (renamed over ``path`` once written)."""
+    target = Path(path)
+    return target.with_name(f".{target.name}.{os.getpid()}.{next(_COUNTER)}.tmp")
+
+
+def _owner(name: str) -> int | None:
+    """The process id in a temporary's name ``.NAME.PID.N.tmp``, or None if it is not one."""
+    if not (name.startswith(".") and name.endswith(".tmp")):
+        return None
+    parts = name[1:-4].rsplit(".", 2)
+    if len(parts) != 3 or not parts[0] or not parts[2].isdigit() or not parts[1].isdigit():
+        return None
+    return int(parts[1])
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True
+    return True
+
+
+def _remove_stale_temporaries(directory: Path, depth: int = 0) -> None:
+    """Removes the temporaries of dead processes in ``directory`` (module docs)."""
+    try:
+        entries = list(directory.iterdir())
+    except OSError:
+        return
+    for path in entries:
+        if path.is_dir() and not path.is_symlink():
+            if depth < 4 and not (path / LOCK_FILE).exists():
+                _remove_stale_temporaries(path, depth + 1)
+            continue
+        pid = _owner(path.name)
+        if pid is not None and pid != os.getpid() and not _alive(pid):
+            path.unlink(missing_ok=True)
+
+
 def write_text(path: str | os.PathLike[str], text: str) -> None:
     """Writes ``text`` to ``path`` atomically (module docs)."""
     target = Path(path)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.{next(_COUNTER)}.tmp")
+    tmp = temporary(target)
     try:
         tmp.write_text(text)
         os.replace(tmp, target)
