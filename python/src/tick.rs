@@ -376,12 +376,8 @@ impl TickEnvCore {
             // Replays the episode: it is a function of its seed and its actions.
             let e = py.detach(|| {
                 catch(|| {
-                    let mut e = task.reset(seed)?;
                     let mut obs = vec![0.0; task.obs_dim()];
-                    for a in actions {
-                        task.step(&mut e, a, &mut obs)?;
-                    }
-                    Ok(e)
+                    task.replay("state", seed, &actions, &mut obs)
                 })
             })?;
             self.episode = Some(e);

@@ -3,7 +3,7 @@
 //! `TickEnvCore`'s ([`crate::tick`]).
 
 use hammer_env::model::DOF;
-use hammer_env::task::{Autoreset, EpisodeSeeds, TargetKind, VecOutput, VecTickTask};
+use hammer_env::task::{Autoreset, EpisodeSeeds, SlotState, TargetKind, VecOutput, VecTickTask};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -26,6 +26,9 @@ pub struct TickVecCore {
     actions: Vec<f64>,
     out: OutBuffers,
 }
+
+/// One environment's state in Python: `(seed_base, seeds_drawn, episode_seed, actions)`.
+type SlotTuple = (u64, u64, u64, Vec<f64>);
 
 /// The batch's output buffers (reused; each step copies them into fresh numpy arrays).
 struct OutBuffers {
@@ -223,6 +226,52 @@ impl TickVecCore {
                 last,
             ],
         )
+    }
+
+    /// Every environment's state, ``[(seed_base, seeds_drawn, episode_seed, actions), ...]``:
+    /// its seed stream and its episode in progress as the episode's seed and the actions taken
+    /// since its reset. With :meth:`restore`, a batch that steps on as this one, bit for bit.
+    /// RuntimeError before the first reset.
+    fn state(&self) -> PyResult<Vec<SlotTuple>> {
+        if !self.vec.is_started() {
+            return Err(PyRuntimeError::new_err(
+                "state() called before reset(): call reset() first",
+            ));
+        }
+        let states = catch(|| self.vec.state())?;
+        Ok(states
+            .into_iter()
+            .map(|s| (s.seeds.base, s.seeds.drawn, s.episode_seed, s.actions))
+            .collect())
+    }
+
+    /// Restores :meth:`state`'s ``state`` (GIL released): each episode replayed from its seed
+    /// through its actions. Returns the observations (float32 (N, D), fresh), the same as the
+    /// batch whose state it was had. ValueError naming the entry if ``state`` is not a state
+    /// of this batch (another length, a seed not its stream's, actions that end the episode);
+    /// the batch is then unchanged.
+    fn restore<'py>(
+        &mut self,
+        py: Python<'py>,
+        state: Vec<SlotTuple>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let states: Vec<SlotState> = state
+            .into_iter()
+            .map(|(base, drawn, episode_seed, actions)| SlotState {
+                seeds: EpisodeSeeds { base, drawn },
+                episode_seed,
+                actions,
+            })
+            .collect();
+        let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
+        let obs = PyArray2::<f32>::zeros(py, [n, d], false);
+        {
+            let mut w = obs.readwrite();
+            let slice = w.as_slice_mut()?;
+            let v = &mut self.vec;
+            py.detach(|| catch(|| v.restore(&states, slice)))?;
+        }
+        Ok(obs)
     }
 
     fn __getnewargs__<'py>(&self, py: Python<'py>) -> (usize, Bound<'py, PyDict>, String) {

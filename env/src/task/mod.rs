@@ -37,7 +37,7 @@ pub use tick::{
     TICK_OBS_DIM, TICK_OBS_NAMES, TICK_PRIVILEGED_DIM, TICK_PRIVILEGED_NAMES, TickEpisode,
     TickMetrics, TickOptions, TickStep, TickTask,
 };
-pub use vector::{Autoreset, VecOutput, VecTickTask};
+pub use vector::{Autoreset, SlotState, VecOutput, VecTickTask};
 
 #[cfg(test)]
 mod pulse_tests;

@@ -361,6 +361,36 @@ impl TickTask {
         })
     }
 
+    /// Episode `seed` replayed through `actions` (the actions taken since its reset, as
+    /// [`TickEpisode::actions`] records them): bit for bit the episode that took them, since an
+    /// episode is a function of its seed and its actions. Writes its observation into `obs`
+    /// (length [`TickTask::obs_dim`]). Errors, naming `what`, if the episode ends before its
+    /// last action (the actions are not one episode's), or if an action is not finite.
+    pub fn replay(
+        &self,
+        what: &str,
+        seed: u64,
+        actions: &[f64],
+        obs: &mut [f32],
+    ) -> Result<TickEpisode> {
+        let mut e = self.reset(seed)?;
+        self.observe(&e, obs)?;
+        for (k, &a) in actions.iter().enumerate() {
+            if e.done {
+                return Err(Error::InvalidArgument {
+                    what: what.into(),
+                    message: format!(
+                        "expected the actions of one episode, found {} where episode seed \
+                         {seed} ends after {k}",
+                        actions.len()
+                    ),
+                });
+            }
+            self.step(&mut e, a, obs)?;
+        }
+        Ok(e)
+    }
+
     /// Writes the observation of `e` into `out` (length [`TickTask::obs_dim`]); see
     /// [`TICK_OBS_NAMES`]: the measured `q` (rad), `qd` (rad/s) the next command reads, the
     /// measured `tau_J - g(q)` and `tau_ext_hat_filtered` of the last tick (N m), the last

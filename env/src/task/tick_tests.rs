@@ -300,6 +300,92 @@ fn batch_equals_single_environments() {
     }
 }
 
+/// A batch restored from another's state mid-episode (both autoreset modes, one of them at a
+/// next-step reset) steps on as the other, bit for bit; a state that is not the batch's is an
+/// error naming its entry, and leaves the batch as it was.
+#[test]
+fn a_restored_batch_steps_on_bit_for_bit() {
+    let opts = TickOptions {
+        task: TaskOptions {
+            randomize: true,
+            sensor_noise: true,
+            preset: "B".into(),
+            ..Default::default()
+        },
+        max_after_s: 0.02,
+        ..Default::default()
+    };
+    let t = task(opts);
+    let (n, d) = (3, t.obs_dim());
+    let action = |i: usize, k: usize| ((i * 5 + k) as f64 * 0.33).cos();
+    for mode in [Autoreset::NextStep, Autoreset::SameStep] {
+        let mut a = VecTickTask::new(t.clone(), n, mode).unwrap();
+        let mut b = VecTickTask::new(t.clone(), n, mode).unwrap();
+        let (mut ba, mut bb) = (Bufs::new(n, d), Bufs::new(n, d));
+        assert!(a.state().is_err(), "before reset");
+        a.reset(Some(&[40, 41, 42]), &mut ba.obs).unwrap();
+        let mut waiting = false;
+        let mut k = 0;
+        // Past an episode's end, stopped where a sub-environment waits for its next-step reset
+        // (next step) or anywhere after the first restart (same step).
+        loop {
+            let acts: Vec<f64> = (0..n).map(|i| action(i, k)).collect();
+            a.step(&acts, ba.out()).unwrap();
+            k += 1;
+            waiting |= ba.terminated.iter().any(|&x| x);
+            if waiting && (mode == Autoreset::SameStep || ba.terminated.iter().any(|&x| x)) {
+                break;
+            }
+        }
+        let state = a.state().unwrap();
+        if mode == Autoreset::SameStep {
+            assert!(
+                state.iter().any(|s| s.seeds.drawn == 2),
+                "an episode restarted"
+            );
+        }
+        b.restore(&state, &mut bb.obs).unwrap();
+        assert_eq!(bits(&[ba.obs.clone()]), bits(&[bb.obs.clone()]));
+        assert_eq!(b.state().unwrap(), state);
+        for j in 0..60 {
+            let acts: Vec<f64> = (0..n).map(|i| action(i, k + j)).collect();
+            a.step(&acts, ba.out()).unwrap();
+            b.step(&acts, bb.out()).unwrap();
+            assert_eq!(
+                bits(&[ba.obs.clone()]),
+                bits(&[bb.obs.clone()]),
+                "{mode:?} {j}"
+            );
+            assert_eq!(ba.reward, bb.reward);
+            assert_eq!(ba.terminated, bb.terminated);
+            assert_eq!(ba.reset, bb.reset);
+            for i in (0..n).filter(|&i| ba.terminated[i]) {
+                // The ended episode's figures (the buffers hold them only there).
+                assert_eq!(
+                    ba.peak_tau[i * DOF..(i + 1) * DOF],
+                    bb.peak_tau[i * DOF..(i + 1) * DOF]
+                );
+                assert_eq!(ba.peak_force[i], bb.peak_force[i]);
+                assert_eq!(ba.steps[i], bb.steps[i]);
+            }
+        }
+        // Not this batch's state: refused, naming the entry, the batch unchanged.
+        let before = b.state().unwrap();
+        let mut bad = before.clone();
+        bad[1].episode_seed ^= 1;
+        let e = b.restore(&bad, &mut bb.obs).unwrap_err().to_string();
+        assert!(e.contains("state[1]") && e.contains("drawn last"), "{e}");
+        let mut long = before.clone();
+        long[2]
+            .actions
+            .extend(std::iter::repeat_n(0.0, t.max_steps() + 1));
+        let e = b.restore(&long, &mut bb.obs).unwrap_err().to_string();
+        assert!(e.contains("state[2]") && e.contains("one episode"), "{e}");
+        assert!(b.restore(&before[..2], &mut bb.obs).is_err(), "short");
+        assert_eq!(b.state().unwrap(), before);
+    }
+}
+
 /// A reset from the cached window start is the simulated approach, bit for bit, through the
 /// whole episode; the cache is used only when every episode starts alike.
 #[test]

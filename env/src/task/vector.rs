@@ -65,6 +65,20 @@ pub(super) fn check_len<T>(what: &str, buf: &[T], n: usize) -> Result<()> {
     }
 }
 
+/// What a sub-environment's continuation depends on ([`VecTickTask::state`]): its seed stream
+/// and its episode, as the episode's seed and the actions taken since its reset (replayed by
+/// [`VecTickTask::restore`], bit for bit).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlotState {
+    /// The seed stream, past the episode's seed.
+    pub seeds: EpisodeSeeds,
+    /// The episode's seed: the stream's last ([`EpisodeSeeds::drawn`] - 1-th) seed.
+    pub episode_seed: u64,
+    /// The episode's actions so far (its last one ended it if the slot waits for its
+    /// next-step reset).
+    pub actions: Vec<f64>,
+}
+
 /// One sub-environment: its seed stream, its episode and its scratch buffers.
 struct Slot {
     seeds: EpisodeSeeds,
@@ -230,6 +244,106 @@ impl VecTickTask {
             slot.needs_reset = true;
         }
         self.started = false;
+        Ok(())
+    }
+
+    /// Every environment's state (after [`VecTickTask::reset`]): with
+    /// [`VecTickTask::restore`], a batch that continues bit for bit as this one does.
+    pub fn state(&self) -> Result<Vec<SlotState>> {
+        if !self.started {
+            return Err(Error::InvalidArgument {
+                what: "state".into(),
+                message: "expected reset() before state()".into(),
+            });
+        }
+        self.slots
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let e = s.episode.as_ref().ok_or_else(|| Error::InvalidArgument {
+                    what: format!("state[{i}]"),
+                    message: "expected an episode after reset(), found none".into(),
+                })?;
+                Ok(SlotState {
+                    seeds: s.seeds,
+                    episode_seed: e.episode().seed,
+                    actions: e.actions().to_vec(),
+                })
+            })
+            .collect()
+    }
+
+    /// Restores [`VecTickTask::state`]'s `states` (N) and writes the observations into `obs`
+    /// (N x D): each episode is replayed from its seed through its actions (in parallel), so
+    /// the batch steps on as the one whose state it was, bit for bit. Errors, naming the
+    /// entry, if an episode's seed is not its stream's last, if its actions end it early (or
+    /// at all, in [`Autoreset::SameStep`], which restarts an ended episode in its last step),
+    /// or if the shapes differ; the batch is then as it was.
+    pub fn restore(&mut self, states: &[SlotState], obs: &mut [f32]) -> Result<()> {
+        let (n, d) = (self.slots.len(), self.task.obs_dim());
+        check_len("state", states, n)?;
+        check_len("observation buffer", obs, n * d)?;
+        for (i, st) in states.iter().enumerate() {
+            let last = st.seeds.drawn.checked_sub(1).map(|k| {
+                EpisodeSeeds {
+                    base: st.seeds.base,
+                    drawn: k,
+                }
+                .next_seed()
+            });
+            if last != Some(st.episode_seed) {
+                return Err(Error::InvalidArgument {
+                    what: format!("state[{i}]"),
+                    message: format!(
+                        "expected the episode seed drawn last from its stream (base {}, {} \
+                         drawn), found {}",
+                        st.seeds.base, st.seeds.drawn, st.episode_seed
+                    ),
+                });
+            }
+        }
+        let (task, mode) = (&self.task, self.mode);
+        let replay = |(i, st): (usize, &SlotState)| -> Result<(TickEpisode, Vec<f32>)> {
+            let what = format!("state[{i}]");
+            let mut o = vec![0.0; d];
+            let e = task.replay(&what, st.episode_seed, &st.actions, &mut o)?;
+            if e.is_done() && mode == Autoreset::SameStep {
+                return Err(Error::InvalidArgument {
+                    what,
+                    message: format!(
+                        "expected an episode in progress (a same-step batch restarts an ended \
+                         one), found episode seed {} ended by its {} actions",
+                        st.episode_seed,
+                        st.actions.len()
+                    ),
+                });
+            }
+            Ok((e, o))
+        };
+        let replayed: Vec<(TickEpisode, Vec<f32>)> = if n == 1 {
+            states
+                .iter()
+                .enumerate()
+                .map(replay)
+                .collect::<Result<_>>()?
+        } else {
+            states
+                .par_iter()
+                .enumerate()
+                .map(replay)
+                .collect::<Result<_>>()?
+        };
+        // Every episode replayed: only now the batch changes (an error leaves it as it was).
+        for ((slot, st), (e, o)) in self.slots.iter_mut().zip(states).zip(replayed) {
+            slot.seeds = st.seeds;
+            slot.needs_reset = e.is_done();
+            slot.episode = Some(e);
+            slot.obs.copy_from_slice(&o);
+        }
+        for (slot, o) in self.slots.iter().zip(obs.chunks_exact_mut(d)) {
+            o.copy_from_slice(&slot.obs);
+        }
+        self.started = true;
         Ok(())
     }
 

@@ -285,6 +285,7 @@ class TickEnvCore:
 
 _VecFinal: TypeAlias = tuple[_Array32, _Array, _Array, npt.NDArray[np.uint64]]
 _VecStep: TypeAlias = tuple[_Array32, _Array, npt.NDArray[np.bool_], _VecFinal | None]
+_VecSlotState: TypeAlias = tuple[int, int, int, list[float]]
 
 @final
 class TickVecCore:
@@ -308,6 +309,13 @@ class TickVecCore:
         """Steps every environment: (obs (N, D), rewards (3, N): reward, reward_tau,
         reward_target; flags (2, N): terminated, reset; None or (final_obs, peak_tau_Nm (N, 7),
         figures (2, N): peak_force_N, impulse_Ns; episode_steps))."""
+    def state(self) -> list[_VecSlotState]:
+        """Every environment's (seed_base, seeds_drawn, episode_seed, actions since its reset);
+        RuntimeError before the first reset."""
+    def restore(self, state: Sequence[_VecSlotState]) -> _Array32:
+        """Restores :meth:`state`'s ``state``, each episode replayed from its seed through its
+        actions; returns the observations (N, D). ValueError naming the entry if it is not a
+        state of this batch (the batch is then unchanged)."""
     def __getnewargs__(self) -> tuple[int, dict[str, Any], str]: ...
     def __getstate__(self) -> list[tuple[int, int]]: ...
     def __setstate__(self, state: list[tuple[int, int]]) -> None: ...
