@@ -4,6 +4,9 @@ arrays hold, and bad input refused."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -64,3 +67,46 @@ def test_infos_fit_gymnasiums_arrays_and_bad_input_is_refused() -> None:
     with pytest.raises(TypeError, match="bogus"):
         FR3HammerPulseVectorEnv(2, bogus=1)
     vec.close()
+
+
+@pytest.mark.parametrize("kind", ["pulse", "held", "adapt"])
+def test_a_batch_restored_from_its_state_strikes_on_bit_for_bit(kind: str) -> None:
+    import json
+
+    from hammer_gym.pulse_vector import (
+        FR3HammerPulseAdaptVectorEnv,
+        FR3HammerPulseHeldVectorEnv,
+    )
+
+    make: dict[str, Callable[..., Any]] = {
+        "pulse": FR3HammerPulseVectorEnv,
+        "held": FR3HammerPulseHeldVectorEnv,
+        "adapt": FR3HammerPulseAdaptVectorEnv,
+    }
+    n = 2
+    kw: dict[str, Any] = {"randomize": True} if kind != "adapt" else {}
+    a, b = make[kind](n, **kw), make[kind](n, **kw)
+    with pytest.raises(RuntimeError, match="before reset"):
+        a.state()
+    a.reset(seed=4)
+    rng = np.random.default_rng(1)
+    assert a.single_action_space.shape is not None
+    shape = (n, *a.single_action_space.shape)
+    a.step(rng.uniform(-1, 1, size=shape))
+    state = json.loads(json.dumps(a.state()))
+    obs = b.restore(state)
+    assert np.array_equal(obs, a.step(np.zeros(shape))[4]["final_obs"])
+    b.step(np.zeros(shape))
+    for _ in range(2):
+        x = rng.uniform(-1, 1, size=shape)
+        sa, sb = a.step(x), b.step(x)
+        assert sa[0].tobytes() == sb[0].tobytes() and sa[1].tobytes() == sb[1].tobytes()
+        assert sa[4]["seed"].tolist() == sb[4]["seed"].tolist()
+    before = b.state()
+    with pytest.raises(ValueError, match="expected 2 streams and seeds"):
+        b.restore({"streams": before["streams"], "seeds": before["seeds"][:1]})
+    with pytest.raises(ValueError, match=r"streams\[1\]: expected a PCG64"):
+        b.restore({"streams": [before["streams"][0], {}], "seeds": before["seeds"]})
+    with pytest.raises(ValueError, match=r"seeds\[0\]: expected an int"):
+        b.restore({"streams": before["streams"], "seeds": [-1, 0]})
+    assert b.state() == before

@@ -194,3 +194,40 @@ def test_step_releases_the_gil() -> None:
     duration = time.perf_counter() - start
     # Holding the GIL would stall this thread for a whole reset (the approach, ~10 ms).
     assert gap < 0.5 * duration, (gap, duration)
+
+
+def test_sb3_batch_restored_from_its_state_steps_on_bit_for_bit() -> None:
+    import json
+
+    from hammer_gym.sb3 import HammerVecEnv
+
+    a, b = HammerVecEnv(N, **KW), HammerVecEnv(N, **KW)
+    with pytest.raises(RuntimeError, match="before reset"):
+        a.state()
+    a.seed(8)
+    a.reset()
+    for k in range(60):  # past every episode's end (autoreset in the same step)
+        a.step(_actions(k))
+    state = json.loads(json.dumps(a.state()))  # as the trainer's checkpoint keeps it
+    assert all(e[1] >= 2 for e in state["episodes"]), "the second episodes, mid-way"
+    obs = b.restore(state)
+    for k in range(60, 150):
+        o1, r1, d1, i1 = a.step(_actions(k))
+        o2, r2, d2, i2 = b.step(_actions(k))
+        assert _arr(o1).tobytes() == _arr(o2).tobytes(), k
+        assert r1.tobytes() == r2.tobytes() and d1.tolist() == d2.tolist()
+        assert [x.get("peak_force_N") for x in i1] == [x.get("peak_force_N") for x in i2]
+    assert obs.shape[0] == N
+    # Not a state of this batch: refused, saying what was expected, the batch unchanged.
+    before = b.state()
+    bad = json.loads(json.dumps(before))
+    bad["episodes"][1][2] += 1
+    with pytest.raises(ValueError, match=r"state\[1\]: expected the episode seed drawn last"):
+        b.restore(bad)
+    with pytest.raises(ValueError, match=r"state: expected \(3,\), found \(2,\)"):
+        b.restore({"episodes": before["episodes"][:2]})
+    with pytest.raises(ValueError, match=r"episodes\[0\]: expected \[seed_base"):
+        b.restore({"episodes": [[1, 2, 3]] * N})
+    with pytest.raises(ValueError, match="'episodes' list"):
+        b.restore({})
+    assert b.state() == before

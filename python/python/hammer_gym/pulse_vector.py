@@ -9,6 +9,10 @@ released, one call per step. An episode is one strike, so the batch resets in th
 its episodes as a single ``FR3HammerPulse`` reset with ``seed + i`` and then reset after each
 strike, bit for bit.
 
+``state()`` is where a batch's episodes are (each sub-environment's seed stream and its episode's
+seed, plain ints, JSON-able); ``restore(state)`` puts another batch of the same options there,
+and it strikes on as the first, bit for bit (the options and the multiplier are the caller's).
+
 Infos are dicts of arrays (with ``_key`` masks, all True): ``reward_tau`` and ``reward_force``
 (or ``reward_impulse``), ``peak_tau_Nm`` (N, 7), ``peak_force_N``, ``impulse_Ns``, the decision
 variables in SI units (``alpha_Nm``, ``gamma_per_s``, ``t_margin_s``, ``beta_N``,
@@ -72,6 +76,8 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._rngs: list[np.random.Generator] = []
         self._obs: npt.NDArray[np.float32] | None = None
+        # The seeds of the episodes in progress (the core's).
+        self._seeds: list[int] = []
 
     def _draw(self) -> list[int]:
         """The next episode seed of every sub-environment (as a single one's reset draws it)."""
@@ -89,14 +95,62 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
             self._rngs = [seeding.np_random(s)[0] for s in sub_env_seeds(seed, self.num_envs)]
         return self._draw()
 
+    def _begin(self, seeds: list[int]) -> npt.NDArray[np.float32]:
+        """Starts the episodes ``seeds`` in the core; returns their observations."""
+        return self._core.reset(seeds)
+
     def reset(
         self,
         *,
         seed: int | Sequence[int] | None = None,
         options: dict[str, Any] | None = None,
     ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        self._obs = self._core.reset(self._start(seed, options))
+        seeds = self._start(seed, options)
+        self._obs = self._begin(seeds)
+        self._seeds = seeds
         return self._obs.copy(), {}
+
+    def state(self) -> dict[str, Any]:
+        """Where the episodes are (after ``reset``): ``{"streams": [each sub-environment's seed
+        stream, numpy's bit-generator state], "seeds": [the episodes' seeds]}``, plain ints."""
+        self._check_reset()
+        return {
+            "streams": [r.bit_generator.state for r in self._rngs],
+            "seeds": list(self._seeds),
+        }
+
+    def restore(self, state: dict[str, Any]) -> npt.NDArray[np.float32]:
+        """Puts the batch where :meth:`state`'s ``state`` was (the episodes restarted from their
+        seeds) and returns their observations, those the batch had there. ValueError saying
+        what was expected if ``state`` is not a state of a batch of this size; the batch is
+        then unchanged."""
+        n = self.num_envs
+        streams, seeds = state.get("streams"), state.get("seeds")
+        if not (isinstance(streams, list) and isinstance(seeds, list)):
+            raise ValueError(
+                f"state: expected a dict of 'streams' and 'seeds' lists, found {state!r:.200}"
+            )
+        if len(streams) != n or len(seeds) != n:
+            raise ValueError(
+                f"state: expected {n} streams and seeds (num_envs), found {len(streams)} and "
+                f"{len(seeds)}"
+            )
+        rngs = []
+        for i, (st, s) in enumerate(zip(streams, seeds, strict=True)):
+            if not (isinstance(s, int) and 0 <= s < 2**64):
+                raise ValueError(f"state: seeds[{i}]: expected an int in [0, 2**64), found {s!r}")
+            rng = np.random.Generator(np.random.PCG64())
+            try:
+                rng.bit_generator.state = st
+            except (TypeError, ValueError, KeyError) as e:
+                raise ValueError(
+                    f"state: streams[{i}]: expected a PCG64 bit-generator state, found {st!r:.200}"
+                    f" ({e})"
+                ) from None
+            rngs.append(rng)
+        self._obs = self._begin(list(seeds))
+        self._rngs, self._seeds = rngs, list(seeds)
+        return self._obs.copy()
 
     def _check_reset(self) -> None:
         if self._obs is None:
@@ -108,6 +162,7 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
         reward: npt.NDArray[np.float64],
         values: dict[str, Any],
         params: npt.NDArray[np.float64],
+        next_seeds: list[int],
     ) -> tuple[
         npt.NDArray[np.float32],
         npt.NDArray[np.float64],
@@ -116,7 +171,8 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
         dict[str, Any],
     ]:
         """The step's return for `values` (the info of every sub-environment, whose episodes all
-        ended) and the strikes' parameters `params` (one row per sub-environment)."""
+        ended), the strikes' parameters `params` (one row per sub-environment) and the next
+        episodes, `next_seeds`, started."""
         everywhere = np.ones(self.num_envs, dtype=np.bool_)
         values = values | {name: params[:, k] for k, name in enumerate(_PARAMS)}
         info: dict[str, Any] = {}
@@ -131,6 +187,7 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
         info["final_info"] = final_info
         info["_final_info"] = everywhere.copy()
         self._obs = obs.copy()
+        self._seeds = next_seeds
         truncated = np.zeros(self.num_envs, dtype=np.bool_)
         return obs, reward, everywhere.copy(), truncated, info
 
@@ -173,7 +230,8 @@ class FR3HammerPulseVectorEnv(_StrikeBatch):
         dict[str, Any],
     ]:
         self._check_reset()
-        obs, rewards, peak_tau, figures, params, seeds = self._core.step(actions, self._draw())
+        next_seeds = self._draw()
+        obs, rewards, peak_tau, figures, params, seeds = self._core.step(actions, next_seeds)
         values: dict[str, Any] = {
             "reward_tau": rewards[1],
             self._target_key: rewards[2],
@@ -182,7 +240,7 @@ class FR3HammerPulseVectorEnv(_StrikeBatch):
             "impulse_Ns": figures[1],
             "seed": seeds,
         }
-        return self._ended(obs, rewards[0], values, params)
+        return self._ended(obs, rewards[0], values, params, next_seeds)
 
 
 class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
@@ -232,8 +290,9 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
         a = check_actions(actions, (self.num_envs, *self.single.action_shape))
         values, speeds = self.single.values_and_speeds(a)
         speed_list = None if speeds is None else [float(s) for s in speeds]
+        next_seeds = self._draw()
         obs, rewards, peak_tau, figures, params, seeds = self._core.strike(
-            values, speed_list, self._draw()
+            values, speed_list, next_seeds
         )
         target = self.single.target_force_N
         reward_force, err, in_band = self.single.force_terms(figures[0], target)
@@ -249,7 +308,7 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
             "speed_m_s": speed,
             "seed": seeds,
         }
-        return self._ended(obs, rewards[1] + reward_force, info, params)
+        return self._ended(obs, rewards[1] + reward_force, info, params, next_seeds)
 
 
 class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
@@ -299,16 +358,9 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
         self._targets = np.array(targets)
         return probe_obs(self._targets, figures[0], figures[1], peak_tau)
 
-    def reset(
-        self,
-        *,
-        seed: int | Sequence[int] | None = None,
-        options: dict[str, Any] | None = None,
-    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
-        seeds = self._start(seed, options)
+    def _begin(self, seeds: list[int]) -> npt.NDArray[np.float32]:
         self._core.reset(seeds)
-        self._obs = self._probe(seeds)
-        return self._obs.copy(), {}
+        return self._probe(seeds)
 
     def set_multiplier(self, value: float) -> None:
         """Sets the penalty's multiplier of every sub-environment."""
@@ -348,4 +400,4 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
             "seed": seeds,
         }
         obs = self._probe(next_seeds)
-        return self._ended(obs, rewards[1] + reward_force, info, params)
+        return self._ended(obs, rewards[1] + reward_force, info, params, next_seeds)

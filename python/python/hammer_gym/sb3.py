@@ -9,6 +9,12 @@ results it reproduces bit for bit.
 
 Each info holds ``reward_tau`` and ``reward_force`` (or ``reward_impulse``); the ending step's
 adds ``peak_tau_Nm``, ``peak_force_N``, ``impulse_Ns`` and ``episode_steps``.
+
+Every batch here has ``state()``, where its episodes are (a JSON-able dict), and
+``restore(state)``, which puts another batch of the same options there and returns the
+observations it had: the batch then steps on as the first, bit for bit (the tick batch replays
+each episode in progress from its seed and its actions; a one-strike batch restarts its
+episodes from their seeds). ``python -m hammer_gym.train --resume`` continues through them.
 """
 
 from __future__ import annotations
@@ -125,6 +131,40 @@ class HammerVecEnv(_RustBatch):
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
 
+    def state(self) -> dict[str, Any]:
+        """Where the episodes are (after ``reset``): ``{"episodes": [[seed_base, seeds_drawn,
+        episode_seed, actions], ...]}``, each sub-environment's seed stream and its episode in
+        progress (its seed and the actions since its reset)."""
+        if not self._started:
+            raise RuntimeError("state() called before reset(): call reset() first")
+        return {"episodes": [[b, n, s, a] for b, n, s, a in self._core.state()]}
+
+    def restore(self, state: dict[str, Any]) -> npt.NDArray[np.float32]:
+        """Puts the batch where :meth:`state`'s ``state`` was, each episode replayed, and
+        returns the observations it had there. ValueError saying what was expected if
+        ``state`` is not a state of this batch; the batch is then unchanged."""
+        episodes = state.get("episodes") if isinstance(state, dict) else None
+        if not isinstance(episodes, list):
+            raise ValueError(
+                f"state: expected a dict with an 'episodes' list, found {state!r:.200}"
+            )
+        entries: list[tuple[int, int, int, list[float]]] = []
+        for i, e in enumerate(episodes):
+            ok = isinstance(e, (list, tuple)) and len(e) == 4
+            ints = ok and all(type(x) is int and 0 <= x < 2**64 for x in e[:3])
+            acts = ok and isinstance(e[3], list) and all(type(a) is float for a in e[3])
+            if not (ints and acts):
+                raise ValueError(
+                    f"state: episodes[{i}]: expected [seed_base, seeds_drawn, episode_seed] "
+                    f"(ints in [0, 2**64)) and a list of float actions, found {e!r:.200}"
+                )
+            entries.append((e[0], e[1], e[2], list(e[3])))
+        obs = self._core.restore(entries)
+        self._started = True
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
     def step_async(self, actions: npt.NDArray[Any]) -> None:
         self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 1)
 
@@ -211,6 +251,28 @@ class PulseHeldVecEnv(_RustBatch):
         self.reset_infos = [{} for _ in range(self.num_envs)]
         out: npt.NDArray[np.float32] = obs
         return out
+
+    def state(self) -> dict[str, Any]:
+        """Where the episodes are (after ``reset``): each sub-environment's seed stream and its
+        episode's seed (:meth:`hammer_gym.pulse_vector.FR3HammerPulseHeldVectorEnv.state`)."""
+        if not self._started:
+            raise RuntimeError("state() called before reset(): call reset() first")
+        state: dict[str, Any] = self.batch.state()
+        return state
+
+    def restore(self, state: dict[str, Any]) -> npt.NDArray[np.float32]:
+        """Puts the batch where :meth:`state`'s ``state`` was and returns the observations it
+        had there; ValueError saying what was expected otherwise (the batch unchanged)."""
+        if not isinstance(state, dict):
+            raise ValueError(
+                f"state: expected a dict of 'streams' and 'seeds', found {state!r:.200}"
+            )
+        obs: npt.NDArray[np.float32] = self.batch.restore(state)
+        self._started = True
+        self._actions = None
+        self._reset_seeds()
+        self._reset_options()
+        return obs
 
     def step_async(self, actions: npt.NDArray[Any]) -> None:
         self._actions = np.asarray(actions)
