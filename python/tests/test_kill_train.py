@@ -1,14 +1,16 @@
-"""Kill test of ``python -m hammer_gym.train`` (issue 14): a small run killed with SIGINT and with
-SIGKILL at seeded random points. After each kill every file in the output directory parses
-(report.json, learned.toml, the checkpoints as zip archives SB3 loads, the training log as CSV;
-only a temporary file of an interrupted write may be torn), ``--resume`` completes to the full
-step count with the comparison, and what the design makes reproducible equals the uninterrupted
-run: the preset-alone baseline, and every evaluation up to the last checkpoint before the kill
-(the same seed gives the same run up to there). After the checkpoint the resumed run is not the
-uninterrupted one bit for bit: SB3 saves neither the random state of torch and numpy nor the
-batch's episodes in progress (``docs/faults.md``, "Kill tests").
+"""Kill test of ``python -m hammer_gym.train`` (issue 14): small runs of the pulse env and of the
+tick env (PPO), and of SAC on the pulse env, killed with SIGINT and SIGKILL at seeded random
+points of their training (after the first checkpoint, up to a quarter into the closing
+comparison). After each kill every file in the output directory parses
+(report.json, learned.toml, the checkpoints as zip archives with their resume state, the
+training log as CSV; only a temporary file of an interrupted write may be torn), ``--resume``
+completes, and the resumed run ends with the uninterrupted run's files (``_train_files``): the
+report equal but ``wall_s``, the checkpoint's and the best model's parameters and optimizer
+states bit for bit, learned.toml, the comparison and its traces byte for byte, the log's table
+but its wall-clock columns; a killed write's temporary is removed by the resume.
 
-``KILL_RUNS`` (default 2: one SIGINT, one SIGKILL) and ``KILL_SEED`` (default 14) choose the kills.
+``KILL_RUNS`` (default 2 per run: one SIGINT, one SIGKILL; SAC's one SIGKILL) and ``KILL_SEED``
+(default 14) choose the kills.
 """
 
 from __future__ import annotations
@@ -23,42 +25,54 @@ import sys
 import time
 import zipfile
 from pathlib import Path
-from typing import Any
 
 import pytest
 import tomllib
+from _train_files import RESUME_ENTRY, differences
 
 pytest.importorskip("stable_baselines3")
 
-# The tick trainer (the per-tick environment, a table pulse exported), small.
-SMALL = [
-    "--env",
-    "tick",
-    "--num-envs",
-    "2",
-    "--n-steps",
-    "64",
-    "--eval-every",
-    "256",
-    "--steps",
-    "768",
-]
+PULSE = ["--num-envs", "2", "--n-steps", "8", "--batch-size", "8", "--eval-every", "16",
+         "--eval-episodes", "2"]  # fmt: skip
+# The tick trainer (the per-tick environment, a table pulse exported).
+TICK = ["--env", "tick", "--num-envs", "2", "--n-steps", "64", "--eval-every", "256",
+        "--steps", "768"]  # fmt: skip
+# SAC and the Lagrangian on the pulse env: the replay buffer beside the checkpoint, the multiplier.
+SAC = [*PULSE, "--steps", "48", "--algo", "sac", "--learning-starts", "8", "--constraint",
+       "lagrangian"]  # fmt: skip
+# The held-force trainer (the default environment, a pulse preset exported), the tick trainer, SAC.
+RUNS = {"pulse": [*PULSE, "--steps", "64"], "tick": TICK, "sac": SAC}
 
 
-def _train(out: Path, *extra: str) -> subprocess.Popen[bytes]:
+def _train(out: Path, run: str, *extra: str) -> subprocess.Popen[bytes]:
     env = dict(os.environ, OMP_NUM_THREADS="1")
     return subprocess.Popen(
-        [sys.executable, "-m", "hammer_gym.train", "--out", str(out), *SMALL, *extra],
+        [sys.executable, "-m", "hammer_gym.train", "--out", str(out), *RUNS[run], *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=env,
     )
 
 
-def _run(out: Path, *extra: str) -> subprocess.CompletedProcess[bytes]:
-    p = _train(out, *extra)
+def _run(out: Path, run: str, *extra: str) -> subprocess.CompletedProcess[bytes]:
+    p = _train(out, run, *extra)
     stdout, stderr = p.communicate(timeout=600)
     return subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
+
+
+def _timed(out: Path, run: str) -> tuple[float, float, float]:
+    """Runs ``run`` uninterrupted into ``out``; returns the times (s from its start) of its first
+    and last checkpoint lines and of its end."""
+    start = time.monotonic()
+    p = _train(out, run)
+    assert p.stderr is not None
+    marks = []
+    for line in p.stderr:
+        if line.startswith(b"["):
+            marks.append(time.monotonic() - start)
+    p.communicate(timeout=600)
+    assert p.returncode == 0 and marks, f"{run}: exit {p.returncode}"
+    return marks[0], marks[-1], time.monotonic() - start
 
 
 def _all_parse(out: Path) -> int:
@@ -74,6 +88,8 @@ def _all_parse(out: Path) -> int:
         elif path.suffix == ".zip":
             with zipfile.ZipFile(path) as z:
                 assert z.testzip() is None, path
+                if path.name == "model.zip":
+                    json.loads(z.read(RESUME_ENTRY))
         elif path.suffix == ".csv":
             with path.open(newline="") as f:
                 rows = list(csv.reader(f))
@@ -81,6 +97,10 @@ def _all_parse(out: Path) -> int:
                 assert all(len(r) == len(rows[0]) for r in rows), path
         elif path.suffix == ".svg":
             assert path.read_text().rstrip().endswith("</svg>"), path
+        elif path.suffix == ".pkl":
+            # SAC's replay buffer (and its next one, between a checkpoint and its rename).
+            assert path.name in ("replay.pkl", "replay.next.pkl"), path
+            assert path.read_bytes()[:1] == b"\x80", path  # a pickle
         elif path.name.startswith("events.out.tfevents."):
             # TensorBoard's own append-only record log (when tensorboard is installed): its
             # reader skips a record torn by a kill; the file must hold at least its header.
@@ -91,54 +111,42 @@ def _all_parse(out: Path) -> int:
     return n
 
 
-def _report(out: Path) -> dict[str, Any]:
-    result: dict[str, Any] = json.loads((out / "report.json").read_text())
-    return result
-
-
-def test_train_killed_anywhere_resumes_and_keeps_what_it_had(tmp_path: Path) -> None:
+@pytest.mark.parametrize("run", list(RUNS))
+def test_train_killed_anywhere_resumes_to_the_uninterrupted_run(tmp_path: Path, run: str) -> None:
     reference = tmp_path / "reference"
-    start = time.monotonic()
-    done = _run(reference)
-    wall = time.monotonic() - start
-    assert done.returncode == 0, done.stderr.decode()
-    want = _report(reference)
-    rng = random.Random(int(os.environ.get("KILL_SEED", "14")))
+    first, last, wall = _timed(reference, run)
+    rng = random.Random(f"{os.environ.get('KILL_SEED', '14')}-{run}")
     runs = int(os.environ.get("KILL_RUNS", "2"))
-    for k in range(runs):
-        sig = signal.SIGINT if k % 2 == 0 else signal.SIGKILL
+    signals = [signal.SIGKILL] if run == "sac" else [signal.SIGINT, signal.SIGKILL]
+    # SAC's run writes a replay buffer of 136 MB per checkpoint: half the kills, SIGKILL.
+    count = max(1, runs // 2) if run == "sac" else runs
+    for k in range(count):
+        sig = signals[k % len(signals)]
         out = tmp_path / f"run{k}"
-        # Past the imports (a third of the run), up to its end.
-        delay = wall * rng.uniform(0.35, 1.0)
-        p = _train(out)
+        # After the first checkpoint's line (the checkpoint is on disk), anywhere up to a quarter
+        # of the way from the last checkpoint to the end (the comparison).
+        delay = rng.uniform(0.0, last - first + 0.25 * (wall - last))
+        p = _train(out, run)
+        assert p.stderr is not None
+        while (line := p.stderr.readline()) and not line.startswith(b"["):
+            pass
         time.sleep(delay)
         p.send_signal(sig)
         p.communicate(timeout=600)
+        what = f"{run} run {k} ({sig.name} {delay:.2f} s after the first checkpoint; the run's "
+        what += f"last {last - first:.2f} s after it, its end {wall - first:.2f} s)"
         if out.exists():
             _all_parse(out)
-        checkpoint = _report(out)["timesteps"] if (out / "report.json").exists() else 0
+        report = out / "report.json"
+        at = json.loads(report.read_text())["timesteps"] if report.exists() else None
+        print(f"{what}: exit {p.returncode}, checkpoint at {at} steps")
         if (out / "model.zip").exists():
-            resumed = _run(out, "--resume")
+            resumed = _run(out, run, "--resume")
         else:
             # Killed before the first checkpoint: --resume says so and writes nothing.
-            refused = _run(out, "--resume")
-            assert refused.returncode == 2 and b"expected a checkpoint" in refused.stdout
-            resumed = _run(out)
-        assert resumed.returncode == 0, resumed.stderr.decode()
+            refused = _run(out, run, "--resume")
+            assert refused.returncode == 2 and b"expected a checkpoint" in refused.stdout, what
+            resumed = _run(out, run)
+        assert resumed.returncode == 0, f"{what}: {resumed.stderr.decode()}"
         _all_parse(out)
-        got = _report(out)
-        what = f"run {k} ({sig.name} after {delay:.1f} s of {wall:.1f} s)"
-        assert got["timesteps"] == want["timesteps"] == 768, what
-        assert got["baseline"] == want["baseline"], what
-        assert "comparison" in got, what
-        # Up to the checkpoint, the run is the uninterrupted one.
-        # (A SIGINT adds an evaluation where it stopped; the scheduled ones are compared.)
-        scheduled = {h["timesteps"] for h in want["history"]}
-        before = [h for h in got["history"] if h["timesteps"] <= checkpoint]
-        assert [h for h in before if h["timesteps"] in scheduled] == [
-            h for h in want["history"] if h["timesteps"] <= checkpoint
-        ], what
-        # The best files agree with the report.
-        assert got["best"]["return"] == max(h["return"] for h in got["history"]), what
-        preset = tomllib.loads((out / "learned.toml").read_text())["learned"]
-        assert preset["pulse"]["kind"] == "table", what
+        assert differences(out, reference) == [], what

@@ -22,8 +22,8 @@ do); the score is the mean return, for the pulse env under the band reward with 
 whatever ``--constraint`` trains with (one yardstick for every formulation). Files, each
 written atomically:
 
-- ``OUT/model.zip``: the latest checkpoint (``--resume`` continues from it; SAC's replay
-  buffer beside it, ``OUT/replay.pkl``);
+- ``OUT/model.zip``: the latest checkpoint, with its resume state inside (``--resume``
+  continues from it; SAC's replay buffer beside it, ``OUT/replay.pkl``);
 - ``OUT/best_model.zip``: the policy of the best evaluation;
 - ``OUT/learned.toml``: that policy's controller as preset ``learned`` (for ``hammer compare``
   and ``python -m hammer_gym.compare``);
@@ -33,17 +33,33 @@ written atomically:
   ``OUT/compare``), whose table is printed;
 - ``OUT/logs``: SB3's CSV log (``progress.csv``) and, if tensorboard is installed, its events.
 
-SB3's progress bar shows with ``--progress-bar`` (needs ``tqdm`` and ``rich``). Interrupted
-(Ctrl-C), it saves the checkpoint and keeps the best so far. The same seed gives the same run,
-bit for bit; a resumed run continues from the checkpoint but not bit for bit (SB3 does not save
-its rollout's random state).
+SB3's progress bar shows with ``--progress-bar`` (needs ``tqdm`` and ``rich``). The same seed
+gives the same run, bit for bit, and so does a run stopped anywhere and resumed:
+
+- checkpoints are taken at rollout boundaries only (PPO: after an update; SAC: after a step's
+  update), at every evaluation and when interrupted, where the whole state can be saved:
+  ``model.zip`` holds SB3's model and, as its entry ``hammer_resume.json``, what SB3 does not
+  save (torch's, numpy's and Python's random states, the action space's, the last observations,
+  the logger's pending values, the native batch's seed streams and episodes in progress, the
+  report, the next evaluation's step; :mod:`hammer_gym._resume`), one file replaced atomically;
+- interrupted (Ctrl-C, SIGINT) during training, it finishes the rollout, checkpoints there and
+  exits with 130 (a second Ctrl-C stops at once, the last checkpoint kept); killed (SIGKILL), the
+  last checkpoint is on disk;
+- ``--resume`` restores all of it (the tick batch replays each episode in progress from its seed
+  and actions, the one-strike batches restart theirs from their seeds; the restored observations
+  must equal the checkpoint's bit for bit) and trains on: the run ends with the uninterrupted
+  run's report (but ``wall_s``), models, ``learned.toml``, comparison and log table (but its
+  wall-clock columns). A checkpoint without its state, torn, or of another run (every setting
+  but ``--steps`` must be the same) is refused, naming the file and what differs. ``--steps``
+  may be raised to train on: the run then equals the uninterrupted one of the new count if the
+  first ended on a scheduled evaluation (a multiple of ``--eval-every``); otherwise its history
+  keeps the first run's closing evaluation.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import sys
 import time
@@ -53,8 +69,9 @@ from typing import Any
 
 import numpy as np
 
+from hammer_gym import _resume
 from hammer_gym._core import HammerError, experiment
-from hammer_gym._output import OutputLock, write_json, write_text
+from hammer_gym._output import OutputLock, temporary, write_json, write_text
 
 __all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
 
@@ -101,9 +118,12 @@ EVAL_WEIGHT = 10.0  # the band reward's weight of every pulse evaluation
 
 
 def _save_model(model: Any, path: Path) -> None:
-    tmp = path.with_name(path.stem + ".tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    tmp = temporary(path)
+    try:
+        model.save(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def evaluate(env: Any, policy: Any | None, seed: int) -> tuple[float, dict[str, Any]]:
@@ -274,8 +294,21 @@ def _center(path: Path) -> list[float]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command; returns the exit status."""
+    """The command; returns the exit status (130 if interrupted)."""
     args = _parser().parse_args(argv)
+    try:
+        return _train(args)
+    except KeyboardInterrupt:
+        # Outside the training (the baseline, the final comparison): what is on disk stays.
+        print(
+            f"interrupted: --resume continues from the last checkpoint in {args.out}, if any",
+            file=sys.stderr,
+        )
+        return 130
+
+
+def _train(args: argparse.Namespace) -> int:
+    """The command on the parsed ``args``."""
     try:
         import torch
         from stable_baselines3 import PPO, SAC
@@ -358,70 +391,127 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     venv.seed(args.seed)
     eval_seeds = [args.eval_seed + k for k in range(d["eval_episodes"])]
+    # The run's identity: a checkpoint of another is refused (every setting but --steps, which
+    # a resume may raise to train on).
+    run = {
+        "env": env_id,
+        "algo": args.algo,
+        "seed": args.seed,
+        "eval_seeds": eval_seeds,
+        "options": options,
+        "settings": {k: v for k, v in d.items() if k != "steps"},
+        "learning_rate": args.learning_rate,
+        "lagrange_lr": args.lagrange_lr,
+    }
+    state: dict[str, Any] | None = None
+    if args.resume:
+        try:
+            state = _resume.read_state(model_path, run)
+        except _resume.ResumeError as e:
+            print(f"hammer_gym.train: --resume: {e}")
+            return 2
 
     def run_evals(policy: Any | None) -> dict[str, Any]:
         # The first held-out strike last, so that the tick env's export is that episode's.
         runs = [run_eval(eval_env, policy, s) for s in reversed(eval_seeds)]
         return _figures(runs[::-1])
 
-    baseline = run_evals(None)
-    report: dict[str, Any] = {
-        "env": env_id,
-        "algo": args.algo,
-        "options": options,
-        "settings": d,
-        "seed": args.seed,
-        "eval_seeds": eval_seeds,
-        "baseline": baseline,
-        "best": None,
-        "history": [],
-        "timesteps": 0,
-        "wall_s": 0.0,
-        "multiplier": options["target_weight"],
-    }
-    algo: Any = PPO if args.algo == "ppo" else SAC
+    algo: Any = _resume.with_iteration_offset(PPO) if args.algo == "ppo" else SAC
     model: Any
     lr = {} if args.learning_rate is None else {"learning_rate": args.learning_rate}
-    if args.resume:
-        model = algo.load(model_path, env=venv, device="cpu")
-        if report_path.exists():
-            report = json.loads(report_path.read_text())
-            # Only evaluations up to the checkpoint (a report is never ahead of it; see
-            # checkpoint() for one behind it).
-            report["history"] = [
-                h for h in report["history"] if h["timesteps"] <= model.num_timesteps
-            ]
-        if args.algo == "sac" and (out / "replay.pkl").exists():
-            model.load_replay_buffer(out / "replay.pkl")
-    elif args.algo == "ppo":
-        model = PPO(
-            "MlpPolicy",
-            venv,
-            n_steps=d["n_steps"],
-            batch_size=min(d["batch_size"], d["n_steps"] * d["num_envs"]),
-            seed=args.seed,
-            device="cpu",
-            policy_kwargs={"log_std_init": d["log_std_init"]},
-            **lr,
-        )
+    log_rows = None
+    if state is not None:
+        report: dict[str, Any] = state["trainer"]["report"]
+        report["settings"] = d
+        try:
+            model = algo.load(model_path, env=venv, device="cpu")
+            if args.algo == "sac":
+                _resume.load_replay(model, out, state["trainer"].get("replay"), model_path)
+        except _resume.ResumeError as e:
+            print(f"hammer_gym.train: --resume: {e}")
+            return 2
+        except Exception as e:  # SB3's own errors (many kinds) on an archive it cannot load
+            print(f"hammer_gym.train: --resume: {model_path}: expected an SB3 checkpoint: {e}")
+            return 2
+        log_rows = _resume.continue_csv_log(out / "logs" / "progress.csv", state["timesteps"])
     else:
-        model = SAC(
-            "MlpPolicy",
-            venv,
-            learning_starts=d["learning_starts"],
-            batch_size=d["batch_size"],
-            seed=args.seed,
-            device="cpu",
-            **lr,
-        )
+        report = {
+            "env": env_id,
+            "algo": args.algo,
+            "options": options,
+            "settings": d,
+            "seed": args.seed,
+            "eval_seeds": eval_seeds,
+            "baseline": run_evals(None),
+            "best": None,
+            "history": [],
+            "timesteps": 0,
+            "wall_s": 0.0,
+            "multiplier": options["target_weight"],
+        }
+        if args.algo == "ppo":
+            model = algo(
+                "MlpPolicy",
+                venv,
+                n_steps=d["n_steps"],
+                batch_size=min(d["batch_size"], d["n_steps"] * d["num_envs"]),
+                seed=args.seed,
+                device="cpu",
+                policy_kwargs={"log_std_init": d["log_std_init"]},
+                **lr,
+            )
+        else:
+            model = SAC(
+                "MlpPolicy",
+                venv,
+                learning_starts=d["learning_starts"],
+                batch_size=d["batch_size"],
+                seed=args.seed,
+                device="cpu",
+                **lr,
+            )
+    rollout = d["n_steps"] * d["num_envs"]  # PPO's steps per rollout
+    every = d["eval_every"]
+    # The step of the next evaluation (a mutable cell: the callback moves it, checkpoints keep it).
+    next_eval = [(model.num_timesteps // every + 1) * every]
+    if state is not None:
+        # Everything restored and checked before anything is written (a refused resume leaves
+        # the directory as it was).
+        try:
+            try:
+                obs = venv.restore(state["env"])
+            except ValueError as e:
+                raise ValueError(f"env: {e}") from None
+            _resume.restore_sb3(model, state["sb3"], obs)
+            _resume.restore_rng(model, state["rng"])  # checked here, set again before learn
+            if args.algo == "ppo":
+                model.iteration_offset = int(state["sb3"]["iterations"])
+            next_eval[0] = int(state["trainer"]["next_eval"])
+            if model.num_timesteps != state["timesteps"]:
+                raise ValueError(
+                    f"timesteps: expected the model's ({model.num_timesteps}), found "
+                    f"{state['timesteps']}"
+                )
+            for key, kind in [("baseline", dict), ("history", list), ("wall_s", float)]:
+                if not isinstance(report.get(key), kind):
+                    raise ValueError(f"trainer.report.{key}: expected a {kind.__name__}")
+            float(report["multiplier"])
+        except (KeyError, TypeError, ValueError, RuntimeError) as e:
+            print(f"hammer_gym.train: --resume: {model_path}: {_resume.ENTRY}: {e}")
+            return 2
+    baseline = report["baseline"]
     formats = ["csv"]
     if importlib.util.find_spec("tensorboard") is not None:
         formats.append("tensorboard")
     model.set_logger(configure(str(out / "logs"), formats))
-    if pulse and args.constraint == "lagrangian":
+    if state is not None:
+        _resume.restore_logger(model.logger, state["sb3"], log_rows)
+    lagrangian = pulse and args.constraint == "lagrangian"
+    if lagrangian:
         venv.set_multiplier(float(report["multiplier"]))
     start = time.perf_counter()
     wall0 = float(report["wall_s"])
+    saved = [state is not None]  # whether a checkpoint of this run is on disk
 
     def export(policy: Any) -> None:
         if adapt:
@@ -435,27 +525,48 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             eval_env.export_pulse(out / "learned.toml")
 
-    def checkpoint(timesteps: int) -> None:
-        figures = run_evals(model) | {"timesteps": timesteps}
-        if pulse and args.constraint == "lagrangian":
-            figures["multiplier"] = float(report["multiplier"])
-        # The checkpoint first, the report last: a run killed in between leaves a report
-        # behind the checkpoint, and --resume redoes this evaluation (deterministic) before
-        # training on, so the best files and the report always agree.
-        _save_model(model, model_path)
+    def save_checkpoint() -> None:
+        # At a rollout boundary only (module docs): the model and its resume state in one file,
+        # SAC's replay buffer beside it, then the report.
+        timesteps = model.num_timesteps
+        saved[0] = True
+        report["timesteps"] = timesteps
+        report["wall_s"] = wall0 + time.perf_counter() - start
+        trainer: dict[str, Any] = {"report": report, "next_eval": next_eval[0]}
         if args.algo == "sac":
-            tmp = out / "replay.tmp.pkl"
-            model.save_replay_buffer(tmp)
-            os.replace(tmp, out / "replay.pkl")
+            trainer["replay"] = _resume.write_replay(model, out)
+        iterations = timesteps // rollout if args.algo == "ppo" else 0
+        _resume.write_checkpoint(
+            model,
+            model_path,
+            {
+                "run": run,
+                "timesteps": timesteps,
+                "rng": _resume.capture_rng(model),
+                "sb3": _resume.capture_sb3(model, iterations),
+                "env": venv.state(),
+                "trainer": trainer,
+            },
+        )
+        if args.algo == "sac":
+            _resume.finish_replay(out)
+        write_json(report_path, report)
+
+    def evaluate_and_checkpoint() -> None:
+        timesteps = model.num_timesteps
+        figures = run_evals(model) | {"timesteps": timesteps}
+        if lagrangian:
+            figures["multiplier"] = float(report["multiplier"])
+        # The best files first, the checkpoint after: a run killed in between resumes from the
+        # checkpoint before, redoes this evaluation (deterministic) and writes them again alike.
         report["history"].append(figures)
         best = report["best"]
         if best is None or figures["return"] > best["return"]:
             report["best"] = figures
             _save_model(model, out / "best_model.zip")
             export(model)
-        report["timesteps"] = timesteps
-        report["wall_s"] = wall0 + time.perf_counter() - start
-        write_json(report_path, report)
+        next_eval[0] = (timesteps // every + 1) * every
+        save_checkpoint()
         b = report["best"]
         print(
             f"[{timesteps:>8}/{d['steps']}] return {figures['return']:+.4f}, joint 7 "
@@ -466,24 +577,32 @@ def main(argv: Sequence[str] | None = None) -> int:
             flush=True,
         )
 
+    class Stopped(Exception):
+        """Raised at the rollout boundary after a Ctrl-C, once checkpointed there."""
+
+    interrupt = _resume.DeferredInterrupt(
+        "interrupt: finishing the rollout to checkpoint it, then stopping (Ctrl-C again to "
+        "stop now, from the last checkpoint)"
+    )
+
     class Evaluations(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.next = (model.num_timesteps // d["eval_every"] + 1) * d["eval_every"]
             self.errors: list[float] = []
 
-        def _due(self) -> None:
-            if self.num_timesteps >= self.next:
-                checkpoint(self.num_timesteps)
-                self.next = (self.num_timesteps // d["eval_every"] + 1) * d["eval_every"]
-
         def _on_rollout_start(self) -> None:
-            # PPO: after each update, so the policy evaluated is the one just trained.
-            if args.algo == "ppo":
-                self._due()
+            # A rollout boundary: PPO after an update (the policy evaluated is the one just
+            # trained), SAC after a step's update. The only points checkpointed.
+            due = self.num_timesteps >= next_eval[0]
+            if due:
+                evaluate_and_checkpoint()
+            if interrupt.requested:
+                if not due:
+                    save_checkpoint()
+                raise Stopped
 
         def _on_rollout_end(self) -> None:
-            if pulse and args.constraint == "lagrangian" and self.errors:
+            if lagrangian and self.errors:
                 # Dual ascent on the mean band violation of the rollout's strikes.
                 g = float(np.mean(np.abs(self.errors))) - args.band
                 lam = max(0.0, float(report["multiplier"]) + args.lagrange_lr * g)
@@ -492,29 +611,35 @@ def main(argv: Sequence[str] | None = None) -> int:
                 self.errors = []
 
         def _on_step(self) -> bool:
-            if pulse:
+            if lagrangian:
                 self.errors.extend(float(i["force_error"]) for i in self.locals["infos"])
-            if args.algo == "sac":
-                self._due()
             return True
 
-    if args.resume and report["timesteps"] != model.num_timesteps:
-        checkpoint(model.num_timesteps)
     remaining = d["steps"] - model.num_timesteps
     try:
-        if remaining > 0:
-            model.learn(
-                remaining,
-                callback=Evaluations(),
-                reset_num_timesteps=False,
-                progress_bar=args.progress_bar,
-            )
-    except KeyboardInterrupt:
-        checkpoint(model.num_timesteps)
-        print(f"interrupted: checkpoint and best so far in {out}", file=sys.stderr)
+        if remaining > 0 and state is not None:
+            # The last thing before the first rollout: nothing may draw after it.
+            _resume.restore_rng(model, state["rng"])
+        with interrupt:
+            if remaining > 0:
+                model.learn(
+                    remaining,
+                    callback=Evaluations(),
+                    reset_num_timesteps=False,
+                    progress_bar=args.progress_bar,
+                )
+            # The closing evaluation, at the last rollout boundary.
+            if not report["history"] or report["history"][-1]["timesteps"] != model.num_timesteps:
+                evaluate_and_checkpoint()
+            if interrupt.requested:
+                raise Stopped  # before the comparison: --resume runs it
+    except (Stopped, KeyboardInterrupt):
+        if saved[0]:
+            where = f"checkpoint at {report['timesteps']} steps and best so far in {out}"
+            print(f"interrupted: {where} (--resume continues from it)", file=sys.stderr)
+        else:
+            print("interrupted before the first checkpoint: nothing to resume", file=sys.stderr)
         return 130
-    if not report["history"] or report["history"][-1]["timesteps"] != model.num_timesteps:
-        checkpoint(model.num_timesteps)
     b = report["best"]
     if adapt:
         report["wall_s"] = wall0 + time.perf_counter() - start
