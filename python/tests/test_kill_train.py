@@ -32,16 +32,16 @@ from _train_files import RESUME_ENTRY, differences
 
 pytest.importorskip("stable_baselines3")
 
-PULSE = ["--num-envs", "2", "--n-steps", "8", "--batch-size", "8", "--eval-every", "16",
-         "--eval-episodes", "2"]  # fmt: skip
-# The tick trainer (the per-tick environment, a table pulse exported).
-TICK = ["--env", "tick", "--num-envs", "2", "--n-steps", "64", "--eval-every", "256",
+PULSE = ["--num-envs", "2", "--n-steps", "8", "--batch-size", "8", "--eval-episodes", "2"]
+# Evaluations every other rollout (PPO's are 16 steps here, the tick trainer's 128), so that a
+# SIGINT also checkpoints where no evaluation falls.
+TICK = ["--env", "tick", "--num-envs", "2", "--n-steps", "64", "--eval-every", "384",
         "--steps", "768"]  # fmt: skip
 # SAC and the Lagrangian on the pulse env: the replay buffer beside the checkpoint, the multiplier.
-SAC = [*PULSE, "--steps", "48", "--algo", "sac", "--learning-starts", "8", "--constraint",
-       "lagrangian"]  # fmt: skip
+SAC = [*PULSE, "--eval-every", "16", "--steps", "48", "--algo", "sac", "--learning-starts", "8",
+       "--constraint", "lagrangian"]  # fmt: skip
 # The held-force trainer (the default environment, a pulse preset exported), the tick trainer, SAC.
-RUNS = {"pulse": [*PULSE, "--steps", "64"], "tick": TICK, "sac": SAC}
+RUNS = {"pulse": [*PULSE, "--eval-every", "32", "--steps", "64"], "tick": TICK, "sac": SAC}
 
 
 def _train(out: Path, run: str, *extra: str) -> subprocess.Popen[bytes]:

@@ -175,3 +175,39 @@ def test_a_ctrl_c_in_training_waits_for_the_rollout_boundary_and_a_second_stops_
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGINT)  # the second: at once
     assert signal.getsignal(signal.SIGINT) is before
+
+
+@pytest.mark.parametrize("run", ["pulse", "tick"])
+def test_a_ctrl_c_checkpoints_at_the_next_rollout_boundary_and_resumes_bit_for_bit(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, run: str
+) -> None:
+    from hammer_gym import _resume
+
+    args, steps, first = RUNS[run]
+    rollout = {"pulse": 16, "tick": 128}[run]  # PPO's steps per rollout (--n-steps x envs)
+
+    class Before(_resume.DeferredInterrupt):
+        """A Ctrl-C in the rollout that ends at `first`, as the trainer sees it (it reads
+        `requested` once per rollout boundary)."""
+
+        reads = 0
+
+        @property
+        def requested(self) -> bool:
+            Before.reads += 1
+            return Before.reads > first // rollout
+
+        @requested.setter
+        def requested(self, value: bool) -> None:
+            pass
+
+    args = [*args, "--eval-every", str(2 * first)]  # the boundary at `first`: no evaluation
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert main([*args, "--steps", str(steps), "--out", str(whole)]) == 0
+    monkeypatch.setattr(_resume, "DeferredInterrupt", Before)
+    assert main([*args, "--steps", str(steps), "--out", str(parts)]) == 130
+    report = json.loads((parts / "report.json").read_text())
+    assert report["timesteps"] == first and report["history"] == []
+    monkeypatch.undo()
+    assert main([*args, "--steps", str(steps), "--out", str(parts), "--resume"]) == 0
+    assert differences(parts, whole) == []
