@@ -164,16 +164,27 @@ def test_sac_without_its_replay_buffer_is_refused(
 def test_a_ctrl_c_in_training_waits_for_the_rollout_boundary_and_a_second_stops_at_once() -> None:
     import os
     import signal
+    import time
 
     from hammer_gym._resume import DeferredInterrupt
+
+    def deliver() -> None:
+        # Python runs a handler at its next check of pending signals, which a kill() to the
+        # process (possibly taken by another of its threads, torch's) need not precede: sleep
+        # until it has run (a call is such a check).
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10_000):
+            if interrupt.requested:
+                return
+            time.sleep(0.001)
 
     before = signal.getsignal(signal.SIGINT)
     interrupt = DeferredInterrupt("finishing the rollout")
     with interrupt:
-        os.kill(os.getpid(), signal.SIGINT)  # the first: noted, training goes on
+        deliver()  # the first: noted, training goes on
         assert interrupt.requested
         with pytest.raises(KeyboardInterrupt):
-            os.kill(os.getpid(), signal.SIGINT)  # the second: at once
+            deliver()  # the second: at once
     assert signal.getsignal(signal.SIGINT) is before
 
 
