@@ -223,11 +223,10 @@ impl Bufs {
     }
 }
 
-/// A batch equals N single environments with the same seeds, bit for bit, across episode
-/// boundaries, in both autoreset modes.
-#[test]
-fn batch_equals_single_environments() {
-    let opts = TickOptions {
+/// Preset B with randomized setups and sensor noise (no cached start), episodes of at most 20 ms
+/// after `T_h`: the batch tests' task.
+fn randomized_short() -> TickOptions {
+    TickOptions {
         task: TaskOptions {
             randomize: true,
             sensor_noise: true,
@@ -236,8 +235,14 @@ fn batch_equals_single_environments() {
         },
         max_after_s: 0.02,
         ..Default::default()
-    };
-    let t = task(opts);
+    }
+}
+
+/// A batch equals N single environments with the same seeds, bit for bit, across episode
+/// boundaries, in both autoreset modes.
+#[test]
+fn batch_equals_single_environments() {
+    let t = task(randomized_short());
     let (n, d) = (3, t.obs_dim());
     let action = |i: usize, k: usize| ((i * 7 + k) as f64 * 0.21).sin();
     for mode in [Autoreset::NextStep, Autoreset::SameStep] {
@@ -305,17 +310,7 @@ fn batch_equals_single_environments() {
 /// error naming its entry, and leaves the batch as it was.
 #[test]
 fn a_restored_batch_steps_on_bit_for_bit() {
-    let opts = TickOptions {
-        task: TaskOptions {
-            randomize: true,
-            sensor_noise: true,
-            preset: "B".into(),
-            ..Default::default()
-        },
-        max_after_s: 0.02,
-        ..Default::default()
-    };
-    let t = task(opts);
+    let t = task(randomized_short());
     let (n, d) = (3, t.obs_dim());
     let action = |i: usize, k: usize| ((i * 5 + k) as f64 * 0.33).cos();
     for mode in [Autoreset::NextStep, Autoreset::SameStep] {

@@ -21,16 +21,20 @@ from __future__ import annotations
 import itertools
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
+from typing import TypeVar
 
 from typing_extensions import Self
 
 from hammer_gym._core import HammerError
 
-__all__ = ["LOCK_FILE", "OutputLock", "temporary", "write_json", "write_text"]
+__all__ = ["LOCK_FILE", "OutputLock", "temporary", "write_json", "write_text", "write_with"]
 
 LOCK_FILE = ".hammer.lock"
+
+T = TypeVar("T")
 
 
 class OutputLock:
@@ -122,15 +126,22 @@ def _remove_stale_temporaries(directory: Path, depth: int = 0) -> None:
             path.unlink(missing_ok=True)
 
 
-def write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Writes ``text`` to ``path`` atomically (module docs)."""
+def write_with(path: str | os.PathLike[str], write: Callable[[Path], T]) -> T:
+    """Writes ``path`` atomically through ``write``, which writes a :func:`temporary` file that
+    is then renamed over ``path`` (removed if ``write`` fails); returns what ``write`` returned."""
     target = Path(path)
     tmp = temporary(target)
     try:
-        tmp.write_text(text)
+        result = write(tmp)
         os.replace(tmp, target)
+        return result
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Writes ``text`` to ``path`` atomically (module docs)."""
+    write_with(path, lambda tmp: tmp.write_text(text))
 
 
 def write_json(path: str | os.PathLike[str], value: object) -> None:

@@ -53,7 +53,7 @@ import numpy as np
 import numpy.typing as npt
 from typing_extensions import Self
 
-from hammer_gym._output import temporary
+from hammer_gym._output import write_with
 
 __all__ = [
     "ENTRY",
@@ -226,16 +226,15 @@ def restore_logger(
 def write_checkpoint(model: Any, path: Path, state: dict[str, Any]) -> None:
     """Saves ``model`` to ``path`` (SB3's zip) with ``state`` as its entry :data:`ENTRY`, through
     a temporary file renamed over ``path``: a reader sees the old checkpoint or the new one."""
-    tmp = temporary(path)
-    try:
+
+    def write(tmp: Path) -> None:
         model.save(tmp)
         # NaN stays NaN (a logged explained variance can be); Python's json reads it back.
         text = json.dumps({"version": VERSION, **state})
         with zipfile.ZipFile(tmp, "a", compression=zipfile.ZIP_DEFLATED) as z:
             z.writestr(ENTRY, text)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+
+    write_with(path, write)
 
 
 def _differences(there: Any, here: Any, prefix: str = "") -> list[str]:
@@ -322,15 +321,12 @@ def _sha256(path: Path) -> str:
 def write_replay(model: Any, out: Path) -> dict[str, Any]:
     """Writes SAC's replay buffer to ``out/replay.next.pkl`` (atomically) and returns its entry
     of the state (the digest); :func:`finish_replay` after the checkpoint."""
-    target = out / REPLAY_NEXT
-    tmp = temporary(target)
-    try:
+
+    def write(tmp: Path) -> str:
         model.save_replay_buffer(tmp)
-        digest = _sha256(tmp)
-        os.replace(tmp, target)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return {"file": REPLAY, "sha256": digest}
+        return _sha256(tmp)
+
+    return {"file": REPLAY, "sha256": write_with(out / REPLAY_NEXT, write)}
 
 
 def finish_replay(out: Path) -> None:

@@ -71,7 +71,7 @@ import numpy as np
 
 from hammer_gym import _resume
 from hammer_gym._core import HammerError, experiment
-from hammer_gym._output import OutputLock, temporary, write_json, write_text
+from hammer_gym._output import OutputLock, write_json, write_text, write_with
 
 __all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
 
@@ -118,12 +118,7 @@ EVAL_WEIGHT = 10.0  # the band reward's weight of every pulse evaluation
 
 
 def _save_model(model: Any, path: Path) -> None:
-    tmp = temporary(path)
-    try:
-        model.save(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    write_with(path, model.save)
 
 
 def evaluate(env: Any, policy: Any | None, seed: int) -> tuple[float, dict[str, Any]]:
