@@ -44,10 +44,19 @@ SAC = [*PULSE, "--eval-every", "16", "--steps", "48", "--algo", "sac", "--learni
 RUNS = {"pulse": [*PULSE, "--eval-every", "32", "--steps", "64"], "tick": TICK, "sac": SAC}
 
 
+# The command with Ctrl-C's handler installed: a process started in the background by a
+# non-interactive shell (as CI may start the tests) inherits SIGINT ignored, Python then installs
+# no KeyboardInterrupt handler, and every SIGINT "kill" would be a run left to finish.
+_MAIN = (
+    "import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler);"
+    " sys.argv[0] = 'hammer_gym.train'; runpy.run_module('hammer_gym.train', run_name='__main__')"
+)
+
+
 def _train(out: Path, run: str, *extra: str) -> subprocess.Popen[bytes]:
     env = dict(os.environ, OMP_NUM_THREADS="1")
     return subprocess.Popen(
-        [sys.executable, "-m", "hammer_gym.train", "--out", str(out), *RUNS[run], *extra],
+        [sys.executable, "-c", _MAIN, "--out", str(out), *RUNS[run], *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=env,
@@ -135,6 +144,8 @@ def test_train_killed_anywhere_resumes_to_the_uninterrupted_run(tmp_path: Path, 
         p.communicate(timeout=600)
         what = f"{run} run {k} ({sig.name} {delay:.2f} s after the first checkpoint; the run's "
         what += f"last {last - first:.2f} s after it, its end {wall - first:.2f} s)"
+        # Interrupted, not finished: Ctrl-C's exit status, or killed by the signal.
+        assert p.returncode == (130 if sig == signal.SIGINT else -sig), f"{what}: {p.returncode}"
         if out.exists():
             _all_parse(out)
         report = out / "report.json"

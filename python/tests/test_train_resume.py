@@ -178,14 +178,19 @@ def test_a_ctrl_c_in_training_waits_for_the_rollout_boundary_and_a_second_stops_
                 return
             time.sleep(0.001)
 
-    before = signal.getsignal(signal.SIGINT)
-    interrupt = DeferredInterrupt("finishing the rollout")
-    with interrupt:
-        deliver()  # the first: noted, training goes on
-        assert interrupt.requested
-        with pytest.raises(KeyboardInterrupt):
-            deliver()  # the second: at once
-    assert signal.getsignal(signal.SIGINT) is before
+    # Ctrl-C's handler, as in a terminal (a background process may have SIGINT ignored, and
+    # DeferredInterrupt then leaves it so).
+    outer = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        interrupt = DeferredInterrupt("finishing the rollout")
+        with interrupt:
+            deliver()  # the first: noted, training goes on
+            assert interrupt.requested
+            with pytest.raises(KeyboardInterrupt):
+                deliver()  # the second: at once
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, outer)
 
 
 @pytest.mark.parametrize("run", ["pulse", "tick"])
