@@ -39,12 +39,23 @@ fn env_or(name: &str, default: u64) -> u64 {
 }
 
 fn hammer(args: &[String], out: &Path) -> Command {
+    use std::os::unix::process::CommandExt;
     let mut c = Command::new(env!("CARGO_BIN_EXE_hammer"));
     c.args(args)
         .arg("--out")
         .arg(out)
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
+    // SIGINT's default action in the child even when the tests run with it ignored (a background
+    // job of a non-interactive shell, as a CI may start them): else every SIGINT "kill" would be
+    // a run left to finish.
+    // SAFETY: signal() is async-signal-safe, the only call between fork and exec.
+    unsafe {
+        c.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            Ok(())
+        });
+    }
     c
 }
 
