@@ -16,12 +16,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Check, ConfigFile};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
-use crate::metrics::MetricsAccumulator;
+use crate::metrics::{MetricsAccumulator, StrikeMetrics};
 use crate::model::{DOF, JointVec, Kinematics, RobotModel};
 use crate::sim::{Sim, TickOutput};
-
-/// The figures the strike returns (and the contact threshold they use).
-use crate::metrics::StrikeMetrics;
 
 /// `configs/strike.toml`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]

@@ -109,4 +109,6 @@ def test_a_batch_restored_from_its_state_strikes_on_bit_for_bit(kind: str) -> No
         b.restore({"streams": [before["streams"][0], {}], "seeds": before["seeds"]})
     with pytest.raises(ValueError, match=r"seeds\[0\]: expected an int"):
         b.restore({"streams": before["streams"], "seeds": [-1, 0]})
+    with pytest.raises(ValueError, match="expected a dict of 'streams' and 'seeds' lists"):
+        b.restore([before["streams"], before["seeds"]])
     assert b.state() == before

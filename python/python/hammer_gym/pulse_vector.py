@@ -125,7 +125,8 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
         what was expected if ``state`` is not a state of a batch of this size; the batch is
         then unchanged."""
         n = self.num_envs
-        streams, seeds = state.get("streams"), state.get("seeds")
+        entries = state if isinstance(state, dict) else {}
+        streams, seeds = entries.get("streams"), entries.get("seeds")
         if not (isinstance(streams, list) and isinstance(seeds, list)):
             raise ValueError(
                 f"state: expected a dict of 'streams' and 'seeds' lists, found {state!r:.200}"

@@ -263,10 +263,6 @@ class PulseHeldVecEnv(_RustBatch):
     def restore(self, state: dict[str, Any]) -> npt.NDArray[np.float32]:
         """Puts the batch where :meth:`state`'s ``state`` was and returns the observations it
         had there; ValueError saying what was expected otherwise (the batch unchanged)."""
-        if not isinstance(state, dict):
-            raise ValueError(
-                f"state: expected a dict of 'streams' and 'seeds', found {state!r:.200}"
-            )
         obs: npt.NDArray[np.float32] = self.batch.restore(state)
         self._started = True
         self._actions = None
