@@ -1,6 +1,7 @@
 //! One trial of an experiment as a stepper: [`Trial::new`] sets the simulator up at the initial
 //! posture, [`Trial::step`] runs one 1 kHz control tick of the paper's controller (optionally
-//! with an extra joint-7 torque on top of its command), [`Trial::finish`] returns the figures.
+//! with an extra joint-7 torque on top of its command; [`Trial::step_with`]: extra torques on
+//! any joints, some only after the M2 -> M3 switch), [`Trial::finish`] returns the figures.
 //!
 //! [`crate::experiment::Experiment::run_trial`] is `new`, `step(0.0)` until [`Trial::is_done`],
 //! `finish`; the tick environment (`task::TickTask`) and the pulse environment drive the same
@@ -191,15 +192,38 @@ impl Trial {
     /// (N m, without gravity) on joint 7, goes through the torque interface (torque limit, rate
     /// limiter) into the simulator. Returns the tick's row (its start time, mode, true `q`, `qd`
     /// at the start, the command before the interface, the simulator's output).
-    /// Allocation-free unless the trace is kept.
+    /// Allocation-free unless the trace is kept. [`Trial::step_with`] with `extra_tau_7` on
+    /// joint 7 of `always`, bit for bit.
     pub fn step(&mut self, extra_tau_7: f64) -> Result<ExpRow> {
+        let mut always = [0.0; DOF];
+        always[6] = extra_tau_7;
+        self.step_with(&always, &[0.0; DOF])
+    }
+
+    /// One control tick with extra torques (N m, without gravity, per joint 1-7) on the
+    /// controller's command: `always` in every tick, `after_switch` only once the controller
+    /// is in M3 (from the tick whose command fired the M2 -> M3 switch on: on top of Eq. (25)'s
+    /// lift-up). The sum goes through the torque interface (torque limit, rate limiter) as any
+    /// command. A zero entry adds nothing (the command is bit for bit the controller's). The
+    /// row's `tau_d` is the command with the extras, its `mode` tells whether `after_switch`
+    /// acted. Allocation-free unless the trace is kept.
+    pub fn step_with(&mut self, always: &[f64; DOF], after_switch: &[f64; DOF]) -> Result<ExpRow> {
         let t = self.k as f64 * self.period;
         let (q, qd) = (self.sim.q(), self.sim.qd());
         let mut tau_d = self
             .ctrl
             .command(&mut self.st, t, &self.q_s, &self.qd_s, self.tau_ext_7);
-        if extra_tau_7 != 0.0 {
-            tau_d[6] += extra_tau_7;
+        for (c, &x) in tau_d.iter_mut().zip(always) {
+            if x != 0.0 {
+                *c += x;
+            }
+        }
+        if self.st.mode >= Mode::M3 {
+            for (c, &x) in tau_d.iter_mut().zip(after_switch) {
+                if x != 0.0 {
+                    *c += x;
+                }
+            }
         }
         let out = self.sim.tick(&tau_d)?;
         self.k += 1;
@@ -315,6 +339,12 @@ impl Trial {
     /// The first contact tick (s), if any.
     pub fn contact_time(&self) -> Option<f64> {
         self.t_contact
+    }
+
+    /// The running peaks of `|tau_J - g(q)|` per joint over the [`REACTION_WINDOW_S`] from the
+    /// first contact tick (N m; zero before the contact).
+    pub fn reaction_peaks(&self) -> &[f64; DOF] {
+        &self.peak_reaction
     }
 
     /// The delivered impulse so far: the load-cell impulse within [`IMPULSE_WINDOW_S`] of the

@@ -34,12 +34,16 @@ pub const TASK_KEYS: [&str; 18] = [
     "model",
 ];
 
-/// Keys only `FR3Hammer-v0` takes.
-pub const TICK_KEYS: [&str; 4] = [
+/// Keys only the tick environments (`FR3Hammer-v0`, `FR3HammerClosedLoop-v0`) take.
+pub const TICK_KEYS: [&str; 8] = [
     "window_before_s",
     "max_after_s",
     "settle_ticks",
     "tau7_max_Nm",
+    "action_joints",
+    "post_tau_max_Nm",
+    "peak_window",
+    "reward_joint_weights",
 ];
 
 /// The config source of a `config_dir` argument: the embedded defaults, or a directory whose
@@ -204,6 +208,29 @@ pub fn parse(
                             PyValueError::new_err(format!("{k}: expected {what}, found {n}"))
                         })?;
                     }
+                    "action_joints" => {
+                        t.action_joints = hammer_env::task::ActionJoints::new(joints(k, &v)?)
+                            .map_err(crate::errors::to_pyerr)?;
+                    }
+                    "post_tau_max_Nm" => t.post_tau_max_nm = real(k, &v, "a torque in N m")?,
+                    "peak_window" => {
+                        let name: String = get(k, &v, "\"m2m3\" or \"reaction\" (str)")?;
+                        t.peak_window = hammer_env::task::PeakWindow::from_name(&name)
+                            .map_err(crate::errors::to_pyerr)?;
+                    }
+                    "reward_joint_weights" => {
+                        let what = "a sequence of 7 weights (float, joints 1-7)";
+                        let items: Vec<Bound<'_, PyAny>> = get(k, &v, what)?;
+                        if items.len() != t.joint_weights.len() {
+                            return Err(PyValueError::new_err(format!(
+                                "{k}: expected {what}, found {} values",
+                                items.len()
+                            )));
+                        }
+                        for (w, item) in t.joint_weights.iter_mut().zip(&items) {
+                            *w = real(k, item, what)?;
+                        }
+                    }
                     _ => t.tau7_max_nm = real(k, &v, "a torque in N m")?,
                 }
             }
@@ -243,6 +270,8 @@ fn python_name(what: &str) -> &str {
         "target_force_range_n" => "target_force_range_N",
         "target_impulse_range_ns" => "target_impulse_range_Ns",
         "tau7_max_nm" => "tau7_max_Nm",
+        "post_tau_max_nm" => "post_tau_max_Nm",
+        "joint_weights" => "reward_joint_weights",
         "reward.w_tau" => "tau_weight",
         "reward.w_target" => "target_weight",
         "randomization.height_offset_m" => "height_offset_m",

@@ -8,10 +8,8 @@
 
 use std::path::PathBuf;
 
-use hammer_env::task::{
-    EpisodeSeeds, TICK_OBS_NAMES, TICK_PRIVILEGED_NAMES, TargetKind, TickEpisode, TickOptions,
-    TickTask,
-};
+use hammer_env::model::DOF;
+use hammer_env::task::{EpisodeSeeds, TargetKind, TickEpisode, TickOptions, TickTask};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -171,11 +169,25 @@ impl TickEnvCore {
     /// Names of the observation entries, in order.
     #[getter]
     fn obs_names(&self) -> Vec<&'static str> {
-        let mut v = TICK_OBS_NAMES.to_vec();
-        if self.task.setup().options().privileged_obs {
-            v.extend(TICK_PRIVILEGED_NAMES);
-        }
-        v
+        self.task.obs_names()
+    }
+
+    /// Length of the action: one entry per acting joint.
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.task.action_dim()
+    }
+
+    /// The joints the agent acts on (1-based), in action order.
+    #[getter]
+    fn action_joints(&self) -> Vec<usize> {
+        self.task.options().action_joints.joints().to_vec()
+    }
+
+    /// Action +-1 maps to this extra torque on every acting joint but 7 (N m).
+    #[getter]
+    fn post_tau_max_nm(&self) -> f64 {
+        self.task.options().post_tau_max_nm
     }
 
     /// Most steps an episode can take.
@@ -232,11 +244,12 @@ impl TickEnvCore {
             .transpose()
     }
 
-    /// One control tick with the extra joint-7 torque of `action` (shape (1,), in [-1, 1]):
-    /// `(obs, reward, terminated, info)`. Releases the GIL.
+    /// One control tick with the extra torques of `action` (shape (A,), one entry per acting
+    /// joint, in [-1, 1]; A = 1, joint 7, by default): `(obs, reward, terminated, info)`.
+    /// Releases the GIL.
     ///
     /// Raises:
-    ///     ValueError: the action is not one finite number of shape (1,).
+    ///     ValueError: the action is not A finite numbers of shape (A,).
     ///     RuntimeError: called before reset or after the episode ended.
     ///     SimulationError: the simulation diverged.
     fn step<'py>(
@@ -244,9 +257,11 @@ impl TickEnvCore {
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let mut a = [0.0];
-        read_actions(action, &[&[1]], &mut a)?;
         let task = &self.task;
+        let n = task.action_dim();
+        let mut buf = [0.0; DOF];
+        let a = &mut buf[..n];
+        read_actions(action, &[&[n]], a)?;
         let e = match self.episode.as_mut() {
             None => {
                 return Err(PyRuntimeError::new_err(
@@ -264,15 +279,20 @@ impl TickEnvCore {
         let s = {
             let mut w = obs.readwrite();
             let slice = w.as_slice_mut()?;
-            py.detach(|| catch(|| task.step(e, a[0], slice)))?
+            py.detach(|| catch(|| task.step_actions(e, a, slice)))?
         };
+        let extra = task.last_extra(e);
         let info = PyDict::new(py);
         info.set_item("reward_tau", s.reward.tau)?;
         info.set_item(target_key(task.target_kind()), s.reward.target)?;
-        info.set_item("tau7_extra_Nm", task.action_to_torque(a[0]))?;
+        info.set_item("tau7_extra_Nm", extra[DOF - 1])?;
+        if !task.options().action_joints.is_joint_7_only() {
+            info.set_item("extra_tau_Nm", extra.to_vec())?;
+        }
         info.set_item("t_s", e.trial().time())?;
         if let Some(m) = s.metrics {
             info.set_item("peak_tau_Nm", m.peak_tau_nm.to_vec())?;
+            info.set_item("peak_tau_reaction_Nm", m.peak_tau_reaction_nm.to_vec())?;
             info.set_item("peak_force_N", m.peak_force_n)?;
             info.set_item("impulse_Ns", m.impulse_ns)?;
             info.set_item("contact_time_s", m.contact_time_s)?;

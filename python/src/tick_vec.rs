@@ -100,6 +100,7 @@ impl TickVecCore {
         let task = build_task(options.as_ref())?;
         let vec = catch(|| VecTickTask::new(task, num_envs, mode))?;
         let out = OutBuffers::new(num_envs, vec.task().obs_dim());
+        let action_len = num_envs * vec.task().action_dim();
         let options = match options {
             Some(d) => d.copy()?.unbind(),
             None => PyDict::new(py).unbind(),
@@ -108,7 +109,7 @@ impl TickVecCore {
             vec,
             options,
             autoreset: autoreset.to_string(),
-            actions: vec![0.0; num_envs],
+            actions: vec![0.0; action_len],
             out,
         })
     }
@@ -117,6 +118,18 @@ impl TickVecCore {
     #[getter]
     fn num_envs(&self) -> usize {
         self.vec.num_envs()
+    }
+
+    /// Length of one environment's action (one entry per acting joint).
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.vec.task().action_dim()
+    }
+
+    /// The joints the agent acts on (1-based), in action order.
+    #[getter]
+    fn action_joints(&self) -> Vec<usize> {
+        self.vec.task().options().action_joints.joints().to_vec()
     }
 
     /// Length of one environment's observation.
@@ -161,8 +174,8 @@ impl TickVecCore {
         Ok(obs)
     }
 
-    /// Steps every environment (actions of shape (N, 1) or (N,), finite) in parallel with the
-    /// GIL released. Returns fresh arrays ``(obs (N, D) float32, rewards (3, N) float64: reward,
+    /// Steps every environment (actions of shape (N, A), A the action's length; (N,) too when
+    /// A = 1; finite) in parallel with the GIL released. Returns fresh arrays ``(obs (N, D) float32, rewards (3, N) float64: reward,
     /// reward_tau, reward_target; flags (2, N) bool: terminated, reset; final)`` where ``final``
     /// is None unless an episode ended, else ``(final_obs (N, D) float32, peak_tau_Nm (N, 7),
     /// figures (2, N): peak_force_N, impulse_Ns; episode_steps (N,) uint64)``, valid where
@@ -173,7 +186,12 @@ impl TickVecCore {
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let (n, d) = (self.vec.num_envs(), self.vec.task().obs_dim());
-        read_actions(actions, &[&[n, 1], &[n]], &mut self.actions)?;
+        let a = self.vec.task().action_dim();
+        if a == 1 {
+            read_actions(actions, &[&[n, 1], &[n]], &mut self.actions)?;
+        } else {
+            read_actions(actions, &[&[n, a]], &mut self.actions)?;
+        }
         if !self.vec.is_started() {
             return Err(PyRuntimeError::new_err(
                 "step() called before reset(): call reset() first",

@@ -1,5 +1,5 @@
 """``python -m hammer_gym.train --resume``: a run stopped and resumed is the uninterrupted run, bit
-for bit (``_train_files``), for PPO on the pulse, tick and adapt envs and for SAC with the
+for bit (``_train_files``), for PPO on the pulse, tick, closed-loop and adapt envs and for SAC with the
 Lagrangian; a checkpoint that is torn, damaged, without its resume state or another run's is
 refused with an error naming the file, and the directory is left as it was."""
 
@@ -22,12 +22,14 @@ PULSE = ["--num-envs", "2", "--n-steps", "8", "--batch-size", "8", "--eval-every
          "--eval-episodes", "2"]  # fmt: skip
 TICK = ["--env", "tick", "--num-envs", "2", "--n-steps", "64", "--eval-every", "256",
         "--eval-episodes", "1"]  # fmt: skip
+CLOSED = ["--env", "closedloop", *TICK[2:]]
 SAC = [*PULSE, "--algo", "sac", "--learning-starts", "8", "--constraint", "lagrangian"]
 # Each run's arguments, its steps in all, and where the first part stops (a scheduled evaluation
 # at a rollout boundary: the stopped run's last checkpoint is one the whole run also makes).
 RUNS: dict[str, tuple[list[str], int, int]] = {
     "pulse": (PULSE, 48, 16),
     "tick": (TICK, 768, 256),
+    "closedloop": (CLOSED, 768, 256),
     "sac": (SAC, 48, 16),
     "adapt": (["--env", "adapt", *PULSE], 48, 16),
 }

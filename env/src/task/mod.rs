@@ -4,6 +4,8 @@
 //!   paper's pulse and lift-up; a step is a whole trial of [`crate::experiment::Experiment`].
 //! - [`TickTask`] (`FR3Hammer-v0`): an extra joint-7 torque every 1 kHz control tick in a window
 //!   around the planned impact, on top of the paper's controller ([`crate::trial::Trial`]).
+//!   With [`TickOptions::action_joints`] (`FR3HammerClosedLoop-v0`: joints 2, 4 and 7) the
+//!   agent also shapes the command after contact, on top of Eq. (25) ([`ActionJoints`]).
 //! - [`VecTickTask`]: N tick episodes stepped in parallel (rayon), with the autoreset semantics
 //!   of Gymnasium (next step) or Stable-Baselines3 (same step); [`VecPulseTask`]: N strikes of
 //!   the pulse task in parallel.
@@ -13,6 +15,7 @@
 //! setup ([`TaskSetup`]). The constant task is apart from the per-episode state, as the model
 //! and the data of pinocchio.
 
+mod action;
 mod options;
 mod pulse;
 mod pulse_vector;
@@ -22,6 +25,7 @@ mod seeds;
 mod tick;
 mod vector;
 
+pub use action::{ActionJoints, PeakWindow};
 pub use options::{
     Episode, MAX_HEIGHT_OFFSET_M, Randomization, TargetKind, TaskOptions, TaskSetup,
 };
@@ -39,6 +43,8 @@ pub use tick::{
 };
 pub use vector::{Autoreset, SlotState, VecOutput, VecTickTask};
 
+#[cfg(test)]
+mod closed_loop_tests;
 #[cfg(test)]
 mod pulse_tests;
 #[cfg(test)]

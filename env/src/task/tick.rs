@@ -12,6 +12,7 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use crate::config::ConfigSource;
+use crate::controller::Mode;
 use crate::controller::{ControllerParams, PulseTable};
 use crate::error::{Error, Result};
 use crate::experiment::Experiment;
@@ -19,6 +20,7 @@ use crate::model::DOF;
 use crate::sim::{PULSE_THRESHOLD_N, StepCounts};
 use crate::trial::{ExpRow, Trial};
 
+use super::action::{ActionJoints, PeakWindow};
 use super::options::{Episode, TargetKind, TaskOptions, TaskSetup};
 use super::reward::RewardTerms;
 use super::scene::scene_points;
@@ -91,6 +93,19 @@ pub struct TickOptions {
     /// 12 N m limit). The sum with the controller's command still goes through the torque
     /// interface: limit 12 N m, rate limiter 1 N m per tick.
     pub tau7_max_nm: f64,
+    /// The joints the agent acts on, one action entry each (default `[7]`; e.g. `[2, 4, 7]`):
+    /// joint 7 over the whole window, the others from the M2 -> M3 switch on, on top of
+    /// Eq. (25)'s command ([`ActionJoints`]).
+    pub action_joints: ActionJoints,
+    /// Action +-1 maps to an extra torque of +-this on every acting joint but 7 (N m, default
+    /// 8.7: a tenth of joints 1-4's 87 N m limit; at most the smallest limit of those joints).
+    /// The rate limiter (1 N m per tick) and the torque limit bound the sum as for joint 7.
+    pub post_tau_max_nm: f64,
+    /// The running peaks the torque reward counts (default over M2 and M3).
+    pub peak_window: PeakWindow,
+    /// Weight of each joint's term of the torque reward (default 1 each; finite, >= 0): joint
+    /// `j`'s peak growth counts `joint_weights[j - 1] / tau_max_j` per N m.
+    pub joint_weights: [f64; DOF],
 }
 
 impl Default for TickOptions {
@@ -104,6 +119,10 @@ impl Default for TickOptions {
             max_after_s: 0.1,
             settle_ticks: 3,
             tau7_max_nm: 12.0,
+            action_joints: ActionJoints::default(),
+            post_tau_max_nm: 8.7,
+            peak_window: PeakWindow::M2M3,
+            joint_weights: [1.0; DOF],
         }
     }
 }
@@ -113,6 +132,9 @@ impl Default for TickOptions {
 pub struct TickMetrics {
     /// Peak `|tau_J - g(q)|` per joint over M2 and M3 (N m; includes M2 before the window).
     pub peak_tau_nm: [f64; DOF],
+    /// Peak `|tau_J - g(q)|` per joint over the reaction window, the first contact tick + 50 ms
+    /// (N m; zero without contact): the summaries' `peak_tau_Nm`.
+    pub peak_tau_reaction_nm: [f64; DOF],
     /// Peak load-cell force (N).
     pub peak_force_n: f64,
     /// Load-cell impulse over 5 ms from the first contact tick (N s).
@@ -146,17 +168,19 @@ pub struct TickEpisode {
     trial: Trial,
     /// The last tick's row (the observation reads it).
     last: ExpRow,
-    /// The agent's last extra joint-7 torque (N m).
-    last_extra_nm: f64,
-    /// The running peaks at the previous step (N m).
+    /// The agent's last extra torques per joint as applied (N m; zero on a post-contact joint
+    /// before the switch).
+    last_extra: [f64; DOF],
+    /// The running peaks the reward counts ([`TickOptions::peak_window`]) at the previous step
+    /// (N m).
     prev_peaks: [f64; DOF],
     /// Hard end of the episode (s).
     t_end: f64,
     quiet: usize,
     steps: usize,
     done: bool,
-    /// The actions so far (capacity for the whole window: no reallocation), so that the episode
-    /// can be replayed from its seed (pickling).
+    /// The actions so far, step after step, one entry per acting joint (capacity for the whole
+    /// window: no reallocation), so that the episode can be replayed from its seed (pickling).
     actions: Vec<f64>,
 }
 
@@ -192,7 +216,7 @@ impl TickEpisode {
         self.done
     }
 
-    /// The actions taken so far, in order.
+    /// The actions taken so far, in order (flat: [`TickTask::action_dim`] entries per step).
     pub fn actions(&self) -> &[f64] {
         &self.actions
     }
@@ -258,6 +282,36 @@ impl TickTask {
                 format!("expected a torque in [0, {limit}] N m (joint 7's limit), found {tau7}"),
             ));
         }
+        let limits = exp.sim.robot.tau_max();
+        let post_limit = options
+            .action_joints
+            .post_contact()
+            .map(|j| limits[j - 1])
+            .fold(limits[0], f64::min);
+        let post = options.post_tau_max_nm;
+        if !(post.is_finite() && post >= 0.0 && post <= post_limit) {
+            return Err(bad(
+                "post_tau_max_nm",
+                format!(
+                    "expected a torque in [0, {post_limit}] N m (the smallest limit of the \
+                     joints acting after the switch), found {post}"
+                ),
+            ));
+        }
+        if let Some(i) = options
+            .joint_weights
+            .iter()
+            .position(|w| !(w.is_finite() && *w >= 0.0))
+        {
+            return Err(bad(
+                "joint_weights",
+                format!(
+                    "expected 7 finite weights >= 0, found {} for joint {}",
+                    options.joint_weights[i],
+                    i + 1
+                ),
+            ));
+        }
         let approach_ticks = ((tm.t_h - before) / period).round() as usize;
         let end_ticks = (((tm.t_h + after).min(tm.t_l)) / period).round() as usize;
         let mut task = Self {
@@ -293,14 +347,40 @@ impl TickTask {
         self.setup.experiment()
     }
 
+    /// Length of the action: one entry per acting joint ([`TickOptions::action_joints`]).
+    pub fn action_dim(&self) -> usize {
+        self.options.action_joints.len()
+    }
+
     /// Length of the observation.
     pub fn obs_dim(&self) -> usize {
         TICK_OBS_DIM
+            + self.options.action_joints.extra_obs_dim()
             + if self.setup.options().privileged_obs {
                 TICK_PRIVILEGED_DIM
             } else {
                 0
             }
+    }
+
+    /// Names of the observation entries, in order: [`TICK_OBS_NAMES`], the entries of the joints
+    /// acting after the switch ([`ActionJoints::extra_obs_names`]), then with privileged entries
+    /// [`TICK_PRIVILEGED_NAMES`].
+    pub fn obs_names(&self) -> Vec<&'static str> {
+        let mut v = TICK_OBS_NAMES.to_vec();
+        v.extend(self.options.action_joints.extra_obs_names());
+        if self.setup.options().privileged_obs {
+            v.extend(TICK_PRIVILEGED_NAMES);
+        }
+        v
+    }
+
+    /// The running peaks the reward counts in `trial` ([`TickOptions::peak_window`], N m).
+    fn counted_peaks(&self, trial: &Trial) -> [f64; DOF] {
+        match self.options.peak_window {
+            PeakWindow::M2M3 => trial.metrics().peak_tau_nm,
+            PeakWindow::Reaction => *trial.reaction_peaks(),
+        }
     }
 
     /// Most steps an episode can take (the window up to its hard end).
@@ -318,7 +398,7 @@ impl TickTask {
                 let mut e = TickEpisode::clone(c);
                 e.ep.seed = seed;
                 // A clone keeps no spare capacity: give the whole window's back.
-                e.actions = Vec::with_capacity(self.max_steps);
+                e.actions = Vec::with_capacity(self.max_steps * self.action_dim());
                 Ok(e)
             }
             None => self.simulate_approach(seed),
@@ -349,23 +429,24 @@ impl TickTask {
         let t_end = (tm.t_h + self.options.max_after_s).min(tm.t_l);
         Ok(TickEpisode {
             ep,
-            prev_peaks: trial.metrics().peak_tau_nm,
+            prev_peaks: self.counted_peaks(&trial),
             trial,
             last,
-            last_extra_nm: 0.0,
+            last_extra: [0.0; DOF],
             t_end,
             quiet: 0,
             steps: 0,
             done: false,
-            actions: Vec::with_capacity(self.max_steps),
+            actions: Vec::with_capacity(self.max_steps * self.action_dim()),
         })
     }
 
     /// Episode `seed` replayed through `actions` (the actions taken since its reset, as
-    /// [`TickEpisode::actions`] records them): bit for bit the episode that took them, since an
-    /// episode is a function of its seed and its actions. Writes its observation into `obs`
-    /// (length [`TickTask::obs_dim`]). Errors, naming `what`, if the episode ends before its
-    /// last action (the actions are not one episode's), or if an action is not finite.
+    /// [`TickEpisode::actions`] records them, [`TickTask::action_dim`] entries per step): bit
+    /// for bit the episode that took them, since an episode is a function of its seed and its
+    /// actions. Writes its observation into `obs` (length [`TickTask::obs_dim`]). Errors, naming
+    /// `what`, if the episode ends before its last action (the actions are not one episode's),
+    /// if their count is not a multiple of the action's length, or if an action is not finite.
     pub fn replay(
         &self,
         what: &str,
@@ -373,20 +454,31 @@ impl TickTask {
         actions: &[f64],
         obs: &mut [f32],
     ) -> Result<TickEpisode> {
+        let n = self.action_dim();
+        if actions.len() % n != 0 {
+            return Err(Error::InvalidArgument {
+                what: what.into(),
+                message: format!(
+                    "expected {n} action entries per step (action_joints {:?}), found {} in all",
+                    self.options.action_joints.joints(),
+                    actions.len()
+                ),
+            });
+        }
         let mut e = self.reset(seed)?;
         self.observe(&e, obs)?;
-        for (k, &a) in actions.iter().enumerate() {
+        for (k, a) in actions.chunks_exact(n).enumerate() {
             if e.done {
                 return Err(Error::InvalidArgument {
                     what: what.into(),
                     message: format!(
                         "expected the actions of one episode, found {} where episode seed \
                          {seed} ends after {k}",
-                        actions.len()
+                        actions.len() / n
                     ),
                 });
             }
-            self.step(&mut e, a, obs)?;
+            self.step_actions(&mut e, a, obs)?;
         }
         Ok(e)
     }
@@ -395,7 +487,9 @@ impl TickTask {
     /// [`TICK_OBS_NAMES`]: the measured `q` (rad), `qd` (rad/s) the next command reads, the
     /// measured `tau_J - g(q)` and `tau_ext_hat_filtered` of the last tick (N m), the last
     /// joint-7 command after the torque interface (N m), the time to the planned impact
-    /// `T_h - t` (s), the target (N or N s) and the agent's last extra torque (N m); with
+    /// `T_h - t` (s), the target (N or N s) and the agent's last extra joint-7 torque (N m);
+    /// then, per joint acting after the switch, its last command after the torque interface and
+    /// the agent's last extra torque on it as applied (N m; zero before the switch); with
     /// privileged entries the load-cell reading at the tick's end (N), the stiffness scale, the
     /// height offset (m) and the inclination offset (deg).
     pub fn observe(&self, e: &TickEpisode, out: &mut [f32]) -> Result<()> {
@@ -419,9 +513,15 @@ impl TickTask {
         out[4 * DOF] = o.tau_cmd[6] as f32;
         out[4 * DOF + 1] = (t_h - e.trial.time()) as f32;
         out[4 * DOF + 2] = e.ep.target as f32;
-        out[4 * DOF + 3] = e.last_extra_nm as f32;
+        out[4 * DOF + 3] = e.last_extra[6] as f32;
+        let mut k = TICK_OBS_DIM;
+        for j in self.options.action_joints.post_contact() {
+            out[k] = o.tau_cmd[j - 1] as f32;
+            out[k + 1] = e.last_extra[j - 1] as f32;
+            k += 2;
+        }
         if self.setup.options().privileged_obs {
-            let p = &mut out[TICK_OBS_DIM..];
+            let p = &mut out[k..];
             p[0] = o.force_end as f32;
             p[1] = e.ep.stiffness_scale as f32;
             p[2] = e.ep.height_offset_m as f32;
@@ -435,6 +535,22 @@ impl TickTask {
         action.clamp(-1.0, 1.0) * self.options.tau7_max_nm
     }
 
+    /// The extra torque on joint `j` (1-based) of `action` (clipped to [-1, 1], N m): scaled
+    /// by `tau7_max_nm` on joint 7, by `post_tau_max_nm` on the others.
+    pub fn joint_action_to_torque(&self, j: usize, action: f64) -> f64 {
+        if j == DOF {
+            self.action_to_torque(action)
+        } else {
+            action.clamp(-1.0, 1.0) * self.options.post_tau_max_nm
+        }
+    }
+
+    /// The extra torques applied in `e`'s last step, per joint (N m; zero on a joint acting
+    /// after the switch before it).
+    pub fn last_extra(&self, e: &TickEpisode) -> [f64; DOF] {
+        e.last_extra
+    }
+
     /// The episode's extra joint-7 torques as a controller preset named `name`: the task's base
     /// preset with a table pulse (`t0` the window's start, one value per tick taken) holding
     /// them, and the task's strike speed if the options set one. Run by `hammer compare` or
@@ -442,9 +558,20 @@ impl TickTask {
     /// episode's own experiment and seed it replays the episode bit for bit (a test), and on an
     /// experiment's trials it shows how the learned pulse does against the analytic ones.
     ///
-    /// Errors if the episode has taken no step, or if the base preset has a table pulse of its
-    /// own (one table per preset: the export would drop it).
+    /// Errors if the episode has taken no step, if the agent acts on more than joint 7 (a
+    /// closed loop after contact is no open-loop pulse), or if the base preset has a table
+    /// pulse of its own (one table per preset: the export would drop it).
     pub fn pulse_preset(&self, e: &TickEpisode, name: &str) -> Result<ControllerParams> {
+        if !self.options.action_joints.is_joint_7_only() {
+            return Err(Error::InvalidArgument {
+                what: "pulse_preset".into(),
+                message: format!(
+                    "expected an episode acting on joint 7 alone (action_joints [7]), found \
+                     action_joints {:?}: a closed loop after contact is no open-loop pulse",
+                    self.options.action_joints.joints()
+                ),
+            });
+        }
         if e.actions.is_empty() {
             return Err(Error::InvalidArgument {
                 what: "pulse_preset".into(),
@@ -481,13 +608,37 @@ impl TickTask {
     }
 
     /// One control tick with the extra joint-7 torque of `action` (finite; clipped to [-1, 1]
-    /// and scaled by `tau7_max_nm`); writes the next observation into `obs`.
-    ///
-    /// The reward: `reward_tau = -w_tau * sum_j (P_j - P_j,prev) / tau_max_j`, the growth of the
-    /// running peaks `P_j` of `|tau_J - g|` of the counted joints in this tick (over an episode
-    /// the terms sum to the peaks' growth over the window), and in the last step the target
-    /// term `-w_target * |achieved - target| / target`. Allocation-free.
+    /// and scaled by `tau7_max_nm`); writes the next observation into `obs`. For a task acting
+    /// on joint 7 alone: [`TickTask::step_actions`] with `[action]`.
     pub fn step(&self, e: &mut TickEpisode, action: f64, obs: &mut [f32]) -> Result<TickStep> {
+        self.step_actions(e, &[action], obs)
+    }
+
+    /// One control tick with the extra torques of `actions` (one finite entry per acting joint,
+    /// [`TickOptions::action_joints`]; each clipped to [-1, 1] and scaled by
+    /// [`TickTask::joint_action_to_torque`]): joint 7's over the whole window, the others' once
+    /// the controller is in M3; writes the next observation into `obs`.
+    ///
+    /// The reward: `reward_tau = -w_tau * sum_j w_j (P_j - P_j,prev) / tau_max_j`, the growth of
+    /// the running peaks `P_j` of `|tau_J - g|` of the counted joints in this tick (over M2 and
+    /// M3, or over the reaction window: [`TickOptions::peak_window`]; `w_j` the
+    /// [`TickOptions::joint_weights`]; over an episode the terms sum to the peaks' growth over
+    /// the window), and in the last step the target term
+    /// `-w_target * |achieved - target| / target`. Allocation-free.
+    pub fn step_actions(
+        &self,
+        e: &mut TickEpisode,
+        actions: &[f64],
+        obs: &mut [f32],
+    ) -> Result<TickStep> {
+        let n = self.action_dim();
+        if actions.len() != n {
+            return Err(Error::Shape {
+                what: "action".into(),
+                expected: format!("({n},)"),
+                found: format!("({},)", actions.len()),
+            });
+        }
         if e.done {
             return Err(Error::InvalidArgument {
                 what: "step".into(),
@@ -495,25 +646,41 @@ impl TickTask {
                     .into(),
             });
         }
-        if !action.is_finite() {
+        if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
             return Err(Error::NonFinite {
                 what: "action".into(),
-                index: 0,
-                value: action,
+                index: i,
+                value: actions[i],
             });
         }
-        let extra = self.action_to_torque(action);
-        let row = e.trial.step(extra)?;
-        e.actions.push(action);
+        let (mut always, mut after) = ([0.0; DOF], [0.0; DOF]);
+        for (&j, &a) in self.options.action_joints.joints().iter().zip(actions) {
+            let x = self.joint_action_to_torque(j, a);
+            if j == DOF {
+                always[j - 1] = x;
+            } else {
+                after[j - 1] = x;
+            }
+        }
+        let row = e.trial.step_with(&always, &after)?;
+        e.actions.extend_from_slice(actions);
         e.last = row;
-        e.last_extra_nm = extra;
+        let switched = row.mode >= Mode::M3;
+        // Each joint is in one of the two (joint 7 in `always`, the others in `after`).
+        e.last_extra = always;
+        if switched {
+            for j in self.options.action_joints.post_contact() {
+                e.last_extra[j - 1] = after[j - 1];
+            }
+        }
         e.steps += 1;
         let opts = self.setup.options();
         let tau_max = self.setup.tau_max();
-        let peaks = e.trial.metrics().peak_tau_nm;
+        let peaks = self.counted_peaks(&e.trial);
+        let w = &self.options.joint_weights;
         let mut growth = 0.0;
         for &j in &opts.reward.joints {
-            growth += (peaks[j - 1] - e.prev_peaks[j - 1]) / tau_max[j - 1];
+            growth += w[j - 1] * ((peaks[j - 1] - e.prev_peaks[j - 1]) / tau_max[j - 1]);
         }
         e.prev_peaks = peaks;
         let quiet = !row.out.fine && row.out.force_peak < PULSE_THRESHOLD_N;
@@ -536,6 +703,7 @@ impl TickTask {
                 .target;
             metrics = Some(TickMetrics {
                 peak_tau_nm: m.peak_tau_nm,
+                peak_tau_reaction_nm: *e.trial.reaction_peaks(),
                 peak_force_n: m.peak_force_n,
                 impulse_ns,
                 contact_time_s: e.trial.contact_time(),

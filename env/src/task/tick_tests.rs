@@ -175,22 +175,22 @@ fn bad_input_is_an_error() {
 }
 
 /// Output buffers of a batched step.
-struct Bufs {
-    obs: Vec<f32>,
-    reward: Vec<f64>,
-    reward_tau: Vec<f64>,
-    reward_target: Vec<f64>,
-    terminated: Vec<bool>,
-    reset: Vec<bool>,
-    final_obs: Vec<f32>,
-    peak_tau: Vec<f64>,
-    peak_force: Vec<f64>,
-    impulse: Vec<f64>,
-    steps: Vec<u64>,
+pub(super) struct Bufs {
+    pub(super) obs: Vec<f32>,
+    pub(super) reward: Vec<f64>,
+    pub(super) reward_tau: Vec<f64>,
+    pub(super) reward_target: Vec<f64>,
+    pub(super) terminated: Vec<bool>,
+    pub(super) reset: Vec<bool>,
+    pub(super) final_obs: Vec<f32>,
+    pub(super) peak_tau: Vec<f64>,
+    pub(super) peak_force: Vec<f64>,
+    pub(super) impulse: Vec<f64>,
+    pub(super) steps: Vec<u64>,
 }
 
 impl Bufs {
-    fn new(n: usize, d: usize) -> Self {
+    pub(super) fn new(n: usize, d: usize) -> Self {
         Self {
             obs: vec![0.0; n * d],
             reward: vec![0.0; n],
@@ -206,7 +206,7 @@ impl Bufs {
         }
     }
 
-    fn out(&mut self) -> VecOutput<'_> {
+    pub(super) fn out(&mut self) -> VecOutput<'_> {
         VecOutput {
             obs: &mut self.obs,
             reward: &mut self.reward,

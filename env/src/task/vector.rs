@@ -74,8 +74,8 @@ pub struct SlotState {
     pub seeds: EpisodeSeeds,
     /// The episode's seed: the stream's last ([`EpisodeSeeds::drawn`] - 1-th) seed.
     pub episode_seed: u64,
-    /// The episode's actions so far (its last one ended it if the slot waits for its
-    /// next-step reset).
+    /// The episode's actions so far, flat ([`TickTask::action_dim`] per step; its last one
+    /// ended it if the slot waits for its next-step reset).
     pub actions: Vec<f64>,
 }
 
@@ -102,7 +102,7 @@ impl Slot {
         Ok(())
     }
 
-    fn step(&mut self, task: &TickTask, action: f64, mode: Autoreset) -> Result<()> {
+    fn step(&mut self, task: &TickTask, action: &[f64], mode: Autoreset) -> Result<()> {
         self.reset = false;
         self.terminated = false;
         self.reward_tau = 0.0;
@@ -120,7 +120,7 @@ impl Slot {
                 what: "step".into(),
                 message: "expected reset() before the first step".into(),
             })?;
-        let s = task.step(e, action, &mut self.obs)?;
+        let s = task.step_actions(e, action, &mut self.obs)?;
         self.reward_tau = s.reward.tau;
         self.reward_target = s.reward.target;
         self.terminated = s.terminated;
@@ -347,8 +347,9 @@ impl VecTickTask {
         Ok(())
     }
 
-    /// Steps every environment with its action (`actions`, N entries, finite) in parallel and
-    /// writes the results into `out`. Allocation-free except for the episode resets.
+    /// Steps every environment with its action (`actions`, N x A row-major, A =
+    /// [`TickTask::action_dim`], finite) in parallel and writes the results into `out`.
+    /// Allocation-free except for the episode resets.
     pub fn step(&mut self, actions: &[f64], out: VecOutput<'_>) -> Result<()> {
         let (n, d) = (self.slots.len(), self.task.obs_dim());
         if !self.started {
@@ -357,7 +358,8 @@ impl VecTickTask {
                 message: "expected reset() before the first step".into(),
             });
         }
-        check_len("actions", actions, n)?;
+        let a = self.task.action_dim();
+        check_len("actions", actions, n * a)?;
         crate::error::check_finite("actions", actions)?;
         check_len("obs buffer", out.obs, n * d)?;
         check_len("final_obs buffer", out.final_obs, n * d)?;
@@ -377,12 +379,12 @@ impl VecTickTask {
         let (task, mode) = (&self.task, self.mode);
         if n == 1 {
             // One environment: on the calling thread (a pool hand-over costs more than a tick).
-            self.slots[0].step(task, actions[0], mode)?;
+            self.slots[0].step(task, actions, mode)?;
         } else {
             self.slots
                 .par_iter_mut()
-                .zip(actions.par_iter())
-                .map(|(s, &a)| s.step(task, a, mode))
+                .zip(actions.par_chunks_exact(a))
+                .map(|(s, act)| s.step(task, act, mode))
                 .collect::<Result<()>>()?;
         }
         for (i, s) in self.slots.iter().enumerate() {

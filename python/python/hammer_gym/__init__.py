@@ -11,6 +11,9 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
   ``gymnasium.make_vec("hammer_gym/FR3Hammer-v0", num_envs=N)`` gives the native batch
   :class:`hammer_gym.vector.FR3HammerVectorEnv` (Rust, all cores); for Stable-Baselines3,
   :class:`hammer_gym.sb3.HammerVecEnv` (imports SB3).
+- :class:`hammer_gym.envs.FR3HammerClosedLoopEnv`, registered as
+  ``hammer_gym/FR3HammerClosedLoop-v0``: the same on joints 2, 4 and 7, shaping the command
+  after contact (joints 2 and 4 from the M2 -> M3 switch on) at B's own force.
 - :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
   one decision per episode, the five parameters of the paper's controller for one strike.
 - :class:`hammer_gym.envs.FR3HammerPulseHeldEnv`, registered as
@@ -91,6 +94,15 @@ for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted")):
                 vector_entry_point=_vector,
                 kwargs={"model": _model},
             )
+# The tick environment acting on joints 2, 4 and 7 (2 and 4 from the contact on, on top of
+# Eq. 25), the reaction-window peaks of joints 4 and 7 in the reward, at B's own force, on the
+# embedded (fitted) model.
+if "hammer_gym/FR3HammerClosedLoop-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="hammer_gym/FR3HammerClosedLoop-v0",
+        entry_point="hammer_gym.envs.closed_loop_v0:FR3HammerClosedLoopEnv",
+        vector_entry_point="hammer_gym.vector:FR3HammerClosedLoopVectorEnv",
+    )
 # The pulse environment at a held force (the strike planned at the target's speed, a residual on
 # P1, the band penalty), on the embedded (fitted) model.
 if "hammer_gym/FR3HammerPulseHeld-v0" not in gymnasium.registry:

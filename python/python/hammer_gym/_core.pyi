@@ -251,10 +251,19 @@ class TickEnvCore:
     def __new__(cls, options: dict[str, Any] | None = None) -> Self: ...
     @property
     def obs_dim(self) -> int:
-        """Length of the observation (32, or 36 with privileged entries)."""
+        """Length of the observation (32, +2 per acting joint but 7, +4 privileged entries)."""
     @property
     def obs_names(self) -> list[str]:
         """Names of the observation entries, in order."""
+    @property
+    def action_dim(self) -> int:
+        """Length of the action: one entry per acting joint."""
+    @property
+    def action_joints(self) -> list[int]:
+        """The joints the agent acts on (1-based), in action order."""
+    @property
+    def post_tau_max_nm(self) -> float:
+        """Action +-1 maps to this extra torque on every acting joint but 7 (N m)."""
     @property
     def max_steps(self) -> int:
         """Most steps an episode can take."""
@@ -274,7 +283,7 @@ class TickEnvCore:
     def episode(self) -> dict[str, Any] | None:
         """The episode drawn at the last reset, or None before the first reset."""
     def step(self, action: npt.ArrayLike) -> tuple[_Array32, float, bool, dict[str, Any]]:
-        """One control tick with the extra joint-7 torque of ``action`` (1,)."""
+        """One control tick with the extra torques of ``action`` (A,), one per acting joint."""
     def render_points(self) -> _Array:
         """Points to draw the scene (14, 3), m, world."""
     def write_pulse_preset(self, path: str | os.PathLike[str], name: str = "learned") -> None:
@@ -297,6 +306,12 @@ class TickVecCore:
     @property
     def num_envs(self) -> int:
         """Number of environments."""
+    @property
+    def action_dim(self) -> int:
+        """Length of one environment's action (one entry per acting joint)."""
+    @property
+    def action_joints(self) -> list[int]:
+        """The joints the agent acts on (1-based), in action order."""
     @property
     def obs_dim(self) -> int:
         """Length of one environment's observation."""

@@ -39,10 +39,10 @@ except ImportError as e:  # pragma: no cover - depends on the installation
 
 from hammer_gym._core import TickVecCore
 from hammer_gym.envs._options import seed_int
-from hammer_gym.envs.tick_v0 import observation_bounds
+from hammer_gym.envs.tick_v0 import observation_bounds, post_joint_count
 from hammer_gym.vector import tick_options
 
-__all__ = ["HammerVecEnv", "PulseAdaptVecEnv", "PulseHeldVecEnv"]
+__all__ = ["ClosedLoopVecEnv", "HammerVecEnv", "PulseAdaptVecEnv", "PulseHeldVecEnv"]
 
 
 class _RustBatch(VecEnv):
@@ -99,14 +99,17 @@ class HammerVecEnv(_RustBatch):
         options, privileged = tick_options(**kwargs)
         self._core = TickVecCore(int(num_envs), options, "same_step")
         self.render_mode = None
-        low, high = observation_bounds(privileged)
+        low, high = observation_bounds(privileged, post_joint_count(self._core.action_joints))
+        self._action_dim = self._core.action_dim
         super().__init__(
             self._core.num_envs,
             spaces.Box(low=low, high=high, dtype=np.float32),
-            spaces.Box(-1.0, 1.0, (1,), dtype=np.float32),
+            spaces.Box(-1.0, 1.0, (self._action_dim,), dtype=np.float32),
         )
         self._target_key = f"reward_{self._core.target_kind}"
-        self._actions: npt.NDArray[np.float32] = np.zeros((self.num_envs, 1), dtype=np.float32)
+        self._actions: npt.NDArray[np.float32] = np.zeros(
+            (self.num_envs, self._action_dim), dtype=np.float32
+        )
         self._started = False
 
     def reset(self) -> npt.NDArray[np.float32]:
@@ -166,7 +169,12 @@ class HammerVecEnv(_RustBatch):
         return obs
 
     def step_async(self, actions: npt.NDArray[Any]) -> None:
-        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, 1)
+        a = np.asarray(actions, dtype=np.float32)
+        if a.size != self.num_envs * self._action_dim:
+            raise ValueError(
+                f"actions: expected shape ({self.num_envs}, {self._action_dim}), found {a.shape}"
+            )
+        self._actions = a.reshape(self.num_envs, self._action_dim)
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, flags, last = self._core.step(self._actions)
@@ -191,6 +199,18 @@ class HammerVecEnv(_RustBatch):
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         value = getattr(self, attr_name)
         return [value for _ in self._indices(indices)]
+
+
+class ClosedLoopVecEnv(HammerVecEnv):
+    """N ``FR3HammerClosedLoop-v0`` environments stepped in parallel in Rust, as an SB3
+    ``VecEnv``: :class:`HammerVecEnv` with the keyword arguments over
+    :data:`hammer_gym.envs.closed_loop_v0.CLOSED_LOOP_DEFAULTS` (the target B's own force
+    unless given)."""
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        from hammer_gym.envs.closed_loop_v0 import closed_loop_options
+
+        super().__init__(num_envs, **closed_loop_options(kwargs))
 
 
 class PulseHeldVecEnv(_RustBatch):

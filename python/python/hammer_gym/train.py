@@ -14,6 +14,12 @@ Two environments (``--env``), each with its own defaults:
   the best fixed pulse and per-draw tuned pulses on seeded draws.
 - ``tick``: ``FR3Hammer-v2``, an extra joint-7 torque every 1 kHz tick on top of preset B
   (:class:`hammer_gym.sb3.HammerVecEnv`), the learned torques exported as a table pulse.
+- ``closedloop``: ``FR3HammerClosedLoop-v0``, extra torques on joints 2, 4 (from the contact
+  on, on top of Eq. 25) and 7 every tick, the reaction peaks of joints 4 and 7 in the reward,
+  at B's own force (:class:`hammer_gym.sb3.ClosedLoopVecEnv`). A closed loop is no preset:
+  no ``learned.toml``; the report's ``comparison`` is B (zero actions) against the best policy
+  on the held-out strikes (joints 4 and 7 over the reaction window and over M2 and M3, force),
+  printed as a table.
 
 ``--algo ppo`` or ``sac`` (Stable-Baselines3, one torch thread, CPU). Every ``--eval-every``
 steps the deterministic policy is evaluated on ``--eval-episodes`` held-out strikes (seeds
@@ -73,7 +79,14 @@ from hammer_gym import _resume
 from hammer_gym._core import HammerError, experiment
 from hammer_gym._output import OutputLock, write_json, write_text, write_with
 
-__all__ = ["DEFAULTS", "evaluate", "evaluate_pulse", "main"]
+__all__ = [
+    "DEFAULTS",
+    "closed_loop_comparison",
+    "closed_loop_table",
+    "evaluate",
+    "evaluate_pulse",
+    "main",
+]
 
 # Defaults per environment (a flag left unset takes its environment's).
 DEFAULTS: dict[str, dict[str, Any]] = {
@@ -113,6 +126,18 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "log_std_init": 0.0,
         "learning_starts": 1000,
     },
+    "closedloop": {
+        "steps": 200_000,
+        "num_envs": 8,
+        "n_steps": 256,
+        "batch_size": 256,
+        "eval_every": 16384,
+        "eval_episodes": 5,
+        "preset": "B",
+        "target_weight": 10.0,
+        "log_std_init": -1.5,
+        "learning_starts": 1000,
+    },
 }
 EVAL_WEIGHT = 10.0  # the band reward's weight of every pulse evaluation
 
@@ -129,7 +154,7 @@ def evaluate(env: Any, policy: Any | None, seed: int) -> tuple[float, dict[str, 
     total = 0.0
     while True:
         if policy is None:
-            action = np.zeros(1, dtype=np.float32)
+            action = np.zeros(env.action_space.shape, dtype=np.float32)
         else:
             action, _ = policy.predict(obs, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -163,12 +188,59 @@ def _figures(runs: list[tuple[float, dict[str, Any]]]) -> dict[str, Any]:
         "peak_force_N": float(force.mean()),
         "impulse_Ns": float(np.mean([float(i["impulse_Ns"]) for _, i in runs])),
     }
+    if "peak_tau_reaction_Nm" in runs[0][1]:
+        reaction = np.array([i["peak_tau_reaction_Nm"] for _, i in runs], dtype=np.float64)
+        out["peak_tau_reaction_Nm"] = reaction.mean(axis=0).tolist()
+        out["peak_force_N_each"] = force.tolist()
     first = runs[0][1]
     if "action" in first:
         out["action"] = first["action"]
         out["speed_m_s"] = float(first["speed_m_s"])
         out["force_error"] = [float(i["force_error"]) for _, i in runs]
     return out
+
+
+def closed_loop_comparison(baseline: dict[str, Any], best: dict[str, Any]) -> dict[str, Any]:
+    """B (zero actions) against the best closed-loop policy on the held-out strikes: the mean
+    peaks of joints 4 and 7 over the reaction window and over M2 and M3 (N m), the mean force
+    (N), each relative to B's, and whether the force is within 2 % of B's."""
+
+    def row(f: dict[str, Any]) -> dict[str, Any]:
+        return {
+            "tau4_reaction_Nm": f["peak_tau_reaction_Nm"][3],
+            "tau7_reaction_Nm": f["peak_tau_reaction_Nm"][6],
+            "tau4_m2m3_Nm": f["peak_tau_Nm"][3],
+            "tau7_m2m3_Nm": f["peak_tau_Nm"][6],
+            "peak_force_N": f["peak_force_N"],
+            "return": f["return"],
+        }
+
+    rows = {"B": row(baseline), "learned": row(best)}
+    for k in ("tau4_reaction_Nm", "tau7_reaction_Nm", "tau4_m2m3_Nm", "tau7_m2m3_Nm"):
+        rows["learned"][f"{k}_vs_B"] = rows["learned"][k] / rows["B"][k] - 1.0
+    force_vs_b = rows["learned"]["peak_force_N"] / rows["B"]["peak_force_N"] - 1.0
+    rows["learned"]["peak_force_N_vs_B"] = force_vs_b
+    rows["learned"]["force_within_2pct"] = abs(force_vs_b) <= 0.02
+    rows["learned"]["timesteps"] = best["timesteps"]
+    return rows
+
+
+def closed_loop_table(c: dict[str, Any]) -> str:
+    """The comparison of :func:`closed_loop_comparison` as a text table."""
+    keys = ("tau4_reaction_Nm", "tau7_reaction_Nm", "tau4_m2m3_Nm", "tau7_m2m3_Nm")
+    head = "ctrl     | tau4 react | tau7 react | tau4 M2+M3 | tau7 M2+M3 | force N\n"
+    lines = [head]
+    for name in ("B", "learned"):
+        r = c[name]
+        cells = []
+        for k in keys:
+            rel = f" ({100 * r[k + '_vs_B']:+.1f} %)" if name != "B" else ""
+            cells.append(f"{r[k]:.2f}{rel}")
+        force = f"{r['peak_force_N']:.1f}"
+        if name != "B":
+            force += f" ({100 * r['peak_force_N_vs_B']:+.2f} %)"
+        lines.append(f"{name:<8} | " + " | ".join(cells) + f" | {force}\n")
+    return "".join(lines)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -180,7 +252,10 @@ def _parser() -> argparse.ArgumentParser:
         f"(pulse: {DEFAULTS['pulse']}; tick: {DEFAULTS['tick']}).",
     )
     p.add_argument(
-        "--env", choices=["pulse", "adapt", "tick"], default="pulse", help="the environment"
+        "--env",
+        choices=["pulse", "adapt", "tick", "closedloop"],
+        default="pulse",
+        help="the environment",
     )
     p.add_argument("--algo", choices=["ppo", "sac"], default="ppo", help="the learner")
     p.add_argument("--steps", type=int, default=None, help="environment steps in all")
@@ -236,6 +311,17 @@ def _parser() -> argparse.ArgumentParser:
 
 def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
     config_dir = None if args.config_dir is None else os.fspath(args.config_dir)
+    if args.env == "closedloop":
+        options = {
+            "preset": d["preset"],
+            "experiment": args.experiment,
+            "target_weight": d["target_weight"],
+            "randomize": args.randomize,
+            "config_dir": config_dir,
+        }
+        if args.target_force is not None:
+            options["target_force_N"] = args.target_force
+        return options
     if args.env == "tick":
         return {
             "preset": d["preset"],
@@ -310,7 +396,12 @@ def _train(args: argparse.Namespace) -> int:
         from stable_baselines3.common.callbacks import BaseCallback
         from stable_baselines3.common.logger import configure
 
-        from hammer_gym.sb3 import HammerVecEnv, PulseAdaptVecEnv, PulseHeldVecEnv
+        from hammer_gym.sb3 import (
+            ClosedLoopVecEnv,
+            HammerVecEnv,
+            PulseAdaptVecEnv,
+            PulseHeldVecEnv,
+        )
     except ImportError as e:
         print(f"hammer_gym.train needs stable-baselines3 (pip install stable-baselines3): {e}")
         return 2
@@ -345,8 +436,21 @@ def _train(args: argparse.Namespace) -> int:
         return 2
     pulse = args.env == "pulse"
     adapt = args.env == "adapt"
+    closed = args.env == "closedloop"
     try:
-        if adapt:
+        if closed:
+            from hammer_gym.envs.closed_loop_v0 import (
+                FR3HammerClosedLoopEnv,
+                closed_loop_options,
+            )
+
+            # Fix the target to the resolved one (B's own force if unset) for every env after.
+            options = closed_loop_options(options)
+            venv = ClosedLoopVecEnv(d["num_envs"], **options)
+            eval_env = FR3HammerClosedLoopEnv(**(options | {"sensor_noise": True}))
+            run_eval = evaluate
+            env_id = "hammer_gym/FR3HammerClosedLoop-v0"
+        elif adapt:
             from hammer_gym.envs.pulse_adapt import FR3HammerPulseAdaptEnv
 
             venv: Any = PulseAdaptVecEnv(d["num_envs"], **options)
@@ -509,8 +613,10 @@ def _train(args: argparse.Namespace) -> int:
     saved = [state is not None]  # whether a checkpoint of this run is on disk
 
     def export(policy: Any) -> None:
-        if adapt:
-            return  # a policy of the draw, not one preset: python -m hammer_gym.adapt
+        if adapt or closed:
+            # A policy of the draw or a closed loop, not one preset: python -m hammer_gym.adapt,
+            # the closed loop's comparison below.
+            return
         if pulse:
             action, _ = policy.predict(eval_env.reset(seed=eval_seeds[0])[0], deterministic=True)
             text = eval_env.preset_file(
@@ -645,6 +751,16 @@ def _train(args: argparse.Namespace) -> int:
             f"{baseline['peak_tau_Nm'][6]:.2f}) over {len(eval_seeds)} held-out draws; wrote "
             f"{out / 'best_model.zip'} and {report_path}; compare it: python -m hammer_gym.adapt "
             f"--learned {out / 'best_model.zip'}"
+        )
+        return 0
+    if closed:
+        report["comparison"] = closed_loop_comparison(baseline, b)
+        report["wall_s"] = wall0 + time.perf_counter() - start
+        write_json(report_path, report)
+        print(closed_loop_table(report["comparison"]), end="")
+        print(
+            f"best: return {b['return']:+.4f} at {b['timesteps']} steps over "
+            f"{len(eval_seeds)} held-out strikes; wrote {out / 'best_model.zip'} and {report_path}"
         )
         return 0
     # The best policy's controller, on the experiment's seeded trials beside B and P1.

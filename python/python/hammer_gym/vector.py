@@ -36,9 +36,9 @@ from hammer_gym.envs._options import (
     sub_env_seeds,
     task_options,
 )
-from hammer_gym.envs.tick_v0 import TICK_KEYS, observation_bounds
+from hammer_gym.envs.tick_v0 import TICK_KEYS, observation_bounds, post_joint_count
 
-__all__ = ["FR3HammerVectorEnv", "tick_options"]
+__all__ = ["FR3HammerClosedLoopVectorEnv", "FR3HammerVectorEnv", "tick_options"]
 
 
 def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
@@ -113,9 +113,11 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
         self.num_envs = self._core.num_envs
         self.render_mode = None
         self.metadata = {"autoreset_mode": self._autoreset, "render_modes": []}
-        low, high = observation_bounds(privileged)
+        # The spaces of one sub-environment, with one action entry per acting joint.
+        low, high = observation_bounds(privileged, post_joint_count(self._core.action_joints))
         self.single_observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self.single_action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+        shape = (self._core.action_dim,)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._target_key = f"reward_{self._core.target_kind}"
@@ -177,3 +179,20 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
                 info["_final_info"] = terminated.copy()
         truncated = np.zeros(self.num_envs, dtype=np.bool_)
         return obs, reward, terminated, truncated, info
+
+
+class FR3HammerClosedLoopVectorEnv(FR3HammerVectorEnv):
+    """N ``FR3HammerClosedLoop-v0`` environments stepped in parallel in Rust: the keyword
+    arguments over :data:`hammer_gym.envs.closed_loop_v0.CLOSED_LOOP_DEFAULTS`, the target B's
+    own force unless given (:func:`hammer_gym.envs.closed_loop_v0.closed_loop_options`)."""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        from hammer_gym.envs.closed_loop_v0 import closed_loop_options
+
+        super().__init__(num_envs, autoreset_mode, render_mode, **closed_loop_options(kwargs))

@@ -24,13 +24,22 @@ from hammer_gym.envs._options import (
 )
 from hammer_gym.envs._render import SceneRender
 
-__all__ = ["TICK_KEYS", "FR3HammerEnv", "observation_bounds"]
+__all__ = ["TICK_KEYS", "FR3HammerEnv", "observation_bounds", "post_joint_count"]
 
 ObsType = npt.NDArray[np.float32]
 ActType = npt.NDArray[np.float32]
 
 # The keyword arguments only this environment takes (besides the shared ones).
-TICK_KEYS = ("window_before_s", "max_after_s", "settle_ticks", "tau7_max_Nm")
+TICK_KEYS = (
+    "window_before_s",
+    "max_after_s",
+    "settle_ticks",
+    "tau7_max_Nm",
+    "action_joints",
+    "post_tau_max_Nm",
+    "peak_window",
+    "reward_joint_weights",
+)
 
 # Bounds of the observation entries (generous, finite), in the order of the table below.
 _HIGH = np.array(
@@ -43,11 +52,20 @@ _PRIV_HIGH = np.array([1.0e6, 10.0, 1.0, 90.0], dtype=np.float32)
 _PRIV_LOW = np.array([-1.0e6, 0.0, -1.0, -90.0], dtype=np.float32)
 
 
-def observation_bounds(privileged: bool) -> tuple[ObsType, ObsType]:
-    """(low, high) of the observation Box."""
+def observation_bounds(privileged: bool, post_joints: int = 0) -> tuple[ObsType, ObsType]:
+    """(low, high) of the observation Box, with ``post_joints`` joints acting after the switch
+    (two entries each: the command and the extra torque, +-87 N m, joints 1-4's limit)."""
+    post = np.full(2 * post_joints, 87.0, dtype=np.float32)
+    low, high = [_LOW, -post], [_HIGH, post]
     if privileged:
-        return np.concatenate([_LOW, _PRIV_LOW]), np.concatenate([_HIGH, _PRIV_HIGH])
-    return _LOW.copy(), _HIGH.copy()
+        low.append(_PRIV_LOW)
+        high.append(_PRIV_HIGH)
+    return np.concatenate(low), np.concatenate(high)
+
+
+def post_joint_count(action_joints: Sequence[int]) -> int:
+    """The acting joints but 7 (those acting after the switch)."""
+    return sum(1 for j in action_joints if j != 7)
 
 
 class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
@@ -74,6 +92,11 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     robot's torque interface like any command: clipped to joint 7's 12 N m limit and rate
     limited to 1 N m per tick (libfranka's limiter). Actions outside [-1, 1] are clipped.
 
+    With ``action_joints`` (default ``(7,)``) the action has one entry per acting joint, in
+    that order: joint 7 as above over the whole window, every other joint ``a * post_tau_max_Nm``
+    (default +-8.7 N m, a tenth of joints 1-4's limit) from the M2 -> M3 switch on, on top of
+    Eq. (25)'s lift-up, through the same interface (``FR3HammerClosedLoop-v0``: ``(2, 4, 7)``).
+
     ## Observation Space
 
     ``Box((32,), float32)``, ``(36,)`` with ``privileged_obs``. By default only what the real
@@ -89,6 +112,7 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     | 29 | time to the planned impact ``T_h - t`` | -2 | 2 | - | s |
     | 30 | the target: peak force (N) or impulse (N s) | 0 | 1e5 | load-cell normal | N or N s |
     | 31 | the agent's last extra joint-7 torque | -12 | 12 | joint | N m |
+    | +0, +1 | per acting joint j but 7 (``tau_cmd{j}``, ``extra_tau{j}``): its command after the interface, the agent's last extra torque on it (0 before the switch) | -87 | 87 | joint | N m |
     | 32 | true load-cell force at the tick's end (privileged) | -1e6 | 1e6 | load-cell normal | N |
     | 33 | load-cell stiffness scale (privileged) | 0 | 10 | - | dimensionless |
     | 34 | load-cell height offset (privileged) | -1 | 1 | world z | m |
@@ -109,7 +133,9 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
         r_{\text{target}} = -w_{\text{target}} \frac{|X - X^*|}{X^*}
         \text{ in the last step, else } 0
 
-    (``J = reward_joints``, ``tau_max`` the FR3 torque limits 87/87/87/87/12/12/12 N m; ``X``
+    (``J = reward_joints``, each term times its ``reward_joint_weights`` entry (default 1);
+    ``P_j`` over the reaction window instead, first contact + 50 ms, with
+    ``peak_window="reaction"``; ``tau_max`` the FR3 torque limits 87/87/87/87/12/12/12 N m; ``X``
     the peak force or the delivered impulse, ``X^*`` the target). Over an episode the torque
     terms sum to the growth of the peaks during the window: the return equals the one-step
     objective of ``FR3HammerPulse-v0`` up to the peaks reached before the window (a constant of
@@ -134,8 +160,10 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     ## Info
 
     Every step: ``reward_tau``, ``reward_force`` (or ``reward_impulse``), ``tau7_extra_Nm``,
-    ``t_s`` (time of the next tick). The last step adds the episode's figures ``peak_tau_Nm``
-    (7 floats, N m), ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
+    ``t_s`` (time of the next tick); with ``action_joints`` other than ``(7,)`` also
+    ``extra_tau_Nm`` (7 floats: the extra torques applied, zero on a joint before it acts).
+    The last step adds the episode's figures ``peak_tau_Nm`` (7 floats, N m, over M2 and M3),
+    ``peak_tau_reaction_Nm`` (over the reaction window, first contact + 50 ms), ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
     if absent), ``episode_steps`` and ``physics_steps`` (the strike's physics work: ``flight``,
     ``coarse``, ``fine``, ``contact`` steps and ``fine_ticks``, approach included). ``reset``
     returns the episode's draw: ``seed`` (a ``numpy.uint64``: the episode seed is a full
@@ -164,11 +192,19 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     | ``max_after_s`` | float | 0.1 | the episode ends this long after ``T_h`` at the latest (s) |
     | ``settle_ticks`` | int | 3 | quiet ticks after the contact that end the episode |
     | ``tau7_max_Nm`` | float | 12.0 | action +-1 maps to +-this joint-7 torque (N m, <= 12) |
+    | ``action_joints`` | tuple[int, ...] | (7,) | the joints acted on, increasing; all but 7 from the M2 -> M3 switch |
+    | ``post_tau_max_Nm`` | float | 8.7 | action +-1 maps to +-this torque on the acting joints but 7 (N m) |
+    | ``peak_window`` | str | "m2m3" | the peaks ``reward_tau`` counts: ``"m2m3"`` or ``"reaction"`` |
+    | ``reward_joint_weights`` | tuple[float, ...] | (1.0,) * 7 | per-joint weights of ``reward_tau`` |
     | ``preset`` | str | "B" | the controller preset of ``configs/controllers.toml`` |
     | ``render_mode`` | str | None | None or ``"rgb_array"`` (320 x 240 side view) |
 
     ## Version History
 
+    Every version, in place (their defaults keep the spaces, reward and dynamics bit for bit):
+    the options ``action_joints``, ``post_tau_max_Nm``, ``peak_window`` and
+    ``reward_joint_weights`` (the closed loop after contact, ``FR3HammerClosedLoop-v0``'s), the
+    final info ``peak_tau_reaction_Nm``.
     Both versions, changed in place (the dynamics, spaces and rewards are bit-identical, so no
     new version): ``info["seed"]`` is a ``numpy.uint64`` of the same value (was a Python int,
     which overflowed Gymnasium's vector environments); inputs that were silently misread are
@@ -207,6 +243,10 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
         max_after_s: float = 0.1,
         settle_ticks: int = 3,
         tau7_max_Nm: float = 12.0,
+        action_joints: Sequence[int] = (7,),
+        post_tau_max_Nm: float = 8.7,
+        peak_window: str = "m2m3",
+        reward_joint_weights: Sequence[float] = (1.0,) * 7,
         preset: str = "B",
         render_mode: str | None = None,
         **unknown: Any,
@@ -239,13 +279,18 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
             max_after_s=max_after_s,
             settle_ticks=settle_ticks,
             tau7_max_Nm=tau7_max_Nm,
+            action_joints=action_joints,
+            post_tau_max_Nm=post_tau_max_Nm,
+            peak_window=peak_window,
+            reward_joint_weights=reward_joint_weights,
             preset=preset,
         )
         self._options = options
         self._core = TickEnvCore(options)
-        low, high = observation_bounds(privileged_obs)
+        low, high = observation_bounds(privileged_obs, post_joint_count(self._core.action_joints))
         self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self.action_space = spaces.Box(low=-1.0, high=1.0, shape=(1,), dtype=np.float32)
+        shape = (self._core.action_dim,)
+        self.action_space = spaces.Box(low=-1.0, high=1.0, shape=shape, dtype=np.float32)
 
     @property
     def options(self) -> dict[str, Any]:

@@ -1,0 +1,118 @@
+"""``hammer_gym/FR3HammerClosedLoop-v0``: the tick environment acting on joints 2, 4 and 7, the
+post-contact command of joints 2 and 4 shaped on top of Eq. (25), at B's own force."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hammer_gym._core import TickEnvCore
+from hammer_gym.envs.tick_v0 import FR3HammerEnv
+
+__all__ = ["CLOSED_LOOP_DEFAULTS", "FR3HammerClosedLoopEnv", "closed_loop_options"]
+
+# The keyword arguments FR3HammerClosedLoop-v0 sets beside FR3Hammer-v2's (a keyword argument
+# overrides each): joints 2, 4, 7 acted on, the reaction-window peaks of joints 4 and 7 in the
+# reward with equal weight per N m (joint 4's term x 87/12), the force term weighted 10.
+CLOSED_LOOP_DEFAULTS: dict[str, Any] = {
+    "model": "fitted",
+    "action_joints": (2, 4, 7),
+    "peak_window": "reaction",
+    "reward_joints": (4, 7),
+    "reward_joint_weights": (1.0, 1.0, 1.0, 87.0 / 12.0, 1.0, 1.0, 1.0),
+    "target_weight": 10.0,
+}
+
+_TARGET_KEYS = (
+    "target_force_N",
+    "target_impulse_Ns",
+    "target_force_range_N",
+    "target_impulse_range_Ns",
+)
+
+
+def base_force(options: dict[str, Any]) -> float:
+    """The peak force (N) of the base preset alone (zero actions) on the nominal load cell,
+    without sensor noise, in the setting of the core options ``options``."""
+    probe = {
+        k: v
+        for k, v in options.items()
+        if k not in (*_TARGET_KEYS, "randomize", "sensor_noise", "privileged_obs")
+    }
+    core = TickEnvCore(probe)
+    core.seed(0)
+    core.reset()
+    zero = np.zeros(core.action_dim, dtype=np.float32)
+    while True:
+        _, _, terminated, info = core.step(zero)
+        if terminated:
+            return float(info["peak_force_N"])
+
+
+def closed_loop_options(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` over :data:`CLOSED_LOOP_DEFAULTS`, the target resolved: without a target
+    keyword, ``target_force_N`` is the base preset's own force (:func:`base_force`)."""
+    options = CLOSED_LOOP_DEFAULTS | kwargs
+    if all(options.get(k) is None for k in _TARGET_KEYS):
+        from hammer_gym.vector import tick_options
+
+        core_options, _ = tick_options(**options)
+        options["target_force_N"] = base_force(core_options)
+    return options
+
+
+class FR3HammerClosedLoopEnv(FR3HammerEnv):
+    r"""The strike with the command after contact shaped tick by tick on joints 2, 4 and 7.
+
+    ## Description
+
+    :class:`FR3HammerEnv` (``FR3Hammer-v2``'s fitted model, preset B) with
+    ``action_joints=(2, 4, 7)``: joint 7's extra torque acts over the whole window, as in
+    ``FR3Hammer-v2`` (the pre-impact pulse), and joints 2 and 4 add theirs from the M2 -> M3
+    switch (the contact) on, on top of Eq. (25)'s lift-up command. Every command goes through
+    the torque interface (torque limit, 1 N m per tick rate limiter). The learning target is
+    the reaction of joint 4 as well as joint 7's, at the force B delivers.
+
+    ## Action Space
+
+    ``Box(-1, 1, (3,), float32)``: the extra torques on joints 2, 4 (``a * post_tau_max_Nm``,
+    default +-8.7 N m, from the switch on) and 7 (``a * tau7_max_Nm``, +-12 N m).
+
+    ## Observation Space
+
+    ``Box((36,), float32)``: ``FR3Hammer-v2``'s 32 entries, then ``tau_cmd2``, ``extra_tau2``,
+    ``tau_cmd4``, ``extra_tau4`` (N m: the joint's command after the torque interface and the
+    agent's last extra torque on it, zero before the switch); ``(40,)`` with ``privileged_obs``.
+
+    ## Rewards
+
+    ``FR3HammerEnv``'s, with ``peak_window="reaction"`` (the running peaks of
+    ``|tau_J - g|`` over the reaction window: first contact + 50 ms), ``reward_joints=(4, 7)``
+    and joint 4's term weighted 87/12, so a newton metre counts alike on both joints:
+    ``reward_tau = -sum_j (P_j(t) - P_j(t - 1 ms)) / 12`` for j = 4, 7, and in the last step
+    ``reward_force = -10 |F - F*| / F*``. The force ``F*`` is held as ``FR3Hammer-v2``
+    holds it (the same term, weighted 10 here); by default it is B's own force on the nominal
+    load cell (measured by one zero-action episode at construction), so that learning is
+    measured against B at equal force.
+
+    ## Starting State, Episode End, Info, Errors
+
+    As :class:`FR3HammerEnv` (``info["extra_tau_Nm"]`` every step, ``peak_tau_reaction_Nm``
+    in the last). An action of another shape is a ``ValueError`` saying what was expected and
+    what was found. ``export_pulse`` refuses (a closed loop is no open-loop pulse).
+
+    ## Arguments
+
+    :class:`FR3HammerEnv`'s, with the defaults above (``model="fitted"``,
+    ``action_joints=(2, 4, 7)``, ``peak_window="reaction"``, ``reward_joints=(4, 7)``,
+    ``reward_joint_weights`` joint 4 x 87/12, ``target_weight=10``, ``target_force_N`` B's
+    force); each keyword argument overrides its default.
+
+    ## Version History
+
+    - v0: initial version (issue 12, item 4).
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**closed_loop_options(kwargs))
