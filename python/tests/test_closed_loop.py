@@ -19,20 +19,24 @@ from hammer_gym.envs import FR3HammerClosedLoopEnv, FR3HammerEnv
 from hammer_gym.envs.closed_loop_v0 import CLOSED_LOOP_DEFAULTS
 
 ID = "hammer_gym/FR3HammerClosedLoop-v0"
-SHORT = {"max_after_s": 0.02, "randomize": True, "sensor_noise": True}
+SHORT: dict[str, Any] = {"max_after_s": 0.02, "randomize": True, "sensor_noise": True}
 
 
-def _episode(env: gymnasium.Env[Any, Any], seed: int, actions: Any) -> list[Any]:
-    """Observations, rewards and the final info of one episode with ``actions(k)``."""
+Episode = tuple[list[bytes], list[float], dict[str, Any]]
+
+
+def _episode(env: gymnasium.Env[Any, Any], seed: int, actions: Any) -> Episode:
+    """Observations (bytes), rewards and the final info of one episode with ``actions(k)``."""
     obs, _ = env.reset(seed=seed)
-    out: list[Any] = [obs.tobytes()]
+    observations, rewards = [obs.tobytes()], []
     k = 0
     while True:
         obs, r, term, trunc, info = env.step(actions(k))
-        out += [obs.tobytes(), r]
+        observations.append(obs.tobytes())
+        rewards.append(float(r))
         k += 1
         if term or trunc:
-            return [*out, info]
+            return observations, rewards, info
 
 
 def test_the_default_action_joints_are_bit_identical() -> None:
@@ -43,9 +47,9 @@ def test_the_default_action_joints_are_bit_identical() -> None:
                      reward_joint_weights=(1.0,) * 7)  # fmt: skip
     assert a.action_space.shape == (1,) and a.observation_space.shape == (32,)
     ea, eb = _episode(a, 3, lambda k: acts[k]), _episode(b, 3, lambda k: acts[k])
-    assert ea[:-1] == eb[:-1]
-    assert "extra_tau_Nm" not in ea[-1]
-    assert len(ea[-1]["peak_tau_reaction_Nm"]) == 7
+    assert ea[:2] == eb[:2]
+    assert "extra_tau_Nm" not in ea[2]
+    assert len(ea[2]["peak_tau_reaction_Nm"]) == 7
 
 
 def test_zero_actions_are_b_at_its_own_force() -> None:
@@ -54,14 +58,16 @@ def test_zero_actions_are_b_at_its_own_force() -> None:
     assert isinstance(core, FR3HammerClosedLoopEnv)
     assert env.action_space.shape == (3,) and env.observation_space.shape == (36,)
     assert core.obs_names[32:] == ["tau_cmd2", "extra_tau2", "tau_cmd4", "extra_tau4"]
-    b = FR3HammerEnv(model="fitted", target_force_N=core.options["target_force_N"])
+    # FR3Hammer-v2 with the same reward, acting on joint 7 alone.
+    same = CLOSED_LOOP_DEFAULTS | {"action_joints": (7,)}
+    b = FR3HammerEnv(**same, target_force_N=core.options["target_force_N"])
     ec = _episode(env, 0, lambda k: np.zeros(3, dtype=np.float32))
     eb = _episode(b, 0, lambda k: np.zeros(1, dtype=np.float32))
-    assert len(ec) == len(eb)
-    for c, o in zip(ec[0:-1:2], eb[0:-1:2], strict=True):
+    for c, o in zip(ec[0], eb[0], strict=True):
         assert np.frombuffer(c, np.float32)[:32].tobytes() == o
     # The target is B's own force: the force term is zero, the figures are B's.
-    fc, fb = ec[-1], eb[-1]
+    assert ec[1] == eb[1]
+    fc, fb = ec[2], eb[2]
     assert fc["peak_force_N"] == fb["peak_force_N"] == core.options["target_force_N"]
     assert fc["reward_force"] == 0.0
     assert fc["peak_tau_Nm"] == fb["peak_tau_Nm"]
@@ -97,21 +103,23 @@ def test_wrong_actions_and_bad_options_say_expected_and_found() -> None:
         env.step(np.zeros((2, 3), dtype=np.float32))
     with pytest.raises(ValueError, match="action: expected finite"):
         env.step(np.array([0.0, np.nan, 0.0]))
-    for bad, kind, text in [
+    cases: list[tuple[dict[str, Any], type[Exception], str]] = [
         ({"action_joints": (7, 4)}, ValueError, "action_joints: expected distinct joint"),
         ({"action_joints": ()}, ValueError, r"action_joints: .*found \[\]"),
         ({"action_joints": (2, 8)}, ValueError, r"found \[2, 8\]"),
         ({"action_joints": "247"}, TypeError, "action_joints: expected a sequence"),
         ({"action_joints": (4.5,)}, TypeError, "action_joints"),
-        ({"peak_window": "reactions"}, ValueError, "peak_window: expected \"m2m3\" or"),
+        ({"peak_window": "reactions"}, ValueError, 'peak_window: expected "m2m3" or'),
         ({"reward_joint_weights": (1.0,) * 6}, ValueError, "reward_joint_weights: expected"),
         ({"reward_joint_weights": (-1.0,) * 7}, ValueError, "reward_joint_weights: expected"),
         ({"post_tau_max_Nm": 90.0}, ValueError, r"post_tau_max_Nm: expected a torque in \[0, 87"),
-    ]:
+    ]
+    for bad, kind, text in cases:
         with pytest.raises(kind, match=text):
             FR3HammerEnv(**bad)
     with pytest.raises(TypeError, match="unknown option"):
         FR3HammerClosedLoopEnv(action_joint=(2, 7))
+    env.step(np.zeros(3, dtype=np.float32))
     with pytest.raises(ValueError, match="closed loop after contact is no open-loop pulse"):
         env.export_pulse("/nonexistent/learned.toml")
 
@@ -163,7 +171,7 @@ def test_the_sb3_batch_restores_bit_for_bit() -> None:
     a, b = ClosedLoopVecEnv(2, **SHORT), ClosedLoopVecEnv(2, **SHORT)
     assert a.action_space.shape == (3,)
     a.seed(3)
-    last = a.reset()
+    last: Any = a.reset()
     rng = np.random.default_rng(3)
     for _ in range(30):
         last = a.step(rng.uniform(-1, 1, size=(2, 3)).astype(np.float32))[0]
@@ -174,6 +182,7 @@ def test_the_sb3_batch_restores_bit_for_bit() -> None:
         act = rng.uniform(-1, 1, size=(2, 3)).astype(np.float32)
         oa, ra, da, _ = a.step(act)
         ob, rb, db, _ = b.step(act)
+        assert isinstance(oa, np.ndarray) and isinstance(ob, np.ndarray)
         assert oa.tobytes() == ob.tobytes() and (ra == rb).all() and (da == db).all()
     with pytest.raises(ValueError, match=r"actions: expected shape \(2, 3\), found \(2,\)"):
         a.step(np.zeros(2, np.float32))

@@ -1,7 +1,7 @@
 """``python -m hammer_gym.train --resume``: a run stopped and resumed is the uninterrupted run, bit
-for bit (``_train_files``), for PPO on the pulse, tick, closed-loop and adapt envs and for SAC with the
-Lagrangian; a checkpoint that is torn, damaged, without its resume state or another run's is
-refused with an error naming the file, and the directory is left as it was."""
+for bit (``_train_files``), for PPO on the pulse, tick, closed-loop and adapt envs and for SAC
+with the Lagrangian; a checkpoint that is torn, damaged, without its resume state or another
+run's is refused with an error naming the file, and the directory is left as it was."""
 
 from __future__ import annotations
 

@@ -312,7 +312,7 @@ def _parser() -> argparse.ArgumentParser:
 def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
     config_dir = None if args.config_dir is None else os.fspath(args.config_dir)
     if args.env == "closedloop":
-        options = {
+        closed: dict[str, Any] = {
             "preset": d["preset"],
             "experiment": args.experiment,
             "target_weight": d["target_weight"],
@@ -320,8 +320,8 @@ def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
             "config_dir": config_dir,
         }
         if args.target_force is not None:
-            options["target_force_N"] = args.target_force
-        return options
+            closed["target_force_N"] = args.target_force
+        return closed
     if args.env == "tick":
         return {
             "preset": d["preset"],
@@ -445,16 +445,16 @@ def _train(args: argparse.Namespace) -> int:
             )
 
             # Fix the target to the resolved one (B's own force if unset) for every env after.
-            options = closed_loop_options(options)
-            venv = ClosedLoopVecEnv(d["num_envs"], **options)
-            eval_env = FR3HammerClosedLoopEnv(**(options | {"sensor_noise": True}))
+            options.update(closed_loop_options(options))
+            venv: Any = ClosedLoopVecEnv(d["num_envs"], **options)
+            eval_env: Any = FR3HammerClosedLoopEnv(**(options | {"sensor_noise": True}))
             run_eval = evaluate
             env_id = "hammer_gym/FR3HammerClosedLoop-v0"
         elif adapt:
             from hammer_gym.envs.pulse_adapt import FR3HammerPulseAdaptEnv
 
-            venv: Any = PulseAdaptVecEnv(d["num_envs"], **options)
-            eval_env: Any = FR3HammerPulseAdaptEnv(**(options | {"target_weight": EVAL_WEIGHT}))
+            venv = PulseAdaptVecEnv(d["num_envs"], **options)
+            eval_env = FR3HammerPulseAdaptEnv(**(options | {"target_weight": EVAL_WEIGHT}))
             run_eval = evaluate_pulse
             env_id = "hammer_gym/FR3HammerPulseAdapt-v0"
         elif pulse:

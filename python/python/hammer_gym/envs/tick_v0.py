@@ -112,13 +112,16 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     | 29 | time to the planned impact ``T_h - t`` | -2 | 2 | - | s |
     | 30 | the target: peak force (N) or impulse (N s) | 0 | 1e5 | load-cell normal | N or N s |
     | 31 | the agent's last extra joint-7 torque | -12 | 12 | joint | N m |
-    | +0, +1 | per acting joint j but 7 (``tau_cmd{j}``, ``extra_tau{j}``): its command after the interface, the agent's last extra torque on it (0 before the switch) | -87 | 87 | joint | N m |
+    | 32+ | per acting joint j but 7: ``tau_cmd{j}``, ``extra_tau{j}`` | -87 | 87 | joint | N m |
     | 32 | true load-cell force at the tick's end (privileged) | -1e6 | 1e6 | load-cell normal | N |
     | 33 | load-cell stiffness scale (privileged) | 0 | 10 | - | dimensionless |
     | 34 | load-cell height offset (privileged) | -1 | 1 | world z | m |
     | 35 | load-cell inclination offset (privileged) | -90 | 90 | about world x | deg |
 
-    Joint entries are in FR3 joint order 1-7; "joint" frames are the joint coordinates, the world
+    With ``action_joints`` other than 7 alone, two entries per acting joint j but 7 follow entry
+    31 (the privileged ones move back by as many): its command after the torque interface and
+    the agent's last extra torque on it (zero before the switch). Joint entries are in FR3 joint
+    order 1-7; "joint" frames are the joint coordinates, the world
     frame is the FR3 base frame (z up).
 
     ## Rewards
@@ -163,7 +166,8 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     ``t_s`` (time of the next tick); with ``action_joints`` other than ``(7,)`` also
     ``extra_tau_Nm`` (7 floats: the extra torques applied, zero on a joint before it acts).
     The last step adds the episode's figures ``peak_tau_Nm`` (7 floats, N m, over M2 and M3),
-    ``peak_tau_reaction_Nm`` (over the reaction window, first contact + 50 ms), ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
+    ``peak_tau_reaction_Nm`` (over the reaction window, first contact + 50 ms),
+    ``peak_force_N``, ``impulse_Ns``, ``contact_time_s``, ``t_switch_s`` (None
     if absent), ``episode_steps`` and ``physics_steps`` (the strike's physics work: ``flight``,
     ``coarse``, ``fine``, ``contact`` steps and ``fine_ticks``, approach included). ``reset``
     returns the episode's draw: ``seed`` (a ``numpy.uint64``: the episode seed is a full
@@ -192,10 +196,10 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     | ``max_after_s`` | float | 0.1 | the episode ends this long after ``T_h`` at the latest (s) |
     | ``settle_ticks`` | int | 3 | quiet ticks after the contact that end the episode |
     | ``tau7_max_Nm`` | float | 12.0 | action +-1 maps to +-this joint-7 torque (N m, <= 12) |
-    | ``action_joints`` | tuple[int, ...] | (7,) | the joints acted on, increasing; all but 7 from the M2 -> M3 switch |
-    | ``post_tau_max_Nm`` | float | 8.7 | action +-1 maps to +-this torque on the acting joints but 7 (N m) |
-    | ``peak_window`` | str | "m2m3" | the peaks ``reward_tau`` counts: ``"m2m3"`` or ``"reaction"`` |
-    | ``reward_joint_weights`` | tuple[float, ...] | (1.0,) * 7 | per-joint weights of ``reward_tau`` |
+    | ``action_joints`` | tuple[int, ...] | (7,) | joints acted on; all but 7 from the switch |
+    | ``post_tau_max_Nm`` | float | 8.7 | action +-1: +-this on acting joints but 7 (N m) |
+    | ``peak_window`` | str | "m2m3" | peaks ``reward_tau`` counts: "m2m3" or "reaction" |
+    | ``reward_joint_weights`` | 7 floats | (1.0,) * 7 | per-joint weights of ``reward_tau`` |
     | ``preset`` | str | "B" | the controller preset of ``configs/controllers.toml`` |
     | ``render_mode`` | str | None | None or ``"rgb_array"`` (320 x 240 side view) |
 
