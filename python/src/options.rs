@@ -35,7 +35,7 @@ pub const TASK_KEYS: [&str; 18] = [
 ];
 
 /// Keys only the tick environments (`FR3Hammer-v0`, `FR3HammerClosedLoop-v0`) take.
-pub const TICK_KEYS: [&str; 8] = [
+pub const TICK_KEYS: [&str; 9] = [
     "window_before_s",
     "max_after_s",
     "settle_ticks",
@@ -44,6 +44,7 @@ pub const TICK_KEYS: [&str; 8] = [
     "post_tau_max_Nm",
     "peak_window",
     "reward_joint_weights",
+    "target_band",
 ];
 
 /// The config source of a `config_dir` argument: the embedded defaults, or a directory whose
@@ -213,6 +214,9 @@ pub fn parse(
                             .map_err(crate::errors::to_pyerr)?;
                     }
                     "post_tau_max_Nm" => t.post_tau_max_nm = real(k, &v, "a torque in N m")?,
+                    "target_band" => {
+                        t.target_band = real(k, &v, "a relative half-width (float)")?;
+                    }
                     "peak_window" => {
                         let name: String = get(k, &v, "\"m2m3\" or \"reaction\" (str)")?;
                         t.peak_window = hammer_env::task::PeakWindow::from_name(&name)

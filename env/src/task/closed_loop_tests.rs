@@ -172,6 +172,31 @@ fn reaction_window_reward_telescopes_to_the_reaction_peaks() {
     assert!((tau - expect).abs() < 1e-12, "{tau} vs {expect}");
 }
 
+/// With a target band the target term is free within it and exact outside it.
+#[test]
+fn the_target_band_is_free_within_and_exact_outside() {
+    for band in [0.0, 0.001, 0.5] {
+        let mut o = closed_loop();
+        o.target_band = band;
+        o.task.target = 1250.0;
+        o.task.reward.w_target = 10.0;
+        let t = TickTask::new(o).unwrap();
+        let (_, _, rewards, m) = run(&t, 0, |_| vec![0.0; 3]);
+        let error = (m.peak_force_n - 1250.0).abs() / 1250.0;
+        let want = if band == 0.0 {
+            -10.0 * (m.peak_force_n - 1250.0).abs() / 1250.0
+        } else {
+            -10.0 * (error - band).max(0.0)
+        };
+        assert!(error > 0.001 && error < 0.5, "{error}");
+        assert_eq!(rewards.last().unwrap().target, want, "band {band}");
+    }
+    let mut o = closed_loop();
+    o.target_band = 0.6;
+    let e = TickTask::new(o).unwrap_err();
+    assert!(matches!(&e, Error::InvalidArgument { what, .. } if what == "target_band"));
+}
+
 /// Bad options and actions are errors naming what is wrong.
 #[test]
 fn bad_closed_loop_options_and_actions_are_errors() {

@@ -106,6 +106,11 @@ pub struct TickOptions {
     /// Weight of each joint's term of the torque reward (default 1 each; finite, >= 0): joint
     /// `j`'s peak growth counts `joint_weights[j - 1] / tau_max_j` per N m.
     pub joint_weights: [f64; DOF],
+    /// Relative half-width of the target's free band (default 0: the target term is
+    /// `-w_target |X - X*| / X*`). Above 0 the term is `FR3HammerPulseHeld-v0`'s band penalty,
+    /// `-w_target max(0, |X - X*| / X* - band)`: free within the band, exact outside it (at
+    /// most 0.5).
+    pub target_band: f64,
 }
 
 impl Default for TickOptions {
@@ -123,6 +128,7 @@ impl Default for TickOptions {
             post_tau_max_nm: 8.7,
             peak_window: PeakWindow::M2M3,
             joint_weights: [1.0; DOF],
+            target_band: 0.0,
         }
     }
 }
@@ -310,6 +316,13 @@ impl TickTask {
                     options.joint_weights[i],
                     i + 1
                 ),
+            ));
+        }
+        let band = options.target_band;
+        if !(band.is_finite() && (0.0..=0.5).contains(&band)) {
+            return Err(bad(
+                "target_band",
+                format!("expected a relative half-width in [0, 0.5], found {band}"),
             ));
         }
         let approach_ticks = ((tm.t_h - before) / period).round() as usize;
@@ -624,7 +637,8 @@ impl TickTask {
     /// M3, or over the reaction window: [`TickOptions::peak_window`]; `w_j` the
     /// [`TickOptions::joint_weights`]; over an episode the terms sum to the peaks' growth over
     /// the window), and in the last step the target term
-    /// `-w_target * |achieved - target| / target`. Allocation-free.
+    /// `-w_target * |achieved - target| / target` (with [`TickOptions::target_band`]
+    /// `-w_target * max(0, |achieved - target| / target - band)`). Allocation-free.
     pub fn step_actions(
         &self,
         e: &mut TickEpisode,
@@ -697,10 +711,19 @@ impl TickTask {
             e.done = true;
             let m = e.trial.metrics();
             let impulse_ns = e.trial.impulse();
-            reward.target = self
-                .setup
-                .final_terms(&m.peak_tau_nm, m.peak_force_n, impulse_ns, &e.ep)
-                .target;
+            let band = self.options.target_band;
+            reward.target = if band > 0.0 {
+                let achieved = match self.target_kind() {
+                    TargetKind::Force => m.peak_force_n,
+                    TargetKind::Impulse => impulse_ns,
+                };
+                let error = (achieved - e.ep.target).abs() / e.ep.target;
+                -opts.reward.w_target * (error - band).max(0.0)
+            } else {
+                self.setup
+                    .final_terms(&m.peak_tau_nm, m.peak_force_n, impulse_ns, &e.ep)
+                    .target
+            };
             metrics = Some(TickMetrics {
                 peak_tau_nm: m.peak_tau_nm,
                 peak_tau_reaction_nm: *e.trial.reaction_peaks(),

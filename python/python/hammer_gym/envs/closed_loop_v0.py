@@ -14,7 +14,8 @@ __all__ = ["CLOSED_LOOP_DEFAULTS", "FR3HammerClosedLoopEnv", "closed_loop_option
 
 # The keyword arguments FR3HammerClosedLoop-v0 sets beside FR3Hammer-v2's (a keyword argument
 # overrides each): joints 2, 4, 7 acted on, the reaction-window peaks of joints 4 and 7 in the
-# reward with equal weight per N m (joint 4's term x 87/12), the force term weighted 10.
+# reward with equal weight per N m (joint 4's term x 87/12), the force held in a +-1 % band with
+# an exact penalty of weight 10 outside it (FR3HammerPulseHeld-v0's formulation).
 CLOSED_LOOP_DEFAULTS: dict[str, Any] = {
     "model": "fitted",
     "action_joints": (2, 4, 7),
@@ -22,6 +23,7 @@ CLOSED_LOOP_DEFAULTS: dict[str, Any] = {
     "reward_joints": (4, 7),
     "reward_joint_weights": (1.0, 1.0, 1.0, 87.0 / 12.0, 1.0, 1.0, 1.0),
     "target_weight": 10.0,
+    "target_band": 0.01,
 }
 
 _TARGET_KEYS = (
@@ -91,10 +93,11 @@ class FR3HammerClosedLoopEnv(FR3HammerEnv):
     ``|tau_J - g|`` over the reaction window: first contact + 50 ms), ``reward_joints=(4, 7)``
     and joint 4's term weighted 87/12, so a newton metre counts alike on both joints:
     ``reward_tau = -sum_j (P_j(t) - P_j(t - 1 ms)) / 12`` for j = 4, 7, and in the last step
-    ``reward_force = -10 |F - F*| / F*``. The force ``F*`` is held as ``FR3Hammer-v2``
-    holds it (the same term, weighted 10 here); by default it is B's own force on the nominal
-    load cell (measured by one zero-action episode at construction), so that learning is
-    measured against B at equal force.
+    ``reward_force = -10 max(0, |F - F*| / F* - 0.01)``: the force held in a +-1 % band with
+    an exact penalty outside it, ``FR3HammerPulseHeld-v0``'s formulation (``target_band=0.01``,
+    ``target_weight=10``; half of the comparison's 2 % tolerance). ``F*`` is by default B's own
+    force on the nominal load cell (measured by one zero-action episode at construction), so
+    that learning is measured against B at equal force.
 
     ## Starting State, Episode End, Info, Errors
 
@@ -106,8 +109,8 @@ class FR3HammerClosedLoopEnv(FR3HammerEnv):
 
     :class:`FR3HammerEnv`'s, with the defaults above (``model="fitted"``,
     ``action_joints=(2, 4, 7)``, ``peak_window="reaction"``, ``reward_joints=(4, 7)``,
-    ``reward_joint_weights`` joint 4 x 87/12, ``target_weight=10``, ``target_force_N`` B's
-    force); each keyword argument overrides its default.
+    ``reward_joint_weights`` joint 4 x 87/12, ``target_weight=10``, ``target_band=0.01``,
+    ``target_force_N`` B's force); each keyword argument overrides its default.
 
     ## Version History
 

@@ -39,6 +39,7 @@ TICK_KEYS = (
     "post_tau_max_Nm",
     "peak_window",
     "reward_joint_weights",
+    "target_band",
 )
 
 # Bounds of the observation entries (generous, finite), in the order of the table below.
@@ -139,7 +140,8 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     (``J = reward_joints``, each term times its ``reward_joint_weights`` entry (default 1);
     ``P_j`` over the reaction window instead, first contact + 50 ms, with
     ``peak_window="reaction"``; ``tau_max`` the FR3 torque limits 87/87/87/87/12/12/12 N m; ``X``
-    the peak force or the delivered impulse, ``X^*`` the target). Over an episode the torque
+    the peak force or the delivered impulse, ``X^*`` the target; with ``target_band`` b > 0 the
+    target term is ``-w_target max(0, |X - X^*| / X^* - b)``, ``FR3HammerPulseHeld-v0``'s band). Over an episode the torque
     terms sum to the growth of the peaks during the window: the return equals the one-step
     objective of ``FR3HammerPulse-v0`` up to the peaks reached before the window (a constant of
     the approach). The terms are in ``info`` and sum to the reward exactly.
@@ -200,14 +202,15 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     | ``post_tau_max_Nm`` | float | 8.7 | action +-1: +-this on acting joints but 7 (N m) |
     | ``peak_window`` | str | "m2m3" | peaks ``reward_tau`` counts: "m2m3" or "reaction" |
     | ``reward_joint_weights`` | 7 floats | (1.0,) * 7 | per-joint weights of ``reward_tau`` |
+    | ``target_band`` | float | 0.0 | free band of the target term (relative, <= 0.5) |
     | ``preset`` | str | "B" | the controller preset of ``configs/controllers.toml`` |
     | ``render_mode`` | str | None | None or ``"rgb_array"`` (320 x 240 side view) |
 
     ## Version History
 
     Every version, in place (their defaults keep the spaces, reward and dynamics bit for bit):
-    the options ``action_joints``, ``post_tau_max_Nm``, ``peak_window`` and
-    ``reward_joint_weights`` (the closed loop after contact, ``FR3HammerClosedLoop-v0``'s), the
+    the options ``action_joints``, ``post_tau_max_Nm``, ``peak_window``,
+    ``reward_joint_weights`` and ``target_band`` (the closed loop after contact, ``FR3HammerClosedLoop-v0``'s), the
     final info ``peak_tau_reaction_Nm``.
     Both versions, changed in place (the dynamics, spaces and rewards are bit-identical, so no
     new version): ``info["seed"]`` is a ``numpy.uint64`` of the same value (was a Python int,
@@ -251,6 +254,7 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
         post_tau_max_Nm: float = 8.7,
         peak_window: str = "m2m3",
         reward_joint_weights: Sequence[float] = (1.0,) * 7,
+        target_band: float = 0.0,
         preset: str = "B",
         render_mode: str | None = None,
         **unknown: Any,
@@ -287,6 +291,7 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
             post_tau_max_Nm=post_tau_max_Nm,
             peak_window=peak_window,
             reward_joint_weights=reward_joint_weights,
+            target_band=target_band,
             preset=preset,
         )
         self._options = options
