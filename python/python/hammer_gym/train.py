@@ -19,7 +19,8 @@ Two environments (``--env``), each with its own defaults:
   at B's own force (:class:`hammer_gym.sb3.ClosedLoopVecEnv`). A closed loop is no preset:
   no ``learned.toml``; the report's ``comparison`` is B (zero actions) against the best policy
   on the held-out strikes (joints 4 and 7 over the reaction window and over M2 and M3, force),
-  printed as a table.
+  printed as a table. Its defaults (400k steps, learning rate 1e-4, log std -2.5) are the
+  quieter learner that held the force best among those tried (``docs/python.md``).
 
 ``--algo ppo`` or ``sac`` (Stable-Baselines3, one torch thread, CPU). Every ``--eval-every``
 steps the deterministic policy is evaluated on ``--eval-episodes`` held-out strikes (seeds
@@ -127,7 +128,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "learning_starts": 1000,
     },
     "closedloop": {
-        "steps": 200_000,
+        "steps": 400_000,
         "num_envs": 8,
         "n_steps": 256,
         "batch_size": 256,
@@ -135,7 +136,8 @@ DEFAULTS: dict[str, dict[str, Any]] = {
         "eval_episodes": 5,
         "preset": "B",
         "target_weight": 10.0,
-        "log_std_init": -1.5,
+        "log_std_init": -2.5,
+        "learning_rate": 1e-4,
         "learning_starts": 1000,
     },
 }
@@ -517,7 +519,9 @@ def _train(args: argparse.Namespace) -> int:
 
     algo: Any = _resume.with_iteration_offset(PPO) if args.algo == "ppo" else SAC
     model: Any
-    lr = {} if args.learning_rate is None else {"learning_rate": args.learning_rate}
+    # The closed loop's defaults set a learning rate; the other environments take SB3's.
+    learning_rate = d.get("learning_rate", args.learning_rate)
+    lr = {} if learning_rate is None else {"learning_rate": learning_rate}
     log_rows = None
     if state is not None:
         report: dict[str, Any] = state["trainer"]["report"]

@@ -141,10 +141,11 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
     ``P_j`` over the reaction window instead, first contact + 50 ms, with
     ``peak_window="reaction"``; ``tau_max`` the FR3 torque limits 87/87/87/87/12/12/12 N m; ``X``
     the peak force or the delivered impulse, ``X^*`` the target; with ``target_band`` b > 0 the
-    target term is ``-w_target max(0, |X - X^*| / X^* - b)``, ``FR3HammerPulseHeld-v0``'s band). Over an episode the torque
-    terms sum to the growth of the peaks during the window: the return equals the one-step
-    objective of ``FR3HammerPulse-v0`` up to the peaks reached before the window (a constant of
-    the approach). The terms are in ``info`` and sum to the reward exactly.
+    target term is ``-w_target max(0, |X - X^*| / X^* - b)``, ``FR3HammerPulseHeld-v0``'s
+    band). Over an episode the torque terms sum to the growth of the peaks during the window:
+    the return equals the one-step objective of ``FR3HammerPulse-v0`` up to the peaks reached
+    before the window (a constant of the approach). The terms are in ``info`` and sum to the
+    reward exactly.
 
     ## Starting State
 
@@ -210,8 +211,8 @@ class FR3HammerEnv(SceneRender, gym.Env[ObsType, ActType]):
 
     Every version, in place (their defaults keep the spaces, reward and dynamics bit for bit):
     the options ``action_joints``, ``post_tau_max_Nm``, ``peak_window``,
-    ``reward_joint_weights`` and ``target_band`` (the closed loop after contact, ``FR3HammerClosedLoop-v0``'s), the
-    final info ``peak_tau_reaction_Nm``.
+    ``reward_joint_weights`` and ``target_band`` (the closed loop after contact,
+    ``FR3HammerClosedLoop-v0``'s), the final info ``peak_tau_reaction_Nm``.
     Both versions, changed in place (the dynamics, spaces and rewards are bit-identical, so no
     new version): ``info["seed"]`` is a ``numpy.uint64`` of the same value (was a Python int,
     which overflowed Gymnasium's vector environments); inputs that were silently misread are
