@@ -285,7 +285,13 @@ def _parser() -> argparse.ArgumentParser:
         default="band",
         help="pulse: how the force is held (FR3HammerPulseHeld-v0's constraint)",
     )
-    p.add_argument("--band", type=float, default=0.01, help="pulse: free relative half-width")
+    p.add_argument(
+        "--band",
+        type=float,
+        default=0.01,
+        help="pulse, closedloop: the force's free relative half-width (closedloop: 0 is the "
+        "tick env's -w |F - F*| / F*)",
+    )
     p.add_argument(
         "--lagrange-lr", type=float, default=200.0, help="lagrangian: dual ascent step per rollout"
     )
@@ -318,6 +324,7 @@ def _env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
             "preset": d["preset"],
             "experiment": args.experiment,
             "target_weight": d["target_weight"],
+            "target_band": args.band,
             "randomize": args.randomize,
             "config_dir": config_dir,
         }
