@@ -212,3 +212,21 @@ def test_train_closedloop_reports_b_against_the_learned_policy(tmp_path: Path) -
     assert c["learned"]["tau4_reaction_Nm"] == ra["best"]["peak_tau_reaction_Nm"][3]
     assert isinstance(c["learned"]["force_within_2pct"], bool)
     assert ra["history"] == rb["history"] and ra["comparison"] == rb["comparison"]
+
+
+def test_a_pickled_episode_continues_bit_for_bit() -> None:
+    import pickle
+
+    env = FR3HammerClosedLoopEnv(**SHORT)
+    env.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(25):
+        env.step(rng.uniform(-1, 1, size=3).astype(np.float32))
+    copy = pickle.loads(pickle.dumps(env))
+    for _ in range(10):
+        a = rng.uniform(-1, 1, size=3).astype(np.float32)
+        oa, ra, ta, _, _ = env.step(a)
+        ob, rb, tb, _, _ = copy.step(a)
+        assert oa.tobytes() == ob.tobytes() and ra == rb and ta == tb
+        if ta:
+            break
