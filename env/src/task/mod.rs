@@ -23,6 +23,7 @@ mod reward;
 mod scene;
 mod seeds;
 mod tick;
+mod tick_options;
 mod vector;
 
 pub use action::{ActionJoints, PeakWindow};
@@ -39,8 +40,9 @@ pub use scene::scene_points;
 pub use seeds::EpisodeSeeds;
 pub use tick::{
     TICK_OBS_DIM, TICK_OBS_NAMES, TICK_PRIVILEGED_DIM, TICK_PRIVILEGED_NAMES, TickEpisode,
-    TickMetrics, TickOptions, TickStep, TickTask,
+    TickMetrics, TickStep, TickTask,
 };
+pub use tick_options::TickOptions;
 pub use vector::{Autoreset, SlotState, VecOutput, VecTickTask};
 
 #[cfg(test)]

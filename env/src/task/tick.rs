@@ -20,10 +20,11 @@ use crate::model::DOF;
 use crate::sim::{PULSE_THRESHOLD_N, StepCounts};
 use crate::trial::{ExpRow, Trial};
 
-use super::action::{ActionJoints, PeakWindow};
-use super::options::{Episode, TargetKind, TaskOptions, TaskSetup};
+use super::action::PeakWindow;
+use super::options::{Episode, TargetKind, TaskSetup};
 use super::reward::RewardTerms;
 use super::scene::scene_points;
+use super::tick_options::TickOptions;
 
 /// Length of the observation without privileged entries.
 pub const TICK_OBS_DIM: usize = 4 * DOF + 4;
@@ -74,64 +75,6 @@ pub const TICK_PRIVILEGED_NAMES: [&str; TICK_PRIVILEGED_DIM] = [
     "height_offset",
     "inclination_offset",
 ];
-
-/// The options of a [`TickTask`].
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct TickOptions {
-    /// The options both tasks share (default preset "B": the lift-up, no pulse; the agent
-    /// shapes the pulse).
-    pub task: TaskOptions,
-    /// The window starts this long before the planned impact `T_h` (s, default 0.04).
-    pub window_before_s: f64,
-    /// The episode ends at the latest this long after `T_h` (s, default 0.1; at most `T_l`).
-    pub max_after_s: f64,
-    /// After the contact, the episode ends once the delivered impulse is final and this many
-    /// consecutive ticks were quiet: not stepped finely (head and plate at rest relative to each
-    /// other) and without load-cell load (default 3).
-    pub settle_ticks: usize,
-    /// Action +-1 maps to an extra joint-7 torque of +-this (N m, default 12, at most joint 7's
-    /// 12 N m limit). The sum with the controller's command still goes through the torque
-    /// interface: limit 12 N m, rate limiter 1 N m per tick.
-    pub tau7_max_nm: f64,
-    /// The joints the agent acts on, one action entry each (default `[7]`; e.g. `[2, 4, 7]`):
-    /// joint 7 over the whole window, the others from the M2 -> M3 switch on, on top of
-    /// Eq. (25)'s command ([`ActionJoints`]).
-    pub action_joints: ActionJoints,
-    /// Action +-1 maps to an extra torque of +-this on every acting joint but 7 (N m, default
-    /// 8.7: a tenth of joints 1-4's 87 N m limit; at most the smallest limit of those joints).
-    /// The rate limiter (1 N m per tick) and the torque limit bound the sum as for joint 7.
-    pub post_tau_max_nm: f64,
-    /// The running peaks the torque reward counts (default over M2 and M3).
-    pub peak_window: PeakWindow,
-    /// Weight of each joint's term of the torque reward (default 1 each; finite, >= 0): joint
-    /// `j`'s peak growth counts `joint_weights[j - 1] / tau_max_j` per N m.
-    pub joint_weights: [f64; DOF],
-    /// Relative half-width of the target's free band (default 0: the target term is
-    /// `-w_target |X - X*| / X*`). Above 0 the term is `FR3HammerPulseHeld-v0`'s band penalty,
-    /// `-w_target max(0, |X - X*| / X* - band)`: free within the band, exact outside it (at
-    /// most 0.5).
-    pub target_band: f64,
-}
-
-impl Default for TickOptions {
-    fn default() -> Self {
-        Self {
-            task: TaskOptions {
-                preset: "B".into(),
-                ..TaskOptions::default()
-            },
-            window_before_s: 0.04,
-            max_after_s: 0.1,
-            settle_ticks: 3,
-            tau7_max_nm: 12.0,
-            action_joints: ActionJoints::default(),
-            post_tau_max_nm: 8.7,
-            peak_window: PeakWindow::M2M3,
-            joint_weights: [1.0; DOF],
-            target_band: 0.0,
-        }
-    }
-}
 
 /// The figures of an episode, in the final step.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -255,76 +198,12 @@ impl TickTask {
 
     /// Plans the task from `source` (configs override the embedded defaults file by file).
     pub fn with_source(source: &ConfigSource, options: TickOptions) -> Result<Self> {
-        let bad = |what: &str, message: String| Error::InvalidArgument {
-            what: what.into(),
-            message,
-        };
         let setup = TaskSetup::new(source, options.task.clone())?;
         let exp = setup.experiment();
         let tm = &exp.plan.timing;
         let period = exp.sim.sim.control.period;
-        let before = options.window_before_s;
-        if !(before.is_finite() && before >= period && before <= tm.t_h - tm.t_b) {
-            return Err(bad(
-                "window_before_s",
-                format!(
-                    "expected a time in [{period}, {}] s (within M2, before T_h), found {before}",
-                    tm.t_h - tm.t_b
-                ),
-            ));
-        }
-        let after = options.max_after_s;
-        if !(after.is_finite() && after > 0.0) {
-            return Err(bad(
-                "max_after_s",
-                format!("expected a positive time in s, found {after}"),
-            ));
-        }
-        let tau7 = options.tau7_max_nm;
-        let limit = exp.sim.robot.tau_max()[6];
-        if !(tau7.is_finite() && tau7 >= 0.0 && tau7 <= limit) {
-            return Err(bad(
-                "tau7_max_nm",
-                format!("expected a torque in [0, {limit}] N m (joint 7's limit), found {tau7}"),
-            ));
-        }
-        let limits = exp.sim.robot.tau_max();
-        let post_limit = options
-            .action_joints
-            .post_contact()
-            .map(|j| limits[j - 1])
-            .fold(limits[0], f64::min);
-        let post = options.post_tau_max_nm;
-        if !(post.is_finite() && post >= 0.0 && post <= post_limit) {
-            return Err(bad(
-                "post_tau_max_nm",
-                format!(
-                    "expected a torque in [0, {post_limit}] N m (the smallest limit of the \
-                     joints acting after the switch), found {post}"
-                ),
-            ));
-        }
-        if let Some(i) = options
-            .joint_weights
-            .iter()
-            .position(|w| !(w.is_finite() && *w >= 0.0))
-        {
-            return Err(bad(
-                "joint_weights",
-                format!(
-                    "expected 7 finite weights >= 0, found {} for joint {}",
-                    options.joint_weights[i],
-                    i + 1
-                ),
-            ));
-        }
-        let band = options.target_band;
-        if !(band.is_finite() && (0.0..=0.5).contains(&band)) {
-            return Err(bad(
-                "target_band",
-                format!("expected a relative half-width in [0, 0.5], found {band}"),
-            ));
-        }
+        options.validate(exp)?;
+        let (before, after) = (options.window_before_s, options.max_after_s);
         let approach_ticks = ((tm.t_h - before) / period).round() as usize;
         let end_ticks = (((tm.t_h + after).min(tm.t_l)) / period).round() as usize;
         let mut task = Self {
