@@ -107,7 +107,7 @@ def main() -> None:
         rows.append((label, f"{n} (make_vec, {kw.get('vectorization_mode', 'native')})",
                      lambda: f"{_vector(env_id, n, t, **kw):,.0f} | -"))  # fmt: skip
 
-    for v in ("v2", "v0"):  # v2: the fitted (gripped) model; v0: the rigid hammer
+    for v in ("v3", "v0"):  # v3: the fitted (gripped) default; v0: the rigid hammer
         single(f"hammer_gym/FR3Hammer-{v}", f"FR3Hammer-{v}")
         for n in (1, 2, 8):
             vector(f"hammer_gym/FR3Hammer-{v}", f"FR3Hammer-{v}", n)

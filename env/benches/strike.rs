@@ -151,12 +151,12 @@ fn whole_strike(c: &mut Criterion) {
 }
 
 /// One episode of the tick task (`FR3Hammer`'s core, without Python) with zero actions, from its
-/// cached window start, on the fitted default (`-v1`) and on `configs/stiff` (`-v0`).
+/// cached window start, on the fitted default (`-v3`) and on `configs/stiff` (`-v0`).
 fn tick_episode(c: &mut Criterion) {
     use hammer_env::task::{TickOptions, TickTask};
     let mut g = c.benchmark_group("tick_env");
     for (name, source) in [
-        ("tick_episode_fitted_v1", ConfigSource::embedded()),
+        ("tick_episode_fitted", ConfigSource::embedded()),
         ("tick_episode_stiff_v0", stiff()),
     ] {
         let task = TickTask::with_source(&source, TickOptions::default()).unwrap();

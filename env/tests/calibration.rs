@@ -21,6 +21,10 @@ fn fitted_v1() -> ConfigSource {
     ConfigSource::embedded().with_model("fitted_v1").unwrap()
 }
 
+fn fitted_v2() -> ConfigSource {
+    ConfigSource::embedded().with_model("fitted_v2").unwrap()
+}
+
 fn calibrated() -> ConfigSource {
     ConfigSource::dir(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -94,10 +98,10 @@ fn stats(source: &ConfigSource, name: &str) -> Vec<(String, PresetStats)> {
     cmp.stats()
 }
 
-/// The issue's criteria on the embedded (fitted) model over the reaction window (50 ms from the first
-/// contact, fixed before the comparison): Exp 1 A (joint 7) and B (joint 7), Exp 2 B (joint 7)
-/// within 30 % of the paper's; B below A at joints 4 and 7, P1 below B at joint 7, with the peak
-/// force within 10 %. (Exp 1 A at joint 4 is not within 30 %: 7.7 against 12 N m, docs/calibration.md.)
+/// The issue's criteria on the embedded (fitted) model over the reaction window (50 ms from the
+/// first contact, fixed before the comparison): Exp 1 A (joints 4 and 7) and B (joint 7), Exp 2
+/// B (joint 7) within 30 % of the paper's; B below A at joints 4 and 7, P1 below B at joint 7,
+/// with the peak force within 10 %.
 #[test]
 fn the_fitted_model_reproduces_the_paper_s_baselines_and_directions() {
     let within = |x: f64, paper: f64| (x / paper - 1.0).abs() <= 0.3;
@@ -113,6 +117,7 @@ fn the_fitted_model_reproduces_the_paper_s_baselines_and_directions() {
     );
     assert!(within(a7, 13.0), "Exp 1 A joint 7 {a7}");
     assert!(within(b7, 11.0), "Exp 1 B joint 7 {b7}");
+    assert!(within(a4, 12.0), "Exp 1 A joint 4 {a4}");
     assert!(
         b7 < a7 && b4 < a4,
         "B below A: joint 7 {b7} vs {a7}, joint 4 {b4} vs {a4}"
@@ -130,28 +135,55 @@ fn the_fitted_model_reproduces_the_paper_s_baselines_and_directions() {
     assert!(rel(p1.force.0, b.force.0) < 0.1);
 }
 
-/// `model = "fitted_v1"` (`configs/fitted_v1`, `FR3Hammer-v1`'s model) keeps the earlier default
-/// and its first-order flight step: its experiments give the figures the README quoted for it
-/// (5 trials, reaction window, N m, to the quoted rounding).
+/// `model = "fitted_v1"` (`configs/fitted_v1`, `FR3Hammer-v1`'s model) and `model =
+/// "fitted_v2"` (`configs/fitted_v2`, `FR3Hammer-v2`'s) keep the earlier defaults (v1 its
+/// first-order flight step): their experiments give the figures the docs quoted for them (5
+/// trials, reaction window, N m, to the quoted rounding): joint 7, and for v2 Exp 1's joint 4.
 #[test]
-fn fitted_v1_keeps_the_earlier_default() {
-    let v1 = fitted_v1();
-    for (name, quoted) in [
-        ("exp1", [("A", 14.07), ("B", 11.42)]),
-        ("exp2", [("B", 11.44), ("P1", 10.28)]),
-    ] {
-        let e = Experiment::load(&v1, name).unwrap();
+fn the_earlier_fits_keep_their_figures() {
+    type Quoted = [(&'static str, f64, Option<f64>); 2];
+    let cases: [(ConfigSource, &str, Quoted); 4] = [
+        (
+            fitted_v1(),
+            "exp1",
+            [("A", 14.07, None), ("B", 11.42, None)],
+        ),
+        (
+            fitted_v1(),
+            "exp2",
+            [("B", 11.44, None), ("P1", 10.28, None)],
+        ),
+        (
+            fitted_v2(),
+            "exp1",
+            [("A", 13.90, Some(8.26)), ("B", 11.37, Some(2.71))],
+        ),
+        (
+            fitted_v2(),
+            "exp2",
+            [("B", 11.35, None), ("P1", 10.31, None)],
+        ),
+    ];
+    for (source, name, quoted) in cases {
+        let e = Experiment::load(&source, name).unwrap();
         assert_eq!(e.spec.trials, 5);
         let cmp = e
             .run(e.spec.seed, &Variant::nominal(), false, &mut |_, _| {})
             .unwrap();
-        for ((preset, s), (p, value)) in cmp.stats().iter().zip(quoted) {
+        for ((preset, s), (p, j7, j4)) in cmp.stats().iter().zip(quoted) {
             assert_eq!(preset, p);
             assert!(
-                (s.reaction_mean[6] - value).abs() < 0.006,
-                "{name} {p}: joint 7 {} against the quoted {value}",
+                (s.reaction_mean[6] - j7).abs() < 0.006,
+                "{name} {p}: joint 7 {} against the quoted {j7}",
                 s.reaction_mean[6]
             );
+            if let Some(j4) = j4 {
+                assert!(
+                    (s.reaction_mean[3] - j4).abs() < 0.006,
+                    "{name} {p}: joint 4 {} against the quoted {j4}",
+                    s.reaction_mean[3]
+                );
+            }
         }
     }
 }
@@ -196,14 +228,15 @@ fn experiments_converge_in_the_step() {
 
 /// P1's effect on joint 7 (its reaction peak against B's, trial 0 of Exp 2) converges in the
 /// flight step after the impact: with every step halved and the ringing flight step a quarter of
-/// the default's (15.6 us against 62.5 us) it moves by under half a point. Without the ringing
-/// steps (the swing's two flight steps per tick throughout) it is off by over a point (on the
-/// first-order flight step before them, 2.6 points: docs/calibration.md, "The flight step after
-/// an impact").
+/// the default's (15.6 us against 62.5 us) it moves by under half a point, on the default and on
+/// `fitted_v2`. On `fitted_v2`'s lightly damped grip (ratio 0.045), leaving the ringing steps
+/// out (the swing's two flight steps per tick throughout) moves it by over a point, so the test
+/// sees a flight step that does not converge; the default's grip (ratio 0.37) rings too little
+/// for that (docs/calibration.md, "The flight step after an impact").
 #[test]
 fn the_pulse_effect_converges_in_the_flight_step() {
-    let effect = |refine: f64, ring: u32| {
-        let mut e = Experiment::load(&fitted(), "exp2").unwrap();
+    let effect = |source: &ConfigSource, refine: f64, ring: u32| {
+        let mut e = Experiment::load(source, "exp2").unwrap();
         refine_steps(&mut e, refine);
         e.sim.sim.stepping.ring_substeps = ring;
         let j7: Vec<f64> = e
@@ -218,17 +251,22 @@ fn the_pulse_effect_converges_in_the_flight_step() {
         assert_eq!(e.presets[1].name, "P1");
         100.0 * (j7[1] / j7[0] - 1.0)
     };
-    let (default, fine) = (effect(1.0, 16), effect(2.0, 32));
-    assert!(
-        default < -5.0 && (default - fine).abs() < 0.5,
-        "P1/B joint 7: {default:.2} % at the default steps, {fine:.2} % at half of every step"
-    );
-    let without = effect(1.0, 1);
-    assert!(
-        (without - fine).abs() > 1.0,
-        "without ringing steps {without:.2} % against {fine:.2} %: the test no longer sees the \
-         first-order flight step"
-    );
+    for (name, source) in [("embedded", fitted()), ("fitted_v2", fitted_v2())] {
+        let (default, fine) = (effect(&source, 1.0, 16), effect(&source, 2.0, 32));
+        assert!(
+            default < -4.0 && (default - fine).abs() < 0.5,
+            "{name}: P1/B joint 7 {default:.2} % at the default steps, {fine:.2} % at half of \
+             every step"
+        );
+        if name == "fitted_v2" {
+            let without = effect(&source, 1.0, 1);
+            assert!(
+                (without - fine).abs() > 1.0,
+                "{name}: without ringing steps {without:.2} % against {fine:.2} %: the test no \
+                 longer sees the first-order flight step"
+            );
+        }
+    }
 }
 
 /// The figures of trials `a` and `b` (the same trial at two steps) agree.

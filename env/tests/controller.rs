@@ -274,9 +274,11 @@ fn trigger_fires_within_a_tick_of_contact() {
     }
 }
 
+/// On `configs/stiff`, where the head lands at the planned `T_h`: on the fitted default it lands
+/// 2-5 ms early, before the pulse's peak (`T_h - T_margin`), and M2 ends before the limiter binds.
 #[test]
 fn pulse_respects_rate_limiter_and_torque_limit() {
-    let e = exp("exp2");
+    let e = Experiment::load(&stiff(), "exp2").unwrap();
     let p1 = e.presets.iter().find(|p| p.name == "P1").unwrap();
     let r = e.run_trial(p1, 0, 5, &Variant::nominal(), true).unwrap();
     let tau_max = e.sim.robot.tau_max();

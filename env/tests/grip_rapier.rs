@@ -28,6 +28,7 @@ fn rel(x: f64, y: f64) -> f64 {
 fn rapier_steps(s: &mut Stepping) {
     s.integrator = Integrator::Rapier;
     s.coarse_dt = 1.0e-4;
+    s.contact_dt = 1.0e-4;
 }
 
 /// Every step halved.
@@ -248,7 +249,10 @@ fn exp2_trial(preset: &str, steps: impl Fn(&mut Stepping)) -> TrialResult {
 fn rapier_grip_agrees_with_the_reduced_world_in_experiment_2() {
     for preset in ["B", "P1"] {
         let reduced = exp2_trial(preset, |_| {});
-        let reduced_flight = exp2_trial(preset, |s| s.coarse_dt /= 4.0);
+        let reduced_flight = exp2_trial(preset, |s| {
+            s.coarse_dt /= 4.0;
+            s.contact_dt = 1.0e-4;
+        });
         let rapier = exp2_trial(preset, rapier_steps);
         let rapier_half = exp2_trial(preset, |s| {
             rapier_steps(s);

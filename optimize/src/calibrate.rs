@@ -1131,11 +1131,24 @@ pub fn table(report: &Value) -> String {
         );
     }
     for l in report["logs"].as_array().into_iter().flatten() {
+        let rms = l["rms_normalized_error"].as_f64().unwrap_or(f64::NAN);
+        let noise = l["noise"].as_f64().unwrap_or(f64::NAN);
+        // A trace error above the logs' noise: the search ended in a local minimum or the model
+        // cannot match the log; the standard errors below are then local only.
+        let warning = if rms > noise {
+            format!(
+                "  ABOVE the logs' noise ({:.2} %): a local minimum or a model that cannot \
+                 match; try another seed or a larger budget",
+                100.0 * noise
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "{:<34} trace RMS error {:>6.2} % of the logged scale",
+            "{:<34} trace RMS error {:>6.2} % of the logged scale{warning}",
             format!("log {}", l["name"].as_str().unwrap_or("")),
-            100.0 * l["rms_normalized_error"].as_f64().unwrap_or(f64::NAN)
+            100.0 * rms
         );
     }
     let _ = writeln!(

@@ -1,4 +1,4 @@
-"""``FR3HammerPulseAdapt-v0`` and ``python -m hammer_gym.adapt``: the draws cover the stated
+"""``FR3HammerPulseAdapt-v1`` and ``python -m hammer_gym.adapt``: the draws cover the stated
 distribution and are the same for every controller; the observation is the probe's; the batch
 (Gymnasium and SB3) equals single environments bit for bit; equal force holds for every
 baseline; the per-draw tuning never loses to its start; the comparison is seeded, its files
@@ -23,7 +23,7 @@ from hammer_gym.pulse_vector import FR3HammerPulseAdaptVectorEnv
 
 gym.register_envs(hammer_gym)
 
-ID = "hammer_gym/FR3HammerPulseAdapt-v0"
+ID = "hammer_gym/FR3HammerPulseAdapt-v1"
 
 
 @pytest.fixture(scope="module")

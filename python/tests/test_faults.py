@@ -24,9 +24,9 @@ from hammer_gym import PulseEnvCore, TickEnvCore, TickVecCore
 from hammer_gym.envs import FR3HammerEnv, FR3HammerPulseEnv
 from hammer_gym.vector import FR3HammerVectorEnv
 
-TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v2"]
-PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v2"]
-HELD_IDS = ["hammer_gym/FR3HammerPulseHeld-v0"]
+TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v3"]
+PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v3"]
+HELD_IDS = ["hammer_gym/FR3HammerPulseHeld-v1"]
 INT64 = np.iinfo(np.int64)
 EnvFactory = Callable[..., gymnasium.Env[Any, Any]]
 

@@ -35,8 +35,8 @@ from hypothesis.extra import numpy as hnp
 import hammer_gym  # noqa: F401 (registers the environments)
 from hammer_gym import HammerError
 
-TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v2"]
-PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v2"]
+TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v3"]
+PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v3"]
 NUM_ENVS = 2
 
 COUNTS: Counter[str] = Counter()

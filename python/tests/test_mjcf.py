@@ -19,7 +19,7 @@ from hammer_gym import fr3
 mujoco: Any = pytest.importorskip("mujoco")
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
-MODELS = ["fitted", "fitted_v1", "stiff"]
+MODELS = ["fitted", "fitted_v2", "fitted_v1", "stiff"]
 ARM = [f"link{i}" for i in range(1, 8)]
 
 

@@ -1,4 +1,4 @@
-"""``FR3HammerPulseHeld-v0``: the strike at a held force. Action 0 is P1 at the start speed (and, at
+"""``FR3HammerPulseHeld-v1``: the strike at a held force. Action 0 is P1 at the start speed (and, at
 P1's own force, the strike of ``-v1`` with P1's parameters, bit for bit); the speed entry
 restores force; the band reward's terms; wrong actions are exceptions saying what was expected
 and found; the native batch (Gymnasium and SB3) equals single environments bit for bit."""
@@ -17,7 +17,7 @@ from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
 
 gym.register_envs(hammer_gym)
 
-ID = "hammer_gym/FR3HammerPulseHeld-v0"
+ID = "hammer_gym/FR3HammerPulseHeld-v1"
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_action_zero_is_p1_and_at_p1s_force_the_v1_strike(env: FR3HammerPulseHel
     assert at_p1.start_speed_m_s == at_p1.base_speed_m_s
     at_p1.reset(seed=0)
     _, _, _, _, held = at_p1.step(np.zeros(6))
-    v1 = FR3HammerPulseEnv(model="fitted")  # FR3HammerPulse-v2
+    v1 = FR3HammerPulseEnv(model="fitted")  # FR3HammerPulse-v3
     v1.reset(seed=0)
     _, _, _, _, old = v1.step(v1.params_to_action([10.0, 420.0, 0.002, 60.0, 100.0]))
     # v1's float32 action rounds P1's parameters (alpha 9.9999996...): the same strike but for
@@ -154,3 +154,20 @@ def test_the_batch_equals_single_environments_and_sb3() -> None:
             single.reset()
     with pytest.raises(ValueError, match=r"expected an array of shape \(2, 6\)"):
         vec.step(np.zeros((2, 5)))
+
+
+@pytest.mark.parametrize("name", ["FR3HammerPulseHeld", "FR3HammerPulseAdapt"])
+def test_each_version_keeps_its_model(name: str) -> None:
+    """v0 runs ``model="fitted_v2"`` (the default until v1), v1 the embedded default."""
+
+    def first_step(env_id: str, **kwargs: object) -> dict[str, object]:
+        env = gym.make(env_id, **kwargs)
+        env.reset(seed=3)
+        info: dict[str, object] = env.step(np.zeros(env.action_space.shape, np.float32))[4]
+        return info
+
+    v0 = first_step(f"hammer_gym/{name}-v0")
+    v1 = first_step(f"hammer_gym/{name}-v1")
+    assert first_step(f"hammer_gym/{name}-v1", model="fitted_v2")["peak_tau_Nm"] == v0["peak_tau_Nm"]
+    assert first_step(f"hammer_gym/{name}-v0", model="fitted")["peak_tau_Nm"] == v1["peak_tau_Nm"]
+    assert v0["peak_tau_Nm"] != v1["peak_tau_Nm"]

@@ -5,7 +5,7 @@ RLlib pins Gymnasium 1.2, so this runs in ``scripts/test.sh``'s ``.venv-gym12`` 
 ``HAMMER_REQUIRE_RLLIB=1`` (set by ``scripts/test.sh``) makes a missing Ray a failure.
 
 The env runner builds the environments with ``gymnasium.make_vec(env_id, ...,
-vectorization_mode="sync")`` from the id ``"hammer_gym:hammer_gym/FR3Hammer-v2"``: the
+vectorization_mode="sync")`` from the id ``"hammer_gym:hammer_gym/FR3Hammer-v3"``: the
 ``module:`` prefix makes Gymnasium import ``hammer_gym`` (which registers the ids) in whichever
 process builds it, a remote env runner on a Ray cluster included.
 """
@@ -69,8 +69,8 @@ def _finite(x: Any) -> bool:
     ("env_id", "env_config", "runners"),
     [
         # One remote env runner: a separate process builds the env from the id alone.
-        ("hammer_gym:hammer_gym/FR3Hammer-v2", {"target_force_N": 1200.0}, 1),
-        ("hammer_gym:hammer_gym/FR3HammerPulse-v2", {"target_force_N": 1200.0}, 0),
+        ("hammer_gym:hammer_gym/FR3Hammer-v3", {"target_force_N": 1200.0}, 1),
+        ("hammer_gym:hammer_gym/FR3HammerPulse-v3", {"target_force_N": 1200.0}, 0),
         # -v0's env runner died at its first reset (the info overflow of issue 14).
         ("hammer_gym:hammer_gym/FR3Hammer-v0", {"randomize": True}, 0),
     ],
@@ -100,7 +100,7 @@ def test_ppo_trains_by_env_id(
 
 def test_ppo_is_seeded(local_ray: None) -> None:
     def first_iteration(seed: int) -> tuple[float, float]:
-        algo = _ppo("hammer_gym:hammer_gym/FR3Hammer-v2", {"randomize": True}, seed=seed)
+        algo = _ppo("hammer_gym:hammer_gym/FR3Hammer-v3", {"randomize": True}, seed=seed)
         try:
             r = algo.train()
         finally:

@@ -17,6 +17,8 @@ from hammer_gym import ConfigError, TickEnvCore
 from hammer_gym.envs import FR3HammerEnv, FR3HammerPulseEnv
 
 ENV_ID = "hammer_gym/FR3Hammer-v0"
+# The tick and pulse ids by version and the embedded model each runs.
+VERSIONS = {"v0": "stiff", "v1": "fitted_v1", "v2": "fitted_v2", "v3": "fitted"}
 ENV_IDS = [ENV_ID, "hammer_gym/FR3HammerPulse-v0"]
 
 
@@ -318,25 +320,24 @@ def test_config_dir_selects_the_model(env_id: str, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("name", ["FR3Hammer", "FR3HammerPulse"])
 def test_each_version_keeps_its_model(name: str) -> None:
-    v0 = _final_info(gymnasium.make(f"hammer_gym/{name}-v0"))
-    v1 = _final_info(gymnasium.make(f"hammer_gym/{name}-v1"))
-    v2 = _final_info(gymnasium.make(f"hammer_gym/{name}-v2"))
+    infos = {v: _final_info(gymnasium.make(f"hammer_gym/{name}-{v}")) for v in VERSIONS}
     # The gripped hammer of the fitted models: paper-scale joint-7 torques, not about 60 N m.
-    for fitted in (v1, v2):
-        assert 5.0 < fitted["peak_tau_Nm"][6] < 0.5 * v0["peak_tau_Nm"][6]
-    # v0 is model="stiff" exactly, v1 model="fitted_v1" (the earlier fit, its first-order flight
-    # step) and v2 model="fitted" (the embedded default); the two fits differ.
-    versions = (("v0", "stiff", v0), ("v1", "fitted_v1", v1), ("v2", "fitted", v2))
-    for version, model, info in versions:
-        other = "v2" if version != "v2" else "v0"
+    for version in ("v1", "v2", "v3"):
+        assert 5.0 < infos[version]["peak_tau_Nm"][6] < 0.5 * infos["v0"]["peak_tau_Nm"][6]
+    # v0 is model="stiff" exactly, v1 model="fitted_v1" (the first fit, its first-order flight
+    # step), v2 model="fitted_v2" (the refit) and v3 model="fitted" (the embedded default); the
+    # fits differ.
+    for version, model in VERSIONS.items():
+        other = "v3" if version != "v3" else "v0"
         again = _final_info(gymnasium.make(f"hammer_gym/{name}-{other}", model=model))
-        assert again["peak_tau_Nm"] == info["peak_tau_Nm"], version
-    assert v1["peak_tau_Nm"] != v2["peak_tau_Nm"]
+        assert again["peak_tau_Nm"] == infos[version]["peak_tau_Nm"], version
+    assert infos["v1"]["peak_tau_Nm"] != infos["v2"]["peak_tau_Nm"]
+    assert infos["v2"]["peak_tau_Nm"] != infos["v3"]["peak_tau_Nm"]
     with pytest.raises(ValueError, match="model"):
-        gymnasium.make(f"hammer_gym/{name}-v2", model="rubber")
+        gymnasium.make(f"hammer_gym/{name}-v3", model="rubber")
 
 
-@pytest.mark.parametrize("version", ["v1", "v2"])
+@pytest.mark.parametrize("version", ["v1", "v2", "v3"])
 def test_the_fitted_versions_run_on_the_native_batch(version: str) -> None:
     vec = gymnasium.make_vec(f"hammer_gym/FR3Hammer-{version}", num_envs=2)
     single = gymnasium.make(f"hammer_gym/FR3Hammer-{version}")

@@ -55,7 +55,7 @@ def test_train_writes_the_best_so_far_and_resumes(tmp_path: Path) -> None:
     report = json.loads((out / "report.json").read_text())
     assert report["timesteps"] == 768
     assert [h["timesteps"] for h in report["history"]] == [256, 512, 768]
-    assert report["env"] == "hammer_gym/FR3Hammer-v2"
+    assert report["env"] == "hammer_gym/FR3Hammer-v3"
 
 
 def test_bad_arguments_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -84,7 +84,7 @@ def test_pulse_training_is_seeded_resumes_and_exports_a_preset_with_its_speed(
     pulse = [*PULSE, "--target-force", "1250"]
     assert main(["--steps", "32", "--out", str(out), *pulse]) == 0
     report = json.loads((out / "report.json").read_text())
-    assert report["env"] == "hammer_gym/FR3HammerPulseHeld-v0" and report["algo"] == "ppo"
+    assert report["env"] == "hammer_gym/FR3HammerPulseHeld-v1" and report["algo"] == "ppo"
     assert [h["timesteps"] for h in report["history"]] == [16, 32]
     assert report["eval_seeds"] == [10_000, 10_001]
     assert len(report["best"]["returns"]) == 2

@@ -109,17 +109,43 @@ const FITTED_V1: &[(&str, &str)] = &[
     ),
 ];
 
-/// The embedded models by name: `"fitted"` (the default), `"fitted_v1"` (`configs/fitted_v1`,
-/// the earlier fit) and `"stiff"` (`configs/stiff`).
-pub const MODELS: [&str; 3] = ["fitted", "fitted_v1", "stiff"];
+/// `configs/fitted_v2`, embedded: the fitted default until 2026-12-18 (one gear friction for
+/// every joint, Exp 1's B at joint 4 not fitted), for `hammer_gym`'s `-v2` environments and the
+/// held and adapt environments' `-v0`.
+const FITTED_V2: &[(&str, &str)] = &[
+    (
+        "hammer.toml",
+        include_str!("../../../configs/fitted_v2/hammer.toml"),
+    ),
+    (
+        "gearbox.toml",
+        include_str!("../../../configs/fitted_v2/gearbox.toml"),
+    ),
+    (
+        "experiments/exp1.toml",
+        include_str!("../../../configs/fitted_v2/experiments/exp1.toml"),
+    ),
+    (
+        "experiments/exp2.toml",
+        include_str!("../../../configs/fitted_v2/experiments/exp2.toml"),
+    ),
+    (
+        "experiments/exp3.toml",
+        include_str!("../../../configs/fitted_v2/experiments/exp3.toml"),
+    ),
+];
+
+/// The embedded models by name: `"fitted"` (the default), `"fitted_v2"` and `"fitted_v1"`
+/// (`configs/fitted_v2`, `configs/fitted_v1`: the earlier fits) and `"stiff"` (`configs/stiff`).
+pub const MODELS: [&str; 4] = ["fitted", "fitted_v2", "fitted_v1", "stiff"];
 
 /// Where configuration files are read from: in-memory texts, then a directory, then an embedded
 /// model's files, then the embedded defaults, file by file.
 #[derive(Clone, Debug, Default)]
 pub struct ConfigSource {
     dir: Option<PathBuf>,
-    /// The embedded model's files over the defaults (`None`: the fitted default's).
-    model: Option<&'static [(&'static str, &'static str)]>,
+    /// The embedded model's name and files over the defaults (`None`: the fitted default's).
+    model: Option<(&'static str, &'static [(&'static str, &'static str)])>,
     /// Files given as text (name, text), read before the directory: a calibration's candidate
     /// configs, edited in memory.
     texts: std::sync::Arc<Vec<(String, String)>>,
@@ -155,8 +181,9 @@ impl ConfigSource {
     pub fn with_model(mut self, name: &str) -> Result<Self> {
         self.model = match name {
             "fitted" => None,
-            "fitted_v1" => Some(FITTED_V1),
-            "stiff" => Some(STIFF),
+            "fitted_v2" => Some(("fitted_v2", FITTED_V2)),
+            "fitted_v1" => Some(("fitted_v1", FITTED_V1)),
+            "stiff" => Some(("stiff", STIFF)),
             _ => {
                 return Err(Error::InvalidArgument {
                     what: "model".into(),
@@ -194,11 +221,13 @@ impl ConfigSource {
                 return Ok((path, text));
             }
         }
-        if let Some((n, text)) = self.model.and_then(|m| m.iter().find(|(n, _)| *n == name)) {
-            return Ok((
-                Path::new("<embedded>/configs/stiff").join(n),
-                text.to_string(),
-            ));
+        if let Some((model, files)) = self.model {
+            if let Some((n, text)) = files.iter().find(|(n, _)| *n == name) {
+                return Ok((
+                    Path::new("<embedded>/configs").join(model).join(n),
+                    text.to_string(),
+                ));
+            }
         }
         embedded(name)
     }

@@ -61,6 +61,23 @@ fn zero_actions_reproduce_the_trial() {
     }
     assert!(m.peak_force_n > 100.0, "{m:?}");
     assert_eq!(m.peak_force_n, trial.metrics.peak_force_n);
+    // On the fitted default the head stays on the plate after the impact until the window's
+    // end (the damped grip does not rebound; docs/calibration.md, "The second strike").
+    assert!(
+        m.contact_time_s.is_some() && m.steps <= t.max_steps(),
+        "{m:?}"
+    );
+}
+
+/// An episode ends once the contact has settled, before the window's end, where the head
+/// leaves the plate: on the rigid hammer (`model = "stiff"`).
+#[test]
+fn an_episode_ends_when_the_contact_settles() {
+    let source = crate::config::ConfigSource::embedded()
+        .with_model("stiff")
+        .unwrap();
+    let t = TickTask::with_source(&source, TickOptions::default()).unwrap();
+    let (_, _, m) = run(&t, 5, |_| 0.0);
     assert!(
         m.contact_time_s.is_some() && m.steps < t.max_steps(),
         "{m:?}"

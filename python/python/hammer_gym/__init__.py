@@ -14,7 +14,7 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
   one decision per episode, the five parameters of the paper's controller for one strike.
 - :class:`hammer_gym.envs.FR3HammerPulseHeldEnv`, registered as
-  ``hammer_gym/FR3HammerPulseHeld-v0``: the same at a held force (a residual on P1, the force
+  ``hammer_gym/FR3HammerPulseHeld-v1``: the same at a held force (a residual on P1, the force
   in a band); :mod:`hammer_gym.train` trains it (PPO, SAC) and :mod:`hammer_gym.compare` sets
   B, P1, tuned and learned side by side.
 - :func:`experiment`: ``hammer experiment`` and ``hammer compare`` (the paper's experiments,
@@ -69,9 +69,10 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
     )
 # v1: the same environments on the model first fitted to the paper (configs/fitted_v1: the
-# first-order flight step); v2: on the refitted model with the converged flight step (the
-# embedded default).
-for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted")):
+# first-order flight step); v2: on the refitted model with the converged flight step
+# (configs/fitted_v2); v3: on the model fitted with joint 4's own gear friction (the embedded
+# default).
+for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted_v2"), ("v3", "fitted")):
     for _name, _entry, _vector in (
         (
             "FR3Hammer",
@@ -92,21 +93,29 @@ for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted")):
                 kwargs={"model": _model},
             )
 # The pulse environment at a held force (the strike planned at the target's speed, a residual on
-# P1, the band penalty), on the embedded (fitted) model.
-if "hammer_gym/FR3HammerPulseHeld-v0" not in gymnasium.registry:
-    gymnasium.register(
-        id="hammer_gym/FR3HammerPulseHeld-v0",
-        entry_point="hammer_gym.envs.pulse_held:FR3HammerPulseHeldEnv",
-        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseHeldVectorEnv",
-    )
-# The pulse chosen per target after a probe strike, on a task distribution (stiffness x10,
-# height, tilt, target force): learning that adapts.
-if "hammer_gym/FR3HammerPulseAdapt-v0" not in gymnasium.registry:
-    gymnasium.register(
-        id="hammer_gym/FR3HammerPulseAdapt-v0",
-        entry_point="hammer_gym.envs.pulse_adapt:FR3HammerPulseAdaptEnv",
-        vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseAdaptVectorEnv",
-    )
+# P1, the band penalty), and the pulse chosen per target after a probe strike on a task
+# distribution (stiffness x10, height, tilt, target force): learning that adapts. v0 on
+# configs/fitted_v2 (the default until 2026-12-18), v1 on the embedded default.
+for _version, _model in (("v0", "fitted_v2"), ("v1", "fitted")):
+    for _name, _entry, _vector in (
+        (
+            "FR3HammerPulseHeld",
+            "hammer_gym.envs.pulse_held:FR3HammerPulseHeldEnv",
+            "hammer_gym.pulse_vector:FR3HammerPulseHeldVectorEnv",
+        ),
+        (
+            "FR3HammerPulseAdapt",
+            "hammer_gym.envs.pulse_adapt:FR3HammerPulseAdaptEnv",
+            "hammer_gym.pulse_vector:FR3HammerPulseAdaptVectorEnv",
+        ),
+    ):
+        if f"hammer_gym/{_name}-{_version}" not in gymnasium.registry:
+            gymnasium.register(
+                id=f"hammer_gym/{_name}-{_version}",
+                entry_point=_entry,
+                vector_entry_point=_vector,
+                kwargs={"model": _model},
+            )
 
 __all__ = [
     "ConfigError",

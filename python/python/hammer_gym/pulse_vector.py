@@ -1,6 +1,6 @@
 """Native batching of ``FR3HammerPulse`` as a Gymnasium ``VectorEnv``.
 
-``gymnasium.make_vec("hammer_gym/FR3HammerPulse-v2", num_envs=N)`` returns
+``gymnasium.make_vec("hammer_gym/FR3HammerPulse-v3", num_envs=N)`` returns
 :class:`FR3HammerPulseVectorEnv`: N strikes run in Rust on all cores (rayon) with the GIL
 released, one call per step. An episode is one strike, so the batch resets in the same step
 (``AutoresetMode.SAME_STEP``): every step ends every sub-environment's episode
@@ -245,10 +245,10 @@ class FR3HammerPulseVectorEnv(_StrikeBatch):
 
 
 class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
-    """N ``FR3HammerPulseHeld-v0`` environments struck in parallel in Rust (rayon, GIL released).
+    """N ``FR3HammerPulseHeld-v1`` environments struck in parallel in Rust (rayon, GIL released).
 
     Same-step autoreset as :class:`FR3HammerPulseVectorEnv`; sub-environment ``i`` reset with
-    ``seed + i`` draws the episodes of a single ``FR3HammerPulseHeld-v0`` reset with ``seed + i``
+    ``seed + i`` draws the episodes of a single ``FR3HammerPulseHeld-v1`` reset with ``seed + i``
     and strikes them bit for bit alike. The rewards and the force terms are the single
     environment's (:meth:`FR3HammerPulseHeldEnv.force_terms`); ``set_multiplier`` sets the
     Lagrangian multiplier of ``constraint="lagrangian"``.
@@ -257,7 +257,7 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
         num_envs: number of sub-environments.
         autoreset_mode: only ``"same_step"``.
         render_mode: only None.
-        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v0``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v1``.
     """
 
     def __init__(
@@ -313,19 +313,19 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
 
 
 class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
-    """N ``FR3HammerPulseAdapt-v0`` environments struck in parallel in Rust (rayon, GIL released).
+    """N ``FR3HammerPulseAdapt-v1`` environments struck in parallel in Rust (rayon, GIL released).
 
     Same-step autoreset as :class:`FR3HammerPulseVectorEnv`: each step strikes every
     sub-environment's target with its action, draws the next targets and runs their probes (a
     second batched strike), so one step costs two strikes per sub-environment. Sub-environment
-    ``i`` reset with ``seed + i`` reproduces a single ``FR3HammerPulseAdapt-v0`` reset with
+    ``i`` reset with ``seed + i`` reproduces a single ``FR3HammerPulseAdapt-v1`` reset with
     ``seed + i``, bit for bit.
 
     Args:
         num_envs: number of sub-environments.
         autoreset_mode: only ``"same_step"``.
         render_mode: only None.
-        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v0``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v1``.
     """
 
     def __init__(

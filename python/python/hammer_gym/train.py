@@ -2,17 +2,17 @@
 
 Two environments (``--env``), each with its own defaults:
 
-- ``pulse`` (default): ``FR3HammerPulseHeld-v0``, one strike per step at a held force: the pulse
+- ``pulse`` (default): ``FR3HammerPulseHeld-v1``, one strike per step at a held force: the pulse
   and the lift-up as a residual on P1, the strike planned at the target's speed (``--speed-action``:
   the speed as a sixth action), the force held in a +-1 % band (``--constraint``: ``band``,
   ``lagrangian`` or ``soft``). Target: P1's own force unless ``--target-force``. The native
   batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
-- ``adapt``: ``FR3HammerPulseAdapt-v0``, one strike on a drawn target (stiffness x10, height,
+- ``adapt``: ``FR3HammerPulseAdapt-v1``, one strike on a drawn target (stiffness x10, height,
   tilt, target force) after a probe strike: the policy adapts the pulse, lift-up and speed to
   what the probe shows (:class:`hammer_gym.sb3.PulseAdaptVecEnv`). No single preset can stand
   for it: ``python -m hammer_gym.adapt --learned OUT/best_model.zip`` compares it with B, P1,
   the best fixed pulse and per-draw tuned pulses on seeded draws.
-- ``tick``: ``FR3Hammer-v2``, an extra joint-7 torque every 1 kHz tick on top of preset B
+- ``tick``: ``FR3Hammer-v3``, an extra joint-7 torque every 1 kHz tick on top of preset B
   (:class:`hammer_gym.sb3.HammerVecEnv`), the learned torques exported as a table pulse.
 
 ``--algo ppo`` or ``sac`` (Stable-Baselines3, one torch thread, CPU). Every ``--eval-every``
@@ -174,8 +174,8 @@ def _figures(runs: list[tuple[float, dict[str, Any]]]) -> dict[str, Any]:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m hammer_gym.train",
-        description="PPO or SAC on FR3HammerPulseHeld-v0 (--env pulse, default: the strike at a "
-        "held force) or FR3Hammer-v2 (--env tick); exports the learned controller as a preset "
+        description="PPO or SAC on FR3HammerPulseHeld-v1 (--env pulse, default: the strike at a "
+        "held force) or FR3Hammer-v3 (--env tick); exports the learned controller as a preset "
         "for `hammer compare`. Unset flags take their environment's defaults "
         f"(pulse: {DEFAULTS['pulse']}; tick: {DEFAULTS['tick']}).",
     )
@@ -206,7 +206,7 @@ def _parser() -> argparse.ArgumentParser:
         "--constraint",
         choices=["band", "lagrangian", "soft"],
         default="band",
-        help="pulse: how the force is held (FR3HammerPulseHeld-v0's constraint)",
+        help="pulse: how the force is held (FR3HammerPulseHeld-v1's constraint)",
     )
     p.add_argument("--band", type=float, default=0.01, help="pulse: free relative half-width")
     p.add_argument(
@@ -352,7 +352,7 @@ def _train(args: argparse.Namespace) -> int:
             venv: Any = PulseAdaptVecEnv(d["num_envs"], **options)
             eval_env: Any = FR3HammerPulseAdaptEnv(**(options | {"target_weight": EVAL_WEIGHT}))
             run_eval = evaluate_pulse
-            env_id = "hammer_gym/FR3HammerPulseAdapt-v0"
+            env_id = "hammer_gym/FR3HammerPulseAdapt-v1"
         elif pulse:
             from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
@@ -366,14 +366,14 @@ def _train(args: argparse.Namespace) -> int:
             }
             eval_env = FR3HammerPulseHeldEnv(**eval_options)
             run_eval = evaluate_pulse
-            env_id = "hammer_gym/FR3HammerPulseHeld-v0"
+            env_id = "hammer_gym/FR3HammerPulseHeld-v1"
         else:
             from hammer_gym.envs import FR3HammerEnv
 
             venv = HammerVecEnv(d["num_envs"], **options)
             eval_env = FR3HammerEnv(**(options | {"sensor_noise": True}))
             run_eval = evaluate
-            env_id = "hammer_gym/FR3Hammer-v2"
+            env_id = "hammer_gym/FR3Hammer-v3"
     except (ValueError, TypeError, FileNotFoundError, HammerError) as e:
         # A bad option or config: the environment's own message names it; nothing is written.
         print(f"hammer_gym.train: {e}")

@@ -70,7 +70,7 @@ SHARED_DOC = """\
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |
 | ``experiment`` | str | "exp2" | the setting: ``"exp1"``-``"exp3"`` or an experiment file |
 | ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |
-| ``model`` | str | "stiff" (v0), "fitted_v1" (v1), "fitted" (v2) | the embedded model |"""
+| ``model`` | str | "stiff" (v0), "fitted_v1" (v1), "fitted_v2" (v2), "fitted" (v3) | the embedded model |"""
 
 
 def task_options(
@@ -192,10 +192,15 @@ def check_unknown(env: str, unknown: dict[str, Any], known: Sequence[str]) -> No
         )
 
 
-# The version-history entries both environments share (the models of -v2 and -v1).
+# The version-history entries both environments share (the models of -v3, -v2 and -v1).
 MODEL_VERSIONS_DOC = """\
-- v2: the dynamics of the refitted model (``model="fitted"``, the embedded default of the
-  CLI): the grip integrated by the trapezoidal rule in flight and the flight stepped finely
+- v3: the dynamics of the model fitted with joint 4's gear friction as its own parameter and
+  Exp 1's B at joint 4 among the fitted targets (``model="fitted"``, the embedded default of
+  the CLI since 2026-12-18): joint 4's mesh friction 0.116, the other joints' 0.020, the grip
+  303 N m/rad and 2.03 N m s/rad, joint 7's sensor at 7,820 N m/rad, the strike posture
+  (``docs/calibration.md``). Spaces and reward unchanged.
+- v2: the dynamics of the refitted model (``model="fitted_v2"``, ``configs/fitted_v2``, the
+  default until 2026-12-18): the grip integrated by the trapezoidal rule in flight and the flight stepped finely
   for 20 ms after every contact, where the pulse's effect converges (it was overstated by
   about 2.5 points), and the parameters fitted again on that step (grip 330 N m/rad and
   0.259 N m s/rad, joint 7's sensor at 8,760 N m/rad, the strike posture;

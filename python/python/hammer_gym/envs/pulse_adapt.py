@@ -1,4 +1,4 @@
-"""``hammer_gym/FR3HammerPulseAdapt-v0``: one pulse per target, chosen after a probe strike."""
+"""``hammer_gym/FR3HammerPulseAdapt-v1``: one pulse per target, chosen after a probe strike."""
 
 from __future__ import annotations
 
@@ -99,7 +99,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
     ## Action Space
 
     ``Box(-1, 1, (6,), float32)``: actions 0-4 a residual on ``center`` (default P1's values)
-    over ``hammer tune``'s box (``FR3HammerPulseHeld-v0``'s table: 0 is the centre, -1 and +1
+    over ``hammer tune``'s box (``FR3HammerPulseHeld-v1``'s table: 0 is the centre, -1 and +1
     the bounds; ``center`` may be the best fixed pulse of ``python -m hammer_gym.adapt``, so
     that a fresh policy starts there and learns what to change per target); action 5 the speed as a
     ratio in [0.8, 1.2] to the *start speed* (the plan's speed scaled by target / the probe's
@@ -114,7 +114,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     ## Rewards
 
-    As ``FR3HammerPulseHeld-v0``'s band: ``r = -sum_j peak_j / tau_max_j - lambda max(0, e -
+    As ``FR3HammerPulseHeld-v1``'s band: ``r = -sum_j peak_j / tau_max_j - lambda max(0, e -
     b)`` with ``e = |F - F*| / F*``, ``b = band`` (0.01) and ``lambda = target_weight`` (10).
 
     ## Starting State, Episode End
@@ -128,7 +128,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     At reset: the draw (``seed``, ``stiffness_scale``, ``height_offset_m``,
     ``inclination_offset_deg``, ``target_force_N``) and the probe's figures (``probe_*``).
-    After the step: ``FR3HammerPulseHeld-v0``'s keys and the draw.
+    After the step: ``FR3HammerPulseHeld-v1``'s keys and the draw.
 
     ## Arguments
 
@@ -146,7 +146,9 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     ## Version History
 
-    - v0: initial version.
+    - v1: on the model fitted with joint 4's own gear friction (``model="fitted"``, the CLI's
+      default since 2026-12-18). Spaces, reward and distribution unchanged.
+    - v0: initial version (``model="fitted_v2"`` since v1 was registered).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}  # noqa: RUF012
@@ -173,7 +175,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
             "target_force_range_N", "center", "band", "target_weight", "tau_weight",
             "reward_joints", "experiment", "model", "config_dir", "render_mode",
         ]  # fmt: skip
-        check_unknown("FR3HammerPulseAdapt-v0", unknown, known)
+        check_unknown("FR3HammerPulseAdapt", unknown, known)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         self._init_band(band, target_weight)

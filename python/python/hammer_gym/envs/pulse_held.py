@@ -1,4 +1,4 @@
-"""``hammer_gym/FR3HammerPulseHeld-v0``: the paper's pulse and lift-up at a held force."""
+"""``hammer_gym/FR3HammerPulseHeld-v1``: the paper's pulse and lift-up at a held force."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> npt.NDArray[np.float6
 class BandPenalty:
     """The force held in a band: ``r_force = -multiplier max(0, |e| - band)`` with the relative
     error ``e = (F - F*) / F*`` (free within the band, an exact penalty outside it). Shared by
-    ``FR3HammerPulseHeld-v0`` and ``FR3HammerPulseAdapt-v0``; the multiplier is the penalty
+    ``FR3HammerPulseHeld-v1`` and ``FR3HammerPulseAdapt-v1``; the multiplier is the penalty
     weight, or the Lagrangian's that the trainer adapts (:meth:`set_multiplier`)."""
 
     band: float
@@ -101,7 +101,7 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
 
     ## Description
 
-    As ``FR3HammerPulse-v2`` (the paper's controller, experiment ``exp2``, the fitted model):
+    As ``FR3HammerPulse-v3`` (the paper's controller, experiment ``exp2``, the fitted model):
     before the strike the agent picks the pulse of Eq. (14) and the lift-up of Eq. (25), and
     ``step`` runs the whole strike. Two things differ, so that the delivered force is a
     constraint the user sets and not a quantity the agent trades for torque:
@@ -188,12 +188,14 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
 
     ## Version History
 
-    - v0: initial version: the force held as a constraint, the strike planned at the target's
-      speed, the action a residual on P1 over ``hammer tune``'s bounds (``T_margin`` may be
-      negative), the band penalty (optionally the speed in the action, a Lagrangian
-      multiplier); the default target P1's own force; on the model the CLI embeds
-      (``model="fitted"``). The defaults were chosen against the alternatives measured in
-      ``docs/python.md`` ("Equal force, learnable"). A new id rather than ``FR3HammerPulse-v3``:
+    - v1: on the model fitted with joint 4's own gear friction (``model="fitted"``, the CLI's
+      default since 2026-12-18; ``FR3HammerPulse-v3``'s). Spaces, reward and defaults unchanged.
+    - v0: initial version (``model="fitted_v2"`` since v1 was registered): the force held as a
+      constraint, the strike planned at the target's speed, the action a residual on P1 over
+      ``hammer tune``'s bounds (``T_margin`` may be negative), the band penalty (optionally the
+      speed in the action, a Lagrangian multiplier); the default target P1's own force; on the
+      model the CLI embedded then. The defaults were chosen against the alternatives measured in
+      ``docs/python.md`` ("Equal force, learnable"). A new id rather than a new ``FR3HammerPulse``:
       the spaces, the reward and the default target differ from ``FR3HammerPulse``'s.
     """
 
@@ -226,7 +228,7 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
             "sensor_noise", "randomize", "height_offset_m", "inclination_deg",
             "stiffness_scale_range", "render_mode",
         ]  # fmt: skip
-        check_unknown("FR3HammerPulseHeld-v0", unknown, known)
+        check_unknown("FR3HammerPulseHeld", unknown, known)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         if constraint not in CONSTRAINTS:
