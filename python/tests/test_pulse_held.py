@@ -160,14 +160,14 @@ def test_the_batch_equals_single_environments_and_sb3() -> None:
 def test_each_version_keeps_its_model(name: str) -> None:
     """v0 runs ``model="fitted_v2"`` (the default until v1), v1 the embedded default."""
 
-    def first_step(env_id: str, **kwargs: object) -> dict[str, object]:
-        env = gym.make(env_id, **kwargs)
+    def first_step(env_id: str, model: str | None = None) -> dict[str, object]:
+        env = gym.make(env_id) if model is None else gym.make(env_id, model=model)
         env.reset(seed=3)
         info: dict[str, object] = env.step(np.zeros(env.action_space.shape, np.float32))[4]
         return info
 
     v0 = first_step(f"hammer_gym/{name}-v0")
     v1 = first_step(f"hammer_gym/{name}-v1")
-    assert first_step(f"hammer_gym/{name}-v1", model="fitted_v2")["peak_tau_Nm"] == v0["peak_tau_Nm"]
-    assert first_step(f"hammer_gym/{name}-v0", model="fitted")["peak_tau_Nm"] == v1["peak_tau_Nm"]
+    assert first_step(f"hammer_gym/{name}-v1", "fitted_v2")["peak_tau_Nm"] == v0["peak_tau_Nm"]
+    assert first_step(f"hammer_gym/{name}-v0", "fitted")["peak_tau_Nm"] == v1["peak_tau_Nm"]
     assert v0["peak_tau_Nm"] != v1["peak_tau_Nm"]

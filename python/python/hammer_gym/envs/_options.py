@@ -70,7 +70,7 @@ SHARED_DOC = """\
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |
 | ``experiment`` | str | "exp2" | the setting: ``"exp1"``-``"exp3"`` or an experiment file |
 | ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |
-| ``model`` | str | "stiff" (v0), "fitted_v1" (v1), "fitted_v2" (v2), "fitted" (v3) | the embedded model |"""
+| ``model`` | str | "stiff" (v0), "fitted_v1", "fitted_v2", "fitted" (v3) | the embedded model |"""
 
 
 def task_options(
@@ -200,10 +200,10 @@ MODEL_VERSIONS_DOC = """\
   303 N m/rad and 2.03 N m s/rad, joint 7's sensor at 7,820 N m/rad, the strike posture
   (``docs/calibration.md``). Spaces and reward unchanged.
 - v2: the dynamics of the refitted model (``model="fitted_v2"``, ``configs/fitted_v2``, the
-  default until 2026-12-18): the grip integrated by the trapezoidal rule in flight and the flight stepped finely
-  for 20 ms after every contact, where the pulse's effect converges (it was overstated by
-  about 2.5 points), and the parameters fitted again on that step (grip 330 N m/rad and
-  0.259 N m s/rad, joint 7's sensor at 8,760 N m/rad, the strike posture;
+  default until 2026-12-18): the grip integrated by the trapezoidal rule in flight and the
+  flight stepped finely for 20 ms after every contact, where the pulse's effect converges (it
+  was overstated by about 2.5 points), and the parameters fitted again on that step (grip 330
+  N m/rad and 0.259 N m s/rad, joint 7's sensor at 8,760 N m/rad, the strike posture;
   ``docs/calibration.md``). Spaces and reward unchanged.
 - v1: the dynamics of the model first fitted to the paper (``model="fitted_v1"``,
   ``configs/fitted_v1``): the hammer held in the gripper as an eighth coordinate, joint 7's
