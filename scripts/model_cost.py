@@ -1,7 +1,7 @@
 """What each embedded model costs per strike: ``hammer_gym.simulate`` (the 1.15 s PD strike of
-``hammer simulate``) on the default (``FR3Hammer-v2``'s model), ``configs/fitted_v1`` (-v1's, the
-first-order flight step without the ringing steps) and ``configs/stiff`` (-v0's, the rigid
-hammer), interleaved in one process; the minimum wall time of ``--rounds`` x ``--repeats``
+``hammer simulate``) on the default (``FR3Hammer-v3``'s model), ``configs/fitted_v2`` (-v2's),
+``configs/fitted_v1`` (-v1's, the first-order flight step without the ringing steps) and
+``configs/stiff`` (-v0's, the rigid hammer), interleaved in one process; the minimum wall time of ``--rounds`` x ``--repeats``
 strikes each, and the ratios. A benchmark, not a test: run it on a quiet machine.
 
     python scripts/model_cost.py [--rounds 3] [--repeats 15]
@@ -14,7 +14,8 @@ import time
 
 import hammer_gym
 
-MODELS = {"default (v2)": None, "configs/fitted_v1 (v1)": "configs/fitted_v1",
+MODELS = {"default (v3)": None, "configs/fitted_v2 (v2)": "configs/fitted_v2",
+          "configs/fitted_v1 (v1)": "configs/fitted_v1",
           "configs/stiff (v0)": "configs/stiff"}  # fmt: skip
 
 
