@@ -135,6 +135,25 @@ fn the_fitted_model_reproduces_the_paper_s_baselines_and_directions() {
     assert!(rel(p1.force.0, b.force.0) < 0.1);
 }
 
+/// An embedded model's files are named by that model in labels and errors, and the default's
+/// files come through where the model has none.
+#[test]
+fn each_embedded_model_names_its_own_files() {
+    for model in ["fitted_v2", "fitted_v1", "stiff"] {
+        let source = ConfigSource::embedded().with_model(model).unwrap();
+        let (label, _) = source.read("gearbox.toml").unwrap();
+        assert_eq!(
+            label,
+            std::path::Path::new("<embedded>/configs")
+                .join(model)
+                .join("gearbox.toml")
+        );
+    }
+    let (label, text) = fitted_v2().read("fr3.toml").unwrap();
+    assert_eq!(text, ConfigSource::embedded().read("fr3.toml").unwrap().1);
+    assert!(!label.to_string_lossy().contains("fitted_v2"), "{label:?}");
+}
+
 /// `model = "fitted_v1"` (`configs/fitted_v1`, `FR3Hammer-v1`'s model) and `model =
 /// "fitted_v2"` (`configs/fitted_v2`, `FR3Hammer-v2`'s) keep the earlier defaults (v1 its
 /// first-order flight step): their experiments give the figures the docs quoted for them (5
