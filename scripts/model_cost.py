@@ -1,8 +1,9 @@
 """What each embedded model costs per strike: ``hammer_gym.simulate`` (the 1.15 s PD strike of
 ``hammer simulate``) on the default (``FR3Hammer-v3``'s model), ``configs/fitted_v2`` (-v2's),
 ``configs/fitted_v1`` (-v1's, the first-order flight step without the ringing steps) and
-``configs/stiff`` (-v0's, the rigid hammer), interleaved in one process; the minimum wall time of ``--rounds`` x ``--repeats``
-strikes each, and the ratios. A benchmark, not a test: run it on a quiet machine.
+``configs/stiff`` (-v0's, the rigid hammer), interleaved in one process; the minimum wall time
+of ``--rounds`` x ``--repeats`` strikes each, and the ratios. A benchmark, not a test: run it
+on a quiet machine.
 
     python scripts/model_cost.py [--rounds 3] [--repeats 15]
 """

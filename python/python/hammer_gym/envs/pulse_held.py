@@ -183,7 +183,7 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
     | ``reward_joints``, ``tau_weight``, ``sensor_noise`` | | | as ``FR3HammerPulse-v1`` |
     | ``randomize`` and its ranges | | | as ``FR3HammerPulse-v1`` |
 
-    ``target_force_N=None`` holds the base preset's own force (P1's, 1311.2 N on the default
+    ``target_force_N=None`` holds the base preset's own force (P1's, 1306.7 N on the default
     model: equal force to P1).
 
     ## Version History
