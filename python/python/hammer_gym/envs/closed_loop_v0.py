@@ -12,7 +12,7 @@ from hammer_gym.envs.tick_v0 import FR3HammerEnv
 
 __all__ = ["CLOSED_LOOP_DEFAULTS", "FR3HammerClosedLoopEnv", "closed_loop_options"]
 
-# The keyword arguments FR3HammerClosedLoop-v0 sets beside FR3Hammer-v2's (a keyword argument
+# The keyword arguments FR3HammerClosedLoop-v0 sets beside FR3Hammer-v3's (a keyword argument
 # overrides each): joints 2, 4, 7 acted on, the reaction-window peaks of joints 4 and 7 in the
 # reward with equal weight per N m (joint 4's term x 87/12), the force held in a +-1 % band with
 # an exact penalty of weight 10 outside it (FR3HammerPulseHeld-v0's formulation).
@@ -69,12 +69,12 @@ class FR3HammerClosedLoopEnv(FR3HammerEnv):
 
     ## Description
 
-    :class:`FR3HammerEnv` (``FR3Hammer-v2``'s fitted model, preset B) with
-    ``action_joints=(2, 4, 7)``: joint 7's extra torque acts over the whole window, as in
-    ``FR3Hammer-v2`` (the pre-impact pulse), and joints 2 and 4 add theirs from the M2 -> M3
-    switch (the contact) on, on top of Eq. (25)'s lift-up command. Every command goes through
-    the torque interface (torque limit, 1 N m per tick rate limiter). The learning target is
-    the reaction of joint 4 as well as joint 7's, at the force B delivers.
+    :class:`FR3HammerEnv` (``FR3Hammer-v3``'s model, the embedded default ``model="fitted"``,
+    preset B) with ``action_joints=(2, 4, 7)``: joint 7's extra torque acts over the whole
+    window, as in ``FR3Hammer-v3`` (the pre-impact pulse), and joints 2 and 4 add theirs from
+    the M2 -> M3 switch (the contact) on, on top of Eq. (25)'s lift-up command. Every command
+    goes through the torque interface (torque limit, 1 N m per tick rate limiter). The learning
+    target is the reaction of joint 4 as well as joint 7's, at the force B delivers.
 
     ## Action Space
 
@@ -83,7 +83,7 @@ class FR3HammerClosedLoopEnv(FR3HammerEnv):
 
     ## Observation Space
 
-    ``Box((36,), float32)``: ``FR3Hammer-v2``'s 32 entries, then ``tau_cmd2``, ``extra_tau2``,
+    ``Box((36,), float32)``: ``FR3Hammer-v3``'s 32 entries, then ``tau_cmd2``, ``extra_tau2``,
     ``tau_cmd4``, ``extra_tau4`` (N m: the joint's command after the torque interface and the
     agent's last extra torque on it, zero before the switch); ``(40,)`` with ``privileged_obs``.
 
