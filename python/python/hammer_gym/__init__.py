@@ -68,52 +68,32 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
     )
-# v1: the same environments on the model first fitted to the paper (configs/fitted_v1: the
-# first-order flight step); v2: on the refitted model with the converged flight step
-# (configs/fitted_v2); v3: on the model fitted with joint 4's own gear friction (the embedded
-# default).
-for _version, _model in (("v1", "fitted_v1"), ("v2", "fitted_v2"), ("v3", "fitted")):
-    for _name, _entry, _vector in (
-        (
-            "FR3Hammer",
-            "hammer_gym.envs.tick_v0:FR3HammerEnv",
-            "hammer_gym.vector:FR3HammerVectorEnv",
-        ),
-        (
-            "FR3HammerPulse",
-            "hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
-            "hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
-        ),
-    ):
+# The environments by model, (id, entry point, vector entry point, ((version, model), ...)).
+# FR3Hammer and FR3HammerPulse: v1 on the model first fitted to the paper (configs/fitted_v1:
+# the first-order flight step), v2 on the refit with the converged flight step
+# (configs/fitted_v2), v3 on the fit with joint 4's own gear friction (the embedded default).
+# The pulse at a held force (the strike planned at the target's speed, a residual on P1, the
+# band penalty) and the pulse chosen per target after a probe strike on a task distribution
+# (stiffness x10, height, tilt, target force: learning that adapts): v0 on configs/fitted_v2
+# (the default until 2026-12-18), v1 on the embedded default.
+_FITS = (("v1", "fitted_v1"), ("v2", "fitted_v2"), ("v3", "fitted"))
+_HELD = (("v0", "fitted_v2"), ("v1", "fitted"))
+_BY_MODEL = (
+    ("FR3Hammer", "envs.tick_v0:FR3HammerEnv", "vector:FR3HammerVectorEnv", _FITS),
+    ("FR3HammerPulse", "envs.pulse_v0:FR3HammerPulseEnv", "pulse_vector:FR3HammerPulseVectorEnv",
+     _FITS),
+    ("FR3HammerPulseHeld", "envs.pulse_held:FR3HammerPulseHeldEnv",
+     "pulse_vector:FR3HammerPulseHeldVectorEnv", _HELD),
+    ("FR3HammerPulseAdapt", "envs.pulse_adapt:FR3HammerPulseAdaptEnv",
+     "pulse_vector:FR3HammerPulseAdaptVectorEnv", _HELD),
+)  # fmt: skip
+for _name, _entry, _vector, _versions in _BY_MODEL:
+    for _version, _model in _versions:
         if f"hammer_gym/{_name}-{_version}" not in gymnasium.registry:
             gymnasium.register(
                 id=f"hammer_gym/{_name}-{_version}",
-                entry_point=_entry,
-                vector_entry_point=_vector,
-                kwargs={"model": _model},
-            )
-# The pulse environment at a held force (the strike planned at the target's speed, a residual on
-# P1, the band penalty), and the pulse chosen per target after a probe strike on a task
-# distribution (stiffness x10, height, tilt, target force): learning that adapts. v0 on
-# configs/fitted_v2 (the default until 2026-12-18), v1 on the embedded default.
-for _version, _model in (("v0", "fitted_v2"), ("v1", "fitted")):
-    for _name, _entry, _vector in (
-        (
-            "FR3HammerPulseHeld",
-            "hammer_gym.envs.pulse_held:FR3HammerPulseHeldEnv",
-            "hammer_gym.pulse_vector:FR3HammerPulseHeldVectorEnv",
-        ),
-        (
-            "FR3HammerPulseAdapt",
-            "hammer_gym.envs.pulse_adapt:FR3HammerPulseAdaptEnv",
-            "hammer_gym.pulse_vector:FR3HammerPulseAdaptVectorEnv",
-        ),
-    ):
-        if f"hammer_gym/{_name}-{_version}" not in gymnasium.registry:
-            gymnasium.register(
-                id=f"hammer_gym/{_name}-{_version}",
-                entry_point=_entry,
-                vector_entry_point=_vector,
+                entry_point=f"hammer_gym.{_entry}",
+                vector_entry_point=f"hammer_gym.{_vector}",
                 kwargs={"model": _model},
             )
 
