@@ -127,8 +127,8 @@ fn joints(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
 
 /// Parses `dict` into the shared options (starting from `defaults`) and, for the tick
 /// environment (`tick = Some(..)`), its own options; returns them with the config source
-/// (`model`: the embedded model, "fitted" by default, "fitted_v2", "fitted_v1" or "stiff"; `config_dir`: a directory of
-/// config files overriding it, file by file). Keys of the other environment and unknown keys raise
+/// (`model`: the embedded model, "fitted" by default, "fitted_v2", "fitted_v1" or "stiff";
+/// `config_dir`: a directory of config files overriding it, file by file). Keys of the other environment and unknown keys raise
 /// `TypeError` with the accepted keys.
 pub fn parse(
     dict: Option<&Bound<'_, PyDict>>,

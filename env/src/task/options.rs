@@ -346,13 +346,15 @@ impl TaskSetup {
     }
 
     /// The reward of a finished strike with the peaks `peak_tau` (N m), the peak force (N) and
-    /// the delivered impulse (N s) in episode `ep`.
+    /// the delivered impulse (N s) in episode `ep`, the target term free within a relative
+    /// `band` (0: none; [`RewardWeights::terms`]).
     pub fn final_terms(
         &self,
         peak_tau: &[f64; DOF],
         peak_force_n: f64,
         impulse_ns: f64,
         ep: &Episode,
+        band: f64,
     ) -> RewardTerms {
         let achieved = match self.options.target_kind {
             TargetKind::Force => peak_force_n,
@@ -360,6 +362,6 @@ impl TaskSetup {
         };
         self.options
             .reward
-            .terms(peak_tau, &self.tau_max(), achieved, ep.target)
+            .terms(peak_tau, &self.tau_max(), achieved, ep.target, band)
     }
 }

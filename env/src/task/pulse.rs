@@ -397,6 +397,7 @@ impl PulseTask {
             metrics.peak_force_n,
             metrics.impulse_ns,
             ep,
+            0.0,
         );
         if !reward.total().is_finite() {
             return Err(Error::Diverged {

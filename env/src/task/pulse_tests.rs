@@ -141,10 +141,24 @@ fn reward_terms_sum_to_the_reward() {
         &[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0],
         900.0,
         1000.0,
+        0.0,
     );
     assert!((r.tau - -2.0 * (0.1 + 0.5)).abs() < 1e-12);
     assert!((r.target - -0.05).abs() < 1e-12);
     assert_eq!(r.total(), r.tau + r.target);
+    // With a free band of 4 % the 10 % error costs 6 %, and an error inside the band nothing.
+    let banded = |achieved: f64| {
+        w.terms(
+            &peak,
+            &[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0],
+            achieved,
+            1000.0,
+            0.04,
+        )
+    };
+    assert!((banded(900.0).target - -0.5 * 0.06).abs() < 1e-12);
+    assert_eq!(banded(1030.0).target, 0.0);
+    assert_eq!(banded(900.0).tau, r.tau);
 }
 
 /// The P1 action reproduces the experiment's P1 trial exactly (same code path, no noise).

@@ -11,7 +11,9 @@ use crate::model::DOF;
 /// `reward_tau = -w_tau * sum_{j in joints} peak|tau_J - g|_j / tau_max_j` (the FR3 torque
 /// limits, 87 N m for joints 1-4 and 12 N m for 5-7) and
 /// `reward_target = -w_target * |achieved - target| / target` (the peak force or the delivered
-/// impulse; Python names it `reward_force` or `reward_impulse`).
+/// impulse; Python names it `reward_force` or `reward_impulse`), or with a free band of relative
+/// half-width `band > 0` (`FR3HammerPulseHeld-v1`'s penalty)
+/// `-w_target * max(0, |achieved - target| / target - band)`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RewardWeights {
     /// Weight of the joint-torque term (default 1).
@@ -79,22 +81,29 @@ impl RewardWeights {
     }
 
     /// The terms for the peaks `peak_tau` (N m, per joint), the scales `tau_max` (N m), the
-    /// achieved value and the target (peak force in N or impulse in N s).
+    /// achieved value and the target (peak force in N or impulse in N s), the target term free
+    /// within a relative `band` (0: none).
     pub fn terms(
         &self,
         peak_tau: &[f64; DOF],
         tau_max: &[f64],
         achieved: f64,
         target: f64,
+        band: f64,
     ) -> RewardTerms {
         let tau: f64 = self
             .joints
             .iter()
             .map(|&j| peak_tau[j - 1] / tau_max[j - 1])
             .sum();
+        let target = if band > 0.0 {
+            -self.w_target * ((achieved - target).abs() / target - band).max(0.0)
+        } else {
+            -self.w_target * (achieved - target).abs() / target
+        };
         RewardTerms {
             tau: -self.w_tau * tau,
-            target: -self.w_target * (achieved - target).abs() / target,
+            target,
         }
     }
 }

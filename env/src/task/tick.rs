@@ -590,19 +590,16 @@ impl TickTask {
             e.done = true;
             let m = e.trial.metrics();
             let impulse_ns = e.trial.impulse();
-            let band = self.options.target_band;
-            reward.target = if band > 0.0 {
-                let achieved = match self.target_kind() {
-                    TargetKind::Force => m.peak_force_n,
-                    TargetKind::Impulse => impulse_ns,
-                };
-                let error = (achieved - e.ep.target).abs() / e.ep.target;
-                -opts.reward.w_target * (error - band).max(0.0)
-            } else {
-                self.setup
-                    .final_terms(&m.peak_tau_nm, m.peak_force_n, impulse_ns, &e.ep)
-                    .target
-            };
+            reward.target = self
+                .setup
+                .final_terms(
+                    &m.peak_tau_nm,
+                    m.peak_force_n,
+                    impulse_ns,
+                    &e.ep,
+                    self.options.target_band,
+                )
+                .target;
             metrics = Some(TickMetrics {
                 peak_tau_nm: m.peak_tau_nm,
                 peak_tau_reaction_nm: *e.trial.reaction_peaks(),

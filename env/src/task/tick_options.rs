@@ -42,7 +42,7 @@ pub struct TickOptions {
     /// `j`'s peak growth counts `joint_weights[j - 1] / tau_max_j` per N m.
     pub joint_weights: [f64; DOF],
     /// Relative half-width of the target's free band (default 0: the target term is
-    /// `-w_target |X - X*| / X*`). Above 0 the term is `FR3HammerPulseHeld-v0`'s band penalty,
+    /// `-w_target |X - X*| / X*`). Above 0 the term is `FR3HammerPulseHeld-v1`'s band penalty,
     /// `-w_target max(0, |X - X*| / X* - band)`: free within the band, exact outside it (at
     /// most 0.5).
     pub target_band: f64,
