@@ -24,7 +24,9 @@ fn rel(x: f64, y: f64) -> f64 {
 
 /// The rapier reference's steps: rapier's own step is first order (a fast swing loses 3.9 % of
 /// its energy at 1 ms, 0.3 % at 0.1 ms), and with the grip there is no analytic free-flight path,
-/// so its coarse step is 0.1 ms; fine and contact steps are the defaults.
+/// so its coarse step is 0.1 ms; so is its contact step (the fitted default's head rests on the
+/// plate for about 60 ms after the impact: at the default 0.25 ms rapier's joint 4 moved by
+/// 2.8 % when every step was halved); the fine step is the default.
 fn rapier_steps(s: &mut Stepping) {
     s.integrator = Integrator::Rapier;
     s.coarse_dt = 1.0e-4;
@@ -239,12 +241,11 @@ fn exp2_trial(preset: &str, steps: impl Fn(&mut Stepping)) -> TrialResult {
 ///
 /// - rapier converges: its steps halved, force within 1 %, every joint within 2 %;
 /// - the reduced world with its flight step refined (`coarse_dt` / 4: two 125 us steps per
-///   quarter tick instead of two 0.5 ms steps per tick) agrees with rapier on every joint;
-/// - at its default steps, on the force and on joints 2 and 7 (with M3 a tick later, 4 %). Its
-///   first-order flight step is
-///   the remaining gap (the fine step and the held terms move it by under 0.3 %, the contact
-///   step by up to 1 %): the small peaks of joints 1, 3, 4 and 5 (2.6-7.6 N m) sit up to 6 %
-///   below rapier's, and move toward them as `coarse_dt` shrinks (docs/testing.md).
+///   quarter tick instead of two 0.5 ms steps per tick) and rapier's contact step (0.1 ms)
+///   agrees with rapier on every joint;
+/// - at its default steps, on the force and on joints 2 and 7 (with M3 a tick later, 4 %). The
+///   steps are the remaining gap: joint 4's small peaks (about 3 N m) sit 3 % below rapier's
+///   and move toward them as the flight and contact steps shrink (docs/testing.md).
 #[test]
 fn rapier_grip_agrees_with_the_reduced_world_in_experiment_2() {
     for preset in ["B", "P1"] {
