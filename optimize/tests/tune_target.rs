@@ -2,8 +2,8 @@
 //! target set to the peak force that P1 delivers, the tuned controller delivers that force within
 //! 2 % and its peak joint-7 torque is well below P1's: at least 10 % on the first fit
 //! (`model = "fitted_v1"`, where the criterion was set, and whose first-order flight step
-//! overstated the pulse's effect), at least 8 % on the embedded default (the refit on the
-//! converged flight step, where `hammer tune` reaches -8.9 %: docs/tuning.md). (On the stiff
+//! overstated the pulse's effect), at least 8 % on the embedded default (where `hammer tune`
+//! reaches -10.4 %, and -8.9 % on the previous default `fitted_v2`: docs/tuning.md). (On the stiff
 //! defaults the stiff sensor spring sets joint 7's peak and the tuner reaches about -3 %.)
 
 use hammer_env::config::ConfigSource;
