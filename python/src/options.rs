@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Keys both environments take.
-pub const TASK_KEYS: [&str; 18] = [
+pub const TASK_KEYS: [&str; 19] = [
     "target_force_N",
     "target_impulse_Ns",
     "target_force_range_N",
@@ -28,6 +28,7 @@ pub const TASK_KEYS: [&str; 18] = [
     "stiffness_scale_range",
     "sensor_noise",
     "privileged_obs",
+    "replan_resets_plate",
     "preset",
     "experiment",
     "config_dir",
@@ -182,6 +183,7 @@ pub fn parse(
             }
             "sensor_noise" => task.sensor_noise = get(k, &v, "a bool")?,
             "privileged_obs" => task.privileged_obs = get(k, &v, "a bool")?,
+            "replan_resets_plate" => task.replan_resets_plate = get(k, &v, "a bool")?,
             "preset" => task.preset = get(k, &v, "a preset name (str)")?,
             "experiment" => task.experiment = get(k, &v, "an experiment name (str)")?,
             "config_dir" => {

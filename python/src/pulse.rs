@@ -204,6 +204,12 @@ impl PulseEnvCore {
         self.task.base_speed()
     }
 
+    /// The plan's impact time ``T_h`` from the trial's start (s).
+    #[getter]
+    fn planned_impact_s(&self) -> f64 {
+        self.task.experiment().plan.timing.t_h
+    }
+
     /// Runs the episode's strike with the physical values ``values`` (5 floats: alpha N m,
     /// gamma 1/s, t_margin s, beta N, zeta 1/s) and, with ``speed_m_s``, replanned at that
     /// face speed (from rest); returns ``(obs, reward, terminated, info)`` as :meth:`step`

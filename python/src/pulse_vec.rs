@@ -84,8 +84,9 @@ impl PulseVecCore {
     /// Strikes every environment (actions (N, 5), real and finite) in parallel with the GIL
     /// released, then starts the next episodes with ``next_seeds`` (N ints; None: reset before
     /// striking again). Returns fresh arrays ``(obs (N, D) float32: the next episodes'; rewards
-    /// (3, N): reward, reward_tau, reward_target; peak_tau_Nm (N, 7); figures (2, N):
-    /// peak_force_N, impulse_Ns; params (N, 5): alpha, gamma, t_margin, beta, zeta in SI units;
+    /// (3, N): reward, reward_tau, reward_target; peak_tau_Nm (N, 7); figures (3, N):
+    /// peak_force_N, impulse_Ns, contact_time_s (the first contact from the trial's start; NaN
+    /// without contact); params (N, 5): alpha, gamma, t_margin, beta, zeta in SI units;
     /// seeds (N,) uint64: the struck episodes')``.
     #[pyo3(signature = (actions, next_seeds = None))]
     fn step<'py>(
@@ -158,7 +159,7 @@ impl PulseVecCore {
         let obs = PyArray2::<f32>::zeros(py, [n, d], false);
         let rewards = PyArray2::<f64>::zeros(py, [3, n], false);
         let peak = PyArray2::<f64>::zeros(py, [n, 7], false);
-        let figures = PyArray2::<f64>::zeros(py, [2, n], false);
+        let figures = PyArray2::<f64>::zeros(py, [3, n], false);
         let params = PyArray2::<f64>::zeros(py, [n, ACTION_DIM], false);
         let struck = PyArray1::<u64>::zeros(py, n, false);
         {
@@ -172,7 +173,8 @@ impl PulseVecCore {
             );
             let (reward, rest) = r.as_slice_mut()?.split_at_mut(n);
             let (reward_tau, reward_target) = rest.split_at_mut(n);
-            let (peak_force_n, impulse_ns) = f.as_slice_mut()?.split_at_mut(n);
+            let (peak_force_n, rest) = f.as_slice_mut()?.split_at_mut(n);
+            let (impulse_ns, contact_time_s) = rest.split_at_mut(n);
             let out = PulseVecOutput {
                 obs: o.as_slice_mut()?,
                 reward,
@@ -181,6 +183,7 @@ impl PulseVecCore {
                 peak_tau_nm: p.as_slice_mut()?,
                 peak_force_n,
                 impulse_ns,
+                contact_time_s,
                 params: q.as_slice_mut()?,
                 seeds: s.as_slice_mut()?,
             };

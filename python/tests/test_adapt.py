@@ -1,4 +1,4 @@
-"""``FR3HammerPulseAdapt-v1`` and ``python -m hammer_gym.adapt``: the draws cover the stated
+"""``FR3HammerPulseAdapt-v2`` and ``python -m hammer_gym.adapt``: the draws cover the stated
 distribution and are the same for every controller; the observation is the probe's; the batch
 (Gymnasium and SB3) equals single environments bit for bit; equal force holds for every
 baseline; the per-draw tuning never loses to its start; the comparison is seeded, its files
@@ -23,7 +23,7 @@ from hammer_gym.pulse_vector import FR3HammerPulseAdaptVectorEnv
 
 gym.register_envs(hammer_gym)
 
-ID = "hammer_gym/FR3HammerPulseAdapt-v1"
+ID = "hammer_gym/FR3HammerPulseAdapt-v2"
 
 
 @pytest.fixture(scope="module")
@@ -203,3 +203,37 @@ def test_a_centre_moves_action_zero_but_not_the_probe(env: FR3HammerPulseAdaptEn
         FR3HammerPulseAdaptEnv(center=[13.0, 220.0, 0.0027, 75.0, 110.0])
     with pytest.raises(ValueError, match="5 finite values"):
         FR3HammerPulseAdaptEnv(center=[1.0, 2.0])
+
+
+def test_the_probe_sees_the_drawn_height_and_old_ids_keep_their_strikes() -> None:
+    # v2: a strike (probe or policy's) meets the drawn plate, and the probe's contact time,
+    # the one signal of the height, is observed: a lower plate is met later.
+    env = FR3HammerPulseAdaptEnv()
+    assert env.obs_names[-1] == "probe_contact_ms" and env.observation_space.shape == (8,)
+    rows = []
+    for s in range(10):
+        obs, info = env.reset(seed=s)
+        t_contact = info["probe_contact_time_s"]
+        assert obs[7] == np.float32(1000.0 * (t_contact - env.planned_impact_s))
+        rows.append((info["height_offset_m"], float(obs[7])))
+    h, ms = np.array(rows).T
+    # The probe strikes at the plan's 0.65 m/s: about 1.5 ms later per mm lower.
+    slope = np.polyfit(h, ms, 1)[0]
+    assert -2.5e3 < slope < -1.2e3, slope
+    # v0 and v1 (their ids): seven observations; the probe (at the plan's own speed, not
+    # replanned) met the drawn plate there too, the policy's strike (replanned at its speed)
+    # the planned one (env/src/task/pulse_tests.rs checks the plates themselves).
+    old = gym.make("hammer_gym/FR3HammerPulseAdapt-v1").unwrapped
+    assert isinstance(old, FR3HammerPulseAdaptEnv)
+    assert old.observation_space.shape == (7,) and len(old.obs_names) == 7
+    obs_old, info = old.reset(seed=3)
+    assert abs(info["height_offset_m"]) > 0.002
+    obs_new, _ = env.reset(seed=3)
+    assert np.array_equal(obs_old, obs_new[:7])
+    action = np.zeros(6, dtype=np.float32)
+    *_, info_old = old.step(action)
+    *_, info_new = env.step(action)
+    assert info_old["speed_m_s"] == info_new["speed_m_s"]
+    assert info_old["contact_time_s"] != info_new["contact_time_s"]
+    with pytest.raises(TypeError, match="observe_contact_time: expected a bool"):
+        FR3HammerPulseAdaptEnv(observe_contact_time=1)  # type: ignore[arg-type]

@@ -26,7 +26,7 @@ from hammer_gym.vector import FR3HammerVectorEnv
 
 TICK_IDS = ["hammer_gym/FR3Hammer-v0", "hammer_gym/FR3Hammer-v3"]
 PULSE_IDS = ["hammer_gym/FR3HammerPulse-v0", "hammer_gym/FR3HammerPulse-v3"]
-HELD_IDS = ["hammer_gym/FR3HammerPulseHeld-v1"]
+HELD_IDS = ["hammer_gym/FR3HammerPulseHeld-v1", "hammer_gym/FR3HammerPulseHeld-v2"]
 INT64 = np.iinfo(np.int64)
 EnvFactory = Callable[..., gymnasium.Env[Any, Any]]
 

@@ -1,9 +1,11 @@
-"""``FR3HammerPulseHeld-v1``: the strike at a held force. Action 0 is P1 at the start speed (and, at
+"""``FR3HammerPulseHeld-v2``: the strike at a held force. Action 0 is P1 at the start speed (and, at
 P1's own force, the strike of ``-v1`` with P1's parameters, bit for bit); the speed entry
 restores force; the band reward's terms; wrong actions are exceptions saying what was expected
 and found; the native batch (Gymnasium and SB3) equals single environments bit for bit."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -17,7 +19,7 @@ from hammer_gym.pulse_vector import FR3HammerPulseHeldVectorEnv
 
 gym.register_envs(hammer_gym)
 
-ID = "hammer_gym/FR3HammerPulseHeld-v1"
+ID = "hammer_gym/FR3HammerPulseHeld-v2"
 
 
 @pytest.fixture(scope="module")
@@ -171,3 +173,26 @@ def test_each_version_keeps_its_model(name: str) -> None:
     assert first_step(f"hammer_gym/{name}-v1", "fitted_v2")["peak_tau_Nm"] == v0["peak_tau_Nm"]
     assert first_step(f"hammer_gym/{name}-v0", "fitted")["peak_tau_Nm"] == v1["peak_tau_Nm"]
     assert v0["peak_tau_Nm"] != v1["peak_tau_Nm"]
+
+
+def test_v2_strikes_the_drawn_plate_and_equals_v1_without_draws() -> None:
+    # With randomize and the speed in the action, v2's strike meets the drawn plate, v1's the
+    # planned one (each strike replanned at its speed: the bug v2 fixes); without the draws the
+    # two are one environment, bit for bit.
+    action = np.array([0.2, -0.1, 0.3, 0.0, 0.1, 0.05], dtype=np.float32)
+    drawn: dict[str, Any] = {"randomize": True, "speed_action": True, "height_offset_m": 0.01}
+    v1 = gym.make("hammer_gym/FR3HammerPulseHeld-v1", **drawn)
+    v2 = gym.make("hammer_gym/FR3HammerPulseHeld-v2", **drawn)
+    v1.reset(seed=4)
+    v2.reset(seed=4)
+    *_, i1 = v1.step(action)
+    *_, i2 = v2.step(action)
+    assert i1["speed_m_s"] == i2["speed_m_s"] and i1["contact_time_s"] != i2["contact_time_s"]
+    for kwargs in ({"speed_action": True}, {}):
+        a = gym.make("hammer_gym/FR3HammerPulseHeld-v1", **kwargs)
+        b = gym.make("hammer_gym/FR3HammerPulseHeld-v2", **kwargs)
+        a.reset(seed=2)
+        b.reset(seed=2)
+        act = action if kwargs else action[:5]
+        ra, rb = a.step(act), b.step(act)
+        assert ra[1] == rb[1] and ra[4]["peak_tau_Nm"] == rb[4]["peak_tau_Nm"]

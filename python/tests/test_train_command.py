@@ -84,7 +84,7 @@ def test_pulse_training_is_seeded_resumes_and_exports_a_preset_with_its_speed(
     pulse = [*PULSE, "--target-force", "1250"]
     assert main(["--steps", "32", "--out", str(out), *pulse]) == 0
     report = json.loads((out / "report.json").read_text())
-    assert report["env"] == "hammer_gym/FR3HammerPulseHeld-v1" and report["algo"] == "ppo"
+    assert report["env"] == "hammer_gym/FR3HammerPulseHeld-v2" and report["algo"] == "ppo"
     assert [h["timesteps"] for h in report["history"]] == [16, 32]
     assert report["eval_seeds"] == [10_000, 10_001]
     assert len(report["best"]["returns"]) == 2

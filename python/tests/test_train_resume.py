@@ -114,7 +114,7 @@ def test_a_damaged_or_another_runs_checkpoint_is_refused_naming_it(
     refused(["--seed", "1"], f"{model}: expected a checkpoint of this run", "seed: 0 there, 1 here")
     refused(["--band", "0.02"], "options.band: 0.01 there, 0.02 here")
     refused(["--n-steps", "4"], "settings.n_steps: 8 there, 4 here")
-    refused(["--env", "tick"], "env: 'hammer_gym/FR3HammerPulseHeld-v1' there")
+    refused(["--env", "tick"], "env: 'hammer_gym/FR3HammerPulseHeld-v2' there")
     # Torn or damaged.
     for data in [good[: len(good) // 2], good[:-1], b"", b"not a zip"]:
         model.write_bytes(data)

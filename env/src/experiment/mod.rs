@@ -53,6 +53,11 @@ pub struct Experiment {
     pub plan: Plan,
     /// The compared presets, in the file's order.
     pub presets: Vec<ControllerParams>,
+    /// Whether [`Self::for_preset`] puts the load cell back at the planned target, as it did
+    /// before 2026-12-18 (an episode's drawn height and tilt were lost on every strike that set
+    /// its own speed; kept for the environment versions registered before the fix). Default
+    /// false: the plate stays where it is.
+    pub replan_resets_plate: bool,
 }
 
 impl Experiment {
@@ -106,6 +111,7 @@ impl Experiment {
             sim,
             plan,
             presets: chosen,
+            replan_resets_plate: false,
         })
     }
 
@@ -144,6 +150,12 @@ impl Experiment {
             &presets,
         )?;
         e.presets.clone_from(&self.presets);
+        // The replanned strike meets the load cell where it is (an episode's drawn height and
+        // tilt): the plan aims at the target, it does not move the plate.
+        e.replan_resets_plate = self.replan_resets_plate;
+        if !self.replan_resets_plate {
+            e.sim.loadcell.pose = self.sim.loadcell.pose;
+        }
         Ok(std::borrow::Cow::Owned(e))
     }
 

@@ -93,6 +93,10 @@ pub struct TaskOptions {
     /// Append privileged entries (the episode's load cell, the true contact force) to the
     /// observation (default false).
     pub privileged_obs: bool,
+    /// Strike as the environments registered before 2026-12-18 did: a strike replanned at its
+    /// own speed met the planned plate, the episode's drawn height and tilt lost
+    /// ([`Experiment::replan_resets_plate`]; default false).
+    pub replan_resets_plate: bool,
 }
 
 impl Default for TaskOptions {
@@ -109,6 +113,7 @@ impl Default for TaskOptions {
             randomization: Randomization::default(),
             sensor_noise: false,
             privileged_obs: false,
+            replan_resets_plate: false,
         }
     }
 }
@@ -336,6 +341,7 @@ impl TaskSetup {
         lc.pose.inclination_deg += ep.inclination_offset_deg;
         lc.spring.stiffness *= ep.stiffness_scale;
         lc.spring.damping *= ep.stiffness_scale.sqrt();
+        exp.replan_resets_plate = self.options.replan_resets_plate;
         exp
     }
 

@@ -263,3 +263,120 @@ fn the_cached_m2_start_is_bit_identical_to_a_strike_from_rest() {
     });
     assert!(!randomized.caches_m2_start());
 }
+
+/// A randomized task whose strikes follow the fix of 2026-12-18 (`replan_resets_plate` false)
+/// or reproduce the environments registered before it (true).
+fn randomized(replan_resets_plate: bool) -> PulseTask {
+    task(PulseOptions {
+        task: TaskOptions {
+            randomize: true,
+            randomization: crate::task::Randomization {
+                height_offset_m: 0.01,
+                ..Default::default()
+            },
+            replan_resets_plate,
+            ..TaskOptions::default()
+        },
+        ..PulseOptions::default()
+    })
+}
+
+/// The bug this catches: a strike at its own speed is replanned, and the replanning placed the
+/// load cell back at the planned target, so a drawn height or tilt never reached a strike that
+/// set its speed (every strike of the adapt and held-speed environments until 2026-12-18).
+#[test]
+fn a_strike_at_its_own_speed_meets_the_drawn_plate() {
+    let t = randomized(false);
+    let p1: [f64; ACTION_DIM] = [10.0, 420.0, 0.002, 60.0, 100.0];
+    let speed = 0.5;
+    let ep = |height_offset_m: f64, inclination_offset_deg: f64| Episode {
+        seed: 1,
+        height_offset_m,
+        stiffness_scale: 1.0,
+        inclination_offset_deg,
+        target: 1200.0,
+    };
+    // The replanned experiment keeps the episode's plate, its plan aims at the target.
+    let lowered = ep(-0.01, 5.0);
+    let exp = t.setup().episode_experiment(&lowered);
+    let params = t.preset(&p1, Some(speed)).unwrap();
+    let replanned = exp.for_preset(&params).unwrap();
+    assert!(matches!(replanned, std::borrow::Cow::Owned(_)));
+    assert_eq!(replanned.sim.loadcell.pose, exp.sim.loadcell.pose);
+    assert_ne!(replanned.plan.qd_t, exp.plan.qd_t, "replanned at 0.5 m/s");
+    assert_eq!(
+        replanned.plan.q_t, exp.plan.q_t,
+        "the plan does not know the plate"
+    );
+    // A plate 1 cm low meets the face later, by about 1 cm / the speed (the face slows a
+    // little as M2 ends); one 1 cm high, earlier. The planned plate in between.
+    let contact = |e: &Episode| {
+        t.strike(e, &p1, Some(speed))
+            .unwrap()
+            .metrics
+            .contact_time_s
+            .expect("contact")
+    };
+    let (low, mid, high) = (
+        contact(&ep(-0.01, 0.0)),
+        contact(&ep(0.0, 0.0)),
+        contact(&ep(0.01, 0.0)),
+    );
+    let flight = 0.01 / speed;
+    assert!(
+        low - mid > 0.6 * flight && low - mid < 2.0 * flight,
+        "{low} {mid}"
+    );
+    assert!(
+        mid - high > 0.6 * flight && mid - high < 1.2 * flight,
+        "{mid} {high}"
+    );
+    // So does the tilt: the plate's pose changes the peak force at the same speed.
+    let force = |e: &Episode| t.strike(e, &p1, Some(speed)).unwrap().metrics.peak_force_n;
+    assert_ne!(force(&ep(0.0, 10.0)), force(&ep(0.0, 0.0)));
+
+    // The environments registered before the fix: every plate struck as the planned one.
+    let old = randomized(true);
+    let old_exp = old.setup().episode_experiment(&lowered);
+    let old_replanned = old_exp.for_preset(&params).unwrap();
+    assert_eq!(
+        old_replanned.sim.loadcell.pose,
+        old.experiment().sim.loadcell.pose
+    );
+    let old_contact = |e: &Episode| {
+        old.strike(e, &p1, Some(speed))
+            .unwrap()
+            .metrics
+            .contact_time_s
+    };
+    assert_eq!(old_contact(&ep(-0.01, 0.0)), old_contact(&ep(0.0, 0.0)));
+    assert_eq!(old_contact(&ep(0.0, 10.0)), old_contact(&ep(0.0, 0.0)));
+    // At the plan's own speed (no replanning) both strike the drawn plate alike.
+    let own = |t: &PulseTask| t.strike(&lowered, &p1, None).unwrap().metrics;
+    assert_eq!(own(&t), own(&old));
+}
+
+/// On an undrawn plate (no randomization) the fix changes nothing: strikes at their own speed
+/// are bit for bit those of the environments registered before it.
+#[test]
+fn without_draws_the_plate_fix_changes_no_strike() {
+    let [new, old] = [false, true].map(|flag| {
+        task(PulseOptions {
+            task: TaskOptions {
+                replan_resets_plate: flag,
+                ..TaskOptions::default()
+            },
+            ..PulseOptions::default()
+        })
+    });
+    for (seed, speed) in [(0, 0.45), (3, 0.65), (5, 0.8)] {
+        let values = [8.0, 300.0, 0.001, 40.0, 60.0];
+        let a = new
+            .strike(&new.new_episode(seed), &values, Some(speed))
+            .unwrap();
+        let b = old
+            .strike(&old.new_episode(seed), &values, Some(speed))
+            .unwrap();
+        assert_eq!(a.metrics, b.metrics, "speed {speed}");
+    }
+}

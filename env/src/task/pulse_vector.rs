@@ -33,6 +33,8 @@ pub struct PulseVecOutput<'a> {
     pub peak_force_n: &'a mut [f64],
     /// Delivered impulse over 5 ms from the first contact tick (N, in N s).
     pub impulse_ns: &'a mut [f64],
+    /// The first contact's time from the trial's start (N, in s; NaN without contact).
+    pub contact_time_s: &'a mut [f64],
     /// The decision variables that were run, in SI units (N x 5: alpha, gamma, t_margin, beta,
     /// zeta).
     pub params: &'a mut [f64],
@@ -47,6 +49,7 @@ struct Strike {
     peak_tau: [f64; DOF],
     peak_force: f64,
     impulse: f64,
+    contact_time: f64,
     params: [f64; ACTION_DIM],
     seed: u64,
 }
@@ -160,6 +163,7 @@ impl VecPulseTask {
             ("reward_target buffer", &*out.reward_target),
             ("peak_force buffer", &*out.peak_force_n),
             ("impulse buffer", &*out.impulse_ns),
+            ("contact time buffer", &*out.contact_time_s),
         ] {
             check_len(what, b, n)?;
         }
@@ -193,6 +197,7 @@ impl VecPulseTask {
                 peak_tau: s.metrics.peak_tau_nm,
                 peak_force: s.metrics.peak_force_n,
                 impulse: s.metrics.impulse_ns,
+                contact_time: s.metrics.contact_time_s.unwrap_or(f64::NAN),
                 params: [
                     s.params.alpha,
                     s.params.gamma,
@@ -220,6 +225,7 @@ impl VecPulseTask {
             out.peak_tau_nm[i * DOF..(i + 1) * DOF].copy_from_slice(&s.peak_tau);
             out.peak_force_n[i] = s.peak_force;
             out.impulse_ns[i] = s.impulse;
+            out.contact_time_s[i] = s.contact_time;
             out.params[i * ACTION_DIM..(i + 1) * ACTION_DIM].copy_from_slice(&s.params);
             out.seeds[i] = s.seed;
         }
@@ -251,6 +257,7 @@ mod tests {
         peak: Vec<f64>,
         force: Vec<f64>,
         impulse: Vec<f64>,
+        contact: Vec<f64>,
         params: Vec<f64>,
         seeds: Vec<u64>,
     }
@@ -265,6 +272,7 @@ mod tests {
                 peak: vec![0.0; n * DOF],
                 force: vec![0.0; n],
                 impulse: vec![0.0; n],
+                contact: vec![0.0; n],
                 params: vec![0.0; n * ACTION_DIM],
                 seeds: vec![0; n],
             }
@@ -279,6 +287,7 @@ mod tests {
                 peak_tau_nm: &mut self.peak,
                 peak_force_n: &mut self.force,
                 impulse_ns: &mut self.impulse,
+                contact_time_s: &mut self.contact,
                 params: &mut self.params,
                 seeds: &mut self.seeds,
             }

@@ -17,7 +17,7 @@ The simulator is written in Rust (crate ``hammer-env``, on rapier); this package
 - :class:`hammer_gym.envs.FR3HammerPulseEnv`, registered as ``hammer_gym/FR3HammerPulse-v0``:
   one decision per episode, the five parameters of the paper's controller for one strike.
 - :class:`hammer_gym.envs.FR3HammerPulseHeldEnv`, registered as
-  ``hammer_gym/FR3HammerPulseHeld-v1``: the same at a held force (a residual on P1, the force
+  ``hammer_gym/FR3HammerPulseHeld-v2``: the same at a held force (a residual on P1, the force
   in a band); :mod:`hammer_gym.train` trains it (PPO, SAC) and :mod:`hammer_gym.compare` sets
   B, P1, tuned and learned side by side.
 - :func:`experiment`: ``hammer experiment`` and ``hammer compare`` (the paper's experiments,
@@ -71,33 +71,43 @@ if "hammer_gym/FR3HammerPulse-v0" not in gymnasium.registry:
         entry_point="hammer_gym.envs.pulse_v0:FR3HammerPulseEnv",
         vector_entry_point="hammer_gym.pulse_vector:FR3HammerPulseVectorEnv",
     )
-# The environments by model, (id, entry point, vector entry point, ((version, model), ...)).
-# FR3Hammer and FR3HammerPulse: v1 on the model first fitted to the paper (configs/fitted_v1:
-# the first-order flight step), v2 on the refit with the converged flight step
-# (configs/fitted_v2), v3 on the fit with joint 4's own gear friction (the embedded default).
-# The pulse at a held force (the strike planned at the target's speed, a residual on P1, the
-# band penalty) and the pulse chosen per target after a probe strike on a task distribution
-# (stiffness x10, height, tilt, target force: learning that adapts): v0 on configs/fitted_v2
-# (the default until 2026-12-18), v1 on the embedded default.
-_FITS = (("v1", "fitted_v1"), ("v2", "fitted_v2"), ("v3", "fitted"))
-_HELD = (("v0", "fitted_v2"), ("v1", "fitted"))
-_BY_MODEL = (
+# The environments by version, (id, entry point, vector entry point, ((version, kwargs), ...)).
+# Models: "fitted_v1" (the first fit to the paper, the first-order flight step), "fitted_v2" (the
+# refit with the converged flight step), "fitted" (the fit with joint 4's own gear friction, the
+# embedded default). FR3Hammer and FR3HammerPulse: v1-v3 on those. The pulse at a held force
+# (the strike planned at the target's speed, a residual on P1, the band penalty): v0 on
+# "fitted_v2", v1 on "fitted", v2 with a drawn plate's height and tilt kept when a strike sets
+# its own speed (v0 and v1 lost them: ``replan_resets_plate``). The pulse chosen per target
+# after a probe strike on a task distribution (stiffness x10, height, tilt, target force:
+# learning that adapts): v0 and v1 as the held env's, v2 with the drawn plate kept and the
+# probe's contact time observed.
+_Versions = tuple[tuple[str, dict[str, object]], ...]
+_OLD: dict[str, object] = {"replan_resets_plate": True}
+_FITS: _Versions = (
+    ("v1", {"model": "fitted_v1"}),
+    ("v2", {"model": "fitted_v2"}),
+    ("v3", {"model": "fitted"}),
+)
+_HELD: _Versions = (("v0", {"model": "fitted_v2"} | _OLD), ("v1", {"model": "fitted"} | _OLD),
+         ("v2", {"model": "fitted"}))  # fmt: skip
+_ADAPT: _Versions = (*((v, k | {"observe_contact_time": False}) for v, k in _HELD[:2]), _HELD[2])
+_BY_VERSION: tuple[tuple[str, str, str, _Versions], ...] = (
     ("FR3Hammer", "envs.tick_v0:FR3HammerEnv", "vector:FR3HammerVectorEnv", _FITS),
     ("FR3HammerPulse", "envs.pulse_v0:FR3HammerPulseEnv", "pulse_vector:FR3HammerPulseVectorEnv",
      _FITS),
     ("FR3HammerPulseHeld", "envs.pulse_held:FR3HammerPulseHeldEnv",
      "pulse_vector:FR3HammerPulseHeldVectorEnv", _HELD),
     ("FR3HammerPulseAdapt", "envs.pulse_adapt:FR3HammerPulseAdaptEnv",
-     "pulse_vector:FR3HammerPulseAdaptVectorEnv", _HELD),
+     "pulse_vector:FR3HammerPulseAdaptVectorEnv", _ADAPT),
 )  # fmt: skip
-for _name, _entry, _vector, _versions in _BY_MODEL:
-    for _version, _model in _versions:
+for _name, _entry, _vector, _versions in _BY_VERSION:
+    for _version, _kwargs in _versions:
         if f"hammer_gym/{_name}-{_version}" not in gymnasium.registry:
             gymnasium.register(
                 id=f"hammer_gym/{_name}-{_version}",
                 entry_point=f"hammer_gym.{_entry}",
                 vector_entry_point=f"hammer_gym.{_vector}",
-                kwargs={"model": _model},
+                kwargs=dict(_kwargs),
             )
 # The tick environment acting on joints 2, 4 and 7 (2 and 4 from the contact on, on top of
 # Eq. 25), the reaction-window peaks of joints 4 and 7 in the reward, at B's own force, on the

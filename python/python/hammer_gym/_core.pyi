@@ -180,7 +180,8 @@ class PulseVecCore:
     ) -> tuple[_Array32, _Array, _Array, _Array, _Array, npt.NDArray[np.uint64]]:
         """Strikes every environment (actions (N, 5)) with the GIL released, then starts the
         next episodes: (obs (N, D), rewards (3, N): reward, reward_tau, reward_target,
-        peak_tau_Nm (N, 7), figures (2, N): peak_force_N, impulse_Ns, params (N, 5), seeds (N,))."""
+        peak_tau_Nm (N, 7), figures (3, N): peak_force_N, impulse_Ns, contact_time_s (NaN without
+        contact), params (N, 5), seeds (N,))."""
     def strike(
         self,
         values: npt.ArrayLike,
@@ -224,6 +225,9 @@ class PulseEnvCore:
     @property
     def base_speed_m_s(self) -> float:
         """The plan's face speed at impact (m/s)."""
+    @property
+    def planned_impact_s(self) -> float:
+        """The plan's impact time ``T_h`` from the trial's start (s)."""
     def strike(
         self, values: npt.ArrayLike, speed_m_s: float | None = None
     ) -> tuple[_Array32, float, bool, dict[str, Any]]:

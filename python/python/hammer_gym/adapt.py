@@ -1,9 +1,9 @@
 """``python -m hammer_gym.adapt``: B, P1, the best fixed pulse, a learned policy and per-draw
 tuned pulses on the same seeded draws of a task distribution.
 
-The distribution is ``FR3HammerPulseAdapt-v1``'s (``DISTRIBUTION``: load-cell stiffness scale
+The distribution is ``FR3HammerPulseAdapt-v2``'s (``DISTRIBUTION``: load-cell stiffness scale
 in [0.3, 3], height +-1 cm, tilt +-15 deg, target force U(900, 1500) N). Draw ``k`` is the
-episode of ``FR3HammerPulseAdapt-v1`` reset with ``seed + k``, so the learned policy and every
+episode of ``FR3HammerPulseAdapt-v2`` reset with ``seed + k``, so the learned policy and every
 baseline strike the same targets. The controllers:
 
 - ``B`` and ``P1``: the paper's presets;
@@ -215,7 +215,7 @@ def _adapt(
             None,
             "fixed",
             f"the best fixed pulse over {draws} draws (seeds {fixed_seed}..) of "
-            "FR3HammerPulseAdapt-v1's distribution, by python -m hammer_gym.adapt;\nits speed is "
+            "FR3HammerPulseAdapt-v2's distribution, by python -m hammer_gym.adapt;\nits speed is "
             "set per target (python -m hammer_gym.train --env adapt --center FILE centres a "
             "policy on it)",
         ),
@@ -271,7 +271,7 @@ def _adapt(
         if "values" in r:
             rows[name]["values"] = np.asarray(r["values"]).tolist()
     lines = [
-        f"{draws} draws (seeds {seed}..{seed + draws - 1}) of FR3HammerPulseAdapt-v1's "
+        f"{draws} draws (seeds {seed}..{seed + draws - 1}) of FR3HammerPulseAdapt-v2's "
         "distribution, joint 7's peak at each target force:",
         f"{'ctrl':<16} {'|tau7-g| N m':>13} {'vs B':>7} {'vs P1':>7} {'vs fixed':>9} "
         f"{'|force err|':>12} {'max':>6}  within 2 %",
@@ -312,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m hammer_gym.adapt",
         description="B, P1, the best fixed pulse, a learned policy and per-draw tuned pulses on "
-        "seeded draws of FR3HammerPulseAdapt-v1's task distribution: table, adapt.json, "
+        "seeded draws of FR3HammerPulseAdapt-v2's task distribution: table, adapt.json, "
         "adapt.svg.",
     )
     p.add_argument("--learned", default=None, help="a policy (best_model.zip of --env adapt)")

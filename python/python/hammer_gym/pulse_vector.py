@@ -245,10 +245,10 @@ class FR3HammerPulseVectorEnv(_StrikeBatch):
 
 
 class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
-    """N ``FR3HammerPulseHeld-v1`` environments struck in parallel in Rust (rayon, GIL released).
+    """N ``FR3HammerPulseHeld-v2`` environments struck in parallel in Rust (rayon, GIL released).
 
     Same-step autoreset as :class:`FR3HammerPulseVectorEnv`; sub-environment ``i`` reset with
-    ``seed + i`` draws the episodes of a single ``FR3HammerPulseHeld-v1`` reset with ``seed + i``
+    ``seed + i`` draws the episodes of a single ``FR3HammerPulseHeld-v2`` reset with ``seed + i``
     and strikes them bit for bit alike. The rewards and the force terms are the single
     environment's (:meth:`FR3HammerPulseHeldEnv.force_terms`); ``set_multiplier`` sets the
     Lagrangian multiplier of ``constraint="lagrangian"``.
@@ -257,7 +257,7 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
         num_envs: number of sub-environments.
         autoreset_mode: only ``"same_step"``.
         render_mode: only None.
-        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v1``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v2``.
     """
 
     def __init__(
@@ -313,19 +313,19 @@ class FR3HammerPulseHeldVectorEnv(_StrikeBatch):
 
 
 class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
-    """N ``FR3HammerPulseAdapt-v1`` environments struck in parallel in Rust (rayon, GIL released).
+    """N ``FR3HammerPulseAdapt-v2`` environments struck in parallel in Rust (rayon, GIL released).
 
     Same-step autoreset as :class:`FR3HammerPulseVectorEnv`: each step strikes every
     sub-environment's target with its action, draws the next targets and runs their probes (a
     second batched strike), so one step costs two strikes per sub-environment. Sub-environment
-    ``i`` reset with ``seed + i`` reproduces a single ``FR3HammerPulseAdapt-v1`` reset with
+    ``i`` reset with ``seed + i`` reproduces a single ``FR3HammerPulseAdapt-v2`` reset with
     ``seed + i``, bit for bit.
 
     Args:
         num_envs: number of sub-environments.
         autoreset_mode: only ``"same_step"``.
         render_mode: only None.
-        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v1``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v2``.
     """
 
     def __init__(
@@ -346,8 +346,6 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
     def _probe(self, seeds: Sequence[int]) -> npt.NDArray[np.float32]:
         """Probes the episodes ``seeds`` (the core's present ones), restarts them, and returns
         their observations."""
-        from hammer_gym.envs.pulse_adapt import probe_obs
-
         center = np.tile(self.single.probe_values, (self.num_envs, 1))
         _, _, peak_tau, figures, _, _ = self._core.strike(center, None, list(seeds))
         targets = []
@@ -357,7 +355,7 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
             assert episode is not None  # reset above
             targets.append(float(episode["target_force_N"]))
         self._targets = np.array(targets)
-        return probe_obs(self._targets, figures[0], figures[1], peak_tau)
+        return self.single.probe_obs(self._targets, figures[0], figures[1], peak_tau, figures[2])
 
     def _begin(self, seeds: list[int]) -> npt.NDArray[np.float32]:
         self._core.reset(seeds)

@@ -214,7 +214,7 @@ class ClosedLoopVecEnv(HammerVecEnv):
 
 
 class PulseHeldVecEnv(_RustBatch):
-    """N ``FR3HammerPulseHeld-v1`` strikes in parallel in Rust, as an SB3 ``VecEnv``.
+    """N ``FR3HammerPulseHeld-v2`` strikes in parallel in Rust, as an SB3 ``VecEnv``.
 
     The batch :class:`hammer_gym.pulse_vector.FR3HammerPulseHeldVectorEnv` with SB3's
     semantics: every step ends every episode (one strike), ``infos[i]["terminal_observation"]``
@@ -225,7 +225,7 @@ class PulseHeldVecEnv(_RustBatch):
 
     Args:
         num_envs: number of sub-environments.
-        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v1``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseHeld-v2``.
     """
 
     _set_attr_hint = "use set_multiplier()"
@@ -247,7 +247,7 @@ class PulseHeldVecEnv(_RustBatch):
 
     @property
     def single(self) -> Any:
-        """The single ``FR3HammerPulseHeld-v1`` whose mapping and reward the batch uses."""
+        """The single ``FR3HammerPulseHeld-v2`` whose mapping and reward the batch uses."""
         return self.batch.single
 
     def reset(self) -> npt.NDArray[np.float32]:
@@ -318,13 +318,13 @@ class PulseHeldVecEnv(_RustBatch):
 
 
 class PulseAdaptVecEnv(PulseHeldVecEnv):
-    """N ``FR3HammerPulseAdapt-v1`` strikes in parallel in Rust, as an SB3 ``VecEnv``: the batch
+    """N ``FR3HammerPulseAdapt-v2`` strikes in parallel in Rust, as an SB3 ``VecEnv``: the batch
     :class:`hammer_gym.pulse_vector.FR3HammerPulseAdaptVectorEnv` with the semantics of
     :class:`PulseHeldVecEnv` (each info also holds the struck draw's ``target_force_N``).
 
     Args:
         num_envs: number of sub-environments.
-        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v1``.
+        **kwargs: the keyword arguments of ``FR3HammerPulseAdapt-v2``.
     """
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:

@@ -2,12 +2,12 @@
 
 Two environments (``--env``), each with its own defaults:
 
-- ``pulse`` (default): ``FR3HammerPulseHeld-v1``, one strike per step at a held force: the pulse
+- ``pulse`` (default): ``FR3HammerPulseHeld-v2``, one strike per step at a held force: the pulse
   and the lift-up as a residual on P1, the strike planned at the target's speed (``--speed-action``:
   the speed as a sixth action), the force held in a +-1 % band (``--constraint``: ``band``,
   ``lagrangian`` or ``soft``). Target: P1's own force unless ``--target-force``. The native
   batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
-- ``adapt``: ``FR3HammerPulseAdapt-v1``, one strike on a drawn target (stiffness x10, height,
+- ``adapt``: ``FR3HammerPulseAdapt-v2``, one strike on a drawn target (stiffness x10, height,
   tilt, target force) after a probe strike: the policy adapts the pulse, lift-up and speed to
   what the probe shows (:class:`hammer_gym.sb3.PulseAdaptVecEnv`). No single preset can stand
   for it: ``python -m hammer_gym.adapt --learned OUT/best_model.zip`` compares it with B, P1,
@@ -248,7 +248,7 @@ def closed_loop_table(c: dict[str, Any]) -> str:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m hammer_gym.train",
-        description="PPO or SAC on FR3HammerPulseHeld-v1 (--env pulse, default: the strike at a "
+        description="PPO or SAC on FR3HammerPulseHeld-v2 (--env pulse, default: the strike at a "
         "held force) or FR3Hammer-v3 (--env tick); exports the learned controller as a preset "
         "for `hammer compare`. Unset flags take their environment's defaults "
         f"(pulse: {DEFAULTS['pulse']}; tick: {DEFAULTS['tick']}).",
@@ -283,7 +283,7 @@ def _parser() -> argparse.ArgumentParser:
         "--constraint",
         choices=["band", "lagrangian", "soft"],
         default="band",
-        help="pulse: how the force is held (FR3HammerPulseHeld-v1's constraint)",
+        help="pulse: how the force is held (FR3HammerPulseHeld-v2's constraint)",
     )
     p.add_argument(
         "--band",
@@ -465,7 +465,7 @@ def _train(args: argparse.Namespace) -> int:
             venv = PulseAdaptVecEnv(d["num_envs"], **options)
             eval_env = FR3HammerPulseAdaptEnv(**(options | {"target_weight": EVAL_WEIGHT}))
             run_eval = evaluate_pulse
-            env_id = "hammer_gym/FR3HammerPulseAdapt-v1"
+            env_id = "hammer_gym/FR3HammerPulseAdapt-v2"
         elif pulse:
             from hammer_gym.envs.pulse_held import FR3HammerPulseHeldEnv
 
@@ -479,7 +479,7 @@ def _train(args: argparse.Namespace) -> int:
             }
             eval_env = FR3HammerPulseHeldEnv(**eval_options)
             run_eval = evaluate_pulse
-            env_id = "hammer_gym/FR3HammerPulseHeld-v1"
+            env_id = "hammer_gym/FR3HammerPulseHeld-v2"
         else:
             from hammer_gym.envs import FR3HammerEnv
 

@@ -6,9 +6,9 @@
   joints 2, 4 and 7, joints 2 and 4 from the contact on, on top of Eq. (25) (at B's force).
 - ``hammer_gym/FR3HammerPulse-v0``: :class:`FR3HammerPulseEnv`, one decision per episode (the
   five parameters of the paper's controller), one full strike per step.
-- ``hammer_gym/FR3HammerPulseHeld-v1``: :class:`FR3HammerPulseHeldEnv`, the same at a held force
+- ``hammer_gym/FR3HammerPulseHeld-v2``: :class:`FR3HammerPulseHeldEnv`, the same at a held force
   (the strike speed in the action, a residual on P1, a band penalty on the force).
-- ``hammer_gym/FR3HammerPulseAdapt-v1``: :class:`FR3HammerPulseAdaptEnv`, one strike on a drawn
+- ``hammer_gym/FR3HammerPulseAdapt-v2``: :class:`FR3HammerPulseAdaptEnv`, one strike on a drawn
   target (stiffness, height, tilt, force) after a probe strike whose figures it observes.
 """
 

@@ -47,6 +47,7 @@ SHARED_KEYS = (
     "stiffness_scale_range",
     "sensor_noise",
     "privileged_obs",
+    "replan_resets_plate",
     "experiment",
     "config_dir",
     "model",
@@ -68,6 +69,7 @@ SHARED_DOC = """\
 | ``stiffness_scale_range`` | (float, float) | (0.8, 1.25) | range of the cell stiffness scale |
 | ``sensor_noise`` | bool | False | noise on the measured q (2e-5 rad), qd (1e-3 rad/s) |
 | ``privileged_obs`` | bool | False | append privileged entries to the observation |
+| ``replan_resets_plate`` | bool | False | a strike at its own speed meets the planned plate |
 | ``experiment`` | str | "exp2" | the setting: ``"exp1"``-``"exp3"`` or an experiment file |
 | ``config_dir`` | str or path | None | configs overriding the embedded ones file by file |
 | ``model`` | str | "stiff" (v0), "fitted_v1", "fitted_v2", "fitted" (v3) | the embedded model |"""

@@ -15,7 +15,7 @@ __all__ = ["CLOSED_LOOP_DEFAULTS", "FR3HammerClosedLoopEnv", "closed_loop_option
 # The keyword arguments FR3HammerClosedLoop-v0 sets beside FR3Hammer-v3's (a keyword argument
 # overrides each): joints 2, 4, 7 acted on, the reaction-window peaks of joints 4 and 7 in the
 # reward with equal weight per N m (joint 4's term x 87/12), the force held in a +-1 % band with
-# an exact penalty of weight 10 outside it (FR3HammerPulseHeld-v1's formulation).
+# an exact penalty of weight 10 outside it (FR3HammerPulseHeld-v2's formulation).
 CLOSED_LOOP_DEFAULTS: dict[str, Any] = {
     "model": "fitted",
     "action_joints": (2, 4, 7),
@@ -94,7 +94,7 @@ class FR3HammerClosedLoopEnv(FR3HammerEnv):
     and joint 4's term weighted 87/12, so a newton metre counts alike on both joints:
     ``reward_tau = -sum_j (P_j(t) - P_j(t - 1 ms)) / 12`` for j = 4, 7, and in the last step
     ``reward_force = -10 max(0, |F - F*| / F* - 0.01)``: the force held in a +-1 % band with
-    an exact penalty outside it, ``FR3HammerPulseHeld-v1``'s formulation (``target_band=0.01``,
+    an exact penalty outside it, ``FR3HammerPulseHeld-v2``'s formulation (``target_band=0.01``,
     ``target_weight=10``; half of the comparison's 2 % tolerance). ``F*`` is by default B's own
     force on the nominal load cell (measured by one zero-action episode at construction), so
     that learning is measured against B at equal force.

@@ -1,4 +1,4 @@
-"""``hammer_gym/FR3HammerPulseAdapt-v1``: one pulse per target, chosen after a probe strike."""
+"""``hammer_gym/FR3HammerPulseAdapt-v2``: one pulse per target, chosen after a probe strike."""
 
 from __future__ import annotations
 
@@ -47,34 +47,41 @@ OBS_NAMES = (
     "probe_tau4",
     "probe_tau7",
     "start_speed_ratio",  # the start speed / the plan's (= F* / the probe's force)
+    "probe_contact_ms",  # the probe's first contact, ms after the plan's impact time T_h (v2)
 )
-_OBS_HIGH = np.array([10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 10.0], dtype=np.float32)
+_OBS_HIGH = np.array([10.0, 10.0, 100.0, 100.0, 100.0, 100.0, 10.0, 100.0], dtype=np.float32)
 
 
 def probe_obs(
-    target: npt.ArrayLike, force: npt.ArrayLike, impulse: npt.ArrayLike, peak_tau: npt.ArrayLike
+    target: npt.ArrayLike,
+    force: npt.ArrayLike,
+    impulse: npt.ArrayLike,
+    peak_tau: npt.ArrayLike,
+    contact_ms: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float32]:
-    """The observations (N, 7) of probes with peak forces ``force`` (N,), 5 ms impulses
-    ``impulse`` (N,) and peaks ``peak_tau`` (N, 7) at targets ``target`` (N,); a probe without
-    contact (force 0) reads as ratio 0 and start ratio 1."""
+    """The observations (N, 8) of probes with peak forces ``force`` (N,), 5 ms impulses
+    ``impulse`` (N,), peaks ``peak_tau`` (N, 7) and first contacts ``contact_ms`` (N,) ms after
+    the plan's ``T_h`` at targets ``target`` (N,); (N, 7) without ``contact_ms`` (v0, v1). A
+    probe without contact (force 0) reads as ratio 0, start ratio 1 and contact 0."""
     f = np.asarray(force, dtype=np.float64)
     t = np.asarray(target, dtype=np.float64)
     tau = np.asarray(peak_tau, dtype=np.float64)
     hit = f > 0.0
     safe = np.where(hit, f, 1.0)
-    obs = np.stack(
-        [
-            t / 1000.0,
-            f / t,
-            np.where(hit, 1000.0 * np.asarray(impulse, dtype=np.float64) / safe, 0.0),
-            tau[:, 1] / 10.0,
-            tau[:, 3] / 10.0,
-            tau[:, 6] / 10.0,
-            np.where(hit, t / safe, 1.0),
-        ],
-        axis=1,
-    )
-    clipped: npt.NDArray[np.float32] = np.clip(obs, -_OBS_HIGH, _OBS_HIGH).astype(np.float32)
+    columns = [
+        t / 1000.0,
+        f / t,
+        np.where(hit, 1000.0 * np.asarray(impulse, dtype=np.float64) / safe, 0.0),
+        tau[:, 1] / 10.0,
+        tau[:, 3] / 10.0,
+        tau[:, 6] / 10.0,
+        np.where(hit, t / safe, 1.0),
+    ]
+    if contact_ms is not None:
+        columns.append(np.where(hit, np.asarray(contact_ms, dtype=np.float64), 0.0))
+    high = _OBS_HIGH[: len(columns)]
+    obs = np.stack(columns, axis=1)
+    clipped: npt.NDArray[np.float32] = np.clip(obs, -high, high).astype(np.float32)
     return clipped
 
 
@@ -92,14 +99,17 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
     pulse (Eq. 14), the lift-up (Eq. 25) and the speed of one strike.
 
     The policy sees only what the robot could know: the target force, and from the probe the
-    load-cell force peak and its 5 ms impulse (the setup's load cell, as in the paper, and what
-    a robot holding a force needs) and the robot's own joint-torque peaks ``|tau_J - g|`` of
-    joints 2, 4 and 7 (its torque sensors). Never the stiffness, height or tilt themselves.
+    load-cell force peak, its 5 ms impulse and the time of its first contact (the setup's load
+    cell, as in the paper, and what a robot holding a force needs) and the robot's own
+    joint-torque peaks ``|tau_J - g|`` of joints 2, 4 and 7 (its torque sensors). Never the
+    stiffness, height or tilt themselves. The plan does not know the draw either: a plate 1 cm
+    low meets the face ~20 ms after the planned impact ``T_h`` (at 0.5 m/s), and the pulse,
+    timed against ``T_h``, then comes early unless the policy moves it.
 
     ## Action Space
 
     ``Box(-1, 1, (6,), float32)``: actions 0-4 a residual on ``center`` (default P1's values)
-    over ``hammer tune``'s box (``FR3HammerPulseHeld-v1``'s table: 0 is the centre, -1 and +1
+    over ``hammer tune``'s box (``FR3HammerPulseHeld-v2``'s table: 0 is the centre, -1 and +1
     the bounds; ``center`` may be the best fixed pulse of ``python -m hammer_gym.adapt``, so
     that a fresh policy starts there and learns what to change per target); action 5 the speed as a
     ratio in [0.8, 1.2] to the *start speed* (the plan's speed scaled by target / the probe's
@@ -108,13 +118,14 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     ## Observation Space
 
-    ``Box((7,), float32)`` (``OBS_NAMES``): target (kN), probe force / target, probe contact
+    ``Box((8,), float32)`` (``OBS_NAMES``): target (kN), probe force / target, probe contact
     width (5 ms impulse / peak, ms), the probe's joint-2, 4 and 7 peaks / 10 N m, start speed /
-    plan speed.
+    plan speed, the probe's first contact (ms after ``T_h``; the probe strikes at the plan's
+    speed). ``(7,)`` in v0 and v1 (no contact time).
 
     ## Rewards
 
-    As ``FR3HammerPulseHeld-v1``'s band: ``r = -sum_j peak_j / tau_max_j - lambda max(0, e -
+    As ``FR3HammerPulseHeld-v2``'s band: ``r = -sum_j peak_j / tau_max_j - lambda max(0, e -
     b)`` with ``e = |F - F*| / F*``, ``b = band`` (0.01) and ``lambda = target_weight`` (10).
 
     ## Starting State, Episode End
@@ -128,7 +139,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     At reset: the draw (``seed``, ``stiffness_scale``, ``height_offset_m``,
     ``inclination_offset_deg``, ``target_force_N``) and the probe's figures (``probe_*``).
-    After the step: ``FR3HammerPulseHeld-v1``'s keys and the draw.
+    After the step: ``FR3HammerPulseHeld-v2``'s keys and the draw.
 
     ## Arguments
 
@@ -143,9 +154,16 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
     | ``band``, ``target_weight`` | float | 0.01, 10 | the band penalty |
     | ``reward_joints``, ``tau_weight`` | | (7,), 1 | the torque term |
     | ``model``, ``config_dir``, ``experiment`` | | "fitted", None, "exp2" | the model |
+    | ``observe_contact_time`` | bool | True | the probe's contact time in the observation |
+    | ``replan_resets_plate`` | bool | False | v0/v1's bug (below), for their ids |
 
     ## Version History
 
+    - v2: the draw's plate height and tilt reach the strikes. In v0 and v1 every strike (probe
+      and policy's: each is replanned at its own speed) met the *planned* plate: the
+      replanning put the load cell back at the target, so only the stiffness and the target
+      force varied (``replan_resets_plate=True`` keeps that for their ids). The probe's contact
+      time joins the observation (``observe_contact_time``), the one signal of the height.
     - v1: on the model fitted with joint 4's own gear friction (``model="fitted"``, the CLI's
       default since 2026-12-18). Spaces, reward and distribution unchanged.
     - v0: initial version (``model="fitted_v2"`` since v1 was registered).
@@ -167,17 +185,27 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
         experiment: str = "exp2",
         model: str = "fitted",
         config_dir: str | os.PathLike[str] | None = None,
+        observe_contact_time: bool = True,
+        replan_resets_plate: bool = False,
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
         known = [
             "stiffness_scale_range", "height_offset_m", "inclination_deg",
             "target_force_range_N", "center", "band", "target_weight", "tau_weight",
-            "reward_joints", "experiment", "model", "config_dir", "render_mode",
+            "reward_joints", "experiment", "model", "config_dir", "observe_contact_time",
+            "replan_resets_plate", "render_mode",
         ]  # fmt: skip
         check_unknown("FR3HammerPulseAdapt", unknown, known)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
+        for name, flag in (
+            ("observe_contact_time", observe_contact_time),
+            ("replan_resets_plate", replan_resets_plate),
+        ):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise TypeError(f"{name}: expected a bool, found {flag!r}")
+        self.observe_contact_time = bool(observe_contact_time)
         self._init_band(band, target_weight)
         self.render_mode = render_mode
         self._options: dict[str, Any] = {
@@ -192,6 +220,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
             "preset": "P1",
             "experiment": experiment,
             "model": model,
+            "replan_resets_plate": bool(replan_resets_plate),
         }
         if config_dir is not None:
             self._options["config_dir"] = os.fspath(config_dir)
@@ -213,8 +242,11 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
                 )
             self.center = c
         self.plan_speed_m_s = float(self._core.base_speed_m_s)
+        self.planned_impact_s = float(self._core.planned_impact_s)
         self.action_shape: tuple[int] = (6,)
-        self.observation_space = spaces.Box(low=-_OBS_HIGH, high=_OBS_HIGH, dtype=np.float32)
+        self.obs_names = OBS_NAMES if self.observe_contact_time else OBS_NAMES[:7]
+        high = _OBS_HIGH[: len(self.obs_names)]
+        self.observation_space = spaces.Box(low=-high, high=high, dtype=np.float32)
         self.action_space = spaces.Box(low=-1.0, high=1.0, shape=(6,), dtype=np.float32)
         self._episode: dict[str, Any] | None = None
 
@@ -226,6 +258,21 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
         values = _residual(actions[:, :5], self.center, PARAM_LOW, PARAM_HIGH)
         ratio = _residual(actions[:, 5], 1.0, SPEED_RATIO[0], SPEED_RATIO[1])
         return values, np.asarray(start_speeds, dtype=np.float64) * ratio
+
+    def probe_obs(
+        self,
+        target: npt.ArrayLike,
+        force: npt.ArrayLike,
+        impulse: npt.ArrayLike,
+        peak_tau: npt.ArrayLike,
+        contact_time_s: npt.ArrayLike,
+    ) -> npt.NDArray[np.float32]:
+        """This version's observations (N, 8 or 7) of probes (:func:`probe_obs`) whose first
+        contacts came at ``contact_time_s`` (N,) from the trial's start."""
+        contact_ms = 1000.0 * (np.asarray(contact_time_s, dtype=np.float64) - self.planned_impact_s)
+        return probe_obs(
+            target, force, impulse, peak_tau, contact_ms if self.observe_contact_time else None
+        )
 
     def start_speeds(self, obs: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
         """The start speeds (m/s) of observations (N, 7): the plan's scaled by F* / probe."""
@@ -242,16 +289,18 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
         episode = self._core.episode()
         assert episode is not None  # reset above
         draw = dict(episode)
-        obs = probe_obs(
+        obs = self.probe_obs(
             [draw["target_force_N"]],
             [probe["peak_force_N"]],
             [probe["impulse_Ns"]],
             [probe["peak_tau_Nm"]],
+            [np.nan if probe["contact_time_s"] is None else probe["contact_time_s"]],
         )[0]
         self._obs = obs
         info = draw | {
             "probe_peak_force_N": float(probe["peak_force_N"]),
             "probe_impulse_Ns": float(probe["impulse_Ns"]),
+            "probe_contact_time_s": probe["contact_time_s"],
             "probe_peak_tau_Nm": list(probe["peak_tau_Nm"]),
         }
         self._episode = info

@@ -1,4 +1,4 @@
-"""``hammer_gym/FR3HammerPulseHeld-v1``: the paper's pulse and lift-up at a held force."""
+"""``hammer_gym/FR3HammerPulseHeld-v2``: the paper's pulse and lift-up at a held force."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def check_actions(actions: Any, shape: tuple[int, ...]) -> npt.NDArray[np.float6
 class BandPenalty:
     """The force held in a band: ``r_force = -multiplier max(0, |e| - band)`` with the relative
     error ``e = (F - F*) / F*`` (free within the band, an exact penalty outside it). Shared by
-    ``FR3HammerPulseHeld-v1`` and ``FR3HammerPulseAdapt-v1``; the multiplier is the penalty
+    ``FR3HammerPulseHeld-v2`` and ``FR3HammerPulseAdapt-v2``; the multiplier is the penalty
     weight, or the Lagrangian's that the trainer adapts (:meth:`set_multiplier`)."""
 
     band: float
@@ -182,12 +182,17 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
     | ``model``, ``config_dir``, ``experiment`` | | | as ``FR3HammerPulse-v1`` |
     | ``reward_joints``, ``tau_weight``, ``sensor_noise`` | | | as ``FR3HammerPulse-v1`` |
     | ``randomize`` and its ranges | | | as ``FR3HammerPulse-v1`` |
+    | ``replan_resets_plate`` | bool | False | v0/v1's bug (below), for their ids |
 
     ``target_force_N=None`` holds the base preset's own force (P1's, 1306.7 N on the default
     model: equal force to P1).
 
     ## Version History
 
+    - v2: with ``randomize`` and ``speed_action``, the drawn plate's height and tilt reach the
+      strike. In v0 and v1 a strike at its own speed was replanned with the load cell put back
+      at the planned target, so only the stiffness varied (``replan_resets_plate=True`` keeps
+      that for their ids). Without both options every strike is v1's, bit for bit (a test).
     - v1: on the model fitted with joint 4's own gear friction (``model="fitted"``, the CLI's
       default since 2026-12-18; ``FR3HammerPulse-v3``'s). Spaces, reward and defaults unchanged.
     - v0: initial version (``model="fitted_v2"`` since v1 was registered): the force held as a
@@ -219,6 +224,7 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
         height_offset_m: float = 0.002,
         inclination_deg: float = 2.0,
         stiffness_scale_range: tuple[float, float] = (0.8, 1.25),
+        replan_resets_plate: bool = False,
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
@@ -226,7 +232,7 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
             "target_force_N", "speed_action", "constraint", "band", "target_weight",
             "tau_weight", "reward_joints", "preset", "experiment", "model", "config_dir",
             "sensor_noise", "randomize", "height_offset_m", "inclination_deg",
-            "stiffness_scale_range", "render_mode",
+            "stiffness_scale_range", "replan_resets_plate", "render_mode",
         ]  # fmt: skip
         check_unknown("FR3HammerPulseHeld", unknown, known)
         if render_mode not in (None, "rgb_array"):
@@ -255,6 +261,7 @@ class FR3HammerPulseHeldEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType])
             "height_offset_m": height_offset_m,
             "inclination_deg": inclination_deg,
             "stiffness_scale_range": stiffness_scale_range,
+            "replan_resets_plate": replan_resets_plate,
         }
         # The base preset at the plan's speed (no noise, no randomization: cached) gives the
         # force the start speed is scaled by.
