@@ -72,17 +72,17 @@ def test_draws_cover_the_distribution_and_the_observation_is_the_probes(
 
 def test_wrong_actions_and_a_second_step_are_errors(env: FR3HammerPulseAdaptEnv) -> None:
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"shape \(6,\)"):
-        env.step(np.zeros(5))
+    with pytest.raises(ValueError, match=r"shape \(5,\)"):
+        env.step(np.zeros(6))
     with pytest.raises(ValueError, match="nan"):
-        env.step(np.array([0, 0, 0, 0, 0, np.nan]))
+        env.step(np.array([0, 0, 0, 0, np.nan]))
     with pytest.raises(TypeError, match="complex"):
-        env.step(np.zeros(6, dtype=complex))
-    _, reward, term, trunc, info = env.step(np.zeros(6))
+        env.step(np.zeros(5, dtype=complex))
+    _, reward, term, trunc, info = env.step(np.zeros(5))
     assert term and not trunc
     assert reward == info["reward_tau"] + info["reward_force"]
     with pytest.raises(RuntimeError, match="after the episode ended"):
-        env.step(np.zeros(6))
+        env.step(np.zeros(5))
     with pytest.raises(TypeError, match="unknown option"):
         FR3HammerPulseAdaptEnv(stiffness=1.0)
 
@@ -92,7 +92,7 @@ def test_the_batch_equals_single_environments() -> None:
 
     n, seed = 3, 40
     rng = np.random.default_rng(0)
-    actions = [rng.uniform(-1, 1, (n, 6)).astype(np.float32) for _ in range(2)]
+    actions = [rng.uniform(-1, 1, (n, 5)).astype(np.float32) for _ in range(2)]
     vec = FR3HammerPulseAdaptVectorEnv(n)
     obs, _ = vec.reset(seed=seed)
     batch = [obs]
@@ -196,7 +196,7 @@ def test_a_centre_moves_action_zero_but_not_the_probe(env: FR3HammerPulseAdaptEn
     obs_p1, _ = env.reset(seed=8)
     obs_c, _ = centred.reset(seed=8)
     assert np.array_equal(obs_p1, obs_c), "the probe is P1 whatever the centre"
-    _, _, _, _, info = centred.step(np.zeros(6))
+    _, _, _, _, info = centred.step(np.zeros(5))
     got = [info[k] for k in ("alpha_Nm", "gamma_per_s", "t_margin_s", "beta_N", "zeta_per_s")]
     assert got == center
     with pytest.raises(ValueError, match="within hammer tune's bounds"):
@@ -230,10 +230,46 @@ def test_the_probe_sees_the_drawn_height_and_old_ids_keep_their_strikes() -> Non
     assert abs(info["height_offset_m"]) > 0.002
     obs_new, _ = env.reset(seed=3)
     assert np.array_equal(obs_old, obs_new[:7])
-    action = np.zeros(6, dtype=np.float32)
-    *_, info_old = old.step(action)
-    *_, info_new = env.step(action)
+    *_, info_old = old.step(np.zeros(6, dtype=np.float32))
+    old_loop = FR3HammerPulseAdaptEnv(force_loop=False)
+    old_loop.reset(seed=3)
+    *_, info_new = old_loop.step(np.zeros(6, dtype=np.float32))
     assert info_old["speed_m_s"] == info_new["speed_m_s"]
     assert info_old["contact_time_s"] != info_new["contact_time_s"]
     with pytest.raises(TypeError, match="observe_contact_time: expected a bool"):
         FR3HammerPulseAdaptEnv(observe_contact_time=1)  # type: ignore[arg-type]
+
+
+def test_the_force_loop_holds_every_target_and_batches_alike() -> None:
+    # v2's strike speed: the robot's own force loop (secant steps on its strikes) until the
+    # force is within half the band (0.5 %), at most FORCE_LOOP_STRIKES strikes; the episode is
+    # the strike nearest the target, the same struck alone or in a batch.
+    from hammer_gym.envs.pulse_adapt import FORCE_LOOP_STRIKES, hold_force
+
+    env = FR3HammerPulseAdaptEnv()
+    rng = np.random.default_rng(3)
+    errors, strikes = [], []
+    for s in range(6):
+        env.reset(seed=100 + s)
+        *_, info = env.step(rng.uniform(-1, 1, 5))
+        errors.append(abs(info["force_error"]))
+        strikes.append(info["strikes"])
+        assert 1 <= info["strikes"] <= FORCE_LOOP_STRIKES
+    assert max(errors) <= 0.005, errors
+    assert max(strikes) > 1, "some target needs more than the start speed"
+    # The loop alone: a linear force law is met at the second strike, a miss is struck faster.
+    chosen, n, speeds = hold_force(lambda v: 2000.0 * v, [0.5, 0.6], [1200.0, 900.0], 0.005)
+    assert n.tolist() == [2, 2] and chosen.tolist() == [1, 1]
+    assert np.allclose(speeds[1], [0.6, 0.45])
+    chosen, n, speeds = hold_force(lambda v: np.where(v > 0.7, 1000.0, 0.0), [0.5], [1000.0], 0.005)
+    assert speeds[1, 0] == 0.5 * 1.25 and n[0] == 3 and chosen[0] == 2
+
+
+def test_a_policy_of_another_version_is_refused_before_any_work(tmp_path: Path) -> None:
+    from stable_baselines3 import PPO
+
+    old = gym.make("hammer_gym/FR3HammerPulseAdapt-v1")
+    PPO("MlpPolicy", old, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "v1.zip")
+    with pytest.raises(ValueError, match=r"expected a policy of FR3HammerPulseAdapt-v2 .*\(7,\)"):
+        adapt(learned=tmp_path / "v1.zip", out=tmp_path / "cmp", draws=1, progress=False)
+    assert not (tmp_path / "cmp" / "adapt.json").exists()

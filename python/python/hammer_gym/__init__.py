@@ -90,7 +90,10 @@ _FITS: _Versions = (
 )
 _HELD: _Versions = (("v0", {"model": "fitted_v2"} | _OLD), ("v1", {"model": "fitted"} | _OLD),
          ("v2", {"model": "fitted"}))  # fmt: skip
-_ADAPT: _Versions = (*((v, k | {"observe_contact_time": False}) for v, k in _HELD[:2]), _HELD[2])
+_ADAPT: _Versions = (
+    *((v, k | {"observe_contact_time": False, "force_loop": False}) for v, k in _HELD[:2]),
+    _HELD[2],
+)
 _BY_VERSION: tuple[tuple[str, str, str, _Versions], ...] = (
     ("FR3Hammer", "envs.tick_v0:FR3HammerEnv", "vector:FR3HammerVectorEnv", _FITS),
     ("FR3HammerPulse", "envs.pulse_v0:FR3HammerPulseEnv", "pulse_vector:FR3HammerPulseVectorEnv",

@@ -13,9 +13,10 @@ baseline strike the same targets. The controllers:
   other draws than these) (:meth:`hammer_gym._core.DrawsCore.tune_fixed`), struck on these;
 - ``fixed-hindsight``: the same search on these very draws: the best fixed pulse in hindsight;
 - ``learned`` (with ``--learned MODEL``, from ``python -m hammer_gym.train --env adapt``): the
-  policy's pulse per draw from what its probe strike showed. Reported twice: ``learned`` at the
-  speed the policy chose (one shot: its force error is reported), and ``learned@F*`` with the
-  policy's pulse and lift-up but the speed set as for every other controller;
+  policy's pulse per draw from what its probe strike showed. Reported twice: ``learned``, the
+  environment's own episode (its force loop, within 0.5 % in at most 4 strikes; a ``-v0/v1``
+  policy: one shot at the speed it chose, its force error reported), and ``learned@F*`` with
+  the policy's pulse and lift-up, the speed set as for every other controller;
 - ``per-draw``: a pulse tuned per draw (``--each-budget`` controllers each, from the hindsight
   fixed pulse, keeping the better), the upper bound.
 
@@ -170,6 +171,14 @@ def _adapt(
     env_kwargs: dict[str, Any] = {} if config_dir is None else {"config_dir": config_dir}
     env = FR3HammerPulseAdaptEnv(**env_kwargs)
     policy, center = (None, None) if learned is None else _load_policy(Path(learned))
+    if policy is not None:
+        shapes = (policy.observation_space.shape, policy.action_space.shape)
+        if shapes != (env.observation_space.shape, env.action_space.shape):
+            raise ValueError(
+                f"learned: expected a policy of FR3HammerPulseAdapt-v2 (observation "
+                f"{env.observation_space.shape}, action {env.action_space.shape}), found "
+                f"{shapes[0]} and {shapes[1]} in {learned} (a -v0/-v1 policy?)"
+            )
     obs_rows, probes = [], []
     for k in range(draws):
         obs, info = env.reset(seed=seed + k)
@@ -284,8 +293,8 @@ def _adapt(
             f"  {100 * r['within_2pct']:.0f} %"
         )
     lines.append(
-        "(learned: one shot at the policy's speed; every other row at the target force, the "
-        "speed iterated on its own strikes)"
+        "(learned: the environment's episode, its force loop; every other row at the target "
+        "force, the speed iterated on its own strikes, at most 5)"
     )
     table = "\n".join(lines) + "\n"
     result = {

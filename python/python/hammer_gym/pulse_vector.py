@@ -374,17 +374,42 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
         npt.NDArray[np.bool_],
         dict[str, Any],
     ]:
+        from hammer_gym.envs.pulse_adapt import hold_force
         from hammer_gym.envs.pulse_held import check_actions
 
         self._check_reset()
         assert self._obs is not None
         a = check_actions(actions, (self.num_envs, *self.single.action_shape))
         values, speeds = self.single.values_and_speeds(a, self.single.start_speeds(self._obs))
-        next_seeds = self._draw()
-        _, rewards, peak_tau, figures, params, seeds = self._core.strike(
-            values, [float(s) for s in speeds], next_seeds
-        )
         targets = self._targets
+        struck: list[tuple[Any, ...]] = []
+
+        def strike(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+            # Every target again at its speed (the episodes restarted from their seeds).
+            if struck:
+                self._core.reset(self._seeds)
+            struck.append(self._core.strike(values, [float(x) for x in v], None))
+            return np.asarray(struck[-1][3][0])
+
+        if self.single.force_loop:
+            chosen, strikes, tried = hold_force(strike, speeds, targets, self.single.band / 2.0)
+        else:
+            strike(speeds)
+            chosen, strikes, tried = (
+                np.zeros(self.num_envs, dtype=np.int64),
+                np.ones(self.num_envs, dtype=np.int64),
+                speeds[None, :],
+            )
+        # Each target's strike nearest its force.
+        i = np.arange(self.num_envs)
+        rewards = np.stack([r[1] for r in struck])[chosen, :, i].T
+        peak_tau = np.stack([r[2] for r in struck])[chosen, i]
+        figures = np.stack([r[3] for r in struck])[chosen, :, i].T
+        params = np.stack([r[4] for r in struck])[chosen, i]
+        seeds = struck[0][5]
+        speeds = tried[chosen, i]
+        next_seeds = self._draw()
+        self._core.reset(next_seeds)
         reward_force, err, in_band = self.single.force_terms(figures[0], targets)
         info: dict[str, Any] = {
             "reward_tau": rewards[1],
@@ -398,5 +423,7 @@ class FR3HammerPulseAdaptVectorEnv(_StrikeBatch):
             "target_force_N": targets,
             "seed": seeds,
         }
+        if self.single.force_loop:
+            info["strikes"] = strikes
         obs = self._probe(next_seeds)
         return self._ended(obs, rewards[1] + reward_force, info, params, next_seeds)

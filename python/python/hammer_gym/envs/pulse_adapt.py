@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -23,7 +23,14 @@ from hammer_gym.envs.pulse_held import (
     check_actions,
 )
 
-__all__ = ["DISTRIBUTION", "OBS_NAMES", "FR3HammerPulseAdaptEnv", "probe_obs"]
+__all__ = [
+    "DISTRIBUTION",
+    "FORCE_LOOP_STRIKES",
+    "OBS_NAMES",
+    "FR3HammerPulseAdaptEnv",
+    "hold_force",
+    "probe_obs",
+]
 
 ObsType = npt.NDArray[np.float32]
 ActType = npt.NDArray[np.float32]
@@ -85,6 +92,62 @@ def probe_obs(
     return clipped
 
 
+# The most strikes the robot's force loop spends on one target (v2's default action).
+FORCE_LOOP_STRIKES = 4
+
+
+def hold_force(
+    strike: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]],
+    start_speeds: npt.ArrayLike,
+    targets: npt.ArrayLike,
+    tolerance: float,
+    max_strikes: int = FORCE_LOOP_STRIKES,
+) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """The robot's force loop on N targets at once: ``strike(speeds)`` strikes every target at
+    its face speed (N,) m/s with the pulse held fixed and returns the peak forces (N,) N. The
+    first strike at ``start_speeds``; then secant steps on each target's own strikes (the first
+    step scaling the speed by target / force, each within a factor 1.5, in [0.05, 2] m/s) until
+    the force is within ``tolerance`` of the target, at most ``max_strikes`` strikes. A target
+    that is done is struck on with the others but no longer counts, so N targets struck together
+    give what each struck alone gives. Returns, per target, the index of the strike nearest the
+    target (the episode's strike), the strikes it spent, and the speed of each strike
+    (max_strikes, N)."""
+    speed = np.array(start_speeds, dtype=np.float64)
+    target = np.asarray(targets, dtype=np.float64)
+    n = len(target)
+    chosen = np.zeros(n, dtype=np.int64)
+    best = np.full(n, np.inf)
+    active = np.ones(n, dtype=np.bool_)
+    strikes = np.zeros(n, dtype=np.int64)
+    speeds = np.full((max_strikes, n), np.nan)
+    last_v, last_f = np.full(n, np.nan), np.full(n, np.nan)
+    for k in range(max_strikes):
+        speeds[k] = speed
+        f = np.asarray(strike(speed), dtype=np.float64)
+        hit = f > 0.0
+        err = np.where(hit, np.abs(f / target - 1.0), np.inf)
+        better = active & (err < best)
+        chosen = np.where(better, k, chosen)
+        best = np.where(better, err, best)
+        strikes += active
+        active &= ~(err <= tolerance)
+        if not active.any() or k == max_strikes - 1:
+            break
+        safe = np.where(hit, f, 1.0)
+        df = f - last_f
+        secant = np.isfinite(last_v) & hit & (np.abs(np.nan_to_num(df)) > 1e-9 * target)
+        step = np.where(
+            secant,
+            speed + (target - f) * (speed - last_v) / np.where(secant, df, 1.0),
+            np.where(hit, speed * target / safe, speed * 1.25),
+        )
+        step = np.clip(np.clip(step, speed / 1.5, speed * 1.5), 0.05, 2.0)
+        last_v = np.where(hit, speed, last_v)
+        last_f = np.where(hit, f, last_f)
+        speed = np.where(active, step, speed)
+    return chosen, strikes, speeds
+
+
 class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]):
     r"""One strike of the FR3 on a drawn target at a drawn force, after a probe strike.
 
@@ -96,7 +159,8 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
     plate, which the plan does not know, and the target peak force (U(900, 1500) N), which the
     policy is given. Before the policy's strike the robot strikes the target once with P1 at the
     plan's speed (the *probe*); the policy sees what the robot can know of it, then picks the
-    pulse (Eq. 14), the lift-up (Eq. 25) and the speed of one strike.
+    pulse (Eq. 14) and the lift-up (Eq. 25); the robot's force loop sets the strike speed that
+    delivers the target with them (below), so that every policy is judged at equal force.
 
     The policy sees only what the robot could know: the target force, and from the probe the
     load-cell force peak, its 5 ms impulse and the time of its first contact (the setup's load
@@ -108,13 +172,20 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     ## Action Space
 
-    ``Box(-1, 1, (6,), float32)``: actions 0-4 a residual on ``center`` (default P1's values)
-    over ``hammer tune``'s box (``FR3HammerPulseHeld-v2``'s table: 0 is the centre, -1 and +1
-    the bounds; ``center`` may be the best fixed pulse of ``python -m hammer_gym.adapt``, so
-    that a fresh policy starts there and learns what to change per target); action 5 the speed as a
-    ratio in [0.8, 1.2] to the *start speed* (the plan's speed scaled by target / the probe's
-    force, the rule ``hammer tune`` starts from), 0 the start speed. Each strike is replanned
-    at its speed (from rest).
+    ``Box(-1, 1, (5,), float32)``: a residual on ``center`` (default P1's values) over ``hammer
+    tune``'s box (``FR3HammerPulseHeld-v2``'s table: 0 is the centre, -1 and +1 the bounds;
+    ``center`` may be the best fixed pulse of ``python -m hammer_gym.adapt``, so that a fresh
+    policy starts there and learns what to change per target).
+
+    **The force loop** (``force_loop=True``, v2): the robot strikes the target with the chosen
+    pulse at the *start speed* (the plan's speed scaled by target / the probe's force, the rule
+    ``hammer tune`` starts from), then at secant steps of the speed on its own strikes until the
+    peak force is within ``band / 2`` (0.5 %) of the target, at most ``FORCE_LOOP_STRIKES`` (4)
+    strikes (:func:`hold_force`; the baselines of ``python -m hammer_gym.adapt`` are struck the
+    same way). The episode's strike is the one nearest the target. Each strike is replanned at
+    its speed (from rest). ``force_loop=False`` (v0, v1): ``Box(-1, 1, (6,))``, action 5 the
+    speed itself as a ratio in [0.8, 1.2] to the start speed (0: the start speed), one strike:
+    the policy holds the force itself.
 
     ## Observation Space
 
@@ -126,12 +197,14 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
     ## Rewards
 
     As ``FR3HammerPulseHeld-v2``'s band: ``r = -sum_j peak_j / tau_max_j - lambda max(0, e -
-    b)`` with ``e = |F - F*| / F*``, ``b = band`` (0.01) and ``lambda = target_weight`` (10).
+    b)`` with ``e = |F - F*| / F*``, ``b = band`` (0.01) and ``lambda = target_weight`` (10), of
+    the episode's strike (with the force loop the band term is zero but where 4 strikes did not
+    reach the band).
 
     ## Starting State, Episode End
 
-    One step: the probe runs at ``reset``, the policy's strike at ``step``
-    (``terminated=True``, ``truncated=False``). Episode ``seed`` draws the target as
+    One step: the probe runs at ``reset``, the policy's strike (the force loop's strikes) at
+    ``step`` (``terminated=True``, ``truncated=False``). Episode ``seed`` draws the target as
     ``FR3HammerPulse``'s ``randomize`` and ``target_force_range_N`` do: the same seed, the same
     draw, for every controller (``python -m hammer_gym.adapt`` compares on them).
 
@@ -139,7 +212,8 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
 
     At reset: the draw (``seed``, ``stiffness_scale``, ``height_offset_m``,
     ``inclination_offset_deg``, ``target_force_N``) and the probe's figures (``probe_*``).
-    After the step: ``FR3HammerPulseHeld-v2``'s keys and the draw.
+    After the step: ``FR3HammerPulseHeld-v2``'s keys of the episode's strike, the draw, and
+    ``strikes`` (the force loop's).
 
     ## Arguments
 
@@ -156,6 +230,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
     | ``model``, ``config_dir``, ``experiment`` | | "fitted", None, "exp2" | the model |
     | ``observe_contact_time`` | bool | True | the probe's contact time in the observation |
     | ``replan_resets_plate`` | bool | False | v0/v1's bug (below), for their ids |
+    | ``force_loop`` | bool | True | the speed set by the force loop (False: in the action) |
 
     ## Version History
 
@@ -163,7 +238,10 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
       and policy's: each is replanned at its own speed) met the *planned* plate: the
       replanning put the load cell back at the target, so only the stiffness and the target
       force varied (``replan_resets_plate=True`` keeps that for their ids). The probe's contact
-      time joins the observation (``observe_contact_time``), the one signal of the height.
+      time joins the observation (``observe_contact_time``), the one signal of the height. The
+      speed leaves the action: the robot's force loop sets it (``force_loop``), so that the
+      reward ranks pulses at equal force (v1's policies spent their budget holding the force:
+      measured in ``docs/python.md``).
     - v1: on the model fitted with joint 4's own gear friction (``model="fitted"``, the CLI's
       default since 2026-12-18). Spaces, reward and distribution unchanged.
     - v0: initial version (``model="fitted_v2"`` since v1 was registered).
@@ -187,6 +265,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
         config_dir: str | os.PathLike[str] | None = None,
         observe_contact_time: bool = True,
         replan_resets_plate: bool = False,
+        force_loop: bool = True,
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
@@ -194,7 +273,7 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
             "stiffness_scale_range", "height_offset_m", "inclination_deg",
             "target_force_range_N", "center", "band", "target_weight", "tau_weight",
             "reward_joints", "experiment", "model", "config_dir", "observe_contact_time",
-            "replan_resets_plate", "render_mode",
+            "replan_resets_plate", "force_loop", "render_mode",
         ]  # fmt: skip
         check_unknown("FR3HammerPulseAdapt", unknown, known)
         if render_mode not in (None, "rgb_array"):
@@ -202,10 +281,12 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
         for name, flag in (
             ("observe_contact_time", observe_contact_time),
             ("replan_resets_plate", replan_resets_plate),
+            ("force_loop", force_loop),
         ):
             if not isinstance(flag, (bool, np.bool_)):
                 raise TypeError(f"{name}: expected a bool, found {flag!r}")
         self.observe_contact_time = bool(observe_contact_time)
+        self.force_loop = bool(force_loop)
         self._init_band(band, target_weight)
         self.render_mode = render_mode
         self._options: dict[str, Any] = {
@@ -243,21 +324,28 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
             self.center = c
         self.plan_speed_m_s = float(self._core.base_speed_m_s)
         self.planned_impact_s = float(self._core.planned_impact_s)
-        self.action_shape: tuple[int] = (6,)
+        self.action_shape: tuple[int] = (5,) if self.force_loop else (6,)
         self.obs_names = OBS_NAMES if self.observe_contact_time else OBS_NAMES[:7]
         high = _OBS_HIGH[: len(self.obs_names)]
         self.observation_space = spaces.Box(low=-high, high=high, dtype=np.float32)
-        self.action_space = spaces.Box(low=-1.0, high=1.0, shape=(6,), dtype=np.float32)
+        self.action_space = spaces.Box(
+            low=-1.0, high=1.0, shape=self.action_shape, dtype=np.float32
+        )
         self._episode: dict[str, Any] | None = None
+        self._ended = False
 
     def values_and_speeds(
         self, actions: npt.NDArray[np.float64], start_speeds: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Physical (alpha, gamma, t_margin, beta, zeta) (N, 5) and face speeds (N,) m/s of
-        actions (N, 6) at start speeds (N,)."""
+        actions (N, 6) at start speeds (N,); with the force loop, actions (N, 5) and the start
+        speeds (the loop's first strike)."""
         values = _residual(actions[:, :5], self.center, PARAM_LOW, PARAM_HIGH)
+        start = np.asarray(start_speeds, dtype=np.float64)
+        if self.force_loop:
+            return values, start.copy()
         ratio = _residual(actions[:, 5], 1.0, SPEED_RATIO[0], SPEED_RATIO[1])
-        return values, np.asarray(start_speeds, dtype=np.float64) * ratio
+        return values, start * ratio
 
     def probe_obs(
         self,
@@ -304,15 +392,36 @@ class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]
             "probe_peak_tau_Nm": list(probe["peak_tau_Nm"]),
         }
         self._episode = info
+        self._ended = False
         return obs.copy(), info
 
     def step(self, action: Any) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         if self._episode is None:
             raise RuntimeError("step() called before reset(): call reset() first")
+        if self._ended:
+            raise RuntimeError(
+                "step() called after the episode ended (terminated=True; an episode is one "
+                "strike): call reset()"
+            )
         a = check_actions(action, self.action_shape)
         values, speeds = self.values_and_speeds(a[None, :], self.start_speeds(self._obs[None, :]))
-        _, _, _, info = self._core.strike(values[0], float(speeds[0]))
         target = float(self._episode["target_force_N"])
+        seed = int(self._episode["seed"])
+        infos: list[dict[str, Any]] = []
+
+        def strike(v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+            self._core.reset(seed)
+            infos.append(self._core.strike(values[0], float(v[0]))[3])
+            return np.array([infos[-1]["peak_force_N"]])
+
+        if self.force_loop:
+            chosen, strikes, _ = hold_force(strike, speeds, [target], self.band / 2.0)
+            info = infos[int(chosen[0])]
+            info["strikes"] = int(strikes[0])
+        else:
+            strike(speeds)
+            info = infos[0]
+        self._ended = True
         reward_force, err, in_band = self.force_terms(info["peak_force_N"], target)
         info["reward_force"] = float(reward_force)
         info["force_error"] = float(err)
