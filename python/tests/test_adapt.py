@@ -157,7 +157,8 @@ def test_the_comparison_is_seeded_and_its_files_read_back(tmp_path: Path) -> Non
     ), "the hindsight fixed pulse starts at P1 and keeps the better on these draws"
     assert written["fixed_seed"] == 30_000
     svg = (tmp_path / "a" / "adapt.svg").read_text()
-    assert svg.startswith("<svg") and svg.count("<polyline") == 4
+    # Two panels (the peak, its change against the fixed pulse), a line per controller in each.
+    assert svg.startswith("<svg") and svg.count("<polyline") == 8
     with pytest.raises(ValueError, match="draws >= 1"):
         adapt(out=tmp_path / "c", draws=0)
 

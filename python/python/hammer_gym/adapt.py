@@ -74,11 +74,16 @@ def _load_policy(path: Path) -> tuple[Any, list[float] | None]:
     return (SAC if algo == "sac" else PPO).load(path, device="cpu"), center
 
 
-def _svg(stiffness: np.ndarray, rows: dict[str, np.ndarray], title: str) -> str:
-    """Joint-7 peak (N m) against the stiffness scale (log axis), one polyline per controller."""
-    w, h, left, top, right, bottom = 720, 420, 70, 40, 150, 50
-    order = np.argsort(stiffness)
-    xs = np.log(stiffness[order])
+def _panel(
+    xs: np.ndarray,
+    rows: dict[str, np.ndarray],
+    box: tuple[float, float, float, float],
+    ylabel: str,
+    fmt: str,
+) -> list[str]:
+    """One panel of :func:`_svg`: a polyline per controller of ``rows`` (already ordered by
+    ``xs``, the log stiffness) in ``box`` (left, top, width, height), y ticks as ``fmt``."""
+    left, top, width, height = box
     x0, x1 = float(xs.min()), float(xs.max())
     vals = np.concatenate(list(rows.values()))
     lo, hi = float(vals.min()), float(vals.max())
@@ -86,44 +91,63 @@ def _svg(stiffness: np.ndarray, rows: dict[str, np.ndarray], title: str) -> str:
     lo, hi = lo - pad, hi + pad
 
     def x(v: float) -> float:
-        return left + (v - x0) / (x1 - x0 or 1.0) * (w - left - right)
+        return left + (v - x0) / (x1 - x0 or 1.0) * width
 
     def y(v: float) -> float:
-        return top + (1.0 - (v - lo) / (hi - lo)) * (h - top - bottom)
+        return top + (1.0 - (v - lo) / (hi - lo)) * height
 
+    out = [
+        f'<rect x="{left}" y="{top}" width="{width}" height="{height}" fill="none" stroke="#999"/>'
+    ]
+    for v in np.linspace(lo + pad, hi - pad, 5):
+        out.append(f'<text x="{left - 6}" y="{y(v) + 4:.1f}" text-anchor="end">{v:{fmt}}</text>')
+    mid = top + height / 2
+    out.append(
+        f'<text x="14" y="{mid}" transform="rotate(-90 14 {mid})" text-anchor="middle">'
+        f"{ylabel}</text>"
+    )
+    for name, v in rows.items():
+        color = COLORS.get(name, "#8c564b")
+        pts = " ".join(f"{x(a):.1f},{y(b):.1f}" for a, b in zip(xs, v, strict=True))
+        dashed = name in ("per-draw", "learned@F*", "fixed-hindsight")
+        dash = ' stroke-dasharray="5,3"' if dashed else ""
+        out.append(
+            f'<polyline points="{pts}" fill="none" stroke="{color}" stroke-width="1.4"{dash}/>'
+        )
+    return out
+
+
+def _svg(stiffness: np.ndarray, rows: dict[str, np.ndarray], title: str) -> str:
+    """Joint-7 peak (N m, top) and its change against the fixed pulse (%, bottom) against the
+    stiffness scale (log axis), one polyline per controller."""
+    w, h, left, top, right, bottom, gap = 720, 700, 70, 40, 150, 50, 40
+    order = np.argsort(stiffness)
+    xs = np.log(stiffness[order])
+    width = w - left - right
+    height = (h - top - bottom - gap) / 2
+    absolute = {name: v[order] for name, v in rows.items()}
+    relative = {name: 100.0 * (v / rows["fixed"] - 1.0)[order] for name, v in rows.items()}
     out = [
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" '
         f'font-family="sans-serif" font-size="11">',
         f'<rect width="{w}" height="{h}" fill="white"/>',
         f'<text x="{left}" y="20" font-size="13">{title}</text>',
-        f'<rect x="{left}" y="{top}" width="{w - left - right}" height="{h - top - bottom}" '
-        f'fill="none" stroke="#999"/>',
     ]
-    for s in (0.3, 0.5, 1.0, 2.0, 3.0):
-        if x0 <= np.log(s) <= x1:
-            xv = x(float(np.log(s)))
-            out.append(f'<text x="{xv:.1f}" y="{h - bottom + 15}" text-anchor="middle">{s}</text>')
+    out += _panel(xs, absolute, (left, top, width, height), "peak |tau_J7 - g7| (N m)", ".1f")
+    out += _panel(
+        xs, relative, (left, top + height + gap, width, height), "against fixed (%)", "+.0f"
+    )
+    x0, x1 = float(xs.min()), float(xs.max())
+    for sc in (0.3, 0.5, 1.0, 2.0, 3.0):
+        if x0 <= np.log(sc) <= x1:
+            xv = left + (float(np.log(sc)) - x0) / (x1 - x0 or 1.0) * width
+            out.append(f'<text x="{xv:.1f}" y="{h - bottom + 15}" text-anchor="middle">{sc}</text>')
     out.append(
-        f'<text x="{(left + w - right) / 2}" y="{h - 12}" text-anchor="middle">load-cell '
+        f'<text x="{left + width / 2}" y="{h - 12}" text-anchor="middle">load-cell '
         "stiffness scale (log)</text>"
     )
-    for v in np.linspace(lo + pad, hi - pad, 5):
-        out.append(f'<text x="{left - 6}" y="{y(v) + 4:.1f}" text-anchor="end">{v:.1f}</text>')
-    out.append(
-        f'<text x="14" y="{(top + h - bottom) / 2}" transform="rotate(-90 14 '
-        f'{(top + h - bottom) / 2})" text-anchor="middle">peak |tau_J7 - g7| (N m)</text>'
-    )
-    for k, (name, v) in enumerate(rows.items()):
+    for k, name in enumerate(rows):
         color = COLORS.get(name, "#8c564b")
-        pts = " ".join(f"{x(a):.1f},{y(b):.1f}" for a, b in zip(xs, v[order], strict=True))
-        dash = (
-            ' stroke-dasharray="5,3"'
-            if name in ("per-draw", "learned@F*", "fixed-hindsight")
-            else ""
-        )
-        out.append(
-            f'<polyline points="{pts}" fill="none" stroke="{color}" stroke-width="1.4"{dash}/>'
-        )
         out.append(
             f'<text x="{w - right + 10}" y="{top + 16 * k + 10}" fill="{color}">{name}</text>'
         )
