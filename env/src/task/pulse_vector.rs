@@ -310,7 +310,8 @@ mod tests {
         let actions: Vec<f64> = (0..3 * ACTION_DIM)
             .map(|k| ((k as f64) * 0.37).sin())
             .collect();
-        let run = |threads: usize| -> Vec<(Vec<f64>, Vec<f64>, Vec<f32>)> {
+        type Round = (Vec<f64>, Vec<f64>, Vec<f32>, Vec<f64>);
+        let run = |threads: usize| -> Vec<Round> {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
@@ -322,7 +323,12 @@ mod tests {
                 let mut got = Vec::new();
                 for next in [[4u64, 5, 6], [7, 8, 9]] {
                     v.step(&actions, Some(&next), b.out()).unwrap();
-                    got.push((b.reward.clone(), b.peak.clone(), b.obs.clone()));
+                    got.push((
+                        b.reward.clone(),
+                        b.peak.clone(),
+                        b.obs.clone(),
+                        b.contact.clone(),
+                    ));
                 }
                 got
             })
@@ -340,6 +346,7 @@ mod tests {
                     &one[round].1[i * DOF..(i + 1) * DOF],
                     &s.metrics.peak_tau_nm
                 );
+                assert_eq!(Some(one[round].3[i]), s.metrics.contact_time_s);
             }
         }
         let mut v = VecPulseTask::new(task.clone(), 3).unwrap();
