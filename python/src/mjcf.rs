@@ -36,7 +36,8 @@ fn source(config_dir: Option<PathBuf>, model: Option<&str>) -> PyResult<ConfigSo
 /// Args:
 ///     config_dir: directory whose `*.toml` files replace the embedded defaults file by file
 ///         (None: the embedded defaults only).
-///     model: the embedded model under config_dir, "fitted" (default), "fitted_v2", "fitted_v1" or "stiff".
+///     model: the embedded model under config_dir, "fitted" (default), "fitted_v2",
+///         "fitted_v1" or "stiff".
 ///
 /// Returns:
 ///     The XML document (str), for `mujoco.MjModel.from_xml_string`.

@@ -177,10 +177,9 @@ impl TickVecCore {
     /// Steps every environment (actions of shape (N, A), A the action's length; (N,) too when
     /// A = 1; finite) in parallel with the GIL released. Returns fresh arrays ``(obs (N, D)
     /// float32, rewards (3, N) float64: reward, reward_tau, reward_target; flags (2, N) bool:
-    /// terminated, reset; final)`` where ``final``
-    /// is None unless an episode ended, else ``(final_obs (N, D) float32, peak_tau_Nm (N, 7),
-    /// figures (2, N): peak_force_N, impulse_Ns; episode_steps (N,) uint64)``, valid where
-    /// terminated.
+    /// terminated, reset; final)`` where ``final`` is None unless an episode ended, else
+    /// ``(final_obs (N, D) float32, peak_tau_Nm (N, 7), figures (2, N): peak_force_N,
+    /// impulse_Ns; episode_steps (N,) uint64)``, valid where terminated.
     fn step<'py>(
         &mut self,
         py: Python<'py>,

@@ -64,7 +64,7 @@ fn zero_actions_reproduce_the_trial() {
     // On the fitted default the head stays on the plate after the impact until the window's
     // end (the damped grip does not rebound; docs/calibration.md, "The second strike").
     assert!(
-        m.contact_time_s.is_some() && m.steps <= t.max_steps(),
+        m.contact_time_s.is_some() && m.steps == t.max_steps(),
         "{m:?}"
     );
 }

@@ -1,6 +1,6 @@
 """``python -m hammer_gym.train``: learn a strike with PPO or SAC and export it as a preset.
 
-Two environments (``--env``), each with its own defaults:
+Four environments (``--env``), each with its own defaults:
 
 - ``pulse`` (default): ``FR3HammerPulseHeld-v2``, one strike per step at a held force: the pulse
   and the lift-up as a residual on P1, the strike planned at the target's speed (``--speed-action``:
@@ -8,10 +8,11 @@ Two environments (``--env``), each with its own defaults:
   ``lagrangian`` or ``soft``). Target: P1's own force unless ``--target-force``. The native
   batch (:class:`hammer_gym.sb3.PulseHeldVecEnv`).
 - ``adapt``: ``FR3HammerPulseAdapt-v2``, one strike on a drawn target (stiffness x10, height,
-  tilt, target force) after a probe strike: the policy adapts the pulse, lift-up and speed to
-  what the probe shows (:class:`hammer_gym.sb3.PulseAdaptVecEnv`). No single preset can stand
-  for it: ``python -m hammer_gym.adapt --learned OUT/best_model.zip`` compares it with B, P1,
-  the best fixed pulse and per-draw tuned pulses on seeded draws.
+  tilt, target force) after a probe strike: the policy adapts the pulse and lift-up to what
+  the probe shows, the robot's force loop sets the speed that delivers the target
+  (:class:`hammer_gym.sb3.PulseAdaptVecEnv`). No single preset can stand for it: ``python -m
+  hammer_gym.adapt --learned OUT/best_model.zip`` compares it with B, P1, the best fixed pulse
+  and per-draw tuned pulses on seeded draws.
 - ``tick``: ``FR3Hammer-v3``, an extra joint-7 torque every 1 kHz tick on top of preset B
   (:class:`hammer_gym.sb3.HammerVecEnv`), the learned torques exported as a table pulse.
 - ``closedloop``: ``FR3HammerClosedLoop-v0``, extra torques on joints 2, 4 (from the contact
