@@ -4,8 +4,8 @@
 # (scripts/mujoco_strike.py: hammer_gym.export_mjcf, the step that converges the peak force), so
 # that the ratio is measured on the same machine at the same time; then environment steps/s from
 # Python (scripts/bench_env.py: FR3Hammer-v0 single and native vector, FR3HammerPulse-v0) beside
-# MuJoCo's Gymnasium Pusher-v5. Installs mujoco, numpy, gymnasium, maturin and the hammer_gym
-# wheel into .venv-bench. Everything it needs is in the repository.
+# MuJoCo's Gymnasium Pusher-v5. Builds .venv-bench from python/locks/bench.txt and installs the
+# hammer_gym wheel into it. Everything it needs is in the repository.
 # BENCH_ENV_ONLY=1 runs only the environment benchmark. MUJOCO_REF=DIR also runs an external
 # reference strike (DIR/strike_bench.py --quick), e.g. an older hand-written MuJoCo model.
 set -euo pipefail
@@ -14,15 +14,18 @@ root=$(pwd)
 ref=${MUJOCO_REF:-}
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$root/target}
 mkdir -p "$CARGO_TARGET_DIR"
-[ -x .venv-bench/bin/python ] || python3 -m venv .venv-bench
-.venv-bench/bin/python -m pip install --quiet "mujoco>=3.2,<5" numpy "gymnasium[mujoco]>=1.2,<1.5" "maturin>=1.16,<2"
+# shellcheck source=scripts/env.sh
+. scripts/env.sh
+ensure_rust_toolchain
+ensure_uv
+locked_env bench .venv-bench   # python/locks/bench.txt: mujoco, gymnasium[mujoco], maturin
 if [ "${BENCH_ENV_ONLY:-0}" != 1 ]; then
 echo "== hammer-gym (criterion, release)"
 cargo bench -p hammer-env --bench strike --bench gearbox 2>&1 | grep -E "^[a-z_/0-9]+ *(time:)?|time:" | tee "$CARGO_TARGET_DIR/bench-hammer.txt"
 fi
 rm -rf "$CARGO_TARGET_DIR/wheels-bench"
 .venv-bench/bin/maturin build --release --quiet -m python/Cargo.toml --out "$CARGO_TARGET_DIR/wheels-bench"
-.venv-bench/bin/python -m pip install --quiet --force-reinstall --no-deps "$CARGO_TARGET_DIR"/wheels-bench/*.whl
+"$UV" pip install --quiet --reinstall --no-deps --python .venv-bench/bin/python "$CARGO_TARGET_DIR"/wheels-bench/*.whl
 if [ "${BENCH_ENV_ONLY:-0}" != 1 ]; then
 echo "== MuJoCo: the same PD strike on the exported scene, rigid hammer (scripts/mujoco_strike.py --config configs/stiff)"
 .venv-bench/bin/python scripts/mujoco_strike.py --config configs/stiff --json "$CARGO_TARGET_DIR/bench-mujoco.json" \

@@ -31,7 +31,7 @@ def case(request: pytest.FixtureRequest) -> dict[str, Any]:
 # "fuzz" (HYPOTHESIS_PROFILE=fuzz, scripts/fuzz.sh) searches for longer.
 try:
     from hypothesis import HealthCheck, settings
-except ImportError:  # hypothesis is in requirements-test.txt; without it those tests skip
+except ImportError:  # hypothesis is in python/locks/test.txt; without it those tests skip
     pass
 else:
     settings.register_profile(

@@ -59,7 +59,7 @@ def test_zero_actions_are_b_at_its_own_force() -> None:
     assert env.action_space.shape == (3,) and env.observation_space.shape == (36,)
     assert core.obs_names[32:] == ["tau_cmd2", "extra_tau2", "tau_cmd4", "extra_tau4"]
     # FR3Hammer-v2 with the same reward, acting on joint 7 alone.
-    same = CLOSED_LOOP_DEFAULTS | {"action_joints": (7,)}
+    same: dict[str, Any] = CLOSED_LOOP_DEFAULTS | {"action_joints": (7,)}
     b = FR3HammerEnv(**same, target_force_N=core.options["target_force_N"])
     ec = _episode(env, 0, lambda k: np.zeros(3, dtype=np.float32))
     eb = _episode(b, 0, lambda k: np.zeros(1, dtype=np.float32))

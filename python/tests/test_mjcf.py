@@ -1,6 +1,6 @@
 """The exported MuJoCo scene (``hammer_gym.export_mjcf``) loaded by MuJoCo equals the configs.
 
-Skipped where ``mujoco`` is not installed (``python/requirements-test.txt`` installs it). The
+Skipped where ``mujoco`` is not installed (``python/locks/test.txt`` installs it). The
 expected values are read from ``configs/*.toml`` here, with the hammer's mass properties
 recomputed from its geometry, so a slip in the export or in the Rust model shows.
 """
