@@ -4,19 +4,19 @@
 # rust-toolchain.toml.
 
 # The Rust toolchain that rust-toolchain.toml pins (fmt and clippy lints change between releases).
-# rustup would try to download a missing one; where the machine's own toolchain is that release
-# under another name (for example `stable`), link it under the pinned name instead.
+# rustup would try to download a missing one; where the machine has that release under another
+# name (for example `stable`), use it by that name (RUSTUP_TOOLCHAIN overrides the file for every
+# cargo call after), since the release, not its name, is what the checks depend on.
 ensure_rust_toolchain() {
-  local want have sysroot
+  local want have tc
   want=$(sed -n 's/^channel *= *"\(.*\)"/\1/p' rust-toolchain.toml)
   command -v rustup >/dev/null 2>&1 || return 0   # no rustup: cargo is whatever is on PATH
-  if rustup toolchain list | grep -q "^$want"; then return 0; fi
+  if rustup toolchain list | grep -q "^$want-"; then return 0; fi
   for tc in $(rustup toolchain list | sed 's/ .*//'); do
     have=$(RUSTUP_TOOLCHAIN=$tc rustc --version 2>/dev/null | awk '{print $2}')
     if [ "$have" = "$want" ]; then
-      sysroot=$(RUSTUP_TOOLCHAIN=$tc rustc --print sysroot)
-      echo "rust: linking the installed $tc ($have) as the pinned toolchain $want"
-      rustup toolchain link "$want" "$sysroot"
+      echo "rust: the pinned $want is installed as $tc; using it"
+      export RUSTUP_TOOLCHAIN=$tc
       return 0
     fi
   done
