@@ -60,4 +60,5 @@ HAMMER_REQUIRE_RLLIB=1 .venv-gym12/bin/python -m pytest -q \
   python/tests/test_faults.py::test_every_info_value_fits_the_vector_envs_arrays \
   python/tests/test_faults.py::test_gymnasium_vector_envs_run_both_environments \
   python/tests/test_locks.py \
+  python/tests/test_cluster.py \
   python/tests/test_rllib.py

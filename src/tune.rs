@@ -117,6 +117,7 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         weights: parse_weights(&a.joints)?,
         out: Some(dir.clone()),
         resume: common::resume_state(&dir, a.resume),
+        population: None,
     };
     let budget = cfg.search.budget;
     let iterations = cfg.refine.iterations;

@@ -27,6 +27,7 @@ use rayon::prelude::*;
 use crate::cmaes::{Bounds, CmaEs, Options};
 use crate::error::Error;
 use crate::objective::{Candidate, Params, Problem, Target, lerp, unlerp};
+pub use crate::population::DrawsPopulation;
 use crate::settings::TuneConfig;
 
 /// The most strikes [`Problem::at_target`] spends on one controller in one draw.
@@ -229,42 +230,77 @@ impl DrawSet {
         }
     }
 
-    /// CMA-ES on `f` (the objective of a pulse) from `start` in the unit box (seeded, `budget`
-    /// evaluations at most, `tune.toml`'s restarts; the population evaluated in parallel):
-    /// the better of its best and `start` (CMA-ES samples around its start, never evaluates
-    /// it), and the evaluations. `progress(evaluations, best)` after every generation.
+    /// The objective of the unit-box point `u` for `draw` (`None`: the mean over the draws):
+    /// what [`Self::tune_fixed`] (`None`) and [`Self::tune_each`] (`Some(i)`) minimize, locally
+    /// or on a remote worker ([`crate::population`]).
+    pub fn objective_at(&self, draw: Option<usize>, u: &[f64]) -> Result<f64, Error> {
+        self.check_draw(draw)?;
+        Ok(self.objective(draw, &self.decode(u)))
+    }
+
+    /// [`Self::objective_at`] of the values `v`, `draw` checked.
+    fn objective(&self, draw: Option<usize>, v: &Values) -> f64 {
+        match draw {
+            None => self.mean_objective(v),
+            Some(i) => self.problems[i].at_target(v).objective,
+        }
+    }
+
+    fn check_draw(&self, draw: Option<usize>) -> Result<(), Error> {
+        match draw {
+            Some(i) if i >= self.problems.len() => Err(Error::InvalidParameter {
+                name: "draw",
+                reason: format!("expected 0..{}, found {i}", self.problems.len()),
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// CMA-ES on `draw`'s objective ([`Self::objective_at`]) from `start` in the unit box
+    /// (seeded, `budget` evaluations at most, `tune.toml`'s restarts; the population evaluated
+    /// in parallel here, or by `population`, which is handed the draw): the better of its best
+    /// and `start` (CMA-ES samples around its start, never evaluates it), and the evaluations.
+    /// `progress(evaluations, best)` after every generation.
     fn search(
         &self,
+        draw: Option<usize>,
         start: &Values,
         budget: usize,
         seed: u64,
-        f: impl Fn(&Values) -> f64 + Sync,
+        population: Option<&DrawsPopulation>,
         mut progress: impl FnMut(usize, f64),
     ) -> Result<(Values, usize), Error> {
+        self.check_draw(draw)?;
         let mut es = CmaEs::new(&self.encode(start), 0.25, &self.options(budget, seed))?;
-        let outcome = es.run(
-            |u| f(&self.decode(u)),
-            |p| {
-                progress(p.evaluations, p.best_f);
-                ControlFlow::Continue(())
-            },
-        )?;
+        let on_generation = |p: &crate::cmaes::Progress<'_>| {
+            progress(p.evaluations, p.best_f);
+            ControlFlow::Continue(())
+        };
+        let outcome = match population {
+            None => es.run(|u| self.objective(draw, &self.decode(u)), on_generation)?,
+            Some(pop) => es.run_population(|points| pop.evaluate(draw, points), on_generation)?,
+        };
         let found = self.decode(&outcome.x);
-        let best = if f(start) < outcome.f { *start } else { found };
+        let best = if self.objective(draw, start) < outcome.f {
+            *start
+        } else {
+            found
+        };
         Ok((best, outcome.evaluations))
     }
 
     /// The single best fixed pulse over the draws: [`Self::search`] on the mean objective over
-    /// the draws (each struck at its target); `progress(evaluations, best mean objective)`.
+    /// the draws (each struck at its target); `progress(evaluations, best mean objective)`;
+    /// `population`: the generations' strikes elsewhere (a cluster), the same result.
     pub fn tune_fixed(
         &self,
         start: &Values,
         budget: usize,
         seed: u64,
+        population: Option<&DrawsPopulation>,
         progress: impl FnMut(usize, f64),
     ) -> Result<DrawsTuned, Error> {
-        let (values, evaluations) =
-            self.search(start, budget, seed, |v| self.mean_objective(v), progress)?;
+        let (values, evaluations) = self.search(None, start, budget, seed, population, progress)?;
         Ok(DrawsTuned {
             values: vec![values],
             candidates: self.at_target(&values),
@@ -279,17 +315,14 @@ impl DrawSet {
         start: &Values,
         budget: usize,
         seed: u64,
+        population: Option<&DrawsPopulation>,
         mut progress: impl FnMut(usize, usize, f64),
     ) -> Result<DrawsTuned, Error> {
         let (mut values, mut candidates, mut evaluations) = (Vec::new(), Vec::new(), 0);
         for (i, p) in self.problems.iter().enumerate() {
-            let (v, n) = self.search(
-                start,
-                budget,
-                seed,
-                |v| p.at_target(v).objective,
-                |e, b| progress(i, e, b),
-            )?;
+            let (v, n) = self.search(Some(i), start, budget, seed, population, |e, b| {
+                progress(i, e, b)
+            })?;
             values.push(v);
             candidates.push(p.at_target(&v));
             evaluations += n;
@@ -341,8 +374,8 @@ mod tests {
     fn the_fixed_pulse_is_no_worse_than_its_start_and_seeded() {
         let d = set(&[7, 8]);
         let p1: Values = [10.0, 420.0, 0.002, 60.0, 100.0];
-        let a = d.tune_fixed(&p1, 12, 3, |_, _| {}).unwrap();
-        let b = d.tune_fixed(&p1, 12, 3, |_, _| {}).unwrap();
+        let a = d.tune_fixed(&p1, 12, 3, None, |_, _| {}).unwrap();
+        let b = d.tune_fixed(&p1, 12, 3, None, |_, _| {}).unwrap();
         assert_eq!(a.values, b.values);
         let mean = |c: &[Candidate]| c.iter().map(|c| c.objective).sum::<f64>() / c.len() as f64;
         assert!(mean(&a.candidates) <= d.mean_objective(&p1) + 1e-12);

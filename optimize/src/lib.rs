@@ -8,6 +8,7 @@
 //! - [`tune`]: `hammer tune`'s search, CMA-ES over full simulated strikes.
 //! - [`draws`]: one pulse over a distribution of tasks, and one per task (the baselines of
 //!   learning that adapts).
+//! - [`population`]: a generation's strikes evaluated elsewhere (a cluster), in order.
 //! - [`refine`]: the free-form joint-7 pulse refined by sequential clarabel QPs.
 //! - [`session`]: a whole tuning run (search, refinement, report, files): the CLI's and
 //!   Python's entry point.
@@ -18,6 +19,7 @@ pub mod cmaes;
 pub mod draws;
 mod error;
 pub mod objective;
+pub mod population;
 pub mod refine;
 pub mod session;
 pub mod settings;

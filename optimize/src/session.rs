@@ -18,6 +18,7 @@ use serde_json::{Value, json};
 use crate::cmaes::{Progress, Snapshot};
 use crate::error::Error;
 use crate::objective::{Candidate, Problem, Target};
+use crate::population::Population;
 use crate::refine::{RefineStep, refine};
 use crate::settings::TuneConfig;
 use crate::tune::preset_toml;
@@ -39,6 +40,9 @@ pub struct TuneRequest {
     pub out: Option<PathBuf>,
     /// Continue from `out/cmaes_state.json`.
     pub resume: bool,
+    /// Where the search's strikes run: `None` on this process's rayon pool, or a cluster's
+    /// evaluator ([`crate::population`]; the same report either way, but the wall times).
+    pub population: Option<Population>,
 }
 
 /// Where a run is, for a progress display.
@@ -221,7 +225,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         }
     };
     let resumed = resume.is_some();
-    let searched = problem.run(resume, |p| {
+    let searched = problem.run_on(resume, req.population.as_ref(), |p| {
         history.push(
             json!({"stage": "cmaes", "evaluations": p.evaluations, "best_objective": p.best_f}),
         );

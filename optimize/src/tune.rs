@@ -10,6 +10,7 @@ use crate::cmaes::{Bounds, CmaEs, Options, Progress, Snapshot};
 use crate::error::Error;
 
 use crate::objective::{Candidate, Problem};
+use crate::population::Population;
 
 impl Problem {
     /// CMA-ES options of the search.
@@ -25,11 +26,28 @@ impl Problem {
         }
     }
 
+    /// The objective of the search's point `u` (the unit box of [`Problem::decode`]): what
+    /// CMA-ES minimizes, locally or on a remote worker ([`crate::population`]).
+    pub fn objective_at(&self, u: &[f64]) -> f64 {
+        self.evaluate_params(&self.decode(u)).objective
+    }
+
     /// Runs (or, from `resume`, continues) the search; `progress` sees every generation. Returns
     /// the better of CMA-ES's best and the start (which CMA-ES samples around, never evaluates).
     pub fn run(
         &self,
         resume: Option<Snapshot>,
+        progress: impl FnMut(&Progress<'_>),
+    ) -> Result<(Candidate, usize), Error> {
+        self.run_on(resume, None, progress)
+    }
+
+    /// [`Problem::run`] with each generation's strikes evaluated by `population` (a cluster)
+    /// instead of on this process's rayon pool: the same search, bit for bit, for the same seed.
+    pub fn run_on(
+        &self,
+        resume: Option<Snapshot>,
+        population: Option<&Population>,
         mut progress: impl FnMut(&Progress<'_>),
     ) -> Result<(Candidate, usize), Error> {
         let options = self.options();
@@ -37,13 +55,14 @@ impl Problem {
             Some(s) => CmaEs::from_snapshot(s, Some(&options))?,
             None => CmaEs::new(&self.encode(&self.start_params()), 0.25, &options)?,
         };
-        let outcome = es.run(
-            |u| self.evaluate_params(&self.decode(u)).objective,
-            |p| {
-                progress(p);
-                ControlFlow::Continue(())
-            },
-        )?;
+        let on_generation = |p: &Progress<'_>| {
+            progress(p);
+            ControlFlow::Continue(())
+        };
+        let outcome = match population {
+            None => es.run(|u| self.objective_at(u), on_generation)?,
+            Some(pop) => es.run_population(|points| pop.evaluate(points), on_generation)?,
+        };
         // CMA-ES samples around its start without evaluating it: the search's result is the
         // better of its best and the start itself, so that tuning never returns a worse pulse.
         let searched = self.evaluate_params(&self.decode(&outcome.x));

@@ -100,6 +100,7 @@ fn the_library_run_refuses_a_bad_config_before_writing_anything() {
         weights: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
         out: Some(out.clone()),
         resume: false,
+        population: None,
     };
     let err = session::run(&req, |_| {}).unwrap_err().to_string();
     assert!(err.contains("bounds.gamma"), "{err}");

@@ -30,6 +30,7 @@ fn the_tuned_controller_beats_p1_at_p1s_force() {
             weights,
             out: None,
             resume: false,
+            population: None,
         };
         let outcome = run(&req, |_| {}).unwrap();
         let best = &outcome.best;

@@ -2,7 +2,7 @@
 //! ([`hammer_optimize::draws::DrawSet`]): each controller at every draw's target force, the
 //! single best fixed pulse over the draws and a pulse tuned per draw, with the GIL released.
 
-use hammer_optimize::draws::{DrawSet, DrawsTuned, Values};
+use hammer_optimize::draws::{DrawSet, DrawsPopulation, DrawsTuned, Values};
 use hammer_optimize::objective::Candidate;
 use hammer_optimize::settings::TuneConfig;
 use pyo3::exceptions::PyValueError;
@@ -146,8 +146,10 @@ impl DrawsCore {
 
     /// The single best fixed pulse over the draws (CMA-ES, seeded, ``budget`` controllers from
     /// ``start``): as :meth:`at_target` plus ``values`` (1, 5) and ``evaluations``;
-    /// ``progress(0, evaluations, best)`` after every generation.
-    #[pyo3(signature = (start, budget, seed, progress = None))]
+    /// ``progress(0, evaluations, best)`` after every generation; ``evaluate_population(draw,
+    /// points)``: each generation's strikes elsewhere (``hammer_gym.cluster``; ``draw`` None,
+    /// the mean over the draws), the same result.
+    #[pyo3(signature = (start, budget, seed, progress = None, evaluate_population = None))]
     fn tune_fixed<'py>(
         &self,
         py: Python<'py>,
@@ -155,18 +157,22 @@ impl DrawsCore {
         budget: usize,
         seed: u64,
         progress: Option<Py<PyAny>>,
+        evaluate_population: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let v = self::values("start", &start)?;
+        let pop = evaluate_population.map(python_population);
         let t = run(py, || {
-            self.set
-                .tune_fixed(&v, budget, seed, |e, b| report(&progress, (0, e, b)))
+            self.set.tune_fixed(&v, budget, seed, pop.as_ref(), |e, b| {
+                report(&progress, (0, e, b))
+            })
         })?;
         tuned(py, &t)
     }
 
     /// A pulse tuned per draw (``budget`` controllers each): ``values`` (N, 5);
-    /// ``progress(draw, evaluations, best)``.
-    #[pyo3(signature = (start, budget, seed, progress = None))]
+    /// ``progress(draw, evaluations, best)``; ``evaluate_population(draw, points)`` as in
+    /// :meth:`tune_fixed`, with the draw's index.
+    #[pyo3(signature = (start, budget, seed, progress = None, evaluate_population = None))]
     fn tune_each<'py>(
         &self,
         py: Python<'py>,
@@ -174,12 +180,48 @@ impl DrawsCore {
         budget: usize,
         seed: u64,
         progress: Option<Py<PyAny>>,
+        evaluate_population: Option<Py<PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let v = self::values("start", &start)?;
+        let pop = evaluate_population.map(python_population);
         let t = run(py, || {
             self.set
-                .tune_each(&v, budget, seed, |i, e, b| report(&progress, (i, e, b)))
+                .tune_each(&v, budget, seed, pop.as_ref(), |i, e, b| {
+                    report(&progress, (i, e, b))
+                })
         })?;
         tuned(py, &t)
     }
+
+    /// The objective of each of ``points`` (the unit box of the five values) for ``draw``
+    /// (None: the mean over the draws), in order, on this thread: the body of a cluster task
+    /// (``hammer_gym.cluster``). Releases the GIL.
+    #[pyo3(signature = (draw, points))]
+    fn objectives(
+        &self,
+        py: Python<'_>,
+        draw: Option<usize>,
+        points: Vec<Vec<f64>>,
+    ) -> PyResult<Vec<f64>> {
+        if let Some(bad) = points.iter().find(|u| u.len() != 5) {
+            return Err(PyValueError::new_err(format!(
+                "points: expected 5 values each, found {}",
+                bad.len()
+            )));
+        }
+        run(py, || {
+            points
+                .iter()
+                .map(|u| self.set.objective_at(draw, u))
+                .collect()
+        })
+    }
+}
+
+/// A Python callable `f(draw: int | None, points: list[list[float]]) -> Sequence[float]` as the
+/// draws' population evaluator: called with the GIL held; its exception ends the search.
+fn python_population(f: Py<PyAny>) -> DrawsPopulation {
+    DrawsPopulation::new(move |draw, points: &[Vec<f64>]| {
+        Python::attach(|py| crate::tune::evaluated(py, f.call1(py, (draw, points.to_vec()))))
+    })
 }

@@ -54,7 +54,7 @@ mod _core {
     #[pymodule_export]
     use crate::tick_vec::TickVecCore;
     #[pymodule_export]
-    use crate::tune::tune;
+    use crate::tune::{TuneObjective, tune};
     use pyo3::prelude::*;
 
     #[pymodule_init]

@@ -203,9 +203,28 @@ impl CmaEs {
     /// `callback` is called once per generation, after [`tell`](Self::tell);
     /// returning `ControlFlow::Break(())` stops with [`Termination::Callback`].
     /// Resuming a snapshot and calling `run` again continues where it stopped.
-    pub fn run<F, C>(&mut self, f: F, mut callback: C) -> Result<Outcome, Error>
+    pub fn run<F, C>(&mut self, f: F, callback: C) -> Result<Outcome, Error>
     where
         F: Fn(&[f64]) -> f64 + Sync,
+        C: FnMut(&Progress<'_>) -> ControlFlow<()>,
+    {
+        self.run_population(
+            |candidates| Ok(candidates.par_iter().map(|x| f(x)).collect()),
+            callback,
+        )
+    }
+
+    /// [`run`](Self::run) with each generation evaluated by `evaluate` as a whole: the
+    /// candidates in, one value per candidate out, in the same order (a cluster's tasks:
+    /// [`crate::population`]). The search is the same as `run`'s for the same values; an error
+    /// of `evaluate`, or a count other than the population's, ends it with that error.
+    pub fn run_population<E, C>(
+        &mut self,
+        mut evaluate: E,
+        mut callback: C,
+    ) -> Result<Outcome, Error>
+    where
+        E: FnMut(&[Vec<f64>]) -> Result<Vec<f64>, Error>,
         C: FnMut(&Progress<'_>) -> ControlFlow<()>,
     {
         loop {
@@ -222,7 +241,7 @@ impl CmaEs {
                 }
             }
             let candidates = self.ask()?;
-            let values: Vec<f64> = candidates.par_iter().map(|x| f(x)).collect();
+            let values = evaluate(&candidates)?;
             self.tell(&values)?;
             let progress = Progress {
                 evaluations: self.evaluations,

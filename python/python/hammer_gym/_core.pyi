@@ -20,6 +20,7 @@ __all__ = [
     "SimulationError",
     "TickEnvCore",
     "TickVecCore",
+    "TuneObjective",
     "calibrate",
     "coriolis",
     "experiment",
@@ -101,8 +102,23 @@ def tune(
     config_dir: str | os.PathLike[str] | None = None,
     refine_iterations: int | None = None,
     resume: bool = False,
+    evaluate_population: Callable[[list[list[float]]], Sequence[float]] | None = None,
 ) -> TuneReport:
     """Tune the controller for a target impact (``hammer tune``); return the report."""
+
+@final
+class TuneObjective:
+    """The objective of ``tune()``'s search, for a worker (``hammer_gym.cluster``)."""
+
+    def __new__(
+        cls,
+        target_force: float | None = None,
+        target_impulse: float | None = None,
+        joints: dict[int, float] | None = None,
+        config_dir: str | os.PathLike[str] | None = None,
+    ) -> Self: ...
+    def objectives(self, points: Sequence[Sequence[float]]) -> list[float]:
+        """The objective at each point of the search's unit box, in order."""
 
 def calibrate(
     file: str | os.PathLike[str],
@@ -147,6 +163,8 @@ class DrawsCore:
         budget: int,
         seed: int,
         progress: Callable[[int, int, float], object] | None = None,
+        evaluate_population: Callable[[int | None, list[list[float]]], Sequence[float]]
+        | None = None,
     ) -> dict[str, Any]:
         """The single best fixed pulse over the draws (CMA-ES): ``at_target``'s keys plus
         values (1, 5) and evaluations."""
@@ -156,8 +174,13 @@ class DrawsCore:
         budget: int,
         seed: int,
         progress: Callable[[int, int, float], object] | None = None,
+        evaluate_population: Callable[[int | None, list[list[float]]], Sequence[float]]
+        | None = None,
     ) -> dict[str, Any]:
         """A pulse tuned per draw: ``at_target``'s keys plus values (N, 5) and evaluations."""
+    def objectives(self, draw: int | None, points: Sequence[Sequence[float]]) -> list[float]:
+        """The objective at each point (the unit box of the five values) for ``draw`` (None:
+        the mean over the draws), in order: a cluster task's body."""
 
 @final
 class PulseVecCore:

@@ -166,9 +166,12 @@ def adapt(
     out: str | os.PathLike[str] = "out/adapt",
     config_dir: str | os.PathLike[str] | None = None,
     progress: bool = True,
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
     """The comparison on ``draws`` seeded draws (``seed + k``); returns ``adapt.json``'s dict
-    with ``table`` (the printed text). ``each_budget=0`` skips the per-draw tuning."""
+    with ``table`` (the printed text). ``each_budget=0`` skips the per-draw tuning.
+    ``ray_address``: the CMA-ES searches' strikes as Ray tasks on that cluster
+    (:mod:`hammer_gym.cluster`; ``"local"`` starts a local instance): the same result."""
     if draws < 1 or budget < 1 or each_budget < 0:
         raise ValueError(
             f"expected draws >= 1, budget >= 1 and each_budget >= 0, found {draws}, {budget}, "
@@ -177,7 +180,7 @@ def adapt(
     out_dir = Path(out)
     with OutputLock(out_dir):
         return _adapt(learned, draws, seed, budget, each_budget, tune_seed, fixed_seed, out_dir,
-                      config_dir, progress)  # fmt: skip
+                      config_dir, progress, ray_address)  # fmt: skip
 
 
 def _adapt(
@@ -191,6 +194,7 @@ def _adapt(
     out_dir: Path,
     config_dir: str | os.PathLike[str] | None,
     progress: bool,
+    ray_address: str | None,
 ) -> dict[str, Any]:
     env_kwargs: dict[str, Any] = {} if config_dir is None else {"config_dir": config_dir}
     env = FR3HammerPulseAdaptEnv(**env_kwargs)
@@ -226,20 +230,32 @@ def _adapt(
     results["B"] = core.at_target(B_VALUES)
     results["P1"] = core.at_target(list(env.center))
 
-    def tune(name: str, on: Any) -> list[float]:
+    def remote(seeds: list[int]) -> Any:
+        """Where a search's strikes run: here (None), or Ray tasks on the cluster."""
+        if ray_address is None:
+            return None
+        from hammer_gym.cluster import ray_draws_population
+
+        address = None if ray_address == "local" else ray_address
+        return ray_draws_population(options, seeds, ray_address=address)
+
+    def tune(name: str, on: Any, seeds: list[int]) -> list[float]:
         say(f"the best fixed pulse over {name} (CMA-ES, {budget} controllers)")
         t = on.tune_fixed(
             list(env.center),
             budget,
             tune_seed,
             (lambda _d, e, b: say(f"  {e}/{budget}, mean objective {b:.3f}")) if progress else None,
+            remote(seeds),
         )
         return [float(v) for v in np.asarray(t["values"])[0]]
 
     # The fixed pulse a user deploys: tuned on other draws of the distribution (as the policy
     # is trained on other draws), then struck on these.
     fixed_values = tune(
-        f"{draws} training draws (seeds {fixed_seed}..)", DrawsCore(options, training_seeds)
+        f"{draws} training draws (seeds {fixed_seed}..)",
+        DrawsCore(options, training_seeds),
+        training_seeds,
     )
     write_text(
         out_dir / "fixed.toml",
@@ -255,7 +271,7 @@ def _adapt(
     )
     results["fixed"] = core.at_target(fixed_values) | {"values": [fixed_values]}
     # The best fixed pulse in hindsight: tuned on these very draws.
-    hindsight = tune("these draws (in hindsight)", core)
+    hindsight = tune("these draws (in hindsight)", core, episode_seeds)
     results["fixed-hindsight"] = core.at_target(hindsight) | {"values": [hindsight]}
     if policy is not None:
         learned_env = FR3HammerPulseAdaptEnv(**env_kwargs, center=center)
@@ -284,6 +300,7 @@ def _adapt(
             (lambda d, e, b: say(f"  draw {d + 1}/{draws}: {e}/{each_budget}, best {b:.3f}"))
             if progress
             else None,
+            remote(episode_seeds),
         )
     tau7 = {name: np.asarray(r["peak_tau_Nm"])[:, 6] for name, r in results.items()}
     rows: dict[str, Any] = {}
@@ -361,6 +378,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--out", default="out/adapt", help="output directory")
     p.add_argument("--config-dir", default=None, help="configs overriding the defaults")
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="ADDRESS",
+        help="run the searches' strikes as Ray tasks on that cluster ('auto', an address, or "
+        "'local' for a local instance; needs ray): the same result",
+    )
     args = p.parse_args(argv)
     try:
         r = adapt(
@@ -373,6 +397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             fixed_seed=args.fixed_seed,
             out=args.out,
             config_dir=args.config_dir,
+            ray_address=args.ray,
         )
     except (ValueError, TypeError, FileNotFoundError, HammerError) as e:
         print(f"hammer_gym.adapt: {e}")
