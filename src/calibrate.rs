@@ -31,10 +31,17 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
+    if a.budget == Some(0) {
+        // Refused, not read as "no override": the file's budget would run in its place.
+        return Err(Box::new(hammer_env::Error::InvalidArgument {
+            what: "--budget".into(),
+            message: "expected at least 1 evaluation, found 0".into(),
+        }));
+    }
     let source = common::config_source(a.config.as_deref())?;
     let _lock = common::lock_out(&a.out)?;
     let spec_text =
-        std::fs::read_to_string(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
+        hammer_env::input::read_to_string(&a.file, hammer_env::input::InputKind::Config)?;
     let req = CalibrateRequest {
         source,
         spec_text,

@@ -121,6 +121,12 @@ pub fn run(a: Args) -> Result<(), hammer_env::Error> {
             exp.spec.trials
         ));
     }
+    for (name, n) in cmp.trials_without_switch() {
+        common::warn(&format!(
+            "{name}: {n} of {} trials touched the load cell but never switched to M3 (the trigger never fired: no lift-up, the hammer pressed on); their reaction peaks are not the paper's (summary.json: trials_without_switch)",
+            exp.spec.trials
+        ));
+    }
     cmp.write(&dir, &exp.plan.timing)?;
     println!(
         "wrote {0}/summary.json, {0}/figure.svg and {1} traces",

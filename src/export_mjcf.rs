@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use hammer_env::config::ConfigSource;
+use crate::common;
 
 /// Options of `hammer export-mjcf`.
 #[derive(clap::Args)]
@@ -17,20 +17,17 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {
-    if let Some(dir) = a.config.as_ref().filter(|d| !d.is_dir()) {
-        let e = std::io::Error::new(std::io::ErrorKind::NotFound, "no such config directory");
-        return Err(hammer_env::Error::io(dir, e));
-    }
-    let source = a
-        .config
-        .map_or_else(ConfigSource::embedded, ConfigSource::dir);
+    // Checked as every other command checks it: a missing, empty or misspelled directory is an
+    // error, never the embedded defaults exported under its name.
+    let source = common::config_source(a.config.as_deref())?;
     let xml = hammer_env::mjcf::export(&source)?;
     match a.out {
         Some(path) => {
             if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir).map_err(|e| hammer_env::Error::io(dir, e))?;
             }
-            std::fs::write(&path, xml).map_err(|e| hammer_env::Error::io(&path, e))?;
+            // Through a temporary file and a rename: a full disk leaves the old scene whole.
+            hammer_env::trace::write_atomic(&path, xml.as_bytes())?;
             eprintln!("wrote {}", path.display());
         }
         None => print!("{xml}"),

@@ -46,7 +46,7 @@ fn load_preset(
     path: &std::path::Path,
     name: Option<&str>,
 ) -> Result<ControllerParams, hammer_env::Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| hammer_env::Error::io(path, e))?;
+    let text = hammer_env::input::read_to_string(path, hammer_env::input::InputKind::Config)?;
     let mut presets = parse_presets(path, &text)?;
     let key = match name {
         Some(n) => n.to_string(),

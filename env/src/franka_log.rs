@@ -174,13 +174,24 @@ impl FrankaLog {
 
     /// Reads a log file.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::input::read_to_string(path, crate::input::InputKind::Log)?;
         Self::parse(path, &text)
     }
 
     /// Parses a log's text (`file` names it in errors).
     pub fn parse(file: &Path, text: &str) -> Result<Self> {
         let bad = |key: String, m: String| Error::config(file, key, m);
+        // A log cut mid-row (a full disk, a killed logger) ends without its newline, and its
+        // last number cut short still parses (`0.123` as `0.12`): refused, naming the line.
+        if let Some(last) = text.rsplit('\n').next().filter(|l| !l.trim().is_empty()) {
+            return Err(bad(
+                format!("line {}", text.lines().count()),
+                format!(
+                    "expected each row to end with a newline, found the file ending mid-row \
+                     after {last:?} (a row cut short, whose last number may read as another)"
+                ),
+            ));
+        }
         let mut lines = text
             .lines()
             .enumerate()

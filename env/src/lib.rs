@@ -5,6 +5,7 @@
 //! the strike that ties them together.
 #![warn(missing_docs)]
 
+pub mod approach;
 pub mod config;
 pub mod controller;
 pub mod decomposition;
@@ -16,6 +17,7 @@ pub use error::{Error, Result};
 pub mod experiment;
 pub mod franka_log;
 pub mod hammer;
+pub mod input;
 pub mod loadcell;
 pub mod metrics;
 pub mod mjcf;

@@ -7,6 +7,17 @@ use serde::Deserialize;
 use crate::config::{Check, ConfigFile};
 use crate::error::Result;
 
+/// The smallest physics step (s) `sim.toml` (and `--fine-dt`) may give: 10,000 steps a 1 ms
+/// tick. The shipped fine step is 2.5e-5 s; the convergence tests halve it a few times.
+pub const MIN_DT: f64 = 1e-7;
+
+/// The most flight steps a coarse step may take while an impact rings (`ring_substeps`; the
+/// shipped 16). At 1,024 a strike's 2 s of flight takes 2 million steps.
+pub const MAX_RING_SUBSTEPS: u32 = 1024;
+
+/// The most ticks fine stepping may be held after its last reason (`hold_ticks`; shipped 2).
+pub const MAX_HOLD_TICKS: u32 = 1000;
+
 /// The control loop.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -137,6 +148,9 @@ impl ConfigFile for SimParams {
             ("stepping.contact_dt", self.stepping.contact_dt),
         ] {
             c.positive(key, dt, "s")?;
+            // At most 10,000 steps a 1 ms tick: `fine_dt = 1e-12` would take a billion a
+            // tick and never finish (the shipped steps: 2.5e-5 to 1e-3 s).
+            c.within(key, dt, (MIN_DT, 1e-2), false, "s")?;
             let n = self.control.period / dt;
             if (n - n.round()).abs() > 1e-6 || n.round() < 1.0 {
                 return Err(c.fail(
@@ -158,16 +172,63 @@ impl ConfigFile for SimParams {
             ));
         }
         c.non_negative("stepping.lookahead", self.stepping.lookahead, "ticks")?;
+        c.within(
+            "stepping.lookahead",
+            self.stepping.lookahead,
+            (0.0, 1e3),
+            false,
+            "ticks",
+        )?;
         c.non_negative("stepping.gap_margin", self.stepping.gap_margin, "m")?;
+        c.within(
+            "stepping.gap_margin",
+            self.stepping.gap_margin,
+            (0.0, 1.0),
+            false,
+            "m",
+        )?;
         c.non_negative("stepping.settle_speed", self.stepping.settle_speed, "m/s")?;
+        c.within(
+            "stepping.settle_speed",
+            self.stepping.settle_speed,
+            (0.0, 100.0),
+            false,
+            "m/s",
+        )?;
         c.non_negative("stepping.terms_dt", self.stepping.terms_dt, "s")?;
-        if self.stepping.ring_substeps == 0 {
+        c.within(
+            "stepping.terms_dt",
+            self.stepping.terms_dt,
+            (0.0, 1e-2),
+            false,
+            "s",
+        )?;
+        if self.stepping.hold_ticks > MAX_HOLD_TICKS {
+            return Err(c.fail(
+                "stepping.hold_ticks",
+                format!(
+                    "expected at most {MAX_HOLD_TICKS} ticks, found {}",
+                    self.stepping.hold_ticks
+                ),
+            ));
+        }
+        if !(1..=MAX_RING_SUBSTEPS).contains(&self.stepping.ring_substeps) {
             return Err(c.fail(
                 "stepping.ring_substeps",
-                "expected at least 1 flight step per coarse step, found 0".to_string(),
+                format!(
+                    "expected 1 to {MAX_RING_SUBSTEPS} flight steps per coarse step, found {}",
+                    self.stepping.ring_substeps
+                ),
             ));
         }
         c.non_negative("stepping.ring_time", self.stepping.ring_time, "s")?;
+        c.within(
+            "stepping.ring_time",
+            self.stepping.ring_time,
+            (0.0, 1.0),
+            false,
+            "s",
+        )?;
         c.non_negative(
             "torque_interface.lowpass_cutoff_hz",
             self.torque_interface.lowpass_cutoff_hz,

@@ -98,6 +98,8 @@ pub struct StrikePlan {
     pub qd_strike: JointVec,
     t1: f64,
     t_impact: f64,
+    /// The planned face velocity through the impact (m/s, world).
+    v_face: nalgebra::Vector3<f64>,
     a2: JointVec,
     a3: JointVec,
     after: AfterImpact,
@@ -160,6 +162,7 @@ impl StrikePlan {
         Ok(Self {
             q_impact: q,
             qd_strike: qd,
+            v_face: nalgebra::Vector3::from(p.face_velocity),
             t1,
             t_impact: p.t_impact,
             a2,
@@ -238,6 +241,10 @@ pub fn run_pd_strike(
     t_end: f64,
     trace: Option<&mut Vec<TraceRow>>,
 ) -> Result<StrikeMetrics> {
+    let c = sim.config();
+    crate::approach::check_approach(&c.robot, &c.hammer, &c.loadcell, &plan.v_face, plan.t1, |t| {
+        plan.eval(t).0
+    })?;
     let gains = &sim.config().gains;
     let (kp, kd) = (gains.kp(), gains.kd());
     sim.reset(&plan.q_impact, &JointVec::zeros())?;

@@ -143,8 +143,7 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
             name: "resume",
             reason: "needs an output directory holding cmaes_state.json".into(),
         })?;
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Env(hammer_env::Error::config(path, "<root>", e.to_string())))?;
+        let text = hammer_env::input::read_to_string(path, hammer_env::input::InputKind::State)?;
         let mut state: Value = serde_json::from_str(&text)
             .map_err(|e| Error::Env(hammer_env::Error::config(path, "<root>", e.to_string())))?;
         // The history of the interrupted run up to the saved generation, from the state itself
@@ -157,7 +156,13 @@ pub fn run(req: &TuneRequest, mut progress: impl FnMut(Stage<'_>)) -> Result<Tun
         if let Some(h) = saved.or_else(|| {
             req.out
                 .as_ref()
-                .and_then(|d| std::fs::read_to_string(d.join("report.json")).ok())
+                .and_then(|d| {
+                    hammer_env::input::read_to_string(
+                        &d.join("report.json"),
+                        hammer_env::input::InputKind::State,
+                    )
+                    .ok()
+                })
                 .and_then(|t| serde_json::from_str::<Value>(&t).ok())
                 .and_then(|v| v.get("history").and_then(Value::as_array).cloned())
         }) {

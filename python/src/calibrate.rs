@@ -59,8 +59,13 @@ pub fn calibrate<'py>(
         ));
     }
     let source = crate::options::config_source(config_dir)?;
-    let spec_text = std::fs::read_to_string(&file)
-        .map_err(|e| PyFileNotFoundError::new_err(format!("file: {}: {e}", file.display())))?;
+    let spec_text = hammer_env::input::read_to_string(&file, hammer_env::input::InputKind::Config)
+        .map_err(|e| match e {
+            hammer_env::Error::Io { path, source } => {
+                PyFileNotFoundError::new_err(format!("file: {}: {source}", path.display()))
+            }
+            e => crate::errors::to_pyerr(e),
+        })?;
     // Checked here first, so that a malformed file is a ConfigError naming file and key.
     catch(|| CalibrationSpec::parse(&file, &spec_text).map(|_| ())).map_err(PyErr::from)?;
     let _lock = crate::options::lock_out(out.as_deref())?;

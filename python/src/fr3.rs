@@ -23,6 +23,19 @@ pub fn fr3() -> PyResult<&'static RobotModel> {
         .map_err(|e| HammerError::new_err(format!("the embedded FR3 model is invalid: {e}")))
 }
 
+/// `values`, the result of `func` on `args`, if finite; else a ValueError naming the function
+/// and the arguments: finite but huge inputs (`qd = 1e200` squared) overflow to inf or NaN.
+fn finite_result(func: &str, args: &str, values: &[f64]) -> PyResult<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "{func}: {args}: expected values whose result is finite, found a result that \
+             overflows ({func}[{i}] = {}); the inputs are far beyond the FR3's range",
+            crate::errors::py_float(values[i])
+        ))),
+    }
+}
+
 /// A flange pose as returned to Python: position (3,) and rotation (3, 3).
 type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
@@ -104,7 +117,7 @@ pub fn gravity<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'p
 ///     C(q, qd) @ qd (7,), N m (no gravity).
 ///
 /// Raises:
-///     ValueError: q or qd is not 7 finite numbers.
+///     ValueError: q or qd is not 7 finite numbers, or so large that the result overflows.
 #[pyfunction]
 #[pyo3(signature = (q, qd))]
 pub fn coriolis<'py>(
@@ -115,6 +128,7 @@ pub fn coriolis<'py>(
     let (q, qd) = (joint_vec("q", q)?, joint_vec("qd", qd)?);
     let m = fr3()?;
     let c = catch(|| Ok(model::coriolis(m, &q, &qd)))?;
+    finite_result("coriolis", "q, qd", c.as_slice())?;
     Ok(vector(py, c.as_slice()))
 }
 
@@ -167,6 +181,7 @@ pub fn inverse_dynamics<'py>(
     );
     let m = fr3()?;
     let tau = catch(|| Ok(model::rnea(m, &q, &qd, &qdd)))?;
+    finite_result("inverse_dynamics", "q, qd, qdd", tau.as_slice())?;
     Ok(vector(py, tau.as_slice()))
 }
 

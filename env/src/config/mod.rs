@@ -217,7 +217,7 @@ impl ConfigSource {
         if let Some(dir) = &self.dir {
             let path = dir.join(name);
             if path.exists() {
-                let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+                let text = crate::input::read_to_string(&path, crate::input::InputKind::Config)?;
                 return Ok((path, text));
             }
         }

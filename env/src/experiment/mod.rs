@@ -164,6 +164,10 @@ impl Experiment {
     /// every preset of each file of `files` (a `controllers.toml`-style file, e.g. a tuned or
     /// learned pulse) added, replacing a preset of the same name. The first is the baseline of
     /// the comparison's relative changes.
+    ///
+    /// Refused, naming the file and the preset: a preset that two of `files` both define (one
+    /// would silently replace the other), and a table pulse that starts outside the trial
+    /// `[0, T_l)` (it would never act).
     pub fn with_presets(
         mut self,
         source: &ConfigSource,
@@ -190,9 +194,35 @@ impl Experiment {
             }
             self.presets = kept;
         }
+        let mut from_files: BTreeMap<String, PathBuf> = BTreeMap::new();
+        let t_l = self.spec.timing.t_l;
         for file in files {
-            let text = std::fs::read_to_string(file).map_err(|e| Error::io(file, e))?;
+            let text = crate::input::read_to_string(file, crate::input::InputKind::Config)?;
             for (name, p) in crate::controller::parse_presets(file, &text)? {
+                if let Some(first) = from_files.insert(name.clone(), file.clone()) {
+                    return Err(Error::config(
+                        file,
+                        &name,
+                        format!(
+                            "expected preset names distinct across the files compared, found \
+                             [{name}] also in {} (rename one)",
+                            first.display()
+                        ),
+                    ));
+                }
+                if let Some(t) = &p.pulse_table {
+                    if !(0.0..t_l).contains(&t.t0) {
+                        return Err(Error::config(
+                            file,
+                            format!("{name}.pulse.t0"),
+                            format!(
+                                "expected a table pulse that starts within the trial [0, {t_l}) s \
+                                 (T_l of experiment {}), found t0 = {} s (it would never act)",
+                                self.name, t.t0
+                            ),
+                        ));
+                    }
+                }
                 match self.presets.iter_mut().find(|q| q.name == name) {
                     Some(q) => *q = p,
                     None => self.presets.push(p),

@@ -23,8 +23,11 @@ impl Comparison {
         let mut ctrls = serde_json::Map::new();
         let missed: std::collections::BTreeMap<String, usize> =
             self.trials_without_contact().into_iter().collect();
+        let unswitched: std::collections::BTreeMap<String, usize> =
+            self.trials_without_switch().into_iter().collect();
         for (name, s) in self.stats() {
             let no_contact = missed.get(&name).copied().unwrap_or(0);
+            let no_switch = unswitched.get(&name).copied().unwrap_or(0);
             ctrls.insert(
                 name,
                 json!({
@@ -36,6 +39,7 @@ impl Comparison {
                     "switch_delay_ms": s.switch_delay_ms,
                     "contact_after_T_h_ms": s.contact_ms,
                     "trials_without_contact": no_contact,
+                    "trials_without_switch": no_switch,
                 }),
             );
         }

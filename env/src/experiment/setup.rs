@@ -11,6 +11,12 @@ use crate::model::JointVec;
 use crate::sim::SimConfig;
 
 /// Plans `spec` on `sim`, whose load-cell pose it replaces by the planned target (world frame).
+///
+/// Errors ([`Error::Infeasible`]) also where the plan cannot reach the target as asked: a face
+/// velocity that approaches the plate slower than
+/// [`crate::approach::MIN_APPROACH_SPEED_M_S`] (about zero, or
+/// upward), or a planned trajectory whose face center reaches the plate's plane before the
+/// strike phase M2 begins at `T_b` (contact before the strike).
 pub fn plan_strike(spec: &ExperimentToml, sim: &mut SimConfig) -> Result<Plan> {
     // The load cell of the simulation sits at the planned target.
     let t = &spec.target;
@@ -48,6 +54,10 @@ pub fn plan_strike(spec: &ExperimentToml, sim: &mut SimConfig) -> Result<Plan> {
         &spec.plan.strike_joints,
     )?;
     let plan = Plan::new(spec.timing, q_t, qd_t)?;
+    let v = Vector3::new(spec.plan.v_t[0], spec.plan.v_t[1], spec.plan.v_t[2]);
+    crate::approach::check_approach(&sim.robot, &sim.hammer, &sim.loadcell, &v, plan.timing.t_b, |t| {
+        plan.desired(t).0
+    })?;
     if let Some(m) = sim.robot.position_limit_violation(&plan.q_ini) {
         return Err(Error::Infeasible(format!(
             "the initial posture q_ini leaves the limits: {m}"

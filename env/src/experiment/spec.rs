@@ -89,7 +89,7 @@ impl ExperimentToml {
         let bare = "exp1, exp2, exp3 or another experiments/NAME.toml of --config";
         if name.ends_with(".toml") || name.contains('/') || name.contains('\\') {
             let p = PathBuf::from(name);
-            if !p.is_file() {
+            if !p.exists() {
                 return Err(Error::InvalidArgument {
                     what: "experiment".into(),
                     message: format!(
@@ -97,7 +97,7 @@ impl ExperimentToml {
                     ),
                 });
             }
-            let t = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
+            let t = crate::input::read_to_string(&p, crate::input::InputKind::Config)?;
             return Ok((p, t));
         }
         if name.is_empty()

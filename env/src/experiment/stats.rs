@@ -107,4 +107,21 @@ impl Comparison {
             .filter(|(_, n)| *n > 0)
             .collect()
     }
+
+    /// Per preset, the trials that touched the load cell but never switched from M2 to M3 (the
+    /// trigger never fired: the lift-up law of Eq. 25 never ran, the hammer was pressed on;
+    /// `hammer experiment` warns about them).
+    pub fn trials_without_switch(&self) -> Vec<(String, usize)> {
+        self.results
+            .iter()
+            .map(|(name, trials)| {
+                let n = trials
+                    .iter()
+                    .filter(|t| t.metrics.contact_time_s.is_some() && t.t_switch.is_none())
+                    .count();
+                (name.clone(), n)
+            })
+            .filter(|(_, n)| *n > 0)
+            .collect()
+    }
 }

@@ -90,10 +90,15 @@ impl TickOptions {
             ));
         }
         let after = self.max_after_s;
-        if !(after.is_finite() && after > 0.0) {
+        // The episode ends at T_l at the latest: a longer time would be capped without a word.
+        let most = tm.t_l - tm.t_h;
+        if !(after.is_finite() && after > 0.0 && after <= most) {
             return Err(bad(
                 "max_after_s",
-                format!("expected a positive time in s, found {after}"),
+                format!(
+                    "expected a positive time in s up to T_l - T_h = {most} s (the trial ends \
+                     at T_l), found {after}"
+                ),
             ));
         }
         let tau7 = self.tau7_max_nm;

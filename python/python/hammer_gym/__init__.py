@@ -40,6 +40,7 @@ Units are SI throughout (m, rad, s, N, N m, kg).
 import gymnasium
 
 from hammer_gym import envs, fr3
+from hammer_gym._api import calibrate, experiment, export_mjcf, simulate, strike_plan, tune
 from hammer_gym._core import (
     ConfigError,
     HammerError,
@@ -47,12 +48,6 @@ from hammer_gym._core import (
     SimulationError,
     TickEnvCore,
     TickVecCore,
-    calibrate,
-    experiment,
-    export_mjcf,
-    simulate,
-    strike_plan,
-    tune,
 )
 from hammer_gym._types import StrikeSummary, TuneCandidate, TuneReport
 

@@ -53,6 +53,7 @@ import numpy as np
 import numpy.typing as npt
 from typing_extensions import Self
 
+from hammer_gym._args import checked_file, read_bytes
 from hammer_gym._output import write_with
 
 __all__ = [
@@ -259,6 +260,10 @@ def read_state(path: Path, run: dict[str, Any]) -> dict[str, Any]:
     archive, is torn, has no state or another format's, or is another run's checkpoint."""
     what = f"{path}: {ENTRY}"
     try:
+        checked_file(path, "checkpoint")
+    except (OSError, ValueError) as e:
+        raise ResumeError(f"{path}: expected a checkpoint (a zip archive with {ENTRY}): {e}") from None
+    try:
         with zipfile.ZipFile(path) as z:
             names = z.namelist()
             if "data" not in names:
@@ -343,8 +348,12 @@ def load_replay(model: Any, out: Path, replay: Any, checkpoint: Path) -> None:
     found = []
     for name in (REPLAY, REPLAY_NEXT):
         path = out / name
-        if not path.is_file():
+        if not path.exists():
             continue
+        try:
+            checked_file(path, "replay")
+        except (OSError, ValueError) as e:
+            raise ResumeError(str(e)) from None
         digest = _sha256(path)
         if digest == replay["sha256"]:
             if name == REPLAY_NEXT:
@@ -361,12 +370,28 @@ def load_replay(model: Any, out: Path, replay: Any, checkpoint: Path) -> None:
 def continue_csv_log(path: Path, timesteps: int) -> tuple[list[str], list[str]] | None:
     """The header and the rows (as written, with their newlines) of SB3's CSV log ``path``
     logged at or before ``timesteps`` (``time/total_timesteps``), for the resumed run to write
-    back before it logs on; None if there is no log to continue."""
+    back before it logs on; None if there is no log to continue, or if its header is torn (a
+    kill while SB3 rewrote it when a column first appeared: the log starts afresh, said on
+    stderr, rather than keep a torn column name). ResumeError if ``path`` is not a regular file
+    under its size limit (a FIFO, a link to /dev/zero)."""
+    if not path.exists():
+        return None
     try:
-        lines = path.read_text().splitlines(keepends=True)
-    except (OSError, UnicodeDecodeError):
+        lines = read_bytes(path, "log").decode().splitlines(keepends=True)
+    except ValueError as e:
+        if isinstance(e, UnicodeDecodeError):
+            return None
+        raise ResumeError(str(e)) from None
+    except OSError:
         return None
     if not lines:
+        return None
+    if not lines[0].endswith("\n"):
+        print(
+            f"warning: --resume: {path}: its header is torn (no newline after "
+            f"{lines[0][-40:]!r}); the log starts afresh",
+            file=sys.stderr,
+        )
         return None
     header = next(csv.reader([lines[0]]))
     if "time/total_timesteps" not in header:

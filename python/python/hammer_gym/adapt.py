@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import seeding
 
+from hammer_gym._args import checked_file, cli_int, read_bytes
 from hammer_gym._core import DrawsCore, HammerError
 from hammer_gym._output import OutputLock, write_json, write_text
 from hammer_gym.envs._options import draw_episode_seed
@@ -67,11 +68,21 @@ def _load_policy(path: Path) -> tuple[Any, list[float] | None]:
     ``report.json`` beside it; None: P1)."""
     from stable_baselines3 import PPO, SAC
 
+    checked_file(path, "checkpoint")
     report_path = path.parent / "report.json"
-    report = json.loads(report_path.read_text()) if report_path.exists() else {}
+    try:
+        report = json.loads(read_bytes(report_path, "log")) if report_path.exists() else {}
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{report_path}: expected the training run's JSON report: {e}") from None
     algo = report.get("algo", "ppo")
     center = report.get("options", {}).get("center")
-    return (SAC if algo == "sac" else PPO).load(path, device="cpu"), center
+    try:
+        return (SAC if algo == "sac" else PPO).load(path, device="cpu"), center
+    except Exception as e:  # SB3 and torch raise many kinds on a damaged archive
+        raise ValueError(
+            f"{path}: expected an SB3 policy (a zip archive of hammer_gym.train), found a "
+            f"damaged file: {type(e).__name__}: {e}"
+        ) from None
 
 
 def _panel(
@@ -349,15 +360,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         "adapt.svg.",
     )
     p.add_argument("--learned", default=None, help="a policy (best_model.zip of --env adapt)")
-    p.add_argument("--draws", type=int, default=32, help="draws (default 32)")
-    p.add_argument("--seed", type=int, default=20_000, help="seed of the first draw")
-    p.add_argument("--budget", type=int, default=480, help="controllers for each fixed pulse")
+    seed = cli_int(0, 2**63 - 1)
+    p.add_argument("--draws", type=cli_int(1, 100_000), default=32, help="draws (default 32)")
+    p.add_argument("--seed", type=seed, default=20_000, help="seed of the first draw")
     p.add_argument(
-        "--each-budget", type=int, default=96, help="controllers per draw for per-draw (0: skip)"
+        "--budget", type=cli_int(1, 10**7), default=480, help="controllers for each fixed pulse"
     )
-    p.add_argument("--tune-seed", type=int, default=1, help="seed of the CMA-ES searches")
     p.add_argument(
-        "--fixed-seed", type=int, default=30_000, help="seed of the fixed pulse's training draws"
+        "--each-budget",
+        type=cli_int(0, 10**7),
+        default=96,
+        help="controllers per draw for per-draw (0: skip)",
+    )
+    p.add_argument("--tune-seed", type=seed, default=1, help="seed of the CMA-ES searches")
+    p.add_argument(
+        "--fixed-seed", type=seed, default=30_000, help="seed of the fixed pulse's training draws"
     )
     p.add_argument("--out", default="out/adapt", help="output directory")
     p.add_argument("--config-dir", default=None, help="configs overriding the defaults")
@@ -374,7 +391,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             out=args.out,
             config_dir=args.config_dir,
         )
-    except (ValueError, TypeError, FileNotFoundError, HammerError) as e:
+    except (ValueError, TypeError, OSError, HammerError) as e:
+        # One line, no traceback: a bad argument, a damaged policy, a full disk (ENOSPC).
         print(f"hammer_gym.adapt: {e}")
         return 2
     print(r["table"], end="")

@@ -24,7 +24,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from hammer_gym._core import HammerError, experiment, tune
+from hammer_gym._api import experiment, tune
+from hammer_gym._core import HammerError
 from hammer_gym._output import write_json, write_text
 
 __all__ = ["compare", "main"]

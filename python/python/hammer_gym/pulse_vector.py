@@ -30,6 +30,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from hammer_gym._args import MAX_NUM_ENVS, count
 from hammer_gym._core import PulseEnvCore, PulseVecCore
 from hammer_gym.envs._options import check_no_reset_options, draw_episode_seed, sub_env_seeds
 from hammer_gym.envs.pulse_v0 import FR3HammerPulseEnv
@@ -66,7 +67,7 @@ class _StrikeBatch(VectorEnv[Any, Any, Any]):
                 f"autoreset_mode: expected AutoresetMode.SAME_STEP (an episode is one strike), "
                 f"found {autoreset_mode!r}"
             )
-        self._core = PulseVecCore(int(num_envs), options)
+        self._core = PulseVecCore(count("num_envs", num_envs, 1, MAX_NUM_ENVS), options)
         self.num_envs = self._core.num_envs
         self.render_mode = None
         self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}

@@ -37,6 +37,7 @@ except ImportError as e:  # pragma: no cover - depends on the installation
         "hammer_gym.sb3 needs stable-baselines3: pip install stable-baselines3"
     ) from e
 
+from hammer_gym._args import MAX_NUM_ENVS, count
 from hammer_gym._core import TickVecCore
 from hammer_gym.envs._options import seed_int
 from hammer_gym.envs.tick_v0 import observation_bounds, post_joint_count
@@ -97,7 +98,7 @@ class HammerVecEnv(_RustBatch):
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
         options, privileged = tick_options(**kwargs)
-        self._core = TickVecCore(int(num_envs), options, "same_step")
+        self._core = TickVecCore(count("num_envs", num_envs, 1, MAX_NUM_ENVS), options, "same_step")
         self.render_mode = None
         low, high = observation_bounds(privileged, post_joint_count(self._core.action_joints))
         self._action_dim = self._core.action_dim

@@ -28,6 +28,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from hammer_gym._args import MAX_NUM_ENVS, count
 from hammer_gym._core import TickVecCore
 from hammer_gym.envs._options import (
     SHARED_KEYS,
@@ -106,7 +107,7 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
         self._autoreset = _mode(autoreset_mode)
         options, privileged = tick_options(**kwargs)
         self._core = TickVecCore(
-            int(num_envs),
+            count("num_envs", num_envs, 1, MAX_NUM_ENVS),
             options,
             "next_step" if self._autoreset == AutoresetMode.NEXT_STEP else "same_step",
         )

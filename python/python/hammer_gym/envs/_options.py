@@ -150,9 +150,14 @@ def sub_env_seeds(seed: int | Sequence[int], num_envs: int) -> list[int]:
         TypeError, ValueError: a seed that is not an int in [0, 2**64), or a sequence whose
             length is not `num_envs`.
     """
-    if isinstance(seed, (int, np.integer)):
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
         base = seed_int(seed)
         return [seed_int(base + i, f"seed + {i}") for i in range(num_envs)]
+    if isinstance(seed, (str, bytes)) or not isinstance(seed, (Sequence, np.ndarray)):
+        raise TypeError(
+            f"seed: expected {SEED_RANGE} or a sequence of {num_envs} of them, found "
+            f"{type(seed).__name__} {seed!r}"
+        )
     seeds = [seed_int(s, f"seed[{i}]") for i, s in enumerate(seed)]
     if len(seeds) != num_envs:
         raise ValueError(f"seed: expected an int or {num_envs} ints, found {len(seeds)} ints")
