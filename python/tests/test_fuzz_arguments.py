@@ -78,13 +78,19 @@ def _opt(ok: Callable[[Any], bool]) -> Callable[[Any], bool]:
 
 def _real_ok(lo: float) -> Callable[[Any], bool]:
     def ok(v: Any) -> bool:
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= lo
+        return (
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= lo
+        )
 
     return ok
 
 
 def _names_ok(v: Any) -> bool:
     return isinstance(v, (list, tuple)) and all(isinstance(x, str) for x in v)
+
+
+def _paths_ok(v: Any) -> bool:
+    return isinstance(v, (list, tuple)) and all(_path_ok(x) for x in v)
 
 
 def _bool_ok(v: Any) -> bool:
@@ -101,7 +107,7 @@ SEED_OK = _opt(lambda v: _is_int(v) and 0 <= v < 2**64)
 ARGUMENTS: list[tuple[str, str, Callable[[Any], bool]]] = [
     ("experiment", "name", lambda v: isinstance(v, str)),
     ("experiment", "presets", _opt(_names_ok)),
-    ("experiment", "controllers", _opt(lambda v: isinstance(v, (list, tuple)) and all(_path_ok(x) for x in v))),
+    ("experiment", "controllers", _opt(_paths_ok)),
     ("experiment", "config_dir", _opt(_path_ok)),
     ("experiment", "trials", _opt(_count_ok(1, 100_000))),
     ("experiment", "seed", SEED_OK),
@@ -138,7 +144,9 @@ def _named(e: BaseException, arg: str) -> bool:
     return re.match(rf"^{re.escape(arg)}(\[\d+\]| key|\[[^\]]*\])?: expected ", str(e)) is not None
 
 
-@pytest.mark.parametrize(("func", "arg", "ok"), ARGUMENTS, ids=[f"{f}.{a}" for f, a, _ in ARGUMENTS])
+@pytest.mark.parametrize(
+    ("func", "arg", "ok"), ARGUMENTS, ids=[f"{f}.{a}" for f, a, _ in ARGUMENTS]
+)
 @given(value=ANY)
 def test_a_refused_argument_is_named_in_the_clis_form(
     func: str, arg: str, ok: Callable[[Any], bool], value: Any
@@ -189,7 +197,9 @@ def test_a_batch_reset_seed_is_named_or_reproducible(batch: Any, seed: Any) -> N
     COUNTS["probes"] += 1
     valid_int = _is_int(seed) and 0 <= seed and seed + 1 < 2**64
     valid_list = (
-        isinstance(seed, list) and len(seed) == 2 and all(_is_int(s) and 0 <= s < 2**64 for s in seed)
+        isinstance(seed, list)
+        and len(seed) == 2
+        and all(_is_int(s) and 0 <= s < 2**64 for s in seed)
     )
     if seed is None or valid_int or valid_list:
         obs, _ = batch.reset(seed=seed)

@@ -111,7 +111,9 @@ def test_a_strike_speed_or_a_held_force_of_about_zero_is_an_error_not_an_impact(
 
 
 def test_coriolis_of_a_huge_finite_velocity_is_an_error_not_nan() -> None:
-    with pytest.raises(ValueError, match=r"^coriolis: q, qd: expected values whose result is finite"):
+    with pytest.raises(
+        ValueError, match=r"^coriolis: q, qd: expected values whose result is finite"
+    ):
         fr3.coriolis(Q0, [1e200] * 7)
     with pytest.raises(ValueError, match=r"^inverse_dynamics: q, qd, qdd: expected values"):
         fr3.inverse_dynamics(Q0, [1e200] * 7, [0.0] * 7)
@@ -137,7 +139,9 @@ def kinds(tmp_path: Path) -> dict[str, Path]:
 def test_bounded_reads_refuse_what_is_not_a_regular_file_under_its_limit(
     kinds: dict[str, Path], name: str, found: str
 ) -> None:
-    with pytest.raises(ValueError, match=rf"expected a regular file of at most 1 MiB .*found {found}"):
+    with pytest.raises(
+        ValueError, match=rf"expected a regular file of at most 1 MiB .*found {found}"
+    ):
         _args.read_bytes(kinds[name], "presets")
     # The Rust readers say the same of a presets file given to a comparison.
     with pytest.raises(hammer_gym.ConfigError, match=rf"found {found}"):

@@ -78,7 +78,7 @@ pub fn calibrate(
     let state_path = req.out.as_ref().map(|d| d.join("cmaes_state.json"));
     let mut es = match (&state_path, req.resume) {
         (Some(p), true) if p.exists() => {
-            let text = std::fs::read_to_string(p).map_err(|e| hammer_env::Error::io(p, e))?;
+            let text = hammer_env::input::read_to_string(p, hammer_env::input::InputKind::State)?;
             let state: State = serde_json::from_str(&text).map_err(|e| {
                 Error::from(hammer_env::Error::config(
                     p,

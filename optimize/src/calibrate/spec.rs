@@ -253,6 +253,35 @@ impl CalibrationSpec {
                 KeyPath::parse(k).map_err(|m| fail(format!("parameter[{i}].keys"), m))?;
             }
         }
+        // One key, one writer: two parameters writing one key would fit one value twice.
+        let mut writers: std::collections::BTreeMap<&str, usize> = Default::default();
+        for (i, p) in spec.parameter.iter().enumerate() {
+            for k in &p.keys {
+                if let Some(j) = writers.insert(k.as_str(), i) {
+                    if j != i {
+                        return Err(fail(
+                            format!("parameter[{i}].keys"),
+                            format!(
+                                "expected each config key written by one parameter, found {k:?} \
+                                 also in parameter[{j}] ({:?})",
+                                spec.parameter[j].name
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        if (spec.target.iter().any(|t| t.fit) || !spec.log.is_empty())
+            && !spec.target.iter().any(|t| t.fit && t.weight > 0.0)
+            && !spec.log.iter().any(|l| l.weight > 0.0)
+        {
+            return Err(fail(
+                "target".into(),
+                "expected at least one fitted [[target]] or [[log]] of positive weight, found \
+                 every weight 0 (the objective would be 0 whatever the parameters)"
+                    .into(),
+            ));
+        }
         if !spec.target.iter().any(|t| t.fit) && spec.log.is_empty() {
             return Err(fail(
                 "target".into(),
@@ -292,6 +321,16 @@ impl CalibrationSpec {
             }
         }
         for (i, t) in spec.target.iter().enumerate() {
+            if t.relative_to.as_deref() == Some(t.controller.as_str()) {
+                return Err(fail(
+                    format!("target[{i}].relative_to"),
+                    format!(
+                        "expected another controller than the target's own, found {:?} (a ratio \
+                         to itself is 1 whatever the model)",
+                        t.controller
+                    ),
+                ));
+            }
             if t.quantity == Quantity::Tau && !matches!(t.joint, Some(1..=7)) {
                 return Err(fail(
                     format!("target[{i}].joint"),

@@ -94,7 +94,9 @@ def real(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -> 
         TypeError: not a real number, naming `name`.
         ValueError: not finite, or outside [lo, hi].
     """
-    expected = "a finite number" + ("" if (lo, hi) == (-math.inf, math.inf) else f" in [{lo}, {hi}]")
+    expected = "a finite number" + (
+        "" if (lo, hi) == (-math.inf, math.inf) else f" in [{lo}, {hi}]"
+    )
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):

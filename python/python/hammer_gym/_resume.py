@@ -262,7 +262,9 @@ def read_state(path: Path, run: dict[str, Any]) -> dict[str, Any]:
     try:
         checked_file(path, "checkpoint")
     except (OSError, ValueError) as e:
-        raise ResumeError(f"{path}: expected a checkpoint (a zip archive with {ENTRY}): {e}") from None
+        raise ResumeError(
+            f"{path}: expected a checkpoint (a zip archive with {ENTRY}): {e}"
+        ) from None
     try:
         with zipfile.ZipFile(path) as z:
             names = z.namelist()
