@@ -182,8 +182,13 @@ impl FrankaLog {
     pub fn parse(file: &Path, text: &str) -> Result<Self> {
         let bad = |key: String, m: String| Error::config(file, key, m);
         // A log cut mid-row (a full disk, a killed logger) ends without its newline, and its
-        // last number cut short still parses (`0.123` as `0.12`): refused, naming the line.
-        if let Some(last) = text.rsplit('\n').next().filter(|l| !l.trim().is_empty()) {
+        // last number cut short still parses (`0.123` as `0.12`): refused, naming the line. (A
+        // text of no newline at all has no row; the header's checks name what it lacks.)
+        if let Some(last) = text
+            .rsplit_once('\n')
+            .map(|(_, last)| last)
+            .filter(|l| !l.trim().is_empty())
+        {
             return Err(bad(
                 format!("line {}", text.lines().count()),
                 format!(

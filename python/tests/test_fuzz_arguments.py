@@ -85,6 +85,10 @@ def _real_ok(lo: float) -> Callable[[Any], bool]:
     return ok
 
 
+def _number_ok(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _names_ok(v: Any) -> bool:
     return isinstance(v, (list, tuple)) and all(isinstance(x, str) for x in v)
 
@@ -114,8 +118,8 @@ ARGUMENTS: list[tuple[str, str, Callable[[Any], bool]]] = [
     ("experiment", "out", _opt(_path_ok)),
     ("experiment", "ablate", _bool_ok),
     ("experiment", "franka_logs", _bool_ok),
-    ("tune", "target_force", _opt(_real_ok(0.0))),
-    ("tune", "target_impulse", _opt(_real_ok(0.0))),
+    ("tune", "target_force", _opt(_real_ok(-math.inf))),
+    ("tune", "target_impulse", _opt(_real_ok(-math.inf))),
     ("tune", "budget", _opt(_count_ok(1, 10_000_000))),
     ("tune", "seed", SEED_OK),
     ("tune", "refine_iterations", _opt(_count_ok(0, 100_000))),
@@ -124,7 +128,7 @@ ARGUMENTS: list[tuple[str, str, Callable[[Any], bool]]] = [
     ("calibrate", "budget", _opt(_count_ok(1, 10_000_000))),
     ("calibrate", "resume", _bool_ok),
     ("calibrate", "file", _path_ok),
-    ("simulate", "fine_dt", _opt(_real_ok(0.0))),
+    ("simulate", "fine_dt", _opt(_number_ok)),
     ("simulate", "config_dir", _opt(_path_ok)),
     ("export_mjcf", "model", _opt(lambda v: isinstance(v, str))),
     ("strike_plan", "config_dir", _opt(_path_ok)),

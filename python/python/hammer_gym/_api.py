@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from hammer_gym import _core
-from hammer_gym._args import checked, count, flag, names, optional, path, paths, real
+from hammer_gym._args import checked, count, flag, names, number, optional, path, paths, real
 from hammer_gym.envs._options import check_seed
 
 __all__ = ["calibrate", "experiment", "export_mjcf", "simulate", "strike_plan", "tune"]
@@ -44,11 +44,11 @@ _model = optional(_name)
 
 export_mjcf = checked(_core.export_mjcf, config_dir=_dir, model=_model)
 strike_plan = checked(_core.strike_plan, config_dir=_dir, model=_model)
-simulate = checked(_core.simulate, config_dir=_dir, fine_dt=optional(real, 0.0))
+simulate = checked(_core.simulate, config_dir=_dir, fine_dt=optional(number))
 tune = checked(
     _core.tune,
-    target_force=optional(real, 0.0),
-    target_impulse=optional(real, 0.0),
+    target_force=optional(real),
+    target_impulse=optional(real),
     budget=optional(count, 1, MAX_BUDGET),
     seed=_seed,
     out=optional(path),

@@ -35,6 +35,7 @@ __all__ = [
     "count",
     "flag",
     "names",
+    "number",
     "optional",
     "path",
     "paths",
@@ -105,6 +106,16 @@ def real(name: str, value: Any, lo: float = -math.inf, hi: float = math.inf) -> 
     if not (math.isfinite(x) and lo <= x <= hi):
         raise ValueError(f"{name}: expected {expected}, found {x!r}")
     return x
+
+
+def number(name: str, value: Any) -> float:
+    """`value` as a float if it is a real number (an int, float or numpy real; not a bool), of
+    any value: the binding checks its range and says what it expects there."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise TypeError(f"{name}: expected a number, found {_found(value)}")
+    return float(value)
 
 
 def flag(name: str, value: Any) -> bool:
