@@ -73,7 +73,11 @@ fn export_mjcf_on_a_full_disk_leaves_the_old_scene_whole() {
         }
         let err = cli::hammer_fails(&[&"export-mjcf", &"--out" as &dyn AsRef<OsStr>, &scene]);
         assert_mentions(&err, &["No space left on device"]);
-        assert_eq!(std::fs::read(&scene).unwrap(), old, "the old scene was torn");
+        assert_eq!(
+            std::fs::read(&scene).unwrap(),
+            old,
+            "the old scene was torn"
+        );
         let left: Vec<_> = std::fs::read_dir(&mnt)
             .unwrap()
             .filter_map(|e| e.ok())
@@ -103,7 +107,10 @@ fn calibrate_budget_zero_is_refused_not_the_files_budget() {
         &"--out",
         &out,
     ]);
-    assert_mentions(&err, &["--budget", "expected at least 1 evaluation, found 0"]);
+    assert_mentions(
+        &err,
+        &["--budget", "expected at least 1 evaluation, found 0"],
+    );
     assert!(!out.join("report.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -112,7 +119,13 @@ fn calibrate_budget_zero_is_refused_not_the_files_budget() {
 fn a_preset_file_that_is_a_fifo_or_dev_zero_is_refused_at_once() {
     let dir = cli::scratch("issue30-fifo");
     let fifo = dir.join("learned.toml");
-    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
     let out = dir.join("out");
     let err = cli::hammer_fails(&[&"compare", &fifo as &dyn AsRef<OsStr>, &"--out", &out]);
     assert_mentions(&err, &["learned.toml", "found a named pipe (FIFO)"]);
@@ -145,7 +158,10 @@ fn trials_that_never_switch_to_m3_are_warned_and_counted() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_mentions(&err, &["warning: never: 1 of 1 trials", "never switched to M3"]);
+    assert_mentions(
+        &err,
+        &["warning: never: 1 of 1 trials", "never switched to M3"],
+    );
     assert!(!err.contains("B: 1 of 1"), "{err}");
     let s = cli::json(&out.join("summary.json"));
     assert_eq!(s["controllers"]["never"]["trials_without_switch"], 1);

@@ -242,9 +242,14 @@ pub fn run_pd_strike(
     trace: Option<&mut Vec<TraceRow>>,
 ) -> Result<StrikeMetrics> {
     let c = sim.config();
-    crate::approach::check_approach(&c.robot, &c.hammer, &c.loadcell, &plan.v_face, plan.t1, |t| {
-        plan.eval(t).0
-    })?;
+    crate::approach::check_approach(
+        &c.robot,
+        &c.hammer,
+        &c.loadcell,
+        &plan.v_face,
+        plan.t1,
+        |t| plan.eval(t).0,
+    )?;
     let gains = &sim.config().gains;
     let (kp, kd) = (gains.kp(), gains.kd());
     sim.reset(&plan.q_impact, &JointVec::zeros())?;

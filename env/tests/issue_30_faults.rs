@@ -134,16 +134,66 @@ fn sim_with(from: &str, to: &str) -> String {
 #[test]
 fn every_step_size_and_count_has_a_plausible_range() {
     for (from, to, key, expected) in [
-        ("fine_dt = 2.5e-5", "fine_dt = 1e-12", "stepping.fine_dt", "[1e-7, 0.01]"),
-        ("coarse_dt = 0.001 ", "coarse_dt = 1e-12 ", "stepping.coarse_dt", "[1e-7, 0.01]"),
-        ("contact_dt = 2.5e-4", "contact_dt = 1e-10", "stepping.contact_dt", "[1e-7, 0.01]"),
-        ("ring_substeps = 16", "ring_substeps = 1000000000", "stepping.ring_substeps", "1 to 1024"),
-        ("hold_ticks = 2", "hold_ticks = 4000000000", "stepping.hold_ticks", "at most 1000"),
-        ("ring_time = 0.02", "ring_time = 1e300", "stepping.ring_time", "[0, 1]"),
-        ("terms_dt = 1.25e-4", "terms_dt = 1e300", "stepping.terms_dt", "[0, 0.01]"),
-        ("lookahead = 2.0", "lookahead = 1e300", "stepping.lookahead", "[0, 1000]"),
-        ("gap_margin = 0.0005", "gap_margin = 1e300", "stepping.gap_margin", "[0, 1]"),
-        ("settle_speed = 0.05", "settle_speed = 1e300", "stepping.settle_speed", "[0, 100]"),
+        (
+            "fine_dt = 2.5e-5",
+            "fine_dt = 1e-12",
+            "stepping.fine_dt",
+            "[1e-7, 0.01]",
+        ),
+        (
+            "coarse_dt = 0.001 ",
+            "coarse_dt = 1e-12 ",
+            "stepping.coarse_dt",
+            "[1e-7, 0.01]",
+        ),
+        (
+            "contact_dt = 2.5e-4",
+            "contact_dt = 1e-10",
+            "stepping.contact_dt",
+            "[1e-7, 0.01]",
+        ),
+        (
+            "ring_substeps = 16",
+            "ring_substeps = 1000000000",
+            "stepping.ring_substeps",
+            "1 to 1024",
+        ),
+        (
+            "hold_ticks = 2",
+            "hold_ticks = 4000000000",
+            "stepping.hold_ticks",
+            "at most 1000",
+        ),
+        (
+            "ring_time = 0.02",
+            "ring_time = 1e300",
+            "stepping.ring_time",
+            "[0, 1]",
+        ),
+        (
+            "terms_dt = 1.25e-4",
+            "terms_dt = 1e300",
+            "stepping.terms_dt",
+            "[0, 0.01]",
+        ),
+        (
+            "lookahead = 2.0",
+            "lookahead = 1e300",
+            "stepping.lookahead",
+            "[0, 1000]",
+        ),
+        (
+            "gap_margin = 0.0005",
+            "gap_margin = 1e300",
+            "stepping.gap_margin",
+            "[0, 1]",
+        ),
+        (
+            "settle_speed = 0.05",
+            "settle_speed = 1e300",
+            "stepping.settle_speed",
+            "[0, 100]",
+        ),
     ] {
         let e = sim_with(from, to);
         assert_mentions(&e, &["sim.toml", key, expected]);
@@ -165,7 +215,12 @@ fn a_log_cut_mid_row_is_refused_naming_the_line() {
         .to_string();
     assert_mentions(
         &e,
-        &["x.csv", "line 3", "expected each row to end with a newline", "ending mid-row"],
+        &[
+            "x.csv",
+            "line 3",
+            "expected each row to end with a newline",
+            "ending mid-row",
+        ],
     );
 }
 
@@ -187,10 +242,16 @@ fn zeros() -> String {
 fn two_preset_files_of_one_name_or_a_table_pulse_outside_the_trial_are_refused() {
     let d = scratch("presets");
     let (a, b) = (d.join("a.toml"), d.join("b.toml"));
-    std::fs::write(&a, "[learned]\nalpha = 1.0\ngamma = 50.0\nt_margin = 0.0\nbeta = 0.0\nzeta = 0.0\n").unwrap();
+    std::fs::write(
+        &a,
+        "[learned]\nalpha = 1.0\ngamma = 50.0\nt_margin = 0.0\nbeta = 0.0\nzeta = 0.0\n",
+    )
+    .unwrap();
     std::fs::copy(&a, &b).unwrap();
     let exp = || Experiment::load(&ConfigSource::embedded(), "exp2").unwrap();
-    exp().with_presets(&ConfigSource::embedded(), &[], std::slice::from_ref(&a)).unwrap();
+    exp()
+        .with_presets(&ConfigSource::embedded(), &[], std::slice::from_ref(&a))
+        .unwrap();
     let e = exp()
         .with_presets(&ConfigSource::embedded(), &[], &[a.clone(), b.clone()])
         .expect_err("the same name twice")
@@ -206,7 +267,10 @@ fn two_preset_files_of_one_name_or_a_table_pulse_outside_the_trial_are_refused()
             .with_presets(&ConfigSource::embedded(), &[], std::slice::from_ref(&b))
             .expect_err(t0)
             .to_string();
-        assert_mentions(&e, &["b.toml", "table.pulse.t0", "within the trial [0, 1.15) s"]);
+        assert_mentions(
+            &e,
+            &["b.toml", "table.pulse.t0", "within the trial [0, 1.15) s"],
+        );
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -218,11 +282,22 @@ fn a_config_or_experiment_that_is_a_fifo_a_device_or_a_directory_is_refused() {
     let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
     // SAFETY: a valid NUL-terminated path.
     assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
-    let e = SimConfig::load(&ConfigSource::dir(&d)).expect_err("FIFO").to_string();
-    assert_mentions(&e, &["hammer.toml", "expected a regular file", "found a named pipe (FIFO)"]);
+    let e = SimConfig::load(&ConfigSource::dir(&d))
+        .expect_err("FIFO")
+        .to_string();
+    assert_mentions(
+        &e,
+        &[
+            "hammer.toml",
+            "expected a regular file",
+            "found a named pipe (FIFO)",
+        ],
+    );
     std::fs::remove_file(&fifo).unwrap();
     std::os::unix::fs::symlink("/dev/zero", &fifo).unwrap();
-    let e = SimConfig::load(&ConfigSource::dir(&d)).expect_err("/dev/zero").to_string();
+    let e = SimConfig::load(&ConfigSource::dir(&d))
+        .expect_err("/dev/zero")
+        .to_string();
     assert_mentions(&e, &["hammer.toml", "found a character device"]);
     std::fs::remove_file(&fifo).unwrap();
     let exp = d.join("exp.toml");

@@ -49,13 +49,24 @@ fn the_base_file_parses() {
 #[test]
 fn only_targets_of_weight_zero_are_refused() {
     let e = refused(&format!("{BASE}weight = 0.0\n"));
-    assert_mentions(&e, &["cal.toml", "target", "of positive weight", "every weight 0"]);
+    assert_mentions(
+        &e,
+        &["cal.toml", "target", "of positive weight", "every weight 0"],
+    );
 }
 
 #[test]
 fn a_target_relative_to_itself_is_refused() {
     let e = refused(&format!("{BASE}relative_to = \"B\"\n"));
-    assert_mentions(&e, &["cal.toml", "target[0].relative_to", "another controller", "\"B\""]);
+    assert_mentions(
+        &e,
+        &[
+            "cal.toml",
+            "target[0].relative_to",
+            "another controller",
+            "\"B\"",
+        ],
+    );
 }
 
 #[test]
@@ -71,6 +82,12 @@ upper = 800.0
     let e = refused(&text);
     assert_mentions(
         &e,
-        &["cal.toml", "parameter[1].keys", "written by one parameter", "also in parameter[0]", "k_g"],
+        &[
+            "cal.toml",
+            "parameter[1].keys",
+            "written by one parameter",
+            "also in parameter[0]",
+            "k_g",
+        ],
     );
 }

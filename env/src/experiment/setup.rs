@@ -55,9 +55,14 @@ pub fn plan_strike(spec: &ExperimentToml, sim: &mut SimConfig) -> Result<Plan> {
     )?;
     let plan = Plan::new(spec.timing, q_t, qd_t)?;
     let v = Vector3::new(spec.plan.v_t[0], spec.plan.v_t[1], spec.plan.v_t[2]);
-    crate::approach::check_approach(&sim.robot, &sim.hammer, &sim.loadcell, &v, plan.timing.t_b, |t| {
-        plan.desired(t).0
-    })?;
+    crate::approach::check_approach(
+        &sim.robot,
+        &sim.hammer,
+        &sim.loadcell,
+        &v,
+        plan.timing.t_b,
+        |t| plan.desired(t).0,
+    )?;
     if let Some(m) = sim.robot.position_limit_violation(&plan.q_ini) {
         return Err(Error::Infeasible(format!(
             "the initial posture q_ini leaves the limits: {m}"
