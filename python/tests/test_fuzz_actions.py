@@ -18,8 +18,6 @@ of actions tried, accepted and refused to PATH (one JSON line per test).
 
 from __future__ import annotations
 
-import json
-import os
 import warnings
 from collections import Counter
 from collections.abc import Iterator
@@ -28,6 +26,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
+from _fuzz_counts import write_counts
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -45,10 +44,7 @@ COUNTS: Counter[str] = Counter()
 @pytest.fixture(scope="module", autouse=True)
 def _report_counts() -> Iterator[None]:
     yield
-    path = os.environ.get("FUZZ_COUNTS_FILE")
-    if path:
-        with open(path, "a", encoding="utf-8") as f:
-            f.write(json.dumps({"test": "test_fuzz_actions", **COUNTS}) + "\n")
+    write_counts("test_fuzz_actions", COUNTS)
 
 
 DTYPES = [

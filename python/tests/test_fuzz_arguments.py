@@ -19,9 +19,7 @@ Profiles as in ``test_fuzz_actions.py`` (``ci``: 15 examples a test, derandomize
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import re
 from collections import Counter
 from collections.abc import Callable, Iterator
@@ -30,6 +28,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 import pytest
+from _fuzz_counts import write_counts
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -42,10 +41,7 @@ COUNTS: Counter[str] = Counter()
 @pytest.fixture(scope="module", autouse=True)
 def _report_counts() -> Iterator[None]:
     yield
-    path = os.environ.get("FUZZ_COUNTS_FILE")
-    if path:
-        with open(path, "a", encoding="utf-8") as f:
-            f.write(json.dumps({"test": "test_fuzz_arguments", **COUNTS}) + "\n")
+    write_counts("test_fuzz_arguments", COUNTS)
 
 
 ANY = st.one_of(

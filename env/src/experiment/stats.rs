@@ -95,32 +95,21 @@ impl Comparison {
     /// Per preset, the trials whose hammer never touched the load cell (their peaks are zero
     /// and mean nothing; `hammer experiment` warns about them).
     pub fn trials_without_contact(&self) -> Vec<(String, usize)> {
-        self.results
-            .iter()
-            .map(|(name, trials)| {
-                let n = trials
-                    .iter()
-                    .filter(|t| t.metrics.contact_time_s.is_none())
-                    .count();
-                (name.clone(), n)
-            })
-            .filter(|(_, n)| *n > 0)
-            .collect()
+        self.count_trials(|t| t.metrics.contact_time_s.is_none())
     }
 
     /// Per preset, the trials that touched the load cell but never switched from M2 to M3 (the
     /// trigger never fired: the lift-up law of Eq. 25 never ran, the hammer was pressed on;
     /// `hammer experiment` warns about them).
     pub fn trials_without_switch(&self) -> Vec<(String, usize)> {
+        self.count_trials(|t| t.metrics.contact_time_s.is_some() && t.t_switch.is_none())
+    }
+
+    /// Per preset, how many trials `pred` holds for (presets with none left out).
+    fn count_trials(&self, pred: impl Fn(&TrialResult) -> bool) -> Vec<(String, usize)> {
         self.results
             .iter()
-            .map(|(name, trials)| {
-                let n = trials
-                    .iter()
-                    .filter(|t| t.metrics.contact_time_s.is_some() && t.t_switch.is_none())
-                    .count();
-                (name.clone(), n)
-            })
+            .map(|(name, trials)| (name.clone(), trials.iter().filter(|t| pred(t)).count()))
             .filter(|(_, n)| *n > 0)
             .collect()
     }
