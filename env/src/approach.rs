@@ -40,7 +40,8 @@ pub fn check_approach(
 ) -> Result<()> {
     let normal = loadcell.normal();
     let approach = -v_face.dot(&normal);
-    if !(approach >= MIN_APPROACH_SPEED_M_S) {
+    // (NaN fails both: a NaN velocity is refused too.)
+    if approach.is_nan() || approach < MIN_APPROACH_SPEED_M_S {
         return Err(Error::Infeasible(format!(
             "the face velocity [{}, {}, {}] m/s approaches the plate at {approach:.3e} m/s along \
              its normal; expected at least {MIN_APPROACH_SPEED_M_S} m/s toward the plate (a strike \
@@ -53,7 +54,7 @@ pub fn check_approach(
         let t = t_strike * k as f64 / SAMPLES as f64;
         let (p, _) = face_pose(robot, hammer, &desired(t));
         let gap = (p - plane).dot(&normal);
-        if !(gap > 0.0) {
+        if gap.is_nan() || gap <= 0.0 {
             return Err(Error::Infeasible(format!(
                 "the planned face reaches the plate at t = {t:.3} s (gap {gap:.3e} m), before the \
                  strike phase begins at {t_strike} s; expected the face clear of the plate until \

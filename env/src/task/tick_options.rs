@@ -91,7 +91,8 @@ impl TickOptions {
         }
         let after = self.max_after_s;
         // The episode ends at T_l at the latest: a longer time would be capped without a word.
-        let most = tm.t_l - tm.t_h;
+        // (rounded to the nanosecond: 1.15 - 0.85 is 0.29999999999999993 in binary)
+        let most = ((tm.t_l - tm.t_h) * 1e9).round() / 1e9;
         if !(after.is_finite() && after > 0.0 && after <= most) {
             return Err(bad(
                 "max_after_s",
