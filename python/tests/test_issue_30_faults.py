@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium
 import numpy as np
@@ -24,33 +24,35 @@ import hammer_gym
 from hammer_gym import _args, _resume, fr3
 
 Q0 = [0.0, -0.3, 0.0, -2.0, 0.0, 1.8, 0.8]
+# The package untyped: the calls below pass what the signatures refuse, on purpose.
+API: Any = hammer_gym
 
 
 @pytest.mark.parametrize(
     ("call", "kind", "message"),
     [
-        (lambda: hammer_gym.experiment(trials=-1), ValueError,
+        (lambda: API.experiment(trials=-1), ValueError,
          r"^trials: expected an int in \[1, 100000\], found -1$"),
-        (lambda: hammer_gym.experiment(trials=1.5), TypeError,
+        (lambda: API.experiment(trials=1.5), TypeError,
          r"^trials: expected an int in \[1, 100000\], found float 1\.5$"),
-        (lambda: hammer_gym.experiment(presets="B"), TypeError,
+        (lambda: API.experiment(presets="B"), TypeError,
          r"^presets: expected a list of names \(str\), found str 'B'$"),
-        (lambda: hammer_gym.experiment(presets=["B", 1]), TypeError,
+        (lambda: API.experiment(presets=["B", 1]), TypeError,
          r"^presets\[1\]: expected a name \(str\), found int 1$"),
-        (lambda: hammer_gym.experiment(seed=-1), ValueError, r"^seed: expected an int in \[0"),
-        (lambda: hammer_gym.experiment(ablate=1), TypeError, r"^ablate: expected a bool"),
-        (lambda: hammer_gym.experiment(controllers="learned.toml"), TypeError,
+        (lambda: API.experiment(seed=-1), ValueError, r"^seed: expected an int in \[0"),
+        (lambda: API.experiment(ablate=1), TypeError, r"^ablate: expected a bool"),
+        (lambda: API.experiment(controllers="learned.toml"), TypeError,
          r"^controllers: expected a list of paths"),
-        (lambda: hammer_gym.tune(budget=-1), ValueError, r"^budget: expected an int in \[1, "),
-        (lambda: hammer_gym.tune(target_force=float("nan")), ValueError,
+        (lambda: API.tune(budget=-1), ValueError, r"^budget: expected an int in \[1, "),
+        (lambda: API.tune(target_force=float("nan")), ValueError,
          r"^target_force: expected a finite number, found nan$"),
-        (lambda: hammer_gym.tune(joints={8: 1.0}), ValueError, r"^joints key: expected an int"),
-        (lambda: hammer_gym.tune(refine_iterations=-1), ValueError, r"^refine_iterations:"),
-        (lambda: hammer_gym.calibrate("x.toml", budget=-1), ValueError, r"^budget: expected"),
-        (lambda: hammer_gym.calibrate(3), TypeError, r"^file: expected a path"),
-        (lambda: hammer_gym.simulate(fine_dt="1e-5"), TypeError, r"^fine_dt: expected a number"),
-        (lambda: hammer_gym.export_mjcf(model=3), TypeError, r"^model: expected a name"),
-        (lambda: hammer_gym.experiment(nme="exp2"), TypeError, r"^experiment: got an unexpected"),
+        (lambda: API.tune(joints={8: 1.0}), ValueError, r"^joints key: expected an int"),
+        (lambda: API.tune(refine_iterations=-1), ValueError, r"^refine_iterations:"),
+        (lambda: API.calibrate("x.toml", budget=-1), ValueError, r"^budget: expected"),
+        (lambda: API.calibrate(3), TypeError, r"^file: expected a path"),
+        (lambda: API.simulate(fine_dt="1e-5"), TypeError, r"^fine_dt: expected a number"),
+        (lambda: API.export_mjcf(model=3), TypeError, r"^model: expected a name"),
+        (lambda: API.experiment(nme="exp2"), TypeError, r"^experiment: got an unexpected"),
     ],
 )  # fmt: skip
 def test_public_functions_name_a_bad_argument_before_the_binding_converts_it(
@@ -89,7 +91,7 @@ def test_a_batch_reset_names_a_seed_that_is_no_int_or_sequence(seed: Any) -> Non
     )
     with pytest.raises(TypeError, match=r"^seed: expected an int in \[0, 2\*\*64\) or a sequence"):
         envs.reset(seed=seed)
-    envs.reset(seed=[1, 2])  # still usable
+    envs.reset(seed=cast(Any, [1, 2]))  # still usable
     envs.close()
 
 

@@ -144,7 +144,7 @@ def test_subproc_vec_env_runs_pickled_envs() -> None:
 
 def test_errors() -> None:
     vec = FR3HammerVectorEnv(num_envs=2)
-    with pytest.raises(ValueError, match="expected at least one environment, found 0"):
+    with pytest.raises(ValueError, match=r"^num_envs: expected an int in \[1, 65536\], found 0$"):
         FR3HammerVectorEnv(num_envs=0)
     with pytest.raises(TypeError, match=r"unknown option\(s\) \['nope'\]"):
         FR3HammerVectorEnv(num_envs=2, nope=1)

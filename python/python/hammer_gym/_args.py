@@ -182,7 +182,7 @@ def checked(func: Callable[P, T], **checks: Callable[[str, Any], Any]) -> Callab
         for key, check in checks.items():
             if key in bound.arguments:
                 bound.arguments[key] = check(key, bound.arguments[key])
-        return func(*bound.args, **bound.kwargs)  # type: ignore[arg-type]
+        return func(*bound.args, **bound.kwargs)
 
     return wrapper
 
