@@ -90,10 +90,16 @@ impl TickOptions {
             ));
         }
         let after = self.max_after_s;
-        if !(after.is_finite() && after > 0.0) {
+        // The episode ends at T_l at the latest: a longer time would be capped without a word.
+        // (rounded to the nanosecond: 1.15 - 0.85 is 0.29999999999999993 in binary)
+        let most = ((tm.t_l - tm.t_h) * 1e9).round() / 1e9;
+        if !(after.is_finite() && after > 0.0 && after <= most) {
             return Err(bad(
                 "max_after_s",
-                format!("expected a positive time in s, found {after}"),
+                format!(
+                    "expected a positive time in s up to T_l - T_h = {most} s (the trial ends \
+                     at T_l), found {after}"
+                ),
             ));
         }
         let tau7 = self.tau7_max_nm;
