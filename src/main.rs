@@ -6,6 +6,7 @@ mod compare;
 mod experiment;
 mod export_mjcf;
 mod gearbox_demo;
+mod serve;
 mod simulate;
 mod tune;
 
@@ -37,6 +38,8 @@ enum Command {
     Calibrate(calibrate::Args),
     /// The FR3, hammer and load cell of the configs as a MuJoCo scene (MJCF XML).
     ExportMjcf(export_mjcf::Args),
+    /// The simulated FR3 behind libfranka's network protocol v10 (pylibfranka, franky) on 127.0.0.1.
+    Serve(serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => calibrate::run(a),
         Command::Compare(a) => compare::run(a).map_err(Into::into),
         Command::ExportMjcf(a) => export_mjcf::run(a).map_err(Into::into),
+        Command::Serve(a) => serve::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
