@@ -163,6 +163,11 @@ impl Connection {
         self.counters
     }
 
+    /// Whether ticks are paced by the commands in a motion.
+    pub fn lockstep(&self) -> bool {
+        matches!(self.pacing, Pacing::Lockstep { .. })
+    }
+
     /// Whether a motion is running.
     pub fn in_motion(&self) -> bool {
         matches!(self.mode, Mode::Move(_))
@@ -427,8 +432,9 @@ impl Connection {
         self.counters.ticks += 1;
         let mut errors = [false; ERROR_COUNT];
         let fresh = self.fresh.take();
-        let q = self.plant.q();
-        let dq = self.plant.dq();
+        // The joint impedance acts on the motor side (K_theta), collocated with its torque.
+        let q = self.plant.theta();
+        let dq = self.plant.dtheta();
         let tau = match self.mode {
             Mode::Move(mut m) => {
                 self.success.push(fresh.is_some());

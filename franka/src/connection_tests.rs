@@ -453,3 +453,38 @@ fn the_arm_holds_still_and_the_state_is_the_model_at_rest() {
     assert_eq!(s.O_ddP_O, [0.0, 0.0, -9.81]);
     assert!(s.m_ee > 0.0);
 }
+
+/// The joint position generator on the joint impedance: a cosine ramp of 0.3 rad on every joint
+/// in 1 s is tracked, ends at its target, and raises no error.
+#[test]
+fn a_joint_position_ramp_is_tracked() {
+    let mut c = connected();
+    c.handle_tcp(A, &move_frame(1, 0, 0));
+    assert_eq!(
+        replies(&mut c),
+        [(A, id::MOVE, 1, move_status::MOTION_STARTED, 0)]
+    );
+    c.handle_tick().unwrap();
+    assert_eq!(
+        (c.state().controller_mode, c.state().motion_generator_mode),
+        (0, 1)
+    );
+    let start = JointVec::from(c.state().q_d);
+    let n = 1000;
+    for k in 1..=n + 300 {
+        let s = 0.5 - 0.5 * (std::f64::consts::PI * f64::from(k.min(n)) / f64::from(n)).cos();
+        let mut cmd = RobotCommand::torque(c.state().message_id, [0.0; 7], false);
+        cmd.q_c = (start + JointVec::repeat(0.3 * s)).into();
+        cmd.motion_generation_finished = k == n + 300;
+        c.handle_datagram(&cmd.encode());
+        c.handle_tick().unwrap();
+        assert!(
+            c.state().errors.iter().all(|e| !e),
+            "tick {k}: {:?}",
+            c.state().errors
+        );
+    }
+    assert_eq!(replies(&mut c), [(A, id::MOVE, 1, move_status::SUCCESS, 0)]);
+    let err = (c.plant().q() - start - JointVec::repeat(0.3)).abs().max();
+    assert!(err < 5e-3, "final error {err} rad");
+}

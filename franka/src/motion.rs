@@ -50,8 +50,9 @@ impl Default for CollisionThresholds {
 
 /// The joint impedance controller of the robot (`SetJointImpedance`'s `K_theta`), holding the
 /// arm between motions and after a reflex, and tracking the joint generators:
-/// `tau = K (q_d - q) + D (dq_d - dq)` with `D_i = 2 sqrt(K_i M_ii)` (critically damped per
-/// joint on the loaded arm's mass matrix diagonal). Gravity is added by the robot afterwards.
+/// `tau = K (q_d - theta) + D (dq_d - dtheta)` on the motor side (the FCI's `K_theta`), with
+/// `D_i = 2 sqrt(K_i M_ii)` (critically damped per joint on the loaded arm's mass matrix
+/// diagonal). Gravity is added by the robot afterwards.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointImpedance {
     /// Stiffness (N m/rad).

@@ -91,6 +91,17 @@ impl Plant {
         self.sim.qd()
     }
 
+    /// Motor-side positions `theta`, output-referred (rad): where the robot's joint impedance
+    /// closes its loop (collocated with the motor torque).
+    pub fn theta(&self) -> JointVec {
+        JointVec::from_fn(|i, _| self.sim.gear_states()[i].theta)
+    }
+
+    /// Motor-side velocities `dtheta`, output-referred (rad/s).
+    pub fn dtheta(&self) -> JointVec {
+        JointVec::from_fn(|i, _| self.sim.gear_states()[i].dtheta)
+    }
+
     /// The last tick's output.
     pub fn last(&self) -> &TickOutput {
         &self.last

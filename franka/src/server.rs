@@ -186,11 +186,12 @@ impl Server {
             let t0 = start.elapsed();
             timing.lateness.push(t0.saturating_sub(due));
             conn.handle_tick()?;
+            let lockstep_motion = conn.lockstep() && conn.in_motion();
             timing.cost.push(start.elapsed() - t0);
             ticks += 1;
-            // Real time keeps the schedule (a late tick does not shift the next), unless far
-            // behind; lockstep restarts it from now.
-            last_tick = if conn.in_motion() && due < t0.saturating_sub(Duration::from_millis(10)) {
+            // Real time keeps the schedule (a late tick does not shift the next) unless more
+            // than 10 ticks behind; lockstep in a motion counts its wait from this tick.
+            last_tick = if lockstep_motion || due + Duration::from_millis(10) < t0 {
                 t0
             } else {
                 due
