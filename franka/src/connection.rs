@@ -435,6 +435,7 @@ impl Connection {
         // The joint impedance acts on the motor side (K_theta), collocated with its torque.
         let q = self.plant.theta();
         let dq = self.plant.dtheta();
+        let hold = self.plant.theta_for(&self.hold);
         let tau = match self.mode {
             Mode::Move(mut m) => {
                 self.success.push(fresh.is_some());
@@ -458,7 +459,7 @@ impl Connection {
                         self.plant.loaded(),
                         &q,
                         &dq,
-                        &self.hold,
+                        &self.plant.theta_for(&self.hold),
                         &JointVec::zeros(),
                     )
                 } else if errors.iter().any(|e| *e) {
@@ -467,22 +468,24 @@ impl Connection {
                         self.plant.loaded(),
                         &q,
                         &dq,
-                        &self.hold,
+                        &self.plant.theta_for(&self.hold),
                         &JointVec::zeros(),
                     )
                 } else {
                     self.mode = Mode::Move(m);
                     match m.controller {
                         MoveController::External => self.tau_d,
-                        _ => self
-                            .impedance
-                            .torque(self.plant.loaded(), &q, &dq, &m.q_d, &m.dq_d),
+                        _ => {
+                            let theta_d = self.plant.theta_for(&m.q_d);
+                            self.impedance
+                                .torque(self.plant.loaded(), &q, &dq, &theta_d, &m.dq_d)
+                        }
                     }
                 }
             }
             Mode::Idle | Mode::Reflex => {
                 self.impedance
-                    .torque(self.plant.loaded(), &q, &dq, &self.hold, &JointVec::zeros())
+                    .torque(self.plant.loaded(), &q, &dq, &hold, &JointVec::zeros())
             }
         };
         self.plant.step(&tau)?;

@@ -32,6 +32,8 @@ pub struct Plant {
     last: TickOutput,
     prev_tau_j: JointVec,
     period: f64,
+    /// Torque-sensor stiffness per joint (N m/rad; 0 for a rigid joint).
+    sensor_k: JointVec,
 }
 
 impl Plant {
@@ -48,6 +50,7 @@ impl Plant {
         let base = model::base_inertial(source)?;
         let urdf = crate::urdf::urdf(&cfg.robot, &base);
         let period = cfg.sim.control.period;
+        let sensor_k = cfg.transmissions().sensor_springs().0;
         let mut sim = Sim::new(cfg)?;
         let q = JointVec::from(*q0);
         sim.reset(&q, &JointVec::zeros())?;
@@ -63,6 +66,7 @@ impl Plant {
             },
             prev_tau_j: g,
             period,
+            sensor_k,
         })
     }
 
@@ -100,6 +104,20 @@ impl Plant {
     /// Motor-side velocities `dtheta`, output-referred (rad/s).
     pub fn dtheta(&self) -> JointVec {
         JointVec::from_fn(|i, _| self.sim.gear_states()[i].dtheta)
+    }
+
+    /// The motor position that holds the link at `q_d` (rad): `q_d` plus the torque sensor's
+    /// static deflection under the gravity load now, `g(q) / k_sensor` (zero for a rigid joint).
+    pub fn theta_for(&self, q_d: &JointVec) -> JointVec {
+        JointVec::from_fn(|i, _| {
+            let k = self.sensor_k[i];
+            q_d[i]
+                + if k > 0.0 {
+                    self.last.gravity[i] / k
+                } else {
+                    0.0
+                }
+        })
     }
 
     /// The last tick's output.

@@ -96,6 +96,8 @@ impl Server {
             .map_err(io("set TCP listener non-blocking"))?;
         let udp_addr = SocketAddr::new(addr.ip(), 0);
         let udp = UdpSocket::bind(udp_addr).map_err(io(format!("bind UDP {udp_addr}")))?;
+        udp.set_nonblocking(true)
+            .map_err(io("set UDP socket non-blocking"))?;
         Ok(Self { listener, udp })
     }
 
@@ -168,19 +170,10 @@ impl Server {
             let due = conn.next_tick(last_tick);
             let now = start.elapsed();
             if now < due {
-                let wait = (due - now).min(Duration::from_millis(1));
-                let _ = self
-                    .udp
-                    .set_read_timeout(Some(wait.max(Duration::from_micros(20))));
-                match self.udp.recv_from(&mut dgram) {
-                    Ok((n, _)) => conn.handle_datagram(&dgram[..n.min(dgram.len())]),
-                    Err(_) => {}
-                }
-                let _ = self.udp.set_nonblocking(true);
+                wait_readable(&self.udp, (due - now).min(Duration::from_millis(1)));
                 while let Ok((n, _)) = self.udp.recv_from(&mut dgram) {
                     conn.handle_datagram(&dgram[..n]);
                 }
-                let _ = self.udp.set_nonblocking(false);
                 continue;
             }
             let t0 = start.elapsed();
@@ -200,6 +193,26 @@ impl Server {
             flush(conn, &mut clients);
         }
         Ok(timing)
+    }
+}
+
+/// Waits until `udp` is readable or `timeout` has passed. `ppoll` takes a nanosecond timeout on
+/// the kernel's high-resolution timers; a socket's SO_RCVTIMEO is rounded to scheduler ticks
+/// (4-10 ms), far too coarse for a 1 ms loop.
+fn wait_readable(udp: &UdpSocket, timeout: Duration) {
+    use std::os::fd::AsRawFd;
+    let mut fd = libc::pollfd {
+        fd: udp.as_raw_fd(),
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: libc::c_long::from(timeout.subsec_nanos() as i32),
+    };
+    // SAFETY: one valid pollfd and a valid timespec; no signal mask change.
+    unsafe {
+        libc::ppoll(&mut fd, 1, &ts, std::ptr::null());
     }
 }
 
