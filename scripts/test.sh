@@ -53,3 +53,20 @@ PYTHONPATH="$root/python/python" HAMMER_REQUIRE_RLLIB=1 .venv-gym12/bin/python -
   python/tests/test_faults.py::test_every_info_value_fits_the_vector_envs_arrays \
   python/tests/test_faults.py::test_gymnasium_vector_envs_run_both_environments \
   python/tests/test_rllib.py
+
+echo "== hammer serve: unmodified pylibfranka 0.21.3 and franky-control 2.0.0 (.venv-franka)"
+# The libfranka clients against `hammer serve --lockstep` on loopback, each client in its own
+# process (the two wheels cannot share one). hammer_gym (the reference model) is the extension
+# built in place above, on PYTHONPATH as for .venv-gym12.
+if [ ! -x .venv-franka/bin/python ]; then
+  python3 -m venv .venv-franka
+fi
+.venv-franka/bin/python -m pip install --quiet --upgrade pip
+if [ -f python/locks/franka.txt ]; then
+  .venv-franka/bin/python -m pip install --quiet --require-hashes -r python/locks/franka.txt
+else
+  .venv-franka/bin/python -m pip install --quiet -r python/locks/franka.in
+fi
+cargo build --release --quiet --bin hammer
+PYTHONPATH="$root/python/python" .venv-franka/bin/python -m pytest -q -p no:cacheprovider \
+  python/tests_franka

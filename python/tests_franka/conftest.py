@@ -44,7 +44,9 @@ class Server:
 
     def __init__(self, *extra: str) -> None:
         if not HAMMER.exists():
-            raise FileNotFoundError(f"{HAMMER}: expected the release binary (cargo build --release)")
+            raise FileNotFoundError(
+                f"{HAMMER}: expected the release binary (cargo build --release)"
+            )
         self.host = free_loopback_address()
         cmd = [str(HAMMER), "serve", "--bind", self.host, "--port", "1337"]
         cmd += ["--duration", str(SERVER_LIFETIME_S), *extra]
@@ -89,7 +91,5 @@ def run_client(name: str, host: str, *args: str, timeout: float = 90.0) -> dict:
     )
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
     if out.returncode != 0 or not lines:
-        raise AssertionError(
-            f"{name} failed (exit {out.returncode}):\n{out.stdout}\n{out.stderr}"
-        )
+        raise AssertionError(f"{name} failed (exit {out.returncode}):\n{out.stdout}\n{out.stderr}")
     return json.loads(lines[-1])

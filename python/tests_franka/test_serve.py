@@ -37,6 +37,7 @@ def _payload_terms(fr3, q, m, c_flange, inertia_flange):
 
 def test_state_and_the_clients_model_equal_the_plant(server):
     from hammer_gym import fr3
+
     r = run_client("state_and_model", server.host)
     assert r["robot_mode"] == 1
     np.testing.assert_allclose(r["q0"], READY, atol=1e-6)

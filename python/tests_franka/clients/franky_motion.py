@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 
 import franky
@@ -11,4 +12,4 @@ robot.relative_dynamics_factor = 0.1
 target = [0.2, -0.6, 0.1, -2.2, 0.1, 1.7, 0.6]
 robot.move(franky.JointMotion(target))
 q = list(robot.current_joint_state.position)
-print('{"q": %s, "target": %s}' % (q, target))
+print(json.dumps({"q": q, "target": target}))
