@@ -33,6 +33,10 @@ pub struct Args {
     /// Stop after this many seconds of wall clock (default: until Ctrl-C).
     #[arg(long)]
     duration: Option<f64>,
+    /// Write each motion's trace (`motion_NNNN.csv`: the load cell's force beside q, tau_J, ...)
+    /// and summary (`motion_NNNN.json`) into this directory (created if missing).
+    #[arg(long)]
+    log: Option<PathBuf>,
     /// Print the tick's cost and lateness (p50, p99, max) when stopping.
     #[arg(long)]
     bench: bool,
@@ -75,7 +79,10 @@ pub fn run(a: Args) -> Result<(), Box<dyn std::error::Error>> {
         if a.lockstep { "lockstep" } else { "real time" }
     );
     let max_ticks = a.duration.map(|d| (d * 1000.0).max(0.0) as u64);
-    let timing = server.run(&mut conn, &STOP, max_ticks)?;
+    if let Some(dir) = &a.log {
+        std::fs::create_dir_all(dir).map_err(|e| format!("--log {}: {e}", dir.display()))?;
+    }
+    let timing = server.run(&mut conn, &STOP, max_ticks, a.log.as_deref())?;
     let c = conn.counters();
     println!(
         "hammer serve: {} ticks, {} commands in time, {} missed, {} datagrams dropped",

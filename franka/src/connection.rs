@@ -31,6 +31,7 @@ use crate::motion::{
     self, CollisionThresholds, JointImpedance, MAX_LOST_IN_ROW, SuccessWindow, bit,
 };
 use crate::plant::Plant;
+use crate::record::{MotionRecord, Recorder};
 
 /// A TCP client, numbered by the I/O loop.
 pub type ClientId = u64;
@@ -119,6 +120,12 @@ pub struct Connection {
     impedance: JointImpedance,
     transmits: VecDeque<Transmit>,
     counters: Counters,
+    /// Whether motions are recorded ([`Connection::set_recording`]).
+    recording: bool,
+    recorder: Option<(Recorder, Counters)>,
+    last_status: u8,
+    records: VecDeque<MotionRecord>,
+    motions: u64,
 }
 
 impl Connection {
@@ -142,6 +149,11 @@ impl Connection {
             impedance: JointImpedance::default(),
             transmits: VecDeque::new(),
             counters: Counters::default(),
+            recording: false,
+            recorder: None,
+            last_status: 0,
+            records: VecDeque::new(),
+            motions: 0,
         };
         c.publish();
         c.datagram_ready = false;
@@ -161,6 +173,17 @@ impl Connection {
     /// Counters so far.
     pub fn counters(&self) -> Counters {
         self.counters
+    }
+
+    /// Records every motion from now on: one trace row per tick and its figures, for
+    /// [`Connection::poll_record`].
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
+    }
+
+    /// A finished motion's record, if any (with recording on).
+    pub fn poll_record(&mut self) -> Option<MotionRecord> {
+        self.records.pop_front()
     }
 
     /// Whether ticks are paced by the commands in a motion.
@@ -388,10 +411,14 @@ impl Connection {
         self.success = SuccessWindow::default();
         self.fresh = None;
         self.state.reflex_reason = [false; ERROR_COUNT];
+        if self.recording {
+            self.recorder = Some((Recorder::new(self.plant.counts()), self.counters));
+        }
     }
 
     /// Ends the motion `m` with the final Move reply `status`.
     fn end_motion(&mut self, m: &Motion, status: u8) {
+        self.last_status = status;
         self.send(
             m.client,
             service::reply(id::MOVE, m.command_id, status, &[]),
@@ -432,6 +459,7 @@ impl Connection {
         self.counters.ticks += 1;
         let mut errors = [false; ERROR_COUNT];
         let fresh = self.fresh.take();
+        let was_moving = self.in_motion();
         // The joint impedance acts on the motor side (K_theta), collocated with its torque.
         let q = self.plant.theta();
         let dq = self.plant.dtheta();
@@ -488,7 +516,12 @@ impl Connection {
                     .torque(self.plant.loaded(), &q, &dq, &hold, &JointVec::zeros())
             }
         };
+        let (t, q0, dq0) = (self.plant.time(), self.plant.q(), self.plant.dq());
+        let moving = was_moving;
         self.plant.step(&tau)?;
+        if let (true, Some((r, _))) = (moving, self.recorder.as_mut()) {
+            r.push(t, q0, dq0, tau, self.plant.last());
+        }
         if let Mode::Move(m) = self.mode {
             let out = *self.plant.last();
             let (q, dq) = (self.plant.q(), self.plant.dq());
@@ -509,6 +542,31 @@ impl Connection {
             self.state.joint_collision = collision;
             if hit {
                 self.reflex(&m, &errors);
+            }
+        }
+        if !self.in_motion() {
+            if let Some((r, c0)) = self.recorder.take() {
+                let errors = (0..ERROR_COUNT)
+                    .filter(|&b| {
+                        self.last_status == move_status::REFLEX_ABORTED
+                            && self.state.reflex_reason[b]
+                    })
+                    .map(motion::error_name)
+                    .collect();
+                let (fresh, missed) = (
+                    self.counters.fresh - c0.fresh,
+                    self.counters.missed - c0.missed,
+                );
+                let rec = r.finish(
+                    self.motions,
+                    self.last_status,
+                    errors,
+                    fresh,
+                    missed,
+                    self.plant.counts(),
+                );
+                self.records.push_back(rec);
+                self.motions += 1;
             }
         }
         self.publish();

@@ -488,3 +488,47 @@ fn a_joint_position_ramp_is_tracked() {
     let err = (c.plant().q() - start - JointVec::repeat(0.3)).abs().max();
     assert!(err < 5e-3, "final error {err} rad");
 }
+
+/// With recording on, each motion gives a trace row per tick and a summary naming how it ended.
+#[test]
+fn each_motion_is_recorded_with_its_end() {
+    let mut c = connected();
+    c.set_recording(true);
+    start_torque(&mut c, 1);
+    for _ in 0..10 {
+        tick(&mut c, Some([0.0; 7]), false);
+    }
+    tick(&mut c, Some([0.0; 7]), true);
+    let r = c
+        .poll_record()
+        .expect("a record, at the motion's last tick");
+    assert_eq!(
+        (r.index, r.status, r.rows.len()),
+        (0, move_status::SUCCESS, 12)
+    );
+    assert_eq!((r.fresh, r.missed), (11, 1));
+    assert!(r.errors.is_empty());
+    let s = r.summary();
+    assert_eq!(s["ticks"], 12);
+    assert_eq!(s["peak_force_N"], 0.0);
+    replies(&mut c);
+    start_torque(&mut c, 2);
+    for _ in 0..25 {
+        tick(&mut c, None, false);
+    }
+    let r = c.poll_record().expect("the reflex's record");
+    assert_eq!((r.index, r.status), (1, move_status::REFLEX_ABORTED));
+    assert_eq!(r.errors, ["communication_constraints_violation"]);
+    // Written and read back.
+    let dir = std::env::temp_dir().join(format!("hammer_franka_record_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    r.write(&dir).unwrap();
+    let csv = std::fs::read_to_string(dir.join("motion_0001.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + r.rows.len());
+    assert!(csv.lines().next().unwrap().contains("force_N"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("motion_0001.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["errors"][0], "communication_constraints_violation");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

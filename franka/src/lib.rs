@@ -5,6 +5,7 @@
 //! - [`connection`]: the robot's protocol state machine, sans-I/O.
 //! - [`motion`]: the per-tick rules (limits, discontinuity, collision, the joint impedance).
 //! - [`plant`]: the simulator ([`hammer_env::sim::Sim`]) as the robot's body.
+//! - [`record`]: the side channel, a trace and a summary per motion (the load cell's force).
 //! - [`urdf`]: the URDF of GetRobotModel, from the configs.
 //! - [`server`]: the thin real-time loop on std::net sockets.
 #![warn(missing_docs)]
@@ -14,6 +15,7 @@ pub mod connection;
 pub mod error;
 pub mod motion;
 pub mod plant;
+pub mod record;
 pub mod server;
 pub mod urdf;
 

@@ -20,6 +20,20 @@ pub mod bit {
     pub const TAU_J_RANGE: usize = 34;
 }
 
+/// The client's name of error flag `bit` (libfranka `src/errors.cpp`) for the flags this robot
+/// raises; `error_N` for the others.
+pub fn error_name(b: usize) -> &'static str {
+    match b {
+        bit::JOINT_POSITION_LIMITS => "joint_position_limits_violation",
+        bit::JOINT_VELOCITY => "joint_velocity_violation",
+        bit::JOINT_REFLEX => "joint_reflex",
+        bit::COMMUNICATION_CONSTRAINTS => "communication_constraints_violation",
+        bit::TORQUE_DISCONTINUITY => "controller_torque_discontinuity",
+        bit::TAU_J_RANGE => "tau_J_range_violation",
+        _ => "other_error",
+    }
+}
+
 /// Commands missed in a row that end a motion (libfranka `docs/system_requirements.rst`: "if 20
 /// or more packets are lost in a row, the robot stops with communication_constraints_violation").
 pub const MAX_LOST_IN_ROW: u32 = 20;

@@ -130,6 +130,11 @@ impl Plant {
         self.sim.loadcell_force()
     }
 
+    /// Physics work so far.
+    pub fn counts(&self) -> hammer_env::sim::StepCounts {
+        self.sim.counts()
+    }
+
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
         self.sim.time()

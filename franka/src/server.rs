@@ -6,6 +6,7 @@
 use std::collections::HashMap;
 use std::io::{ErrorKind, Read, Write};
 use std::net::{IpAddr, SocketAddr, TcpListener, TcpStream, UdpSocket};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -106,13 +107,17 @@ impl Server {
         self.listener.local_addr().map_err(io("TCP local address"))
     }
 
-    /// Serves `conn` until `stop` is set (or `max_ticks` ticks, if given). Returns the timing.
+    /// Serves `conn` until `stop` is set (or `max_ticks` ticks, if given). With `log_dir`, each
+    /// finished motion is written there (`motion_NNNN.csv` and `.json`) and summarized on stdout.
+    /// Returns the timing.
     pub fn run(
         &self,
         conn: &mut Connection,
         stop: &AtomicBool,
         max_ticks: Option<u64>,
+        log_dir: Option<&Path>,
     ) -> Result<Timing> {
+        conn.set_recording(log_dir.is_some());
         let mut timing = Timing::default();
         let mut clients: HashMap<ClientId, Client> = HashMap::new();
         let mut next_id: ClientId = 0;
@@ -191,6 +196,14 @@ impl Server {
             };
             send_state(conn, &self.udp, &clients);
             flush(conn, &mut clients);
+            while let Some(r) = conn.poll_record() {
+                if let Some(dir) = log_dir {
+                    match r.write(dir) {
+                        Ok(()) => println!("hammer serve: motion {}: {}", r.index, r.summary()),
+                        Err(e) => eprintln!("hammer serve: motion {}: {e}", r.index),
+                    }
+                }
+            }
         }
         Ok(timing)
     }
