@@ -525,17 +525,13 @@ impl Connection {
         if let Mode::Move(m) = self.mode {
             let out = *self.plant.last();
             let (q, dq) = (self.plant.q(), self.plant.dq());
-            let mut contact = [0.0; DOF];
-            let mut collision = [0.0; DOF];
-            let hit = motion::state_errors(
+            let (hit, (contact, collision)) = motion::state_errors(
                 self.plant.robot(),
                 &q,
                 &dq,
                 &out.tau_j,
                 &out.tau_ext,
                 &self.thresholds,
-                &mut contact,
-                &mut collision,
                 &mut errors,
             );
             self.state.joint_contact = contact;

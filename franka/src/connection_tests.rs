@@ -39,7 +39,8 @@ fn move_frame(command_id: u32, controller: u32, generator: u32) -> Vec<u8> {
     let mut p = Vec::new();
     p.extend_from_slice(&controller.to_le_bytes());
     p.extend_from_slice(&generator.to_le_bytes());
-    for d in [10.0f64, 3.12, 6.28, 10.0, 3.12, 6.28] {
+    let tau = std::f64::consts::TAU;
+    for d in [10.0, 3.12, tau, 10.0, 3.12, tau] {
         p.extend_from_slice(&d.to_le_bytes());
     }
     p.push(0);

@@ -117,9 +117,13 @@ pub fn torque_command_errors(
         .then_some(bit::TORQUE_DISCONTINUITY)
 }
 
+/// Per-joint contact and collision flags (1.0 or 0.0), as the state reports them.
+pub type ContactFlags = ([f64; DOF], [f64; DOF]);
+
 /// The error bits of the plant after a tick: `tau_J` out of range, joint positions or velocities
 /// beyond their limits, an external torque beyond the collision threshold. Sets `errors`; returns
-/// whether any is set. `contact` and `collision` get the per-joint flags (1.0 or 0.0).
+/// whether any is set, and the per-joint contact (above `lower`) and collision (above `upper`)
+/// flags.
 pub fn state_errors(
     robot: &RobotModel,
     q: &JointVec,
@@ -127,10 +131,10 @@ pub fn state_errors(
     tau_j: &JointVec,
     tau_ext: &JointVec,
     thresholds: &CollisionThresholds,
-    contact: &mut [f64; DOF],
-    collision: &mut [f64; DOF],
     errors: &mut [bool],
-) -> bool {
+) -> (bool, ContactFlags) {
+    let mut contact = [0.0; DOF];
+    let mut collision = [0.0; DOF];
     let mut any = false;
     for (i, j) in robot.joints.iter().enumerate() {
         let mut set = |b: usize, on: bool| {
@@ -147,7 +151,7 @@ pub fn state_errors(
         collision[i] = f64::from(u8::from(e > thresholds.upper[i]));
         set(bit::JOINT_REFLEX, e > thresholds.upper[i]);
     }
-    any
+    (any, (contact, collision))
 }
 
 /// The last `SUCCESS_WINDOW` cycles: answered in time or not.
@@ -237,37 +241,26 @@ mod tests {
     fn state_errors_name_the_limit() {
         let r = RobotModel::fr3();
         let th = CollisionThresholds::default();
-        let (mut c, mut k) = ([0.0; DOF], [0.0; DOF]);
         let q = JointVec::from(crate::plant::READY);
         let z = JointVec::zeros();
         let mut e = [false; 41];
-        assert!(!state_errors(
-            &r, &q, &z, &z, &z, &th, &mut c, &mut k, &mut e
-        ));
+        assert!(!state_errors(&r, &q, &z, &z, &z, &th, &mut e).0);
         let mut tau = z;
         tau[6] = 12.5;
-        assert!(state_errors(
-            &r, &q, &z, &tau, &z, &th, &mut c, &mut k, &mut e
-        ));
+        assert!(state_errors(&r, &q, &z, &tau, &z, &th, &mut e).0);
         assert!(e[bit::TAU_J_RANGE]);
         let mut e = [false; 41];
         let mut ext = z;
         ext[1] = 15.0;
-        assert!(!state_errors(
-            &r, &q, &z, &z, &ext, &th, &mut c, &mut k, &mut e
-        ));
+        assert!(!state_errors(&r, &q, &z, &z, &ext, &th, &mut e).0);
         ext[1] = 25.0;
-        assert!(state_errors(
-            &r, &q, &z, &z, &ext, &th, &mut c, &mut k, &mut e
-        ));
-        assert!(e[bit::JOINT_REFLEX]);
-        assert_eq!(k[1], 1.0);
+        let (hit, (contact, collision)) = state_errors(&r, &q, &z, &z, &ext, &th, &mut e);
+        assert!(hit && e[bit::JOINT_REFLEX]);
+        assert_eq!((contact[1], collision[1], collision[0]), (1.0, 1.0, 0.0));
         let mut e = [false; 41];
         let mut dq = z;
         dq[0] = 3.0;
-        assert!(state_errors(
-            &r, &q, &dq, &z, &z, &th, &mut c, &mut k, &mut e
-        ));
+        assert!(state_errors(&r, &q, &dq, &z, &z, &th, &mut e).0);
         assert!(e[bit::JOINT_VELOCITY]);
     }
 }

@@ -68,9 +68,10 @@ pub mod status {
     pub const INCOMPATIBLE_VERSION: u8 = 1;
 }
 
-/// A decoded request.
+/// A decoded request (decoded once per service call, never per tick, so the large
+/// SetCollisionBehavior variant is not boxed).
 #[derive(Clone, Debug, PartialEq)]
-#[allow(missing_docs)]
+#[allow(missing_docs, clippy::large_enum_variant)]
 pub enum Request {
     Connect {
         version: u16,
