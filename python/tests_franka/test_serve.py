@@ -7,9 +7,11 @@ separate process (pylibfranka and franky cannot share one). Run with the release
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
-from conftest import run_client
+from conftest import Server, run_client
 
 READY = [0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4]
 # The state is f32 on the wire: the client's model sees q rounded to ~1e-7 rad.
@@ -96,3 +98,21 @@ def test_a_torque_step_is_a_discontinuity_reflex(server):
 def test_franky_joint_motion_reaches_its_target(server):
     r = run_client("franky_motion", server.host)
     np.testing.assert_allclose(r["q"], r["target"], atol=2e-3)
+
+
+def test_log_writes_each_motions_trace_and_summary(tmp_path):
+    s = Server("--lockstep", "--log", str(tmp_path))
+    try:
+        run_client("torque_hold", s.host)
+    finally:
+        out = s.stop()
+    summary = json.loads((tmp_path / "motion_0000.json").read_text())
+    assert summary["move_status"] == 0
+    assert summary["errors"] == []
+    # The 2000 commanded cycles, plus the tick that starts the motion and the finishing one.
+    assert 2000 <= summary["ticks"] <= 2003
+    assert summary["peak_force_N"] == 0.0, "the hold never touches the load cell"
+    rows = (tmp_path / "motion_0000.csv").read_text().splitlines()
+    assert len(rows) == 1 + summary["ticks"]
+    assert "force_N" in rows[0].split(",")
+    assert "motion 0" in out
