@@ -97,6 +97,8 @@ pub struct Counters {
     pub missed: u64,
     /// Datagrams of the wrong size, or for a state not last published.
     pub dropped: u64,
+    /// Ticks the simulator refused (each an `instability_detection` reflex).
+    pub diverged: u64,
 }
 
 /// The robot as a protocol endpoint.
@@ -482,16 +484,12 @@ impl Connection {
                         }
                     }
                 }
-                if finished {
-                    self.impedance.torque(
-                        self.plant.loaded(),
-                        &q,
-                        &dq,
-                        &self.plant.theta_for(&self.hold),
-                        &JointVec::zeros(),
-                    )
-                } else if errors.iter().any(|e| *e) {
-                    self.reflex(&m, &errors);
+                let failed = errors.iter().any(|e| *e);
+                if finished || failed {
+                    if failed {
+                        self.reflex(&m, &errors);
+                    }
+                    // The motion ended: the robot's hold takes over from this tick.
                     self.impedance.torque(
                         self.plant.loaded(),
                         &q,
@@ -517,8 +515,21 @@ impl Connection {
             }
         };
         let (t, q0, dq0) = (self.plant.time(), self.plant.q(), self.plant.dq());
-        let moving = was_moving;
-        self.plant.step(&tau)?;
+        let moving = was_moving; // recorded: the ticks that ran in the motion
+        if self.plant.step(&tau).is_err() {
+            // The simulator diverged (e.g. a wild command on a stiff contact): the robot's
+            // instability detection. The arm restarts at rest where it was last held.
+            let mut e = [false; ERROR_COUNT];
+            e[bit::INSTABILITY] = true;
+            if let Mode::Move(m) = self.mode {
+                self.reflex(&m, &e);
+            } else {
+                self.state.errors[bit::INSTABILITY] = true;
+                self.mode = Mode::Reflex;
+            }
+            self.plant.reset(&self.hold)?;
+            self.counters.diverged += 1;
+        }
         if let (true, Some((r, _))) = (moving, self.recorder.as_mut()) {
             r.push(t, q0, dq0, tau, self.plant.last());
         }

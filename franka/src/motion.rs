@@ -18,6 +18,9 @@ pub mod bit {
     pub const TORQUE_DISCONTINUITY: usize = 32;
     /// `tau_J_range_violation`.
     pub const TAU_J_RANGE: usize = 34;
+    /// `instability_detection`: the simulator refused a step (diverged); the arm is put back
+    /// at rest where the robot last held it.
+    pub const INSTABILITY: usize = 35;
 }
 
 /// The client's name of error flag `bit` (libfranka `src/errors.cpp`) for the flags this robot
@@ -30,6 +33,7 @@ pub fn error_name(b: usize) -> &'static str {
         bit::COMMUNICATION_CONSTRAINTS => "communication_constraints_violation",
         bit::TORQUE_DISCONTINUITY => "controller_torque_discontinuity",
         bit::TAU_J_RANGE => "tau_J_range_violation",
+        bit::INSTABILITY => "instability_detection",
         _ => "other_error",
     }
 }

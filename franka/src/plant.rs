@@ -70,6 +70,20 @@ impl Plant {
         })
     }
 
+    /// Puts the arm at rest in `q` (after the simulator refused a step: the robot's
+    /// `instability_detection`). The gear springs are preloaded with gravity, as at the start.
+    pub fn reset(&mut self, q: &JointVec) -> Result<()> {
+        self.sim.reset(q, &JointVec::zeros())?;
+        let g = model::gravity(self.sim.loaded_model(), q);
+        self.last = TickOutput {
+            tau_j: g,
+            gravity: g,
+            ..Default::default()
+        };
+        self.prev_tau_j = g;
+        Ok(())
+    }
+
     /// The served URDF.
     pub fn urdf(&self) -> &str {
         &self.urdf
