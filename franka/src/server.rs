@@ -183,13 +183,16 @@ impl Server {
             }
             let t0 = start.elapsed();
             timing.lateness.push(t0.saturating_sub(due));
+            let fresh_before = conn.counters().fresh;
             conn.handle_tick()?;
-            let lockstep_motion = conn.lockstep() && conn.in_motion();
             timing.cost.push(start.elapsed() - t0);
             ticks += 1;
-            // Real time keeps the schedule (a late tick does not shift the next) unless more
-            // than 10 ticks behind; lockstep in a motion counts its wait from this tick.
-            last_tick = if lockstep_motion || due + Duration::from_millis(10) < t0 {
+            // The schedule is kept (a late tick does not shift the next; ticks missed while the
+            // process was descheduled are caught up, as robot time passes regardless) unless more
+            // than 100 ticks behind. In lockstep, a tick whose command came restarts it from now;
+            // one that timed out keeps it, so a stalled client misses one tick per timeout.
+            let answered = conn.counters().fresh > fresh_before;
+            last_tick = if (conn.lockstep() && answered) || due + Duration::from_millis(100) < t0 {
                 t0
             } else {
                 due
