@@ -183,20 +183,20 @@ impl Server {
             }
             let t0 = start.elapsed();
             timing.lateness.push(t0.saturating_sub(due));
-            let fresh_before = conn.counters().fresh;
             conn.handle_tick()?;
             timing.cost.push(start.elapsed() - t0);
             ticks += 1;
-            // The schedule is kept (a late tick does not shift the next; ticks missed while the
-            // process was descheduled are caught up, as robot time passes regardless) unless more
-            // than 100 ticks behind. In lockstep, a tick whose command came restarts it from now;
-            // one that timed out keeps it, so a stalled client misses one tick per timeout.
-            let answered = conn.counters().fresh > fresh_before;
-            last_tick = if (conn.lockstep() && answered) || due + Duration::from_millis(100) < t0 {
-                t0
-            } else {
-                due
-            };
+            // Real time keeps the schedule (a late tick does not shift the next; ticks missed
+            // while the process was descheduled are caught up, as robot time passes regardless)
+            // unless more than 100 ticks behind. Lockstep in a motion restarts it from this tick:
+            // each state gets the full timeout, so the server's own delays never count against
+            // the client.
+            last_tick =
+                if conn.lockstep() && conn.in_motion() || due + Duration::from_millis(100) < t0 {
+                    t0
+                } else {
+                    due
+                };
             send_state(conn, &self.udp, &clients);
             flush(conn, &mut clients);
             while let Some(r) = conn.poll_record() {
