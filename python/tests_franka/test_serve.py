@@ -78,8 +78,15 @@ def test_a_torque_loop_holds_the_pose_against_gravity(server):
     assert r["errors_after"] == "[]"
 
 
-def test_a_40_ms_stall_is_a_communication_violation_then_recovery(server):
-    r = run_client("errors", server.host, "stall")
+def test_a_40_ms_stall_is_a_communication_violation_then_recovery():
+    # Each missed tick waits the lockstep timeout plus the server's wake-up delay, which grows
+    # with the machine's load: a 0.5 ms timeout keeps a 40 ms stall above 20 missed ticks on a
+    # loaded 2-core machine.
+    server = Server("--lockstep", "--lockstep-timeout", "0.5")
+    try:
+        r = run_client("errors", server.host, "stall")
+    finally:
+        server.stop()
     assert "motion aborted by reflex" in r["message"]
     assert "communication_constraints_violation" in r["message"]
     assert r["reflex"]["mode"] == 4
