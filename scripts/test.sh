@@ -62,3 +62,11 @@ HAMMER_REQUIRE_RLLIB=1 .venv-gym12/bin/python -m pytest -q \
   python/tests/test_locks.py \
   python/tests/test_cluster.py \
   python/tests/test_rllib.py
+
+echo "== hammer serve: unmodified pylibfranka 0.21.3 and franky-control 2.0.0 (.venv-franka)"
+# The libfranka clients against `hammer serve --lockstep` on loopback, each client in its own
+# process (the two wheels cannot share one). hammer_gym (the reference model) is the extension
+# built in place above, on PYTHONPATH as for .venv-gym12.
+locked_env franka .venv-franka
+cargo build --release --quiet --bin hammer
+.venv-franka/bin/python -m pytest -q -p no:cacheprovider python/tests_franka python/tests/test_locks.py
