@@ -1,8 +1,8 @@
 """Fixtures of the `hammer serve` end-to-end tests: a server per test, clients in subprocesses.
 
 libfranka always connects to TCP port 1337 of the address it is given (``kCommandPort``; the
-address string cannot carry a port), so each test's server binds port 1337 on its own loopback
-address ``127.0.0.N``, one found free by binding it first. Everything stays on loopback. Every
+address string cannot carry a port), so each test's server binds 127.0.0.1:1337, one test at a
+time (the port checked free first). Everything stays on 127.0.0.1. Every
 server and client process runs under a timeout and is killed by its pid at the end.
 """
 
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import random
 import socket
 import subprocess
 import sys
@@ -23,20 +22,26 @@ ROOT = Path(__file__).resolve().parents[2]
 HAMMER = ROOT / "target" / "release" / "hammer"
 CLIENTS = Path(__file__).resolve().parent / "clients"
 SERVER_LIFETIME_S = 120
+HOST = "127.0.0.1"
 
 
 def free_loopback_address() -> str:
-    """A 127.0.0.N whose TCP port 1337 (and UDP port 0) can be bound now."""
-    rng = random.Random(os.getpid() ^ time.monotonic_ns())
-    for _ in range(50):
-        host = f"127.0.{rng.randrange(1, 255)}.{rng.randrange(2, 255)}"
+    """127.0.0.1, once its TCP port 1337 can be bound (the previous test's server may still be
+    closing; the server's listener sets SO_REUSEADDR, so a closed one's TIME_WAIT does not
+    block it). Waits at most 10 s."""
+    deadline = time.monotonic() + 10.0
+    while True:
         with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
-                s.bind((host, 1337))
-            except OSError:
-                continue
-        return host
-    raise RuntimeError("no free loopback address with port 1337 in 50 tries")
+                s.bind((HOST, 1337))
+                return HOST
+            except OSError as e:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(
+                        f"{HOST}:1337 stays in use ({e}): is a hammer serve running?"
+                    ) from e
+        time.sleep(0.05)
 
 
 class Server:
