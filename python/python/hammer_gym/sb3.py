@@ -39,8 +39,8 @@ except ImportError as e:  # pragma: no cover - depends on the installation
 
 from hammer_gym._core import TickVecCore
 from hammer_gym.envs._options import seed_int
+from hammer_gym.envs._tick_options import closed_loop_options, tick_options
 from hammer_gym.envs.tick_v0 import observation_bounds, post_joint_count
-from hammer_gym.vector import tick_options
 
 __all__ = ["ClosedLoopVecEnv", "HammerVecEnv", "PulseAdaptVecEnv", "PulseHeldVecEnv"]
 
@@ -208,8 +208,6 @@ class ClosedLoopVecEnv(HammerVecEnv):
     unless given)."""
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        from hammer_gym.envs.closed_loop_v0 import closed_loop_options
-
         super().__init__(num_envs, **closed_loop_options(kwargs))
 
 

@@ -30,44 +30,13 @@ from gymnasium.vector.utils import batch_space
 
 from hammer_gym._core import TickVecCore
 from hammer_gym.envs._options import (
-    SHARED_KEYS,
     check_no_reset_options,
-    check_unknown,
     sub_env_seeds,
-    task_options,
 )
-from hammer_gym.envs.tick_v0 import TICK_KEYS, observation_bounds, post_joint_count
+from hammer_gym.envs._tick_options import closed_loop_options, tick_options
+from hammer_gym.envs.tick_v0 import observation_bounds, post_joint_count
 
 __all__ = ["FR3HammerClosedLoopVectorEnv", "FR3HammerVectorEnv", "tick_options"]
-
-
-def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
-    """The core's options dict of ``FR3Hammer-v0`` keyword arguments, and ``privileged_obs``."""
-    unknown = {k: v for k, v in kwargs.items() if k not in (*SHARED_KEYS, *TICK_KEYS, "preset")}
-    check_unknown("FR3Hammer-v0", unknown, [*SHARED_KEYS, *TICK_KEYS, "preset"])
-    shared: dict[str, Any] = {
-        "target_force_N": None,
-        "target_impulse_Ns": None,
-        "target_force_range_N": None,
-        "target_impulse_range_Ns": None,
-        "strike_speed_m_s": None,
-        "reward_joints": (7,),
-        "tau_weight": 1.0,
-        "target_weight": 1.0,
-        "randomize": False,
-        "height_offset_m": 0.002,
-        "inclination_deg": 2.0,
-        "stiffness_scale_range": (0.8, 1.25),
-        "sensor_noise": False,
-        "privileged_obs": False,
-        "experiment": "exp2",
-        "config_dir": None,
-        "model": "stiff",
-    }
-    shared.update({k: v for k, v in kwargs.items() if k in SHARED_KEYS})
-    options = task_options(**shared)
-    options.update({k: v for k, v in kwargs.items() if k in (*TICK_KEYS, "preset")})
-    return options, bool(shared["privileged_obs"])
 
 
 def _mode(autoreset_mode: AutoresetMode | str) -> AutoresetMode:
@@ -193,6 +162,4 @@ class FR3HammerClosedLoopVectorEnv(FR3HammerVectorEnv):
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
-        from hammer_gym.envs.closed_loop_v0 import closed_loop_options
-
         super().__init__(num_envs, autoreset_mode, render_mode, **closed_loop_options(kwargs))

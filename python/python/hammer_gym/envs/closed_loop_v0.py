@@ -5,63 +5,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
-from hammer_gym._core import TickEnvCore
+from hammer_gym.envs._tick_options import CLOSED_LOOP_DEFAULTS, closed_loop_options
 from hammer_gym.envs.tick_v0 import FR3HammerEnv
 
 __all__ = ["CLOSED_LOOP_DEFAULTS", "FR3HammerClosedLoopEnv", "closed_loop_options"]
-
-# The keyword arguments FR3HammerClosedLoop-v0 sets beside FR3Hammer-v3's (a keyword argument
-# overrides each): joints 2, 4, 7 acted on, the reaction-window peaks of joints 4 and 7 in the
-# reward with equal weight per N m (joint 4's term x 87/12), the force held in a +-1 % band with
-# an exact penalty of weight 10 outside it (FR3HammerPulseHeld-v2's formulation).
-CLOSED_LOOP_DEFAULTS: dict[str, Any] = {
-    "model": "fitted",
-    "action_joints": (2, 4, 7),
-    "peak_window": "reaction",
-    "reward_joints": (4, 7),
-    "reward_joint_weights": (1.0, 1.0, 1.0, 87.0 / 12.0, 1.0, 1.0, 1.0),
-    "target_weight": 10.0,
-    "target_band": 0.01,
-}
-
-_TARGET_KEYS = (
-    "target_force_N",
-    "target_impulse_Ns",
-    "target_force_range_N",
-    "target_impulse_range_Ns",
-)
-
-
-def base_force(options: dict[str, Any]) -> float:
-    """The peak force (N) of the base preset alone (zero actions) on the nominal load cell,
-    without sensor noise, in the setting of the core options ``options``."""
-    probe = {
-        k: v
-        for k, v in options.items()
-        if k not in (*_TARGET_KEYS, "randomize", "sensor_noise", "privileged_obs")
-    }
-    core = TickEnvCore(probe)
-    core.seed(0)
-    core.reset()
-    zero = np.zeros(core.action_dim, dtype=np.float32)
-    while True:
-        _, _, terminated, info = core.step(zero)
-        if terminated:
-            return float(info["peak_force_N"])
-
-
-def closed_loop_options(kwargs: dict[str, Any]) -> dict[str, Any]:
-    """``kwargs`` over :data:`CLOSED_LOOP_DEFAULTS`, the target resolved: without a target
-    keyword, ``target_force_N`` is the base preset's own force (:func:`base_force`)."""
-    options = CLOSED_LOOP_DEFAULTS | kwargs
-    if all(options.get(k) is None for k in _TARGET_KEYS):
-        from hammer_gym.vector import tick_options
-
-        core_options, _ = tick_options(**options)
-        options["target_force_N"] = base_force(core_options)
-    return options
 
 
 class FR3HammerClosedLoopEnv(FR3HammerEnv):

@@ -23,24 +23,12 @@ from hammer_gym.envs._options import (
     task_options,
 )
 from hammer_gym.envs._render import SceneRender
+from hammer_gym.envs._tick_options import TICK_KEYS
 
 __all__ = ["TICK_KEYS", "FR3HammerEnv", "observation_bounds", "post_joint_count"]
 
 ObsType = npt.NDArray[np.float32]
 ActType = npt.NDArray[np.float32]
-
-# The keyword arguments only this environment takes (besides the shared ones).
-TICK_KEYS = (
-    "window_before_s",
-    "max_after_s",
-    "settle_ticks",
-    "tau7_max_Nm",
-    "action_joints",
-    "post_tau_max_Nm",
-    "peak_window",
-    "reward_joint_weights",
-    "target_band",
-)
 
 # Bounds of the observation entries (generous, finite), in the order of the table below.
 _HIGH = np.array(
