@@ -21,7 +21,7 @@ use std::ops::ControlFlow;
 
 use hammer_env::config::ConfigSource;
 use hammer_env::model::DOF;
-use hammer_env::task::{Episode, TaskSetup};
+use hammer_env::task::{Episode, ForceLoop, ForceLoopParams, TaskSetup};
 use rayon::prelude::*;
 
 use crate::cmaes::{Bounds, CmaEs, Options};
@@ -29,11 +29,11 @@ use crate::error::Error;
 use crate::objective::{Candidate, Params, Problem, Target, lerp, unlerp};
 use crate::settings::TuneConfig;
 
-/// The most strikes [`Problem::at_target`] spends on one controller in one draw.
-pub const AT_TARGET_STRIKES: usize = 5;
+/// The most strikes [`Problem::at_target`] spends on one controller in one draw (5).
+pub const AT_TARGET_STRIKES: usize = ForceLoopParams::TUNE.max_strikes;
 
 /// The relative force error at which [`Problem::at_target`] stops (0.5 %).
-pub const AT_TARGET_TOLERANCE: f64 = 0.005;
+pub const AT_TARGET_TOLERANCE: f64 = ForceLoopParams::TUNE.tolerance;
 
 /// The pulse and lift-up values: alpha (N m), gamma (1/s), t_margin (s), beta (N), zeta (1/s).
 pub type Values = [f64; 5];
@@ -54,48 +54,34 @@ impl Problem {
     }
 
     /// The candidate of `values` at the target: the speed iterated on its own strikes (module
-    /// docs), the strike whose figure is nearest the target. A speed the strike fails at (no
-    /// contact, a limit) is halved back towards the last working one.
+    /// docs; [`ForceLoopParams::TUNE`]), the strike whose figure is nearest the target. A speed
+    /// the strike fails at (no contact, a limit) is halved back towards the last working one.
     pub fn at_target(&self, values: &Values) -> Candidate {
-        let want = self.target_value();
         let figure = |c: &Candidate| match self.target() {
             Target::ForceN(_) => c.peak_force_N,
             Target::ImpulseNs(_) => c.impulse_Ns,
         };
-        let err = |f: f64| (f / want - 1.0).abs();
-        let mut speed = self.start_params().speed_m_s;
-        // The working strike nearest the target so far, and the last one's (speed, figure).
+        let mut force_loop = ForceLoop::new(
+            ForceLoopParams::TUNE,
+            self.start_params().speed_m_s,
+            self.target_value(),
+        );
+        // The working strike nearest the target so far.
         let mut best: Option<Candidate> = None;
-        let mut last: Option<(f64, f64)> = None;
-        for _ in 0..AT_TARGET_STRIKES {
-            let c = self.evaluate_params(&self.params_at(values, speed));
-            let got = figure(&c);
-            if !(c.objective.is_finite() && got > 0.0) {
-                // Back towards the last working speed (or the scaled start).
-                speed = match last {
-                    Some((v, _)) => 0.5 * (speed + v),
-                    None => 0.5 * (speed + self.start_params().speed_m_s),
-                };
-                continue;
-            }
-            if best.as_ref().is_none_or(|b| err(got) < err(figure(b))) {
+        while !force_loop.done() {
+            let k = force_loop.strikes();
+            let c = self.evaluate_params(&self.params_at(values, force_loop.speed()));
+            // A failed strike (a limit: the objective not finite) counts as a miss.
+            force_loop.observe(if c.objective.is_finite() {
+                figure(&c)
+            } else {
+                f64::NAN
+            });
+            if force_loop.chosen() == Some(k) {
                 best = Some(c);
             }
-            if err(got) <= AT_TARGET_TOLERANCE {
-                break;
-            }
-            let next = match last {
-                // Secant on figure(speed), kept within a factor 1.5 of the present speed.
-                Some((v0, f0)) if (got - f0).abs() > 1e-9 * want => {
-                    speed + (want - got) * (speed - v0) / (got - f0)
-                }
-                // The figure scales about linearly with the speed at impact.
-                _ => speed * want / got,
-            };
-            last = Some((speed, got));
-            speed = next.clamp(speed / 1.5, speed * 1.5);
         }
-        best.unwrap_or_else(|| self.evaluate_params(&self.params_at(values, speed)))
+        best.unwrap_or_else(|| self.evaluate_params(&self.params_at(values, force_loop.speed())))
     }
 }
 

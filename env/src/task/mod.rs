@@ -9,6 +9,8 @@
 //! - [`VecTickTask`]: N tick episodes stepped in parallel (rayon), with the autoreset semantics
 //!   of Gymnasium (next step) or Stable-Baselines3 (same step); [`VecPulseTask`]: N strikes of
 //!   the pulse task in parallel.
+//! - [`ForceLoop`]: the force loop, the strike speed that brings a strike's figure to its target
+//!   (`hammer tune`'s draws and the robot's loop of the pulse environments run this one rule).
 //!
 //! Both tasks share their options ([`TaskOptions`]: experiment, preset, target force or impulse,
 //! strike speed, randomization, sensor noise, reward), the episode draw ([`Episode`]) and the
@@ -16,6 +18,7 @@
 //! and the data of pinocchio.
 
 mod action;
+mod force_loop;
 mod options;
 mod pulse;
 mod pulse_vector;
@@ -27,6 +30,7 @@ mod tick_options;
 mod vector;
 
 pub use action::{ActionJoints, PeakWindow};
+pub use force_loop::{ForceLoop, ForceLoopParams, Miss};
 pub use options::{
     Episode, MAX_HEIGHT_OFFSET_M, Randomization, TargetKind, TaskOptions, TaskSetup,
 };
