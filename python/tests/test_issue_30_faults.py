@@ -208,3 +208,40 @@ def test_adapt_refuses_a_truncated_or_fifo_policy_in_one_line(
     os.mkfifo(torn)
     assert adapt.main(["--learned", str(torn), "--out", str(tmp_path / "out")]) == 2
     assert "a named pipe" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--env", "tick", "--constraint", "lagrangian"], "--constraint: only with --env pulse"),
+        (["--env", "adapt", "--preset", "B"], "--preset: only with --env"),
+        (["--env", "pulse", "--lagrange-lr", "5"], "--lagrange-lr: only with --constraint"),
+        (["--algo", "sac", "--n-steps", "64"], "--n-steps: only with --algo ppo"),
+        (["--lagrange-lr", "-1"], "--lagrange-lr"),
+        (["--seed", "-1"], "--seed"),
+        (["--learning-rate", "nan"], "--learning-rate"),
+    ],
+    ids=lambda v: " ".join(v) if isinstance(v, list) else None,
+)
+def test_train_refuses_flags_it_would_ignore_or_misread(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hammer_gym.train import main
+
+    with pytest.raises(SystemExit) as e:
+        main([*argv, "--out", str(tmp_path / "out")])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out").exists(), "nothing is written for a refused command"
+
+
+def test_train_refuses_fewer_steps_than_one_rollout(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from hammer_gym.train import main
+
+    assert main(["--steps", "1", "--out", str(tmp_path / "out")]) == 2
+    out = capsys.readouterr().out
+    assert "--steps: expected at least one PPO rollout" in out, out

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from hammer_gym import _resume
+from hammer_gym._args import cli_int, cli_real
 from hammer_gym._core import HammerError, experiment
 from hammer_gym._output import OutputLock, write_json, write_text
 from hammer_gym.train.algorithms import learner, new_model
@@ -42,23 +43,32 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", choices=["ppo", "sac"], default="ppo", help="the learner")
     p.add_argument("--steps", type=int, default=None, help="environment steps in all")
     p.add_argument("--out", type=Path, default=Path("out/train"), help="output directory")
-    p.add_argument("--seed", type=int, default=0, help="seed of the learner and the envs")
+    p.add_argument(
+        "--seed", type=cli_int(0, 2**32 - 1), default=0, help="seed of the learner and the envs"
+    )
     p.add_argument("--num-envs", type=int, default=None, help="sub-environments of the batch")
     p.add_argument("--n-steps", type=int, default=None, help="PPO rollout steps per env")
     p.add_argument("--batch-size", type=int, default=None, help="minibatch size")
     p.add_argument("--learning-starts", type=int, default=None, help="SAC: random steps first")
     p.add_argument("--eval-every", type=int, default=None, help="steps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=None, help="held-out strikes per eval")
-    p.add_argument("--eval-seed", type=int, default=10_000, help="seed of the first held-out one")
+    p.add_argument(
+        "--eval-seed",
+        type=cli_int(0, 2**32 - 1),
+        default=10_000,
+        help="seed of the first held-out one",
+    )
     p.add_argument("--preset", default=None, help="the preset (pulse: centre; tick: base)")
     p.add_argument("--experiment", default="exp2", help="the setting (exp1, exp2, exp3, a .toml)")
     p.add_argument(
         "--target-force",
-        type=float,
+        type=cli_real(0.0, 1e6, open_lo=True),
         default=None,
         help="target peak force, N (pulse: P1's own force in the setting; tick: 1200)",
     )
-    p.add_argument("--target-weight", type=float, default=None, help="the force term's weight")
+    p.add_argument(
+        "--target-weight", type=cli_real(0.0, 1e6), default=None, help="the force term's weight"
+    )
     p.add_argument(
         "--constraint",
         choices=["band", "lagrangian", "soft"],
@@ -67,13 +77,16 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--band",
-        type=float,
+        type=cli_real(0.0, 0.5),
         default=0.01,
         help="pulse, closedloop: the force's free relative half-width (closedloop: 0 is the "
         "tick env's -w |F - F*| / F*)",
     )
     p.add_argument(
-        "--lagrange-lr", type=float, default=200.0, help="lagrangian: dual ascent step per rollout"
+        "--lagrange-lr",
+        type=cli_real(0.0, 1e6),
+        default=200.0,
+        help="lagrangian: dual ascent step per rollout",
     )
     p.add_argument(
         "--speed-action",
@@ -88,20 +101,69 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--config-dir", type=Path, default=None, help="configs overriding defaults")
     p.add_argument("--randomize", action="store_true", help="randomize the load cell")
-    p.add_argument("--log-std-init", type=float, default=None, help="initial log std (PPO)")
     p.add_argument(
-        "--learning-rate", type=float, default=None, help="the learner's (SB3's default)"
+        "--log-std-init", type=cli_real(-20.0, 5.0), default=None, help="initial log std (PPO)"
+    )
+    p.add_argument(
+        "--learning-rate",
+        type=cli_real(0.0, 1.0, open_lo=True),
+        default=None,
+        help="the learner's (SB3's default)",
     )
     p.add_argument("--progress-bar", action="store_true", help="SB3's progress bar (tqdm, rich)")
     p.add_argument("--resume", action="store_true", help="continue from OUT/model.zip")
     return p
 
 
+# The flags that act only with some environments or learners (None: all), and the constraint
+# they need: given with another, they would be ignored without a word.
+_SCOPED: dict[str, tuple[set[str] | None, set[str] | None, str | None]] = {
+    "constraint": ({"pulse"}, None, None),
+    "lagrange_lr": ({"pulse"}, None, "lagrangian"),
+    "speed_action": ({"pulse"}, None, None),
+    "band": ({"pulse", "closedloop"}, None, None),
+    "center": ({"adapt"}, None, None),
+    "preset": ({"pulse", "tick", "closedloop"}, None, None),
+    "n_steps": (None, {"ppo"}, None),
+    "log_std_init": (None, {"ppo"}, None),
+    "learning_starts": (None, {"sac"}, None),
+}
+
+
+def _foreign_flag(p: argparse.ArgumentParser, args: argparse.Namespace) -> str | None:
+    """The first flag given (a value other than its default) that ``args.env``, ``args.algo``
+    or ``args.constraint`` does not use, said as an error; None if every flag applies."""
+    defaults = {a.dest: a.default for a in p._actions}
+    for dest, (envs, algos, constraint) in _SCOPED.items():
+        if getattr(args, dest) == defaults[dest]:
+            continue
+        flag = "--" + dest.replace("_", "-")
+        if envs is not None and args.env not in envs:
+            return f"{flag}: only with --env {' or '.join(sorted(envs))}, found --env {args.env}"
+        if algos is not None and args.algo not in algos:
+            only = " or ".join(sorted(algos))
+            return f"{flag}: only with --algo {only}, found --algo {args.algo}"
+        if constraint is not None and args.constraint != constraint:
+            return (
+                f"{flag}: only with --constraint {constraint}, found --constraint {args.constraint}"
+            )
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The command; returns the exit status (130 if interrupted)."""
-    args = parser().parse_args(argv)
+    p = parser()
+    args = p.parse_args(argv)
+    foreign = _foreign_flag(p, args)
+    if foreign is not None:
+        p.error(foreign)
     try:
         return _train(args)
+    except OSError as e:
+        # A full disk (ENOSPC) or an unwritable file mid-run: one line, no traceback; the last
+        # checkpoint stays (written atomically).
+        print(f"hammer_gym.train: {e}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         # Outside the training (the baseline, the final comparison): what is on disk stays.
         print(
@@ -131,6 +193,13 @@ def _train(args: argparse.Namespace) -> int:
         if d[name] <= 0:
             print(f"--{name.replace('_', '-')}: expected a positive integer, found {d[name]}")
             return 2
+    if args.algo == "ppo" and d["steps"] < d["n_steps"] * d["num_envs"]:
+        rollout = d["n_steps"] * d["num_envs"]
+        print(
+            f"--steps: expected at least one PPO rollout (--n-steps x --num-envs = {rollout}), "
+            f"found {d['steps']}"
+        )
+        return 2
     if d["learning_starts"] < 0:
         print(f"--learning-starts: expected an integer >= 0, found {d['learning_starts']}")
         return 2

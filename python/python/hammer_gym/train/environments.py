@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from hammer_gym._args import read_bytes
 from hammer_gym.train.defaults import EVAL_WEIGHT
 from hammer_gym.train.evaluation import evaluate, evaluate_pulse
 
@@ -65,8 +66,8 @@ def center(path: Path) -> list[float]:
     import tomllib
 
     try:
-        presets = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
+        presets = tomllib.loads(read_bytes(path, "presets").decode())
+    except (OSError, ValueError) as e:  # TOMLDecodeError, UnicodeDecodeError, not a file
         raise ValueError(f"--center {path}: expected a controllers.toml preset file: {e}") from e
     if len(presets) != 1:
         raise ValueError(f"--center {path}: expected one preset table, found {sorted(presets)}")
