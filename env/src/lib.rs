@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod contacts;
 pub mod controller;
 pub mod decomposition;
 pub mod error;

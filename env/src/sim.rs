@@ -98,7 +98,23 @@ pub struct TickOutput {
     pub pulse_impulse: f64,
     /// Whether the tick was stepped finely.
     pub fine: bool,
+    /// Head-plate contacts that began within the tick: physics substeps that pushed the head
+    /// against the plate (the gap closed) after one that did not.
+    pub touches: u32,
+    /// Times (s, from the tick's start) at the end of the substeps where the tick's first
+    /// [`MAX_EVENTS`] contacts began (the rest zero).
+    pub touch_at: [f64; MAX_EVENTS],
+    /// Separations within the tick: substeps without contact after one with.
+    pub separations: u32,
+    /// Times (s, from the tick's start) at the end of the substeps of the first [`MAX_EVENTS`]
+    /// separations (the rest zero).
+    pub separation_at: [f64; MAX_EVENTS],
+    /// Whether the head touches the plate at the tick's end.
+    pub touching: bool,
 }
+
+/// Contact events (touches, separations) per tick whose times [`TickOutput`] keeps.
+pub const MAX_EVENTS: usize = 4;
 
 /// Counters of physics work.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -205,16 +221,56 @@ enum Physics {
     },
 }
 
-/// The running tally of the load-cell signal over one tick.
+/// Below this gap (m) the rapier world's head counts as touching the plate (its contacts act
+/// from a small prediction distance; the reduced worlds' contact is their impulse).
+const RAPIER_TOUCH_GAP_M: f64 = 1.0e-5;
+
+/// The running tally of the load-cell signal and the head-plate contact over one tick.
 struct ForceTally<'a> {
     out: &'a mut TickOutput,
     pulse: &'a mut Pulse,
     f_prev: f64,
+    /// Whether the head touched the plate at the end of the last substep (carried across ticks).
+    touching: &'a mut bool,
+    /// Time since the tick's start (s).
+    elapsed: f64,
 }
 
-impl ForceTally<'_> {
-    /// Adds the reading `f` (N) at the end of a step of `dt` (s).
-    fn add(&mut self, f: f64, dt: f64) {
+impl<'a> ForceTally<'a> {
+    /// A tally into `out` from the reading `f_prev` (N) and the contact state `touching`.
+    fn new(
+        out: &'a mut TickOutput,
+        pulse: &'a mut Pulse,
+        f_prev: f64,
+        touching: &'a mut bool,
+    ) -> Self {
+        Self {
+            out,
+            pulse,
+            f_prev,
+            touching,
+            elapsed: 0.0,
+        }
+    }
+
+    /// Adds the reading `f` (N) at the end of a step of `dt` (s) in which the head touched the
+    /// plate or not (`touch`).
+    fn add(&mut self, f: f64, dt: f64, touch: bool) {
+        self.elapsed += dt;
+        let out = &mut *self.out;
+        if touch && !*self.touching {
+            if let Some(at) = out.touch_at.get_mut(out.touches as usize) {
+                *at = self.elapsed;
+            }
+            out.touches += 1;
+        } else if !touch && *self.touching {
+            if let Some(at) = out.separation_at.get_mut(out.separations as usize) {
+                *at = self.elapsed;
+            }
+            out.separations += 1;
+        }
+        *self.touching = touch;
+        self.out.touching = touch;
         self.out.force_peak = self.out.force_peak.max(f);
         let di = 0.5 * (self.f_prev.max(0.0) + f.max(0.0)) * dt;
         self.out.impulse += di;
@@ -251,6 +307,8 @@ pub struct Sim {
     /// Whether the last tick ran on the flight (RK4) integrator.
     flying: bool,
     pulse: Pulse,
+    /// Whether the head touched the plate at the end of the last physics substep.
+    touching: bool,
     time: f64,
     tick: u64,
     fine_hold: u32,
@@ -287,6 +345,7 @@ impl Sim {
             flight_allowed,
             flying: false,
             pulse: Pulse::Before,
+            touching: false,
             time: 0.0,
             tick: 0,
             fine_hold: 0,
@@ -379,6 +438,7 @@ impl Sim {
         self.physics = Self::build_physics(&self.cfg, &self.loaded, q, qd)?;
         self.flying = false;
         self.pulse = Pulse::Before;
+        self.touching = false;
         // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
         let g = model::gravity(&self.loaded, q);
         self.gear_states = self.gears.initial_states(&(*q).into(), &g.into());
@@ -614,6 +674,7 @@ impl Sim {
             gears: &self.gears,
             gear_states: &mut self.gear_states,
             pulse: &mut self.pulse,
+            touching: &mut self.touching,
             stepping: self.cfg.sim.stepping,
             period: self.cfg.sim.control.period,
             time: self.time,
@@ -681,13 +742,10 @@ impl Sim {
                     .ok_or_else(|| lost_definiteness(time))?;
             }
             self.flying = true;
+            self.touching = false;
             return Ok(tau_j);
         }
-        let mut tally = ForceTally {
-            out,
-            pulse: &mut self.pulse,
-            f_prev: f0,
-        };
+        let mut tally = ForceTally::new(out, &mut self.pulse, f0, &mut self.touching);
         for _ in 0..n {
             let (q, qd) = (world.q(), world.qd());
             tau_j = gear_step(&self.gears, &mut self.gear_states, tau_m, &q, &qd, dt);
@@ -698,7 +756,10 @@ impl Sim {
             } else {
                 world.step(&tau_j, dt);
             }
-            tally.add(world.loadcell_force(), dt);
+            let touch = world
+                .contact_probe()
+                .is_some_and(|p| p.gap < RAPIER_TOUCH_GAP_M);
+            tally.add(world.loadcell_force(), dt, touch);
         }
         Ok(tau_j)
     }
@@ -709,6 +770,8 @@ struct TickContext<'a> {
     gears: &'a GearboxSet,
     gear_states: &'a mut [GearState; 7],
     pulse: &'a mut Pulse,
+    /// The simulator's head-plate contact state ([`ForceTally`]).
+    touching: &'a mut bool,
     stepping: Stepping,
     period: f64,
     time: f64,
@@ -743,7 +806,7 @@ fn reduced_tick<W: ReducedDynamics>(
     let f0 = state.force(geometry);
     let mut tau_j = JointVec::zeros();
     if kind == StepKind::Coarse {
-        let saved = (*state, *ctx.gear_states, *ctx.pulse);
+        let saved = (*state, *ctx.gear_states, *ctx.pulse, *ctx.touching);
         let (dt, flow) = if W::RINGS && ctx.ringing {
             (
                 stepping.coarse_dt / f64::from(ring_substeps::<W>(&stepping)),
@@ -755,18 +818,14 @@ fn reduced_tick<W: ReducedDynamics>(
                 &flows[0],
             )
         };
-        let mut tally = ForceTally {
-            out: &mut *out,
-            pulse: &mut *ctx.pulse,
-            f_prev: f0,
-        };
+        let mut tally = ForceTally::new(&mut *out, &mut *ctx.pulse, f0, &mut *ctx.touching);
         for _ in 0..(period / dt).round() as u32 {
             let (q, qd) = state.arm();
             tau_j = gear_step(ctx.gears, ctx.gear_states, ctx.tau_m, &q, &qd, dt);
             state
                 .flight(model, geometry, flow, &tau_j, dt)
                 .ok_or_else(|| lost_definiteness(time))?;
-            tally.add(state.force(geometry), dt);
+            tally.add(state.force(geometry), dt, false);
         }
         if !state.below_plate(model, geometry) {
             return Ok(ReducedTick {
@@ -776,7 +835,7 @@ fn reduced_tick<W: ReducedDynamics>(
                 redone: false,
             });
         }
-        (*state, *ctx.gear_states, *ctx.pulse) = saved;
+        (*state, *ctx.gear_states, *ctx.pulse, *ctx.touching) = saved;
         *out = TickOutput {
             tau_cmd: out.tau_cmd,
             gravity: out.gravity,
@@ -789,11 +848,7 @@ fn reduced_tick<W: ReducedDynamics>(
         StepKind::Contact => (stepping.contact_dt, &flows[1]),
         _ => (stepping.fine_dt, &flows[2]),
     };
-    let mut tally = ForceTally {
-        out,
-        pulse: &mut *ctx.pulse,
-        f_prev: f0,
-    };
+    let mut tally = ForceTally::new(out, &mut *ctx.pulse, f0, &mut *ctx.touching);
     let hold = ((stepping.terms_dt / dt).round() as u32).max(1);
     let mut terms = None;
     for i in 0..(period / dt).round() as u32 {
@@ -803,8 +858,8 @@ fn reduced_tick<W: ReducedDynamics>(
             terms = state.terms(model, geometry, dt);
         }
         let terms = terms.as_ref().ok_or_else(|| lost_definiteness(time))?;
-        state.impulse(terms, model, geometry, flow, &tau_j, dt);
-        tally.add(state.force(geometry), dt);
+        let impulse = state.impulse(terms, model, geometry, flow, &tau_j, dt);
+        tally.add(state.force(geometry), dt, impulse > 0.0);
     }
     Ok(ReducedTick {
         kind,

@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use crate::contacts::{Contact, ContactLog, JointPeaks};
 use crate::controller::{Controller, ControllerParams, ControllerState, Mode, Plan};
 use crate::error::Result;
 use crate::metrics::{MetricsAccumulator, StrikeMetrics};
@@ -65,6 +66,16 @@ pub struct TrialResult {
     /// tick (N m): the reaction to the impact, without the strike's tracking torques of M2 and
     /// most of M3's return (zero if there was no contact).
     pub peak_tau_reaction_nm: [f64; DOF],
+    /// Time per joint (s, trial time: the end of its tick) of `peak_tau_reaction_nm`.
+    pub t_peak_reaction_s: [f64; DOF],
+    /// The head-plate contacts, counted by the head's gap to the plate ([`crate::contacts`]).
+    pub contacts: Vec<Contact>,
+    /// Per joint, the peak of `|tau_J - g(q)|` over the first contact (its touch tick to its
+    /// separation tick) and its time.
+    pub first_contact: JointPeaks,
+    /// Per joint, the peak over the first hit (the first touch's tick to the tick before the
+    /// next touch) and its time.
+    pub first_hit: JointPeaks,
     /// The M2 -> M3 switch time (s).
     pub t_switch: Option<f64>,
     /// Delivered impulse: the load-cell impulse over [`IMPULSE_WINDOW_S`] from the first contact
@@ -112,7 +123,8 @@ pub struct Trial {
     qd_s: JointVec,
     acc: MetricsAccumulator,
     peak_ext: [f64; DOF],
-    peak_reaction: [f64; DOF],
+    peak_reaction: JointPeaks,
+    contacts: ContactLog,
     tau_ext_7: f64,
     impulse: f64,
     t_contact: Option<f64>,
@@ -162,7 +174,8 @@ impl Trial {
             qd_s: JointVec::zeros(),
             acc: MetricsAccumulator::default(),
             peak_ext: [0.0; DOF],
-            peak_reaction: [0.0; DOF],
+            peak_reaction: JointPeaks::default(),
+            contacts: ContactLog::with_capacity(16),
             tau_ext_7: 0.0,
             impulse: 0.0,
             t_contact: None,
@@ -241,12 +254,11 @@ impl Trial {
         if in_impulse {
             self.impulse += out.impulse;
         }
+        let reaction: [f64; DOF] = std::array::from_fn(|i| (out.tau_j[i] - out.gravity[i]).abs());
         if in_reaction {
-            for i in 0..DOF {
-                let r = (out.tau_j[i] - out.gravity[i]).abs();
-                self.peak_reaction[i] = self.peak_reaction[i].max(r);
-            }
+            self.peak_reaction.add(&reaction, t + self.period);
         }
+        self.contacts.add(t, self.period, &out, &reaction);
         if counts {
             for (p, e) in self.peak_ext.iter_mut().zip(out.tau_ext.iter()) {
                 *p = p.max(e.abs());
@@ -344,7 +356,12 @@ impl Trial {
     /// The running peaks of `|tau_J - g(q)|` per joint over the [`REACTION_WINDOW_S`] from the
     /// first contact tick (N m; zero before the contact).
     pub fn reaction_peaks(&self) -> &[f64; DOF] {
-        &self.peak_reaction
+        &self.peak_reaction.peak_nm
+    }
+
+    /// The head-plate contacts so far.
+    pub fn contacts(&self) -> &ContactLog {
+        &self.contacts
     }
 
     /// The delivered impulse so far: the load-cell impulse within [`IMPULSE_WINDOW_S`] of the
@@ -364,7 +381,11 @@ impl Trial {
         TrialResult {
             metrics: self.acc.finish(self.sim.counts()),
             peak_tau_ext_nm: self.peak_ext,
-            peak_tau_reaction_nm: self.peak_reaction,
+            peak_tau_reaction_nm: self.peak_reaction.peak_nm,
+            t_peak_reaction_s: self.peak_reaction.time_s,
+            contacts: self.contacts.contacts().to_vec(),
+            first_contact: *self.contacts.first_contact(),
+            first_hit: *self.contacts.first_hit(),
             t_switch: self.st.t_switch,
             impulse_ns: self.impulse,
             target_error: self.err,

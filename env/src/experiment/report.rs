@@ -25,6 +25,7 @@ impl Comparison {
             self.trials_without_contact().into_iter().collect();
         for (name, s) in self.stats() {
             let no_contact = missed.get(&name).copied().unwrap_or(0);
+            let per_trial = self.per_trial(&name);
             ctrls.insert(
                 name,
                 json!({
@@ -36,6 +37,13 @@ impl Comparison {
                     "switch_delay_ms": s.switch_delay_ms,
                     "contact_after_T_h_ms": s.contact_ms,
                     "trials_without_contact": no_contact,
+                    "peak_tau_first_contact_Nm": {
+                        "mean": s.first_contact_mean, "std": s.first_contact_std
+                    },
+                    "peak_tau_first_hit_Nm": {"mean": s.first_hit_mean, "std": s.first_hit_std},
+                    "peak_tau_after_touch_ms": s.reaction_after_touch_ms,
+                    "contacts": s.contacts,
+                    "per_trial": per_trial,
                 }),
             );
         }
@@ -50,6 +58,12 @@ impl Comparison {
                     REACTION_WINDOW_S * 1e3
                 ),
                 "peak_tau_strike_Nm": "peak |tau_J - g| per joint over M2 and M3",
+                "peak_tau_first_contact_Nm": "peak |tau_J - g| per joint from the first \
+                    touch's tick to its separation's tick (contacts by the head's gap)",
+                "peak_tau_first_hit_Nm": "peak |tau_J - g| per joint from the first touch's \
+                    tick to the tick before the next touch (the first hit without a re-strike)",
+                "peak_tau_after_touch_ms": "mean time of the peak_tau_Nm peak after the first \
+                    touch (tau_J at its tick's end)",
                 "peak_tau_ext_Nm": "peak |tau_ext_hat| per joint over M2 and M3",
                 "impulse_Ns": format!(
                     "load-cell impulse from the first contact tick for {} ms",
@@ -58,6 +72,38 @@ impl Comparison {
             },
             "controllers": Value::Object(ctrls),
         })
+    }
+
+    /// Per trial of preset `name`: its contacts (touch and separation times after the first
+    /// touch, ms; peak force, N) and per joint the first-contact, first-hit and window peaks
+    /// (N m) with their times after the first touch (ms).
+    fn per_trial(&self, name: &str) -> Value {
+        let Some((_, trials)) = self.results.iter().find(|(n, _)| n == name) else {
+            return Value::Null;
+        };
+        let rows: Vec<Value> = trials
+            .iter()
+            .map(|t| {
+                let t0 = t.contacts.first().map_or(f64::NAN, |c| c.touch_s);
+                let ms = |x: f64| (x - t0) * 1e3;
+                let times = |ts: &[f64; crate::model::DOF]| ts.map(ms);
+                json!({
+                    "first_touch_s": t.contacts.first().map(|c| c.touch_s),
+                    "contacts": t.contacts.iter().map(|c| json!({
+                        "touch_ms": ms(c.touch_s),
+                        "separation_ms": c.separation_s.map(ms),
+                        "peak_force_N": c.peak_force_n,
+                    })).collect::<Vec<_>>(),
+                    "peak_tau_first_contact_Nm": t.first_contact.peak_nm,
+                    "peak_tau_first_contact_ms": times(&t.first_contact.time_s),
+                    "peak_tau_first_hit_Nm": t.first_hit.peak_nm,
+                    "peak_tau_first_hit_ms": times(&t.first_hit.time_s),
+                    "peak_tau_Nm": t.peak_tau_reaction_nm,
+                    "peak_tau_ms": times(&t.t_peak_reaction_s),
+                })
+            })
+            .collect();
+        Value::Array(rows)
     }
 
     /// The human-readable table: the reaction peaks ([`TrialResult::peak_tau_reaction_nm`],
@@ -121,6 +167,37 @@ impl Comparison {
                     rel(st.reaction_mean[6], b.reaction_mean[6]),
                     rel(st.force.0, b.force.0),
                     rel(st.impulse.0, b.impulse.0),
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "peak_tau_first_hit_Nm: peak |tau_J - g| from the first touch to the next (contacts by \
+             the head's gap); the window peak's time after the first touch"
+        );
+        for (name, st) in &stats {
+            let pm = |i: usize| format!("{:.2} ± {:.2}", st.first_hit_mean[i], st.first_hit_std[i]);
+            let _ = writeln!(
+                s,
+                "{:<w$} {:>15} {:>15} {:>15} {:>9.1} contacts, j7 window peak at +{:.1} ms",
+                name,
+                pm(1),
+                pm(3),
+                pm(6),
+                st.contacts,
+                st.reaction_after_touch_ms[6],
+            );
+        }
+        if let Some((base, b)) = stats.first() {
+            for (name, st) in stats.iter().skip(1) {
+                let r = |i: usize| rel(st.first_hit_mean[i], b.first_hit_mean[i]);
+                let _ = writeln!(
+                    s,
+                    "{:<w$} {:>15} {:>15} {:>15}",
+                    format!("{name}/{base}"),
+                    r(1),
+                    r(3),
+                    r(6)
                 );
             }
         }

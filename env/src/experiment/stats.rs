@@ -38,6 +38,20 @@ pub struct PresetStats {
     pub reaction_mean: [f64; DOF],
     /// Its standard deviation (N m).
     pub reaction_std: [f64; DOF],
+    /// Mean and std per joint of the peak over the first contact, touch to separation
+    /// ([`TrialResult::first_contact`], N m).
+    pub first_contact_mean: [f64; DOF],
+    /// Its standard deviation (N m).
+    pub first_contact_std: [f64; DOF],
+    /// Mean and std per joint of the peak over the first hit, touch to the next touch
+    /// ([`TrialResult::first_hit`], N m).
+    pub first_hit_mean: [f64; DOF],
+    /// Its standard deviation (N m).
+    pub first_hit_std: [f64; DOF],
+    /// Mean time per joint of the window peak after the first touch (ms).
+    pub reaction_after_touch_ms: [f64; DOF],
+    /// Mean number of head-plate contacts per trial (by the head's gap).
+    pub contacts: f64,
     /// Mean delay of the M3 switch after the first contact tick (ms), over the trials with both.
     pub switch_delay_ms: Option<f64>,
     /// Trials whose M3 switch fired.
@@ -58,7 +72,20 @@ impl Comparison {
                 let mut tau_std = [0.0; DOF];
                 let mut tau_ext_mean = [0.0; DOF];
                 let (mut reaction_mean, mut reaction_std) = ([0.0; DOF], [0.0; DOF]);
+                let (mut first_contact_mean, mut first_contact_std) = ([0.0; DOF], [0.0; DOF]);
+                let (mut first_hit_mean, mut first_hit_std) = ([0.0; DOF], [0.0; DOF]);
+                let mut reaction_after_touch_ms = [0.0; DOF];
                 for i in 0..DOF {
+                    (first_contact_mean[i], first_contact_std[i]) =
+                        mean_std(&col(&|t| t.first_contact.peak_nm[i]));
+                    (first_hit_mean[i], first_hit_std[i]) =
+                        mean_std(&col(&|t| t.first_hit.peak_nm[i]));
+                    reaction_after_touch_ms[i] = mean_std(&col(&|t| {
+                        t.contacts
+                            .first()
+                            .map_or(f64::NAN, |c| (t.t_peak_reaction_s[i] - c.touch_s) * 1e3)
+                    }))
+                    .0;
                     (tau_mean[i], tau_std[i]) = mean_std(&col(&|t| t.metrics.peak_tau_nm[i]));
                     tau_ext_mean[i] = mean_std(&col(&|t| t.peak_tau_ext_nm[i])).0;
                     (reaction_mean[i], reaction_std[i]) =
@@ -84,6 +111,12 @@ impl Comparison {
                         tau_ext_mean,
                         reaction_mean,
                         reaction_std,
+                        first_contact_mean,
+                        first_contact_std,
+                        first_hit_mean,
+                        first_hit_std,
+                        reaction_after_touch_ms,
+                        contacts: mean_std(&col(&|t| t.contacts.len() as f64)).0,
                         switch_delay_ms: (!delays.is_empty()).then(|| mean_std(&delays).0),
                         switched: trials.iter().filter(|t| t.t_switch.is_some()).count(),
                     },
