@@ -102,6 +102,14 @@ fn run_controller(
     println!("  peak load-cell force   {:10.2} N", m.peak_force_n);
     println!("  impulse, 5 ms window   {:10.4} N s", r.impulse_ns);
     print_contact_and_peaks(m);
+    println!(
+        "  window peak (N m)      {}",
+        r.peak_tau_reaction_nm
+            .iter()
+            .map(|v| format!("{v:7.2}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     if let Some(dir) = &a.out {
         write_trace(&dir.join("trace.csv"), &r.rows)?;
         let mut summary = trace::summary_json(m, wall);
@@ -110,6 +118,8 @@ fn run_controller(
         summary["preset"] = preset.name.clone().into();
         summary["experiment"] = exp.name.clone().into();
         summary["speed_m_s"] = preset.speed.into();
+        summary["peak_tau_window_Nm"] = r.peak_tau_reaction_nm.to_vec().into();
+        summary["peak_tau_window_s"] = r.t_peak_reaction_s.to_vec().into();
         trace::write_json(&dir.join("summary.json"), &summary)?;
         println!("wrote {}/trace.csv and summary.json", dir.display());
     }
@@ -126,14 +136,37 @@ fn print_contact_and_peaks(m: &StrikeMetrics) {
             common::warn(trace::NO_CONTACT_WARNING);
         }
     }
-    println!(
-        "  peak |tau_J - g| (N m) {}",
-        m.peak_tau_nm
-            .iter()
+    let row = |v: &[f64]| {
+        v.iter()
             .map(|v| format!("{v:7.2}"))
             .collect::<Vec<_>>()
             .join(" ")
+    };
+    println!("  peak |tau_J - g| (N m) {}", row(&m.peak_tau_nm));
+    let Some(t0) = m.contacts.first().map(|c| c.touch_s) else {
+        return;
+    };
+    println!(
+        "  contacts (by the head's gap): {}; touch / separation after the first touch, peak force:",
+        m.contacts.len()
     );
+    for c in &m.contacts {
+        println!(
+            "    +{:7.2} ms .. {:>9} ms {:9.1} N",
+            (c.touch_s - t0) * 1e3,
+            c.separation_s
+                .map_or_else(|| "open".into(), |s| format!("+{:.2}", (s - t0) * 1e3)),
+            c.peak_force_n
+        );
+    }
+    let ms = |ts: &[f64; 7]| ts.map(|t| (t - t0) * 1e3);
+    println!("  first contact (N m)    {}", row(&m.first_contact.peak_nm));
+    println!(
+        "    at (ms after touch)  {}",
+        row(&ms(&m.first_contact.time_s))
+    );
+    println!("  first hit (N m)        {}", row(&m.first_hit.peak_nm));
+    println!("    at (ms after touch)  {}", row(&ms(&m.first_hit.time_s)));
 }
 
 pub fn run(a: Args) -> Result<(), hammer_env::Error> {

@@ -1,9 +1,11 @@
 //! The figures of a strike, shared by `hammer simulate`'s PD strike ([`crate::strike`]), the
 //! experiments' trials ([`crate::trial`]) and the RL tasks: the peak load-cell force, the
-//! impulses, the peak joint torques and the step counts, accumulated tick by tick.
+//! impulses, the peak joint torques, the head-plate contacts ([`crate::contacts`]) and the step
+//! counts, accumulated tick by tick.
 
 use serde::Serialize;
 
+use crate::contacts::{Contact, ContactLog, JointPeaks};
 use crate::model::DOF;
 use crate::sim::{PULSE_THRESHOLD_N, StepCounts, TickOutput};
 
@@ -25,6 +27,15 @@ pub struct StrikeMetrics {
     pub peak_tau_nm: [f64; DOF],
     /// Time of the first reading above 0.5 N (s), if any.
     pub contact_time_s: Option<f64>,
+    /// The head-plate contacts, counted by the head's gap to the plate (touch and separation
+    /// times, s; peak load-cell force until the next touch, N).
+    pub contacts: Vec<Contact>,
+    /// Per joint, the peak of `|tau_J - g(q)|` over the first contact (its touch tick to its
+    /// separation tick, N m) and its time (s).
+    pub first_contact: JointPeaks,
+    /// Per joint, the peak over the first hit (the first touch's tick to the tick before the
+    /// next touch: no re-strike in it, N m) and its time (s).
+    pub first_hit: JointPeaks,
     /// Physics steps taken.
     pub coarse_steps: u64,
     /// Fine physics steps taken.
@@ -39,11 +50,23 @@ pub struct StrikeMetrics {
 #[derive(Clone, Debug, Default)]
 pub struct MetricsAccumulator {
     m: StrikeMetrics,
+    contacts: ContactLog,
 }
 
 impl MetricsAccumulator {
-    /// Adds one tick that started at `t`; `count_torque` selects the phases that count.
-    pub fn add(&mut self, t: f64, out: &TickOutput, count_torque: bool) {
+    /// An accumulator with room for `n` contacts before it allocates.
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            m: StrikeMetrics::default(),
+            contacts: ContactLog::with_capacity(n),
+        }
+    }
+
+    /// Adds one tick that started at `t` (s) and lasted `period` (s); `count_torque` selects the
+    /// phases that count for `peak_tau_nm` (the contacts count in every phase).
+    pub fn add(&mut self, t: f64, period: f64, out: &TickOutput, count_torque: bool) {
+        let reaction: [f64; DOF] = std::array::from_fn(|i| (out.tau_j[i] - out.gravity[i]).abs());
+        self.contacts.add(t, period, out, &reaction);
         let m = &mut self.m;
         m.peak_force_n = m.peak_force_n.max(out.force_peak);
         m.impulse_total_ns += out.impulse;
@@ -53,14 +76,20 @@ impl MetricsAccumulator {
         }
         if count_torque {
             for i in 0..DOF {
-                m.peak_tau_nm[i] = m.peak_tau_nm[i].max((out.tau_j[i] - out.gravity[i]).abs());
+                m.peak_tau_nm[i] = m.peak_tau_nm[i].max(reaction[i]);
             }
         }
     }
 
-    /// The figures so far (the step counts are filled in by [`MetricsAccumulator::finish`]).
+    /// The figures so far (the step counts and contacts are filled in by
+    /// [`MetricsAccumulator::finish`]; the contacts so far: [`MetricsAccumulator::contacts`]).
     pub fn current(&self) -> &StrikeMetrics {
         &self.m
+    }
+
+    /// The contacts so far.
+    pub fn contacts(&self) -> &ContactLog {
+        &self.contacts
     }
 
     /// The figures, with the step counts.
@@ -69,6 +98,9 @@ impl MetricsAccumulator {
         self.m.fine_steps = counts.fine;
         self.m.contact_steps = counts.contact;
         self.m.flight_steps = counts.flight;
+        self.m.contacts = self.contacts.contacts().to_vec();
+        self.m.first_contact = *self.contacts.first_contact();
+        self.m.first_hit = *self.contacts.first_hit();
         self.m
     }
 }

@@ -243,7 +243,7 @@ pub fn run_pd_strike(
     sim.reset(&plan.q_impact, &JointVec::zeros())?;
     let period = sim.config().sim.control.period;
     let n = (t_end / period).round() as usize;
-    let mut acc = MetricsAccumulator::default();
+    let mut acc = MetricsAccumulator::with_capacity(16);
     let mut trace = trace;
     if let Some(tr) = trace.as_deref_mut() {
         tr.clear();
@@ -255,7 +255,7 @@ pub fn run_pd_strike(
         let (q_des, qd_des) = plan.eval(t);
         let tau_d = kp.component_mul(&(q_des - q)) + kd.component_mul(&(qd_des - qd));
         let out = sim.tick(&tau_d)?;
-        acc.add(t, &out, t >= plan.strike_start());
+        acc.add(t, period, &out, t >= plan.strike_start());
         if let Some(tr) = trace.as_deref_mut() {
             tr.push(TraceRow {
                 t,

@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::contacts::{Contact, ContactLog, JointPeaks};
+use crate::contacts::{ContactLog, JointPeaks};
 use crate::controller::{Controller, ControllerParams, ControllerState, Mode, Plan};
 use crate::error::Result;
 use crate::metrics::{MetricsAccumulator, StrikeMetrics};
@@ -68,14 +68,6 @@ pub struct TrialResult {
     pub peak_tau_reaction_nm: [f64; DOF],
     /// Time per joint (s, trial time: the end of its tick) of `peak_tau_reaction_nm`.
     pub t_peak_reaction_s: [f64; DOF],
-    /// The head-plate contacts, counted by the head's gap to the plate ([`crate::contacts`]).
-    pub contacts: Vec<Contact>,
-    /// Per joint, the peak of `|tau_J - g(q)|` over the first contact (its touch tick to its
-    /// separation tick) and its time.
-    pub first_contact: JointPeaks,
-    /// Per joint, the peak over the first hit (the first touch's tick to the tick before the
-    /// next touch) and its time.
-    pub first_hit: JointPeaks,
     /// The M2 -> M3 switch time (s).
     pub t_switch: Option<f64>,
     /// Delivered impulse: the load-cell impulse over [`IMPULSE_WINDOW_S`] from the first contact
@@ -124,7 +116,6 @@ pub struct Trial {
     acc: MetricsAccumulator,
     peak_ext: [f64; DOF],
     peak_reaction: JointPeaks,
-    contacts: ContactLog,
     tau_ext_7: f64,
     impulse: f64,
     t_contact: Option<f64>,
@@ -172,10 +163,9 @@ impl Trial {
             var,
             q_s: JointVec::zeros(),
             qd_s: JointVec::zeros(),
-            acc: MetricsAccumulator::default(),
+            acc: MetricsAccumulator::with_capacity(16),
             peak_ext: [0.0; DOF],
             peak_reaction: JointPeaks::default(),
-            contacts: ContactLog::with_capacity(16),
             tau_ext_7: 0.0,
             impulse: 0.0,
             t_contact: None,
@@ -242,7 +232,7 @@ impl Trial {
         self.k += 1;
         self.tau_ext_7 = out.tau_ext[6];
         let counts = self.st.mode >= Mode::M2;
-        self.acc.add(t, &out, counts);
+        self.acc.add(t, self.period, &out, counts);
         if self.t_contact.is_none() && out.force_peak > PULSE_THRESHOLD_N {
             self.t_contact = Some(t);
         }
@@ -258,7 +248,6 @@ impl Trial {
         if in_reaction {
             self.peak_reaction.add(&reaction, t + self.period);
         }
-        self.contacts.add(t, self.period, &out, &reaction);
         if counts {
             for (p, e) in self.peak_ext.iter_mut().zip(out.tau_ext.iter()) {
                 *p = p.max(e.abs());
@@ -361,7 +350,7 @@ impl Trial {
 
     /// The head-plate contacts so far.
     pub fn contacts(&self) -> &ContactLog {
-        &self.contacts
+        self.acc.contacts()
     }
 
     /// The delivered impulse so far: the load-cell impulse within [`IMPULSE_WINDOW_S`] of the
@@ -383,9 +372,6 @@ impl Trial {
             peak_tau_ext_nm: self.peak_ext,
             peak_tau_reaction_nm: self.peak_reaction.peak_nm,
             t_peak_reaction_s: self.peak_reaction.time_s,
-            contacts: self.contacts.contacts().to_vec(),
-            first_contact: *self.contacts.first_contact(),
-            first_hit: *self.contacts.first_hit(),
             t_switch: self.st.t_switch,
             impulse_ns: self.impulse,
             target_error: self.err,

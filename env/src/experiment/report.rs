@@ -84,20 +84,20 @@ impl Comparison {
         let rows: Vec<Value> = trials
             .iter()
             .map(|t| {
-                let t0 = t.contacts.first().map_or(f64::NAN, |c| c.touch_s);
+                let t0 = t.metrics.contacts.first().map_or(f64::NAN, |c| c.touch_s);
                 let ms = |x: f64| (x - t0) * 1e3;
                 let times = |ts: &[f64; crate::model::DOF]| ts.map(ms);
                 json!({
-                    "first_touch_s": t.contacts.first().map(|c| c.touch_s),
-                    "contacts": t.contacts.iter().map(|c| json!({
+                    "first_touch_s": t.metrics.contacts.first().map(|c| c.touch_s),
+                    "contacts": t.metrics.contacts.iter().map(|c| json!({
                         "touch_ms": ms(c.touch_s),
                         "separation_ms": c.separation_s.map(ms),
                         "peak_force_N": c.peak_force_n,
                     })).collect::<Vec<_>>(),
-                    "peak_tau_first_contact_Nm": t.first_contact.peak_nm,
-                    "peak_tau_first_contact_ms": times(&t.first_contact.time_s),
-                    "peak_tau_first_hit_Nm": t.first_hit.peak_nm,
-                    "peak_tau_first_hit_ms": times(&t.first_hit.time_s),
+                    "peak_tau_first_contact_Nm": t.metrics.first_contact.peak_nm,
+                    "peak_tau_first_contact_ms": times(&t.metrics.first_contact.time_s),
+                    "peak_tau_first_hit_Nm": t.metrics.first_hit.peak_nm,
+                    "peak_tau_first_hit_ms": times(&t.metrics.first_hit.time_s),
                     "peak_tau_Nm": t.peak_tau_reaction_nm,
                     "peak_tau_ms": times(&t.t_peak_reaction_s),
                 })

@@ -39,12 +39,12 @@ pub struct PresetStats {
     /// Its standard deviation (N m).
     pub reaction_std: [f64; DOF],
     /// Mean and std per joint of the peak over the first contact, touch to separation
-    /// ([`TrialResult::first_contact`], N m).
+    /// ([`crate::metrics::StrikeMetrics::first_contact`], N m).
     pub first_contact_mean: [f64; DOF],
     /// Its standard deviation (N m).
     pub first_contact_std: [f64; DOF],
     /// Mean and std per joint of the peak over the first hit, touch to the next touch
-    /// ([`TrialResult::first_hit`], N m).
+    /// ([`crate::metrics::StrikeMetrics::first_hit`], N m).
     pub first_hit_mean: [f64; DOF],
     /// Its standard deviation (N m).
     pub first_hit_std: [f64; DOF],
@@ -77,11 +77,12 @@ impl Comparison {
                 let mut reaction_after_touch_ms = [0.0; DOF];
                 for i in 0..DOF {
                     (first_contact_mean[i], first_contact_std[i]) =
-                        mean_std(&col(&|t| t.first_contact.peak_nm[i]));
+                        mean_std(&col(&|t| t.metrics.first_contact.peak_nm[i]));
                     (first_hit_mean[i], first_hit_std[i]) =
-                        mean_std(&col(&|t| t.first_hit.peak_nm[i]));
+                        mean_std(&col(&|t| t.metrics.first_hit.peak_nm[i]));
                     reaction_after_touch_ms[i] = mean_std(&col(&|t| {
-                        t.contacts
+                        t.metrics
+                            .contacts
                             .first()
                             .map_or(f64::NAN, |c| (t.t_peak_reaction_s[i] - c.touch_s) * 1e3)
                     }))
@@ -116,7 +117,7 @@ impl Comparison {
                         first_hit_mean,
                         first_hit_std,
                         reaction_after_touch_ms,
-                        contacts: mean_std(&col(&|t| t.contacts.len() as f64)).0,
+                        contacts: mean_std(&col(&|t| t.metrics.contacts.len() as f64)).0,
                         switch_delay_ms: (!delays.is_empty()).then(|| mean_std(&delays).0),
                         switched: trials.iter().filter(|t| t.t_switch.is_some()).count(),
                     },
