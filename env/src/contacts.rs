@@ -1,6 +1,7 @@
 //! Which contact each peak comes from: the head-plate contacts of a trial, counted by the head's
 //! gap to the plate (a contact is a run of physics substeps in which the head pushes on the plate;
-//! [`crate::sim::TickOutput::touches`]), not by a load-cell threshold that a ringing plate never
+//! [`crate::sim::TickOutput::touches`]; it ends when the gap opens past
+//! [`crate::sim::TOUCH_GAP_M`]), not by a load-cell threshold that a ringing plate never
 //! crosses between two hits. Per contact its touch and separation times and the peak load-cell
 //! reading until the next touch; per joint the peak of `|tau_J - g(q)|` over the first contact
 //! (its touch tick to its separation tick) and over the first hit (its touch tick to the tick

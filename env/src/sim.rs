@@ -221,9 +221,11 @@ enum Physics {
     },
 }
 
-/// Below this gap (m) the rapier world's head counts as touching the plate (its contacts act
-/// from a small prediction distance; the reduced worlds' contact is their impulse).
-const RAPIER_TOUCH_GAP_M: f64 = 1.0e-5;
+/// Below this gap (m) the head counts as touching the plate: a contact begins when the gap
+/// closes (the reduced worlds: a substep with a contact impulse; the rapier world: the gap of its
+/// body poses below this) and ends when the gap opens past it, so that the few-microsecond
+/// separations of a head chattering on the plate within one hit do not count as new contacts.
+pub const TOUCH_GAP_M: f64 = 1.0e-5;
 
 /// The running tally of the load-cell signal and the head-plate contact over one tick.
 struct ForceTally<'a> {
@@ -756,9 +758,7 @@ impl Sim {
             } else {
                 world.step(&tau_j, dt);
             }
-            let touch = world
-                .contact_probe()
-                .is_some_and(|p| p.gap < RAPIER_TOUCH_GAP_M);
+            let touch = world.contact_probe().is_some_and(|p| p.gap < TOUCH_GAP_M);
             tally.add(world.loadcell_force(), dt, touch);
         }
         Ok(tau_j)
@@ -859,7 +859,9 @@ fn reduced_tick<W: ReducedDynamics>(
         }
         let terms = terms.as_ref().ok_or_else(|| lost_definiteness(time))?;
         let impulse = state.impulse(terms, model, geometry, flow, &tau_j, dt);
-        tally.add(state.force(geometry), dt, impulse > 0.0);
+        let touch =
+            impulse > 0.0 || (*tally.touching && state.probe(model, geometry).gap < TOUCH_GAP_M);
+        tally.add(state.force(geometry), dt, touch);
     }
     Ok(ReducedTick {
         kind,
