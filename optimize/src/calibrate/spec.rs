@@ -68,6 +68,13 @@ pub enum Window {
     Reaction,
     /// All of M2 and M3.
     Strike,
+    /// The first hit: from the first touch's tick to the tick before the next touch (contacts by
+    /// the head's gap, [`hammer_env::contacts`]; no re-strike in it).
+    #[serde(rename = "first_hit")]
+    FirstHit,
+    /// The first contact: from the first touch's tick to its separation's tick.
+    #[serde(rename = "first_contact")]
+    FirstContact,
 }
 
 /// One figure to fit or to predict.

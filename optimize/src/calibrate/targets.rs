@@ -48,6 +48,8 @@ pub fn figures(
                 match t.window {
                     Window::Reaction => s.reaction_mean[j],
                     Window::Strike => s.tau_mean[j],
+                    Window::FirstHit => s.first_hit_mean[j],
+                    Window::FirstContact => s.first_contact_mean[j],
                 }
             }
         }
