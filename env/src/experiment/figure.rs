@@ -8,11 +8,14 @@ use crate::trial::ExpRow;
 
 impl Comparison {
     /// The figure of Fig. 5-7: per preset, joints 2, 4, 7 measured `tau_J - g` (solid) and the
-    /// command (dashed), the trials overlaid; then the load-cell force of every preset.
+    /// command (dashed), the trials overlaid, each panel's title with the mean peak over the first
+    /// hit and over the window (`peak_tau_first_hit_Nm`, `peak_tau_Nm`) and the window peak's
+    /// time after the first touch; then the load-cell force of every preset.
     pub fn figure(&self, timing: &Timing) -> Figure {
         let (t0, t1) = (timing.t_h - 0.05, timing.t_h + 0.15);
         let mut panels = Vec::new();
-        for (name, trials) in &self.results {
+        let stats = self.stats();
+        for ((name, trials), (_, st)) in self.results.iter().zip(&stats) {
             for j in [1usize, 3, 6] {
                 let mut series = Vec::new();
                 for (k, tr) in trials.iter().enumerate() {
@@ -40,7 +43,13 @@ impl Comparison {
                     });
                 }
                 panels.push(Panel {
-                    title: format!("{name}: joint {}", j + 1),
+                    title: format!(
+                        "{name}: joint {} (first hit {:.2}, window {:.2} N m at +{:.0} ms)",
+                        j + 1,
+                        st.first_hit_mean[j],
+                        st.reaction_mean[j],
+                        st.reaction_after_touch_ms[j]
+                    ),
                     xlabel: "t (s)".into(),
                     ylabel: "tau_J - g (N m)".into(),
                     series,
