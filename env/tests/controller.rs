@@ -453,3 +453,48 @@ fn reaction_peaks_are_the_trace_peaks_of_the_window_after_contact() {
         }
     }
 }
+
+/// Eq. (25)'s Jacobian point: on the flange (on joint 7's axis) the lift gives joint 7 no torque
+/// and the other joints the flange's `J^T` of the same force; on the face (the default) joint 7
+/// gets the face's lever. Same trial, same switch tick; `lift_point = "flange"` parses and round
+/// trips, an unknown point is refused with its key.
+#[test]
+fn lift_point_selects_the_jacobian_of_eq_25() {
+    let e = exp("exp2");
+    let b = e.presets[0].clone();
+    assert_eq!((b.name.as_str(), b.lift_point), ("B", LiftPoint::Face));
+    let mut flange = b.clone();
+    flange.lift_point = LiftPoint::Flange;
+    let run = |p: &ControllerParams| e.run_trial(p, 0, 2, &Variant::nominal(), true).unwrap();
+    let (rf, rl) = (run(&b), run(&flange));
+    let m3 = |r: &hammer_env::trial::TrialResult| {
+        r.rows
+            .iter()
+            .find(|row| row.mode == Mode::M3)
+            .copied()
+            .unwrap()
+    };
+    let (face_row, flange_row) = (m3(&rf), m3(&rl));
+    assert_eq!(face_row.t, flange_row.t, "same switch tick");
+    let beta = b.beta;
+    assert!(
+        face_row.lift[6].abs() > 0.1 * beta * 0.25,
+        "face: joint-7 lift {} N m",
+        face_row.lift[6]
+    );
+    assert!(
+        flange_row.lift[6].abs() < 1e-9 * beta,
+        "flange: joint-7 lift {} N m",
+        flange_row.lift[6]
+    );
+    assert!(flange_row.lift.norm() > 0.5 * face_row.lift.norm());
+    let f = Path::new("c.toml");
+    let text =
+        "[F]\nalpha = 0.0\nbeta = 60.0\ngamma = 0.0\nzeta = 100.0\nlift_point = \"flange\"\n";
+    let p = parse_presets(f, text).unwrap().remove("F").unwrap();
+    assert_eq!(p.lift_point, LiftPoint::Flange);
+    let again = parse_presets(f, &p.preset_file("F", "x")).unwrap();
+    assert_eq!(again["F"].lift_point, LiftPoint::Flange);
+    let bad = parse_presets(f, &text.replace("flange", "tcp")).unwrap_err();
+    assert!(bad.to_string().contains("lift_point"), "{bad}");
+}

@@ -335,3 +335,48 @@ fn step_all_matches_per_joint_steps_and_rigid_is_exact() {
         assert_eq!(tau[2], tau_m[2]);
     }
 }
+
+/// The torque loop's apparent inertia, measured: the motor side on the sensor spring against a
+/// held link (frictionless, undamped) rings at `sqrt(k / J)`; its period over 20 cycles gives
+/// `J`, which is `inertia_total / (1 + K_T)` for each gain (the open loop's `J` for `K_T = 0`),
+/// within 0.5 %. A negative gain is refused with its key.
+#[test]
+fn torque_loop_gives_the_apparent_inertia() {
+    for kt in [0.0, 1.845, 9.0] {
+        let g = GearParams {
+            mu: 0.0,
+            damping: 0.0,
+            torque_gain: kt,
+            ..nominal()
+        };
+        let dt = 1e-6;
+        let mut s = g.initial_state(0.0, 0.0);
+        // A torque step: the motor side rings about tau / k.
+        let tau = 1.0;
+        let mut crossings = Vec::new();
+        let mut prev = -tau / g.stiffness;
+        let mut t = 0.0;
+        while crossings.len() < 41 && t < 2.0 {
+            g.step(&mut s, tau, 0.0, 0.0, dt);
+            t += dt;
+            let x = s.theta - tau / g.stiffness;
+            if (x > 0.0) != (prev > 0.0) {
+                crossings.push(t);
+            }
+            prev = x;
+        }
+        assert_eq!(crossings.len(), 41, "K_T {kt}: rings");
+        let period = (crossings[40] - crossings[0]) / 20.0;
+        let omega = 2.0 * std::f64::consts::PI / period;
+        let j = g.stiffness / (omega * omega);
+        let want = g.inertia_total() / (1.0 + kt);
+        assert_eq!(g.apparent_inertia(), want);
+        assert!((j - want).abs() < 5e-3 * want, "K_T {kt}: J {j} vs {want}");
+    }
+    let bad = GearParams {
+        torque_gain: -1.0,
+        ..nominal()
+    };
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("torque_gain"), "{e}");
+}

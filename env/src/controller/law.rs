@@ -11,7 +11,7 @@ use super::pulse::{PulseTable, PulseToml};
 use crate::config::{Check, ConfigSource};
 use crate::error::{Error, Result};
 use crate::hammer::HammerParams;
-use crate::model::{JointVec, RobotModel};
+use crate::model::{JointVec, Kinematics, RobotModel};
 
 /// What M3 commands.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
@@ -21,6 +21,26 @@ pub enum M3Law {
     Lift,
     /// Zero command (controller A: the hammer is not lifted; gravity compensation only).
     Zero,
+}
+
+/// The point whose Jacobian maps Eq. (25)'s lifting force to joint torques. The paper writes
+/// `J(q)` without naming its point; libfranka's `zeroJacobian` is the flange's (or the
+/// configured end effector's).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum LiftPoint {
+    /// The hammer face's center (the project's reading; joint 7 gets a lift torque of about
+    /// 0.25 m times beta through the face's offset from the joint axis).
+    #[default]
+    Face,
+    /// The flange's origin, on joint 7's axis: joint 7 gets no lift torque.
+    Flange,
+}
+
+impl LiftPoint {
+    fn is_face(&self) -> bool {
+        *self == LiftPoint::Face
+    }
 }
 
 /// One controller preset of `configs/controllers.toml` (a table per preset, Table II).
@@ -55,6 +75,9 @@ pub struct PresetToml {
     /// rings the estimate above that in the swing and needs more (`docs/calibration.md`, "The M3 trigger").
     #[serde(default = "default_trigger")]
     pub trigger_nm: f64,
+    /// The point of Eq. (25)'s Jacobian: "face" (default) or "flange" ([`LiftPoint`]).
+    #[serde(default, skip_serializing_if = "LiftPoint::is_face")]
+    pub lift_point: LiftPoint,
 }
 
 /// The paper's M2 -> M3 threshold on `|tau_ext,7|` (N m).
@@ -94,6 +117,8 @@ pub struct ControllerParams {
     pub pulse_after_switch: bool,
     /// M2 -> M3 threshold on `|tau_ext,7|` (N m). Paper: 0.1.
     pub trigger_nm: f64,
+    /// The point of Eq. (25)'s Jacobian.
+    pub lift_point: LiftPoint,
     /// A free-form joint-7 pulse added to Eq. (14)'s (None: Eq. 14 alone).
     pub pulse_table: Option<PulseTable>,
     /// Face speed at the planned impact (m/s) overriding the experiment's (None: the
@@ -133,6 +158,7 @@ impl ControllerParams {
             m3: p.m3,
             pulse_after_switch: true,
             trigger_nm: p.trigger_nm,
+            lift_point: p.lift_point,
             pulse_table,
             speed: p.speed,
         })
@@ -150,6 +176,7 @@ impl ControllerParams {
             pulse: self.pulse_table.as_ref().map(PulseTable::to_toml),
             speed: self.speed,
             trigger_nm: self.trigger_nm,
+            lift_point: self.lift_point,
         }
     }
 
@@ -341,7 +368,13 @@ impl Controller {
                     M3Law::Zero => JointVec::zeros(),
                     M3Law::Lift => {
                         // Eq. (25), T_s = the actual switch time.
-                        let j = face_jacobian(&self.robot, &self.hammer, q_s);
+                        let j = match p.lift_point {
+                            LiftPoint::Face => face_jacobian(&self.robot, &self.hammer, q_s),
+                            LiftPoint::Flange => {
+                                let k = Kinematics::new(&self.robot, q_s);
+                                k.point_jacobian(&k.flange.translation.vector)
+                            }
+                        };
                         let lift = p.beta * (-p.zeta * (t - t_sw)).exp();
                         let span = tm.t_l - t_sw;
                         let ramp = if span > 0.0 {

@@ -10,8 +10,8 @@ pub mod pulse;
 
 pub use gains::Gains;
 pub use law::{
-    Controller, ControllerParams, ControllerState, M3Law, Mode, PresetToml, load_presets,
-    parse_presets,
+    Controller, ControllerParams, ControllerState, LiftPoint, M3Law, Mode, PresetToml,
+    load_presets, parse_presets,
 };
 pub use plan::{
     IkOptions, Plan, TaskRow, Timing, face_jacobian, face_orientation, face_pose, solve_ik,

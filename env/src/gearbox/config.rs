@@ -38,6 +38,8 @@ pub struct JointEntry {
     pub damping: Option<f64>,
     /// Override of [`GearParams::locked`].
     pub locked: Option<bool>,
+    /// Override of [`GearParams::torque_gain`].
+    pub torque_gain: Option<f64>,
 }
 
 impl JointEntry {
@@ -56,6 +58,7 @@ impl JointEntry {
             stiffness: self.stiffness.unwrap_or(defaults.stiffness),
             damping: self.damping.unwrap_or(defaults.damping),
             locked: self.locked.unwrap_or(defaults.locked),
+            torque_gain: self.torque_gain.unwrap_or(defaults.torque_gain),
         }
     }
 }

@@ -61,6 +61,21 @@ pub struct GearParams {
     /// spring is compliant (default: false).
     #[serde(default)]
     pub locked: bool,
+    /// Gain `K_T` of an inner joint torque loop closed on the sensor, `tau_m = tau_c + K_T (tau_c
+    /// - tau_J)` (dimensionless, >= 0; default 0: the command drives the motor open loop). The
+    /// DLR-lineage torque feedback (Albu-Schaeffer, Ott, Hirzinger 2007, IJRR 26(1)) that the
+    /// FR3's joint torque controller descends from: the motor side then obeys
+    /// `(N^2 M + m) / (1 + K_T) thetadd = tau_c - tau_J - F_f / (1 + K_T)`, an apparent inertia
+    /// [`GearParams::apparent_inertia`] and the mesh friction suppressed by the same factor.
+    /// Closed within the step (implicit in `tau_J`): the loop's bandwidth is not modelled.
+    /// Franka publishes no gain; MuJoCo Menagerie's torque-mode armature of joints 5-7 (0.074
+    /// kg m^2) against the bare 0.2055 + 0.005 corresponds to `K_T = 1.84` (an inference).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub torque_gain: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for GearParams {
@@ -76,6 +91,7 @@ impl Default for GearParams {
             stiffness: 1.0e4,
             damping: 9.1,
             locked: false,
+            torque_gain: 0.0,
         }
     }
 }
@@ -100,6 +116,12 @@ impl GearParams {
     /// Total output-referred inertia `M_eq = m + N^2 M` (kg m^2).
     pub fn inertia_total(&self) -> f64 {
         self.inertia_motor + self.inertia_output
+    }
+
+    /// The motor side's apparent inertia under the torque loop, `(N^2 M + m) / (1 + K_T)`
+    /// (kg m^2; [`GearParams::torque_gain`]).
+    pub fn apparent_inertia(&self) -> f64 {
+        self.inertia_total() / (1.0 + self.torque_gain)
     }
 
     /// Steady forward efficiency (motor drives the load), `(1 - alpha_i)/(1 + alpha_o)`.
@@ -163,6 +185,7 @@ impl GearParams {
             ("mu", self.mu),
             ("stiffness", self.stiffness),
             ("damping", self.damping),
+            ("torque_gain", self.torque_gain),
         ];
         for (k, v) in fields {
             if !v.is_finite() {
@@ -174,6 +197,13 @@ impl GearParams {
                 &key("inertia_motor"),
                 "> 0 kg m^2 (reflected rotor inertia)",
                 self.inertia_motor,
+            ));
+        }
+        if self.torque_gain < 0.0 {
+            return Err(bad(
+                &key("torque_gain"),
+                ">= 0 (the torque loop's gain K_T)",
+                self.torque_gain,
             ));
         }
         if self.inertia_output < 0.0 {

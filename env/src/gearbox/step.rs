@@ -130,19 +130,29 @@ impl GearParams {
         b: f64,
         dt: f64,
     ) -> f64 {
+        // With the torque loop the motor torque is affine in `v` too: `tau_m' = t0 + t1 v`,
+        // `t0 = (1 + K_T) tau_m - K_T c0`, `t1 = -K_T b` (`tau_m` is the command `tau_c`).
+        let kt = self.torque_gain;
+        let (t0, t1) = if kt != 0.0 {
+            ((1.0 + kt) * tau_m - kt * c0, -kt * b)
+        } else {
+            (tau_m, 0.0)
+        };
         let v = if self.locked {
             0.0
         } else {
             let (mr, m) = (self.inertia_motor, self.inertia_output);
             let v0 = s.dtheta;
-            let a_coef = (mr + m) / dt + b;
-            let b_coef = (mr + m) * v0 / dt + tau_m - c0;
-            let l0 = ai * (tau_m + mr * v0 / dt) + ao * (c0 - m * v0 / dt);
-            let l1 = -ai * mr / dt + ao * (b + m / dt);
+            let a_coef = (mr + m) / dt + b - t1;
+            let b_coef = (mr + m) * v0 / dt + t0 - c0;
+            let l0 = ai * (t0 + mr * v0 / dt) + ao * (c0 - m * v0 / dt);
+            // (`+ ai t1` last: without the loop the sum is bit for bit the open-loop one.)
+            let l1 = -ai * mr / dt + ao * (b + m / dt) + ai * t1;
             solve_mesh(a_coef, b_coef, l0, l1)
         };
         let tau_j = c0 + b * v;
-        s.tau_f = tau_m - tau_j - self.inertia_total() * (v - s.dtheta) / dt;
+        let tau_motor = t0 + t1 * v;
+        s.tau_f = tau_motor - tau_j - self.inertia_total() * (v - s.dtheta) / dt;
         s.theta += dt * v;
         s.dtheta = v;
         s.tau_j = tau_j;
