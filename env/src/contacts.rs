@@ -43,10 +43,10 @@ pub struct JointPeaks {
 impl JointPeaks {
     /// Takes in the reactions `r` (N m) of the tick ending at `t_end` (s).
     pub fn add(&mut self, r: &[f64; DOF], t_end: f64) {
-        for i in 0..DOF {
-            if r[i] > self.peak_nm[i] {
-                self.peak_nm[i] = r[i];
-                self.time_s[i] = t_end;
+        for ((p, t), &x) in self.peak_nm.iter_mut().zip(&mut self.time_s).zip(r) {
+            if x > *p {
+                *p = x;
+                *t = t_end;
             }
         }
     }

@@ -75,8 +75,8 @@ impl MetricsAccumulator {
             m.contact_time_s = Some(t);
         }
         if count_torque {
-            for i in 0..DOF {
-                m.peak_tau_nm[i] = m.peak_tau_nm[i].max(reaction[i]);
+            for (p, &r) in m.peak_tau_nm.iter_mut().zip(&reaction) {
+                *p = p.max(r);
             }
         }
     }
