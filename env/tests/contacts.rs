@@ -10,6 +10,7 @@ use hammer_env::metrics::StrikeMetrics;
 use hammer_env::sim_params::Integrator;
 
 #[path = "common/figures.rs"]
+#[allow(dead_code)]
 mod figures;
 use figures::figures;
 

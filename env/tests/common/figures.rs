@@ -1,7 +1,5 @@
 //! The default PD strike's figures and their comparison, shared by the strike and world tests.
 
-#![allow(dead_code)]
-
 use hammer_env::config::{ConfigFile, ConfigSource};
 use hammer_env::metrics::StrikeMetrics;
 use hammer_env::sim::{Sim, SimConfig};
