@@ -7,8 +7,10 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 use super::Comparison;
+use super::stats::PresetStats;
 use crate::controller::Timing;
 use crate::error::Result;
+use crate::model::DOF;
 use crate::trace::{write_atomic, write_json};
 use crate::trial::{ExpRow, IMPULSE_WINDOW_S, REACTION_WINDOW_S};
 
@@ -188,19 +190,7 @@ impl Comparison {
                 st.reaction_after_touch_ms[6],
             );
         }
-        if let Some((base, b)) = stats.first() {
-            for (name, st) in stats.iter().skip(1) {
-                let r = |i: usize| rel(st.first_hit_mean[i], b.first_hit_mean[i]);
-                let _ = writeln!(
-                    s,
-                    "{:<w$} {:>15} {:>15} {:>15}",
-                    format!("{name}/{base}"),
-                    r(1),
-                    r(3),
-                    r(6)
-                );
-            }
-        }
+        joint_ratios(&mut s, &stats, w, |st| &st.first_hit_mean);
         let _ = writeln!(
             s,
             "peak_tau_strike_Nm: peak |tau_J - g| over M2 and M3 (with the strike's tracking)"
@@ -209,19 +199,7 @@ impl Comparison {
             let pm = |i: usize| format!("{:.2} ± {:.2}", st.tau_mean[i], st.tau_std[i]);
             let _ = writeln!(s, "{:<w$} {:>15} {:>15} {:>15}", name, pm(1), pm(3), pm(6));
         }
-        if let Some((base, b)) = stats.first() {
-            for (name, st) in stats.iter().skip(1) {
-                let r = |i: usize| rel(st.tau_mean[i], b.tau_mean[i]);
-                let _ = writeln!(
-                    s,
-                    "{:<w$} {:>15} {:>15} {:>15}",
-                    format!("{name}/{base}"),
-                    r(1),
-                    r(3),
-                    r(6)
-                );
-            }
-        }
+        joint_ratios(&mut s, &stats, w, |st| &st.tau_mean);
         s
     }
 
@@ -237,6 +215,31 @@ impl Comparison {
             &dir.join("figure.svg"),
             self.figure(timing).to_svg().as_bytes(),
         )
+    }
+}
+
+/// The table's rows `name/base` of joints 2, 4, 7: each preset's `figure` against the first's, in
+/// per cent, in columns of width `w`.
+fn joint_ratios(
+    s: &mut String,
+    stats: &[(String, PresetStats)],
+    w: usize,
+    figure: impl Fn(&PresetStats) -> &[f64; DOF],
+) {
+    let Some((base, b)) = stats.first() else {
+        return;
+    };
+    let rel = |x: f64, r: f64| format!("{:+.1} %", 100.0 * (x - r) / r);
+    for (name, st) in stats.iter().skip(1) {
+        let r = |i: usize| rel(figure(st)[i], figure(b)[i]);
+        let _ = writeln!(
+            s,
+            "{:<w$} {:>15} {:>15} {:>15}",
+            format!("{name}/{base}"),
+            r(1),
+            r(3),
+            r(6)
+        );
     }
 }
 
