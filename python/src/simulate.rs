@@ -57,7 +57,10 @@ fn run(source: &ConfigSource, fine_dt: Option<f64>) -> hammer_env::Result<(Strik
 ///     first load pulse, N s), `impulse_total_Ns` (whole strike, N s), `peak_tau_Nm` (list of 7: per joint the
 ///     peak of |tau_J - g(q)| from the strike phase on, N m), `contact_time_s` (first reading
 ///     above 0.5 N, s, or None), `coarse_steps`, `fine_steps`, `contact_steps` (physics steps), `flight_steps`
-///     (free-flight steps of the analytic model), `wall_s`
+///     (free-flight steps of the analytic model), `contacts` (the head-plate contacts counted by
+///     the head's gap: `touch_s`, `separation_s`, `peak_force_N`), `first_contact` and
+///     `first_hit` (per joint `peak_tau_Nm` and `time_s` over the first contact and over the
+///     first touch to the next), `wall_s`
 ///     (wall-clock time of the strike, s) and `contact` (whether the hammer touched the load
 ///     cell); a strike that never touched it also carries `warning` (as `hammer simulate`'s
 ///     summary.json does) and warns (UserWarning).

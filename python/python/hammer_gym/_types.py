@@ -7,6 +7,27 @@ class _NoContactWarning(TypedDict, total=False):
     warning: str
 
 
+class Contact(TypedDict):
+    """One head-plate contact, counted by the head's gap to the plate.
+
+    Attributes:
+        touch_s: time of the touch (s).
+        separation_s: time of the separation (s), or None while the head rests on the plate.
+        peak_force_N: largest load-cell reading from the touch to the next touch (N).
+    """
+
+    touch_s: float
+    separation_s: float | None
+    peak_force_N: float
+
+
+class JointPeaks(TypedDict):
+    """Per joint (7 values), a peak of ``|tau_J - g(q)|`` (N m) and its time (s)."""
+
+    peak_tau_Nm: list[float]
+    time_s: list[float]
+
+
 class StrikeSummary(_NoContactWarning):
     """What :func:`hammer_gym.simulate` returns (the keys of ``hammer simulate``'s summary.json).
 
@@ -23,6 +44,9 @@ class StrikeSummary(_NoContactWarning):
         fine_steps: fine physics steps taken.
         contact_steps: resting-contact physics steps taken.
         flight_steps: free-flight (RK4) steps of the analytic model.
+        contacts: the head-plate contacts in order (:class:`Contact`).
+        first_contact: per joint the peak over the first contact, touch to separation.
+        first_hit: per joint the peak over the first hit, the first touch to the next.
         wall_s: wall-clock time of the strike (s); the only figure that varies between runs.
         contact: whether the hammer touched the load cell.
         warning: present only when it never did (the figures are then zero and mean nothing);
@@ -38,6 +62,9 @@ class StrikeSummary(_NoContactWarning):
     fine_steps: int
     contact_steps: int
     flight_steps: int
+    contacts: list[Contact]
+    first_contact: JointPeaks
+    first_hit: JointPeaks
     wall_s: float
     contact: bool
 
