@@ -7,6 +7,7 @@
 
 pub mod approach;
 pub mod config;
+pub mod contacts;
 pub mod controller;
 pub mod decomposition;
 pub mod error;

@@ -16,6 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use crate::contacts::{ContactLog, JointPeaks};
 use crate::controller::{Controller, ControllerParams, ControllerState, Mode, Plan};
 use crate::error::Result;
 use crate::metrics::{MetricsAccumulator, StrikeMetrics};
@@ -65,6 +66,8 @@ pub struct TrialResult {
     /// tick (N m): the reaction to the impact, without the strike's tracking torques of M2 and
     /// most of M3's return (zero if there was no contact).
     pub peak_tau_reaction_nm: [f64; DOF],
+    /// Time per joint (s, trial time: the end of its tick) of `peak_tau_reaction_nm`.
+    pub t_peak_reaction_s: [f64; DOF],
     /// The M2 -> M3 switch time (s).
     pub t_switch: Option<f64>,
     /// Delivered impulse: the load-cell impulse over [`IMPULSE_WINDOW_S`] from the first contact
@@ -112,7 +115,7 @@ pub struct Trial {
     qd_s: JointVec,
     acc: MetricsAccumulator,
     peak_ext: [f64; DOF],
-    peak_reaction: [f64; DOF],
+    peak_reaction: JointPeaks,
     tau_ext_7: f64,
     impulse: f64,
     t_contact: Option<f64>,
@@ -160,9 +163,9 @@ impl Trial {
             var,
             q_s: JointVec::zeros(),
             qd_s: JointVec::zeros(),
-            acc: MetricsAccumulator::default(),
+            acc: MetricsAccumulator::with_capacity(16),
             peak_ext: [0.0; DOF],
-            peak_reaction: [0.0; DOF],
+            peak_reaction: JointPeaks::default(),
             tau_ext_7: 0.0,
             impulse: 0.0,
             t_contact: None,
@@ -229,7 +232,7 @@ impl Trial {
         self.k += 1;
         self.tau_ext_7 = out.tau_ext[6];
         let counts = self.st.mode >= Mode::M2;
-        self.acc.add(t, &out, counts);
+        self.acc.add(t, self.period, &out, counts);
         if self.t_contact.is_none() && out.force_peak > PULSE_THRESHOLD_N {
             self.t_contact = Some(t);
         }
@@ -241,11 +244,9 @@ impl Trial {
         if in_impulse {
             self.impulse += out.impulse;
         }
+        let reaction: [f64; DOF] = std::array::from_fn(|i| (out.tau_j[i] - out.gravity[i]).abs());
         if in_reaction {
-            for i in 0..DOF {
-                let r = (out.tau_j[i] - out.gravity[i]).abs();
-                self.peak_reaction[i] = self.peak_reaction[i].max(r);
-            }
+            self.peak_reaction.add(&reaction, t + self.period);
         }
         if counts {
             for (p, e) in self.peak_ext.iter_mut().zip(out.tau_ext.iter()) {
@@ -344,7 +345,12 @@ impl Trial {
     /// The running peaks of `|tau_J - g(q)|` per joint over the [`REACTION_WINDOW_S`] from the
     /// first contact tick (N m; zero before the contact).
     pub fn reaction_peaks(&self) -> &[f64; DOF] {
-        &self.peak_reaction
+        &self.peak_reaction.peak_nm
+    }
+
+    /// The head-plate contacts so far.
+    pub fn contacts(&self) -> &ContactLog {
+        self.acc.contacts()
     }
 
     /// The delivered impulse so far: the load-cell impulse within [`IMPULSE_WINDOW_S`] of the
@@ -364,7 +370,8 @@ impl Trial {
         TrialResult {
             metrics: self.acc.finish(self.sim.counts()),
             peak_tau_ext_nm: self.peak_ext,
-            peak_tau_reaction_nm: self.peak_reaction,
+            peak_tau_reaction_nm: self.peak_reaction.peak_nm,
+            t_peak_reaction_s: self.peak_reaction.time_s,
             t_switch: self.st.t_switch,
             impulse_ns: self.impulse,
             target_error: self.err,

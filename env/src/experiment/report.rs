@@ -7,8 +7,10 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 use super::Comparison;
+use super::stats::PresetStats;
 use crate::controller::Timing;
 use crate::error::Result;
+use crate::model::DOF;
 use crate::trace::{write_atomic, write_json};
 use crate::trial::{ExpRow, IMPULSE_WINDOW_S, REACTION_WINDOW_S};
 
@@ -28,6 +30,7 @@ impl Comparison {
         for (name, s) in self.stats() {
             let no_contact = missed.get(&name).copied().unwrap_or(0);
             let no_switch = unswitched.get(&name).copied().unwrap_or(0);
+            let per_trial = self.per_trial(&name);
             ctrls.insert(
                 name,
                 json!({
@@ -40,6 +43,13 @@ impl Comparison {
                     "contact_after_T_h_ms": s.contact_ms,
                     "trials_without_contact": no_contact,
                     "trials_without_switch": no_switch,
+                    "peak_tau_first_contact_Nm": {
+                        "mean": s.first_contact_mean, "std": s.first_contact_std
+                    },
+                    "peak_tau_first_hit_Nm": {"mean": s.first_hit_mean, "std": s.first_hit_std},
+                    "peak_tau_after_touch_ms": s.reaction_after_touch_ms,
+                    "contacts": s.contacts,
+                    "per_trial": per_trial,
                 }),
             );
         }
@@ -54,6 +64,12 @@ impl Comparison {
                     REACTION_WINDOW_S * 1e3
                 ),
                 "peak_tau_strike_Nm": "peak |tau_J - g| per joint over M2 and M3",
+                "peak_tau_first_contact_Nm": "peak |tau_J - g| per joint from the first \
+                    touch's tick to its separation's tick (contacts by the head's gap)",
+                "peak_tau_first_hit_Nm": "peak |tau_J - g| per joint from the first touch's \
+                    tick to the tick before the next touch (the first hit without a re-strike)",
+                "peak_tau_after_touch_ms": "mean time of the peak_tau_Nm peak after the first \
+                    touch (tau_J at its tick's end)",
                 "peak_tau_ext_Nm": "peak |tau_ext_hat| per joint over M2 and M3",
                 "impulse_Ns": format!(
                     "load-cell impulse from the first contact tick for {} ms",
@@ -62,6 +78,38 @@ impl Comparison {
             },
             "controllers": Value::Object(ctrls),
         })
+    }
+
+    /// Per trial of preset `name`: its contacts (touch and separation times after the first
+    /// touch, ms; peak force, N) and per joint the first-contact, first-hit and window peaks
+    /// (N m) with their times after the first touch (ms).
+    fn per_trial(&self, name: &str) -> Value {
+        let Some((_, trials)) = self.results.iter().find(|(n, _)| n == name) else {
+            return Value::Null;
+        };
+        let rows: Vec<Value> = trials
+            .iter()
+            .map(|t| {
+                let t0 = t.metrics.contacts.first().map_or(f64::NAN, |c| c.touch_s);
+                let ms = |x: f64| (x - t0) * 1e3;
+                let times = |ts: &[f64; crate::model::DOF]| ts.map(ms);
+                json!({
+                    "first_touch_s": t.metrics.contacts.first().map(|c| c.touch_s),
+                    "contacts": t.metrics.contacts.iter().map(|c| json!({
+                        "touch_ms": ms(c.touch_s),
+                        "separation_ms": c.separation_s.map(ms),
+                        "peak_force_N": c.peak_force_n,
+                    })).collect::<Vec<_>>(),
+                    "peak_tau_first_contact_Nm": t.metrics.first_contact.peak_nm,
+                    "peak_tau_first_contact_ms": times(&t.metrics.first_contact.time_s),
+                    "peak_tau_first_hit_Nm": t.metrics.first_hit.peak_nm,
+                    "peak_tau_first_hit_ms": times(&t.metrics.first_hit.time_s),
+                    "peak_tau_Nm": t.peak_tau_reaction_nm,
+                    "peak_tau_ms": times(&t.t_peak_reaction_s),
+                })
+            })
+            .collect();
+        Value::Array(rows)
     }
 
     /// The human-readable table: the reaction peaks ([`TrialResult::peak_tau_reaction_nm`],
@@ -130,25 +178,32 @@ impl Comparison {
         }
         let _ = writeln!(
             s,
+            "peak_tau_first_hit_Nm: peak |tau_J - g| from the first touch to the next (contacts by \
+             the head's gap); the window peak's time after the first touch"
+        );
+        for (name, st) in &stats {
+            let pm = |i: usize| format!("{:.2} ± {:.2}", st.first_hit_mean[i], st.first_hit_std[i]);
+            let _ = writeln!(
+                s,
+                "{:<w$} {:>15} {:>15} {:>15} {:>9.1} contacts, j7 window peak at +{:.1} ms",
+                name,
+                pm(1),
+                pm(3),
+                pm(6),
+                st.contacts,
+                st.reaction_after_touch_ms[6],
+            );
+        }
+        joint_ratios(&mut s, &stats, w, |st| &st.first_hit_mean);
+        let _ = writeln!(
+            s,
             "peak_tau_strike_Nm: peak |tau_J - g| over M2 and M3 (with the strike's tracking)"
         );
         for (name, st) in &stats {
             let pm = |i: usize| format!("{:.2} ± {:.2}", st.tau_mean[i], st.tau_std[i]);
             let _ = writeln!(s, "{:<w$} {:>15} {:>15} {:>15}", name, pm(1), pm(3), pm(6));
         }
-        if let Some((base, b)) = stats.first() {
-            for (name, st) in stats.iter().skip(1) {
-                let r = |i: usize| rel(st.tau_mean[i], b.tau_mean[i]);
-                let _ = writeln!(
-                    s,
-                    "{:<w$} {:>15} {:>15} {:>15}",
-                    format!("{name}/{base}"),
-                    r(1),
-                    r(3),
-                    r(6)
-                );
-            }
-        }
+        joint_ratios(&mut s, &stats, w, |st| &st.tau_mean);
         s
     }
 
@@ -164,6 +219,31 @@ impl Comparison {
             &dir.join("figure.svg"),
             self.figure(timing).to_svg().as_bytes(),
         )
+    }
+}
+
+/// The table's rows `name/base` of joints 2, 4, 7: each preset's `figure` against the first's, in
+/// per cent, in columns of width `w`.
+fn joint_ratios(
+    s: &mut String,
+    stats: &[(String, PresetStats)],
+    w: usize,
+    figure: impl Fn(&PresetStats) -> &[f64; DOF],
+) {
+    let Some((base, b)) = stats.first() else {
+        return;
+    };
+    let rel = |x: f64, r: f64| format!("{:+.1} %", 100.0 * (x - r) / r);
+    for (name, st) in stats.iter().skip(1) {
+        let r = |i: usize| rel(figure(st)[i], figure(b)[i]);
+        let _ = writeln!(
+            s,
+            "{:<w$} {:>15} {:>15} {:>15}",
+            format!("{name}/{base}"),
+            r(1),
+            r(3),
+            r(6)
+        );
     }
 }
 

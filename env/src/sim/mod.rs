@@ -23,7 +23,7 @@ mod physics;
 mod step;
 
 pub use config::{SimConfig, load_gearbox};
-pub use output::{PULSE_THRESHOLD_N, StepCounts, TickOutput};
+pub use output::{MAX_EVENTS, PULSE_THRESHOLD_N, StepCounts, TOUCH_GAP_M, TickOutput};
 
 /// The simulator state for one episode, plus the constant configuration it was built from.
 /// A clone continues bit-identically to the original.
@@ -45,6 +45,8 @@ pub struct Sim {
     /// Whether the last tick ran on the flight (RK4) integrator.
     flying: bool,
     pulse: Pulse,
+    /// Whether the head touched the plate at the end of the last physics substep.
+    touching: bool,
     time: f64,
     tick: u64,
     fine_hold: u32,
@@ -81,6 +83,7 @@ impl Sim {
             flight_allowed,
             flying: false,
             pulse: Pulse::Before,
+            touching: false,
             time: 0.0,
             tick: 0,
             fine_hold: 0,
@@ -118,6 +121,7 @@ impl Sim {
         self.physics = Self::build_physics(&self.cfg, &self.loaded, q, qd)?;
         self.flying = false;
         self.pulse = Pulse::Before;
+        self.touching = false;
         // Gear springs preloaded to carry gravity at rest (the motors hold the arm).
         let g = model::gravity(&self.loaded, q);
         self.gear_states = self.gears.initial_states(&(*q).into(), &g.into());

@@ -30,7 +30,29 @@ pub struct TickOutput {
     pub pulse_impulse: f64,
     /// Whether the tick was stepped finely.
     pub fine: bool,
+    /// Head-plate contacts that began within the tick: physics substeps that pushed the head
+    /// against the plate (the gap closed) after one that did not.
+    pub touches: u32,
+    /// Times (s, from the tick's start) at the end of the substeps where the tick's first
+    /// [`MAX_EVENTS`] contacts began (the rest zero).
+    pub touch_at: [f64; MAX_EVENTS],
+    /// Separations within the tick: substeps without contact after one with.
+    pub separations: u32,
+    /// Times (s, from the tick's start) at the end of the substeps of the first [`MAX_EVENTS`]
+    /// separations (the rest zero).
+    pub separation_at: [f64; MAX_EVENTS],
+    /// Whether the head touches the plate at the tick's end.
+    pub touching: bool,
 }
+
+/// Contact events (touches, separations) per tick whose times [`TickOutput`] keeps.
+pub const MAX_EVENTS: usize = 4;
+
+/// Below this gap (m) the head counts as touching the plate: a contact begins when the gap
+/// closes (the reduced worlds: a substep with a contact impulse; the rapier world: the gap of its
+/// body poses below this) and ends when the gap opens past it, so that the few-microsecond
+/// separations of a head chattering on the plate within one hit do not count as new contacts.
+pub const TOUCH_GAP_M: f64 = 1.0e-5;
 
 /// Counters of physics work.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -58,16 +80,52 @@ pub(super) enum Pulse {
     Done,
 }
 
-/// The running tally of the load-cell signal over one tick.
+/// The running tally of the load-cell signal and the head-plate contact over one tick.
 pub(super) struct ForceTally<'a> {
-    pub(super) out: &'a mut TickOutput,
-    pub(super) pulse: &'a mut Pulse,
-    pub(super) f_prev: f64,
+    out: &'a mut TickOutput,
+    pulse: &'a mut Pulse,
+    f_prev: f64,
+    /// Whether the head touched the plate at the end of the last substep (carried across ticks).
+    pub(super) touching: &'a mut bool,
+    /// Time since the tick's start (s).
+    elapsed: f64,
 }
 
-impl ForceTally<'_> {
-    /// Adds the reading `f` (N) at the end of a step of `dt` (s).
-    pub(super) fn add(&mut self, f: f64, dt: f64) {
+impl<'a> ForceTally<'a> {
+    /// A tally into `out` from the reading `f_prev` (N) and the contact state `touching`.
+    pub(super) fn new(
+        out: &'a mut TickOutput,
+        pulse: &'a mut Pulse,
+        f_prev: f64,
+        touching: &'a mut bool,
+    ) -> Self {
+        Self {
+            out,
+            pulse,
+            f_prev,
+            touching,
+            elapsed: 0.0,
+        }
+    }
+
+    /// Adds the reading `f` (N) at the end of a step of `dt` (s) in which the head touched the
+    /// plate or not (`touch`).
+    pub(super) fn add(&mut self, f: f64, dt: f64, touch: bool) {
+        self.elapsed += dt;
+        let out = &mut *self.out;
+        if touch && !*self.touching {
+            if let Some(at) = out.touch_at.get_mut(out.touches as usize) {
+                *at = self.elapsed;
+            }
+            out.touches += 1;
+        } else if !touch && *self.touching {
+            if let Some(at) = out.separation_at.get_mut(out.separations as usize) {
+                *at = self.elapsed;
+            }
+            out.separations += 1;
+        }
+        *self.touching = touch;
+        self.out.touching = touch;
         self.out.force_peak = self.out.force_peak.max(f);
         let di = 0.5 * (self.f_prev.max(0.0) + f.max(0.0)) * dt;
         self.out.impulse += di;

@@ -2,7 +2,7 @@
 //! tick on the reduced worlds and on the rapier world (with its free-flight path).
 
 use super::Sim;
-use super::output::{ForceTally, Pulse, TickOutput};
+use super::output::{ForceTally, Pulse, TOUCH_GAP_M, TickOutput};
 use super::physics::{Physics, ring_substeps};
 use crate::error::{Error, Result};
 use crate::gearbox::{GearState, GearboxSet};
@@ -83,6 +83,7 @@ impl Sim {
             gears: &self.gears,
             gear_states: &mut self.gear_states,
             pulse: &mut self.pulse,
+            touching: &mut self.touching,
             stepping: self.cfg.sim.stepping,
             period: self.cfg.sim.control.period,
             time: self.time,
@@ -150,13 +151,10 @@ impl Sim {
                     .ok_or_else(|| lost_definiteness(time))?;
             }
             self.flying = true;
+            self.touching = false;
             return Ok(tau_j);
         }
-        let mut tally = ForceTally {
-            out,
-            pulse: &mut self.pulse,
-            f_prev: f0,
-        };
+        let mut tally = ForceTally::new(out, &mut self.pulse, f0, &mut self.touching);
         for _ in 0..n {
             let (q, qd) = (world.q(), world.qd());
             tau_j = gear_step(&self.gears, &mut self.gear_states, tau_m, &q, &qd, dt);
@@ -167,7 +165,8 @@ impl Sim {
             } else {
                 world.step(&tau_j, dt);
             }
-            tally.add(world.loadcell_force(), dt);
+            let touch = world.contact_probe().is_some_and(|p| p.gap < TOUCH_GAP_M);
+            tally.add(world.loadcell_force(), dt, touch);
         }
         Ok(tau_j)
     }
@@ -178,6 +177,8 @@ struct TickContext<'a> {
     gears: &'a GearboxSet,
     gear_states: &'a mut [GearState; 7],
     pulse: &'a mut Pulse,
+    /// The simulator's head-plate contact state ([`ForceTally`]).
+    touching: &'a mut bool,
     stepping: Stepping,
     period: f64,
     time: f64,
@@ -212,7 +213,7 @@ fn reduced_tick<W: ReducedDynamics>(
     let f0 = state.force(geometry);
     let mut tau_j = JointVec::zeros();
     if kind == StepKind::Coarse {
-        let saved = (*state, *ctx.gear_states, *ctx.pulse);
+        let saved = (*state, *ctx.gear_states, *ctx.pulse, *ctx.touching);
         let (dt, flow) = if W::RINGS && ctx.ringing {
             (
                 stepping.coarse_dt / f64::from(ring_substeps::<W>(&stepping)),
@@ -224,18 +225,14 @@ fn reduced_tick<W: ReducedDynamics>(
                 &flows[0],
             )
         };
-        let mut tally = ForceTally {
-            out: &mut *out,
-            pulse: &mut *ctx.pulse,
-            f_prev: f0,
-        };
+        let mut tally = ForceTally::new(&mut *out, &mut *ctx.pulse, f0, &mut *ctx.touching);
         for _ in 0..(period / dt).round() as u32 {
             let (q, qd) = state.arm();
             tau_j = gear_step(ctx.gears, ctx.gear_states, ctx.tau_m, &q, &qd, dt);
             state
                 .flight(model, geometry, flow, &tau_j, dt)
                 .ok_or_else(|| lost_definiteness(time))?;
-            tally.add(state.force(geometry), dt);
+            tally.add(state.force(geometry), dt, false);
         }
         if !state.below_plate(model, geometry) {
             return Ok(ReducedTick {
@@ -245,7 +242,7 @@ fn reduced_tick<W: ReducedDynamics>(
                 redone: false,
             });
         }
-        (*state, *ctx.gear_states, *ctx.pulse) = saved;
+        (*state, *ctx.gear_states, *ctx.pulse, *ctx.touching) = saved;
         *out = TickOutput {
             tau_cmd: out.tau_cmd,
             gravity: out.gravity,
@@ -258,11 +255,7 @@ fn reduced_tick<W: ReducedDynamics>(
         StepKind::Contact => (stepping.contact_dt, &flows[1]),
         _ => (stepping.fine_dt, &flows[2]),
     };
-    let mut tally = ForceTally {
-        out,
-        pulse: &mut *ctx.pulse,
-        f_prev: f0,
-    };
+    let mut tally = ForceTally::new(out, &mut *ctx.pulse, f0, &mut *ctx.touching);
     let hold = ((stepping.terms_dt / dt).round() as u32).max(1);
     let mut terms = None;
     for i in 0..(period / dt).round() as u32 {
@@ -272,8 +265,10 @@ fn reduced_tick<W: ReducedDynamics>(
             terms = state.terms(model, geometry, dt);
         }
         let terms = terms.as_ref().ok_or_else(|| lost_definiteness(time))?;
-        state.impulse(terms, model, geometry, flow, &tau_j, dt);
-        tally.add(state.force(geometry), dt);
+        let impulse = state.impulse(terms, model, geometry, flow, &tau_j, dt);
+        let touch =
+            impulse > 0.0 || (*tally.touching && state.probe(model, geometry).gap < TOUCH_GAP_M);
+        tally.add(state.force(geometry), dt, touch);
     }
     Ok(ReducedTick {
         kind,
