@@ -19,6 +19,7 @@ pub mod hammer;
 pub mod loadcell;
 pub mod metrics;
 pub mod mjcf;
+pub mod nail;
 pub mod plot;
 pub mod reduced;
 pub mod sim;

@@ -231,6 +231,31 @@ fn load(source: &ConfigSource, name: &str) -> hammer_env::Result<Vec<Job>> {
         "tune.toml" => {
             TuneConfig::load(source)?;
         }
+        "nail.toml" => {
+            // Every nail in every wood of the mutated file: ten free-head blows each.
+            use hammer_env::config::ConfigFile;
+            let cfg = hammer_env::nail::NailConfig::load(source)?;
+            for nail in cfg.nails.keys() {
+                for wood in cfg.woods.keys() {
+                    let p = cfg.params_of(nail, wood)?;
+                    jobs.push((
+                        fingerprint(&format!("{p:?}")),
+                        Box::new(move || {
+                            let mut state = hammer_env::nail::NailState::new(&p);
+                            for _ in 0..10 {
+                                let b = hammer_env::nail::free_head_blow(
+                                    &p, &mut state, 0.5, 0.65, 2.5e-5,
+                                );
+                                if !(b.set.is_finite() && b.peak_force.is_finite()) {
+                                    return Err(format!("{nail} in {wood}: non-finite blow {b:?}"));
+                                }
+                            }
+                            Ok(SimOutcome::Finite(true))
+                        }),
+                    ));
+                }
+            }
+        }
         "controllers.toml"
         | "experiments/exp1.toml"
         | "experiments/exp2.toml"

@@ -21,6 +21,7 @@ const EMBEDDED: &[(&str, &str)] = &[
         "loadcell.toml",
         include_str!("../../../configs/loadcell.toml"),
     ),
+    ("nail.toml", include_str!("../../../configs/nail.toml")),
     ("sim.toml", include_str!("../../../configs/sim.toml")),
     ("strike.toml", include_str!("../../../configs/strike.toml")),
     (
