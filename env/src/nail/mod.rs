@@ -5,11 +5,13 @@
 //! - `resistance.rs`: the driving and holding thresholds, buckling, yield, glancing, and the
 //!   per-blow closed forms;
 //! - `contact.rs`: the per-episode [`NailState`] and its contact with the face over a step;
-//! - `blow.rs`: one blow of a free head, the 1-DOF reference.
+//! - `blow.rs`: one blow of a free head, the 1-DOF reference;
+//! - `reduced.rs`: the rigid-mount arm's face on the nail in the reduced world.
 
 mod blow;
 mod contact;
 mod params;
+mod reduced;
 mod resistance;
 
 pub use blow::{Blow, free_head_blow};
@@ -18,4 +20,5 @@ pub use params::{
     FaceContact, JANKA_AREA, NailConfig, NailParams, NailPose, NailPreset, Quake, Selection, Steel,
     WOOD_HANDBOOK_WITHDRAWAL, WoodPreset,
 };
+pub use reduced::NailContact;
 pub use resistance::{K_HELD, K_SLIDING};
