@@ -25,6 +25,7 @@ pub mod reduced;
 pub mod sim;
 pub mod sim_params;
 pub mod strike;
+pub mod target;
 pub mod task;
 pub mod torque_interface;
 pub mod trace;

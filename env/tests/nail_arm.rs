@@ -10,6 +10,7 @@ use hammer_env::model::{self, JointVec, Kinematics};
 use hammer_env::nail::{NailConfig, NailContact, NailParams, NailState};
 use hammer_env::reduced::{ContactTerms, ReducedWorld};
 use hammer_env::sim::SimConfig;
+use hammer_env::target::{NailTarget, impulse_step};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-15)
@@ -45,17 +46,20 @@ fn arm_blow(p: &NailParams, nail: &mut NailState, v0: f64, dt: f64) -> (f64, f64
     let qd = minv_jn * (-v0 * m_e);
     let mut world = ReducedWorld::new(&geometry, &q, &qd);
     let depth0 = nail.depth;
+    let mut target = NailTarget::new(contact);
+    target.state = *nail;
     let mut peak = 0.0f64;
     let mut touched = false;
     for _ in 0..(0.02 / dt) as usize {
         let terms = ContactTerms::new(&loaded, &geometry, &world).unwrap();
-        let step = contact.step(&mut world, &terms, nail, &JointVec::zeros(), dt);
-        peak = peak.max(step.force);
-        touched |= step.force > 0.0;
-        if touched && step.force == 0.0 {
+        let impulse = impulse_step(&mut world, &terms, &mut target, &JointVec::zeros(), dt);
+        peak = peak.max(impulse / dt);
+        touched |= impulse > 0.0;
+        if touched && impulse == 0.0 {
             break;
         }
     }
+    *nail = target.state;
     (nail.depth - depth0, m_e, peak)
 }
 

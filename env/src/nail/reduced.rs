@@ -1,7 +1,7 @@
-//! The face of the rigid-mount hammer on the nail in the reduced world ([`crate::reduced`]): the
-//! arm's dynamics held over short steps ([`ContactTerms`]) and the nail's contact step
-//! ([`NailState::step`]) along its axis. The arm sees the nail's force through the contact's
-//! normal row `J_n = axis^T J_c` as it sees the plate's impulse.
+//! The face of the hammer on the nail head: the geometry the reduced world's contact needs (the
+//! crown over the head, the gap along the axis). The arm is stepped on it by
+//! [`crate::target::impulse_step`] with a [`crate::target::NailTarget`], and sees the nail's
+//! force through the contact's normal row `J_n = axis^T J_c` as it sees the plate's impulse.
 //!
 //! The face-head contact is frictionless on the arm, as the plate's: the tangential force that
 //! friction would carry enters only the nail's bending and glancing checks, through the face's
@@ -9,10 +9,9 @@
 
 use nalgebra::Vector3;
 
-use super::{NailParams, NailState, NailStep};
+use super::NailParams;
 use crate::hammer::HammerParams;
-use crate::model::JointVec;
-use crate::reduced::{ContactGeometry, ContactTerms, ReducedWorld};
+use crate::reduced::ContactGeometry;
 
 /// The constant geometry of the face on the nail.
 #[derive(Clone, Copy, Debug)]
@@ -36,7 +35,7 @@ impl NailContact {
     }
 
     /// The contact frame as the reduced world's [`ContactGeometry`] (crown, axis as the normal):
-    /// what [`ContactTerms::new`] reads to build the arm's terms along the nail's axis.
+    /// what [`crate::reduced::ContactTerms::new`] reads to build the arm's terms along the nail's axis.
     pub fn geometry(&self) -> ContactGeometry {
         let axis = self.params.axis;
         let t0 = axis.cross(&Vector3::x());
@@ -71,29 +70,5 @@ impl NailContact {
         } else {
             f64::INFINITY
         }
-    }
-
-    /// One step of `dt` (s) of the arm in `world` under the joint torques `tau` (N m, held) on
-    /// the held `terms` (built on [`NailContact::geometry`]) with the nail's contact: semi-implicit
-    /// Euler of the arm, the nail's force as the contact impulse.
-    pub fn step(
-        &self,
-        world: &mut ReducedWorld,
-        terms: &ContactTerms,
-        nail: &mut NailState,
-        tau: &JointVec,
-        dt: f64,
-    ) -> NailStep {
-        let qd_free = world.qd + terms.mass.solve(&(tau - terms.bias)) * dt;
-        let crown = terms.crown + terms.crown_jacobian * (world.q - terms.q);
-        let gap = self.gap(&crown, nail.depth);
-        let v = terms.crown_jacobian * qd_free;
-        let u_free = v.dot(&self.params.axis);
-        let tangential = (v - self.params.axis * u_free).norm();
-        let tan_theta = tangential / u_free.abs().max(1e-12);
-        let step = nail.step(&self.params, gap, u_free, terms.w_arm, tan_theta, dt);
-        world.qd = qd_free + terms.minv_jn * (step.force * dt);
-        world.q += world.qd * dt;
-        step
     }
 }
