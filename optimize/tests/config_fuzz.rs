@@ -238,6 +238,7 @@ fn load(source: &ConfigSource, name: &str) -> hammer_env::Result<Vec<Job>> {
             for nail in cfg.nails.keys() {
                 for wood in cfg.woods.keys() {
                     let p = cfg.params_of(nail, wood)?;
+                    let (nail, wood) = (nail.clone(), wood.clone());
                     jobs.push((
                         fingerprint(&format!("{p:?}")),
                         Box::new(move || {

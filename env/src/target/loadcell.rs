@@ -7,11 +7,11 @@ use nalgebra::Vector3;
 use super::Target;
 use crate::reduced::{ContactGeometry, PlateFlow};
 
-/// The plate's flows cached by step length: the simulator uses a handful of fixed steps.
-const FLOWS: usize = 4;
+/// The plate's flows precomputed by step length: the simulator uses a handful of fixed steps.
+pub const FLOWS: usize = 4;
 
 /// The load cell and its plate's state.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct LoadCellTarget {
     /// The constant geometry and spring.
     pub geometry: ContactGeometry,
@@ -19,13 +19,17 @@ pub struct LoadCellTarget {
     pub x: f64,
     /// Plate velocity along the normal (m/s).
     pub v: f64,
-    flows: Vec<(f64, PlateFlow)>,
+    flows: [(f64, PlateFlow); FLOWS],
 }
 
 impl LoadCellTarget {
-    /// The plate at rest, its flows for the step lengths `steps` (s) precomputed.
+    /// The plate at rest, its flows for up to [`FLOWS`] step lengths `steps` (s) precomputed
+    /// (others are computed when used).
     pub fn new(geometry: ContactGeometry, steps: &[f64]) -> Self {
-        let flows = steps.iter().map(|&dt| (dt, geometry.flow(dt))).collect();
+        let mut flows = [(f64::NAN, geometry.flow(0.0)); FLOWS];
+        for (slot, &dt) in flows.iter_mut().zip(steps) {
+            *slot = (dt, geometry.flow(dt));
+        }
         Self {
             x: geometry.x_rest,
             v: 0.0,
@@ -34,16 +38,12 @@ impl LoadCellTarget {
         }
     }
 
-    /// The flow over `dt`: cached, or computed (and cached while there is room).
-    fn flow(&mut self, dt: f64) -> PlateFlow {
-        if let Some((_, f)) = self.flows.iter().find(|(d, _)| *d == dt) {
-            return *f;
+    /// The flow over `dt`: precomputed, or computed now.
+    fn flow(&self, dt: f64) -> PlateFlow {
+        match self.flows.iter().find(|(d, _)| *d == dt) {
+            Some((_, f)) => *f,
+            None => self.geometry.flow(dt),
         }
-        let f = self.geometry.flow(dt);
-        if self.flows.len() < FLOWS {
-            self.flows.push((dt, f));
-        }
-        f
     }
 }
 
@@ -57,7 +57,7 @@ impl Target for LoadCellTarget {
     }
 
     /// As `ReducedWorld::step_impulse_held`, expression for expression.
-    fn contact(&mut self, gap: f64, u_arm: f64, w_arm: f64, _tan_theta: f64, dt: f64) -> f64 {
+    fn contact(&self, gap: f64, u_arm: f64, w_arm: f64, _tan_theta: f64, dt: f64) -> (f64, Self) {
         let g = self.geometry;
         let flow = self.flow(dt);
         let plate = g.plate_free(self.x, self.v, dt);
@@ -68,8 +68,9 @@ impl Target for LoadCellTarget {
         } else {
             0.0
         };
-        (self.x, self.v) = g.plate_end(&flow, (self.x, self.v), plate, impulse, dt);
-        impulse
+        let mut next = *self;
+        (next.x, next.v) = g.plate_end(&flow, (self.x, self.v), plate, impulse, dt);
+        (impulse, next)
     }
 
     fn flight(&mut self, dt: f64) {

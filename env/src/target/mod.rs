@@ -20,8 +20,10 @@ use nalgebra::Vector3;
 use crate::model::JointVec;
 use crate::reduced::{ContactTerms, ReducedWorld};
 
-/// A struck object, stepped by the simulator along with the arm.
-pub trait Target {
+/// A struck object, stepped by the simulator along with the arm. A target is a small `Copy`
+/// value: a contact step returns the advanced target beside the impulse, so an integrator that
+/// solves a step twice (the gripped hammer's slip, `reduced/grip.rs`) keeps the one it takes.
+pub trait Target: Copy {
     /// Outward unit normal of the struck surface (world): the contact's direction.
     fn normal(&self) -> Vector3<f64>;
     /// Signed gap (m) from the face's crown centered at `crown` (m, world) to the surface along
@@ -31,8 +33,8 @@ pub trait Target {
     /// `u_arm` the crown's free separation speed along the normal over the step (m/s, < 0
     /// closing), `w_arm` the arm's Delassus scalar along it (1/kg), `tan_theta` the crown's
     /// tangential to normal speed. Returns the contact impulse on the arm along the normal
-    /// (N s, >= 0) and advances the target.
-    fn contact(&mut self, gap: f64, u_arm: f64, w_arm: f64, tan_theta: f64, dt: f64) -> f64;
+    /// (N s, >= 0) and the target at the step's end.
+    fn contact(&self, gap: f64, u_arm: f64, w_arm: f64, tan_theta: f64, dt: f64) -> (f64, Self);
     /// One step of `dt` (s) with no contact possible.
     fn flight(&mut self, dt: f64);
     /// What the target reads (N): the load cell's tared spring force, the nail's contact force.
@@ -59,7 +61,8 @@ pub fn impulse_step<T: Target>(
     let v = terms.crown_jacobian * qd_free;
     let tangential = (v - target.normal() * u_arm).norm();
     let tan_theta = tangential / u_arm.abs().max(1e-12);
-    let impulse = target.contact(gap, u_arm, terms.w_arm, tan_theta, dt);
+    let (impulse, next) = target.contact(gap, u_arm, terms.w_arm, tan_theta, dt);
+    *target = next;
     world.qd = qd_free + terms.minv_jn * impulse;
     world.q += world.qd * dt;
     impulse

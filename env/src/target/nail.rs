@@ -38,11 +38,12 @@ impl Target for NailTarget {
         self.contact.gap(crown, self.state.depth)
     }
 
-    fn contact(&mut self, gap: f64, u_arm: f64, w_arm: f64, tan_theta: f64, dt: f64) -> f64 {
-        self.last = self
+    fn contact(&self, gap: f64, u_arm: f64, w_arm: f64, tan_theta: f64, dt: f64) -> (f64, Self) {
+        let mut next = *self;
+        next.last = next
             .state
             .step(&self.contact.params, gap, u_arm, w_arm, tan_theta, dt);
-        self.last.force * dt
+        (next.last.force * dt, next)
     }
 
     fn flight(&mut self, _dt: f64) {
