@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use hammer_env::config::{ConfigFile, ConfigSource};
-use hammer_env::model::{self, JointVec, Kinematics};
+use hammer_env::model::JointVec;
 use hammer_env::nail::{NailConfig, NailContact, NailParams, NailState};
 use hammer_env::reduced::{ContactTerms, ReducedWorld};
 use hammer_env::sim::SimConfig;
@@ -24,26 +24,15 @@ fn arm_blow(p: &NailParams, nail: &mut NailState, v0: f64, dt: f64) -> (f64, f64
     let mut robot = (*cfg.robot).clone();
     robot.gravity = nalgebra::Vector3::zeros();
     let loaded = Arc::new(robot.with_payload(&cfg.hammer.inertial()));
-    let q = JointVec::from_column_slice(&[0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785]);
-    let kin = Kinematics::new(&loaded, &q);
-    let crown = kin
-        .flange
-        .transform_point(&cfg.hammer.crown_center().into())
-        .coords;
+    let q = JointVec::from_column_slice(&Q_COAST);
     let mut p = *p;
+    let coast = Coast::new(&loaded, &cfg.hammer, &q, &p.axis);
     let r = cfg.hammer.head.face_crown_radius;
     // The nail's head 0.1 mm below the crown's lowest point.
-    p.entry_point = crown - p.axis * (r + 1.0e-4 + p.length - nail.depth);
+    p.entry_point = coast.crown - p.axis * (r + 1.0e-4 + p.length - nail.depth);
     let contact = NailContact::new(&cfg.hammer, &p);
     let geometry = contact.geometry();
-    let jn = kin
-        .point_jacobian(&crown)
-        .fixed_rows::<3>(0)
-        .tr_mul(&p.axis);
-    let m = model::mass_matrix(&loaded, &q);
-    let minv_jn = m.cholesky().unwrap().solve(&jn);
-    let m_e = 1.0 / jn.dot(&minv_jn);
-    let qd = minv_jn * (-v0 * m_e);
+    let (m_e, qd) = (coast.m_e, coast.qd(v0));
     let mut world = ReducedWorld::new(&geometry, &q, &qd);
     let depth0 = nail.depth;
     let mut target = NailTarget::new(contact);

@@ -5,13 +5,17 @@ use std::sync::Arc;
 
 use hammer_env::experiment::{Experiment, Variant};
 use hammer_env::metrics::StrikeMetrics;
-use hammer_env::model::{self, JointVec, Kinematics};
+use hammer_env::model::JointVec;
 use hammer_env::sim::{Sim, SimConfig};
 use hammer_env::sim_params::{Integrator, TransmissionModel};
 
 #[path = "common/figures.rs"]
 mod figures;
 use figures::{assert_same_figures, figures};
+
+#[path = "common/coast.rs"]
+mod coast;
+use coast::{Coast, Q_COAST};
 
 #[path = "common/stiff.rs"]
 mod stiff;
@@ -134,20 +138,12 @@ fn spring_impact(
         cfg.sim.stepping.gap_margin = 0.0;
     }
     let loaded = cfg.robot.with_payload(&cfg.hammer.inertial());
-    let q = JointVec::from_column_slice(&[0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785]);
-    let kin = Kinematics::new(&loaded, &q);
-    let crown = kin
-        .flange
-        .transform_point(&cfg.hammer.crown_center().into())
-        .coords;
+    let q = JointVec::from_column_slice(&Q_COAST);
     let n = cfg.loadcell.normal();
-    let jn = kin.point_jacobian(&crown).fixed_rows::<3>(0).tr_mul(&n);
-    let m = model::mass_matrix(&loaded, &q);
-    let minv_jn = m.cholesky().unwrap().solve(&jn);
-    let m_e = 1.0 / jn.dot(&minv_jn);
-    // The joint velocity of least kinetic energy that moves the crown at -v0 along n.
+    let coast = Coast::new(&loaded, &cfg.hammer, &q, &n);
+    let (crown, m_e) = (coast.crown, coast.m_e);
     let v0 = 0.5;
-    let qd = minv_jn * (-v0 * m_e);
+    let qd = coast.qd(v0);
     let gap0 = 1.0e-3;
     let r = cfg.hammer.head.face_crown_radius;
     let surface = crown - n * (r + gap0);

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use hammer_env::model::{self, JointVec, Kinematics};
+use hammer_env::model::{self, JointVec};
 use hammer_env::reduced::{ContactGeometry, ContactTerms, ReducedWorld};
 use hammer_env::sim::SimConfig;
 use hammer_env::target::{LoadCellTarget, Target, impulse_step};
@@ -15,20 +15,13 @@ use hammer_env::target::{LoadCellTarget, Target, impulse_step};
 fn load_cell_target_matches_the_reduced_world_bit_for_bit() {
     let mut cfg = SimConfig::embedded();
     let loaded = Arc::new(cfg.robot.with_payload(&cfg.hammer.inertial()));
-    let q = JointVec::from_column_slice(&[0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785]);
-    let kin = Kinematics::new(&loaded, &q);
-    let crown = kin
-        .flange
-        .transform_point(&cfg.hammer.crown_center().into())
-        .coords;
+    let q = JointVec::from_column_slice(&Q_COAST);
     let n = cfg.loadcell.normal();
+    let coast = Coast::new(&loaded, &cfg.hammer, &q, &n);
     let r = cfg.hammer.head.face_crown_radius;
-    cfg.loadcell.pose.surface_center = (crown - n * (r + 2.0e-4)).into();
+    cfg.loadcell.pose.surface_center = (coast.crown - n * (r + 2.0e-4)).into();
     let g = ContactGeometry::new(&cfg.hammer, &cfg.loadcell, &loaded.gravity);
-    let jn = kin.point_jacobian(&crown).fixed_rows::<3>(0).tr_mul(&n);
-    let m = model::mass_matrix(&loaded, &q);
-    let minv_jn = m.cholesky().unwrap().solve(&jn);
-    let qd = minv_jn * (-0.65 / jn.dot(&minv_jn));
+    let qd = coast.qd(0.65);
     let tau = model::gravity(&loaded, &q) + JointVec::repeat(0.3);
     let dt = 2.5e-5;
     let flow = g.flow(dt);

@@ -216,25 +216,24 @@ impl ConfigFile for NailConfig {
         for (name, w) in &self.woods {
             check_wood(&c, &format!("woods.{name}"), w)?;
         }
-        let names = |m: Vec<&String>| m.into_iter().cloned().collect::<Vec<_>>();
+        let unknown = |table: &str, keys: Vec<&String>, found: &str| {
+            c.fail(
+                &format!("selection.{table}"),
+                format!("expected one of {keys:?} (the [{table}s.*] tables), found {found:?}"),
+            )
+        };
         let Some(nail) = self.nails.get(&self.selection.nail) else {
-            return Err(c.fail(
-                "selection.nail",
-                format!(
-                    "expected one of {:?} (the [nails.*] tables), found {:?}",
-                    names(self.nails.keys().collect()),
-                    self.selection.nail
-                ),
+            return Err(unknown(
+                "nail",
+                self.nails.keys().collect(),
+                &self.selection.nail,
             ));
         };
         if !self.woods.contains_key(&self.selection.wood) {
-            return Err(c.fail(
-                "selection.wood",
-                format!(
-                    "expected one of {:?} (the [woods.*] tables), found {:?}",
-                    names(self.woods.keys().collect()),
-                    self.selection.wood
-                ),
+            return Err(unknown(
+                "wood",
+                self.woods.keys().collect(),
+                &self.selection.wood,
             ));
         }
         c.within(
