@@ -251,6 +251,14 @@ fn glancing_angle_and_oblique_bending() {
         state.step(&p, -1e-4, -0.65, 2.0, 0.0, DT);
     }
     assert_eq!(state.depth, depth, "a bent nail advanced");
+    // The blow's angle is read at the contact's first step and held: the ratio late in a
+    // straight blow (normal speed near zero) glances nothing.
+    let mut state = NailState::new(&p);
+    state.step(&p, -1e-5, -0.65, 2.0, 0.0, DT);
+    state.step(&p, -1e-4, -1e-6, 2.0, 50.0, DT);
+    assert!(!state.glanced && !state.bent && state.obliquity == Some(0.0));
+    state.release();
+    assert_eq!(state.obliquity, None);
 }
 
 /// The set per blow converges as the step shrinks: halving the step from the simulator's fine

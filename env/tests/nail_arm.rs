@@ -12,6 +12,10 @@ use hammer_env::reduced::{ContactTerms, ReducedWorld};
 use hammer_env::sim::SimConfig;
 use hammer_env::target::{NailTarget, impulse_step};
 
+#[path = "common/coast.rs"]
+mod coast;
+use coast::{Coast, Q_COAST};
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-15)
 }
@@ -49,6 +53,10 @@ fn arm_blow(p: &NailParams, nail: &mut NailState, v0: f64, dt: f64) -> (f64, f64
         }
     }
     *nail = target.state;
+    assert!(
+        !nail.bent && !nail.glanced,
+        "a straight blow bent or glanced: {nail:?}"
+    );
     (nail.depth - depth0, m_e, peak)
 }
 

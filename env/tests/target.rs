@@ -8,6 +8,10 @@ use hammer_env::reduced::{ContactGeometry, ContactTerms, ReducedWorld};
 use hammer_env::sim::SimConfig;
 use hammer_env::target::{LoadCellTarget, Target, impulse_step};
 
+#[path = "common/coast.rs"]
+mod coast;
+use coast::{Coast, Q_COAST};
+
 /// The arm coasting onto the default plate at 0.65 m/s, with gravity and a constant torque, over
 /// 400 fine steps (the hit, the ringing, the release): every joint, the plate's state and every
 /// impulse identical to the bit.

@@ -47,6 +47,10 @@ pub struct NailState {
     /// Whether a blow has glanced off the head (set by [`NailState::step`] on a glancing
     /// contact; cleared by the caller per strike).
     pub glanced: bool,
+    /// The current contact's obliquity, tangential to normal speed of the face at its first step
+    /// (`None` out of contact): the blow's angle, held over the contact (later in it the normal
+    /// speed passes through zero and the ratio means nothing).
+    pub obliquity: Option<f64>,
 }
 
 impl NailState {
@@ -58,6 +62,7 @@ impl NailState {
             stuck: true,
             bent: false,
             glanced: false,
+            obliquity: None,
         }
     }
 
@@ -75,7 +80,8 @@ impl NailState {
     /// along the outward axis at the step's start (`+inf`: the face is not over the head),
     /// `u_free` the face's separation speed over the step without contact (m/s, < 0 closing),
     /// `w` the arm's Delassus scalar along the axis (1/kg), `tan_theta` the face's tangential to
-    /// normal speed at the contact. Returns the force over the step, and advances the slider.
+    /// normal speed (read at the contact's first step: [`NailState::obliquity`]). Returns the force
+    /// over the step, and advances the slider.
     pub fn step(
         &mut self,
         p: &NailParams,
@@ -86,8 +92,7 @@ impl NailState {
         dt: f64,
     ) -> NailStep {
         if !gap.is_finite() {
-            self.compression = 0.0;
-            self.stuck = true;
+            self.release();
             return NailStep::default();
         }
         let k = if self.bent {
@@ -98,10 +103,10 @@ impl NailState {
         let delta0 = -gap;
         let trial = k * delta0 - p.quake_damping * u_free;
         if trial <= 0.0 {
-            self.compression = 0.0;
-            self.stuck = true;
+            self.release();
             return NailStep::default();
         }
+        let tan_theta = *self.obliquity.get_or_insert(tan_theta);
         let r = p.driving_resistance(self.depth);
         let threshold = if self.stuck {
             (1.0 + p.breakaway) * r
@@ -135,6 +140,13 @@ impl NailState {
             slip,
             slip_work,
         }
+    }
+
+    /// The face has left the head: the slider at rest, the contact's obliquity forgotten.
+    pub fn release(&mut self) {
+        self.compression = 0.0;
+        self.stuck = true;
+        self.obliquity = None;
     }
 
     /// A quasi-static pull on the head of `force` (N, outward; a claw, an adhesion): the nail

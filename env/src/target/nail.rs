@@ -47,8 +47,7 @@ impl Target for NailTarget {
     }
 
     fn flight(&mut self, _dt: f64) {
-        self.state.compression = 0.0;
-        self.state.stuck = true;
+        self.state.release();
         self.last = NailStep::default();
     }
 
