@@ -414,7 +414,10 @@ impl Connection {
         self.fresh = None;
         self.state.reflex_reason = [false; ERROR_COUNT];
         if self.recording {
-            self.recorder = Some((Recorder::new(self.plant.counts()), self.counters));
+            self.recorder = Some((
+                Recorder::new(self.plant.counts(), self.plant.period()),
+                self.counters,
+            ));
         }
     }
 

@@ -21,6 +21,7 @@ pub struct Recorder {
     rows: Vec<TraceRow>,
     acc: MetricsAccumulator,
     counts0: StepCounts,
+    period: f64,
 }
 
 /// One finished motion.
@@ -42,18 +43,20 @@ pub struct MotionRecord {
 }
 
 impl Recorder {
-    /// Starts recording with the plant's physics counters now.
-    pub fn new(counts0: StepCounts) -> Self {
+    /// Starts recording with the plant's physics counters now; `period` is its control period
+    /// (s).
+    pub fn new(counts0: StepCounts, period: f64) -> Self {
         Self {
             rows: Vec::with_capacity(RESERVE),
             acc: MetricsAccumulator::default(),
             counts0,
+            period,
         }
     }
 
     /// Adds the tick that started at `t` from (`q`, `qd`) with the applied `tau_d`.
     pub fn push(&mut self, t: f64, q: JointVec, qd: JointVec, tau_d: JointVec, out: &TickOutput) {
-        self.acc.add(t, out, true);
+        self.acc.add(t, self.period, out, true);
         self.rows.push(TraceRow {
             t,
             q,
