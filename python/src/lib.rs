@@ -3,7 +3,7 @@
 //! Thin bindings over `hammer-env`: input checking and numpy conversion ([`convert`]), the one
 //! error mapping ([`errors`]), the FR3 model functions ([`fr3`]), the MuJoCo scene and the
 //! strike plan ([`mjcf`]), the PD strike ([`simulate`]), the pulse task's single and batched
-//! cores ([`pulse`], [`pulse_vec`]), the draws of a task distribution ([`draws`]), the tick task's single and batched cores
+//! cores ([`pulse`], [`pulse_vec`]), the robot's force loop on N targets ([`force_loop`]), the draws of a task distribution ([`draws`]), the tick task's single and batched cores
 //! ([`tick`], [`tick_vec`]), their options dict ([`options`]), the experiments ([`experiment`]), the tuner
 //! ([`tune`]) and the calibrator ([`calibrate`]). The public Python API
 //! is `hammer_gym` and `hammer_gym.fr3`; the hand-written
@@ -15,6 +15,7 @@ pub mod convert;
 pub mod draws;
 pub mod errors;
 pub mod experiment;
+pub mod force_loop;
 pub mod fr3;
 pub mod mjcf;
 pub mod options;
@@ -36,6 +37,8 @@ mod _core {
     use crate::draws::DrawsCore;
     #[pymodule_export]
     use crate::experiment::experiment;
+    #[pymodule_export]
+    use crate::force_loop::PyForceLoop;
     #[pymodule_export]
     use crate::fr3::{
         coriolis, forward_dynamics, forward_kinematics, gravity, inverse_dynamics, jacobian,
@@ -60,6 +63,11 @@ mod _core {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.add("DOF", hammer_env::model::DOF)?;
+        // The tick environments' own keyword arguments (the one list, `hammer_gym.envs`' too).
+        m.add(
+            "TICK_KEYS",
+            pyo3::types::PyTuple::new(m.py(), crate::options::TICK_KEYS)?,
+        )?;
         crate::errors::register(m)
     }
 }

@@ -12,8 +12,10 @@ from hammer_gym._types import StrikeSummary, TuneReport
 
 __all__ = [
     "DOF",
+    "TICK_KEYS",
     "ConfigError",
     "DrawsCore",
+    "ForceLoop",
     "HammerError",
     "PulseEnvCore",
     "PulseVecCore",
@@ -40,6 +42,8 @@ _Array32: TypeAlias = npt.NDArray[np.float32]
 
 DOF: Final[int]
 """Number of arm joints (7)."""
+TICK_KEYS: Final[tuple[str, ...]]
+"""The keyword arguments only the tick environments take (besides the shared ones)."""
 
 class HammerError(Exception):
     """Base class of the errors raised by the hammer-gym simulator."""
@@ -125,6 +129,32 @@ def experiment(
     franka_logs: bool = False,
 ) -> dict[str, Any]:
     """Run an experiment or comparison (``hammer experiment``/``compare``); return the summary."""
+
+@final
+class ForceLoop:
+    """The robot's force loop on N targets struck together (``hammer_env::task::ForceLoop``)."""
+
+    ROBOT_STRIKES: Final[int]
+    def __new__(
+        cls,
+        start_speeds: Sequence[float],
+        targets: Sequence[float],
+        tolerance: float,
+        max_strikes: int = ...,
+    ) -> Self: ...
+    @property
+    def done(self) -> bool:
+        """Whether every target's loop is done."""
+    def speeds(self) -> list[float]:
+        """The speeds of the next round (N, m/s)."""
+    def observe(self, figures: Sequence[float]) -> None:
+        """Takes the figures (N) struck at ``speeds()`` (not > 0: a miss)."""
+    def chosen(self) -> list[int]:
+        """Per target, the index of the strike nearest its target (0 if none hit)."""
+    def strikes(self) -> list[int]:
+        """Per target, the strikes its loop spent."""
+    def tried(self) -> list[list[float]]:
+        """The speeds of each round (max_strikes rows of N; NaN for rounds not struck)."""
 
 @final
 class DrawsCore:

@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 from gymnasium import spaces
 
-from hammer_gym._core import PulseEnvCore
+from hammer_gym._core import ForceLoop, PulseEnvCore
 from hammer_gym.envs._options import begin_episode, check_unknown
 from hammer_gym.envs._render import SceneRender
 from hammer_gym.envs.pulse_held import (
@@ -93,59 +93,38 @@ def probe_obs(
 
 
 # The most strikes the robot's force loop spends on one target (v2's default action).
-FORCE_LOOP_STRIKES = 4
+FORCE_LOOP_STRIKES: int = ForceLoop.ROBOT_STRIKES
 
 
 def hold_force(
-    strike: Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]],
+    strike: Callable[[npt.NDArray[np.float64]], npt.ArrayLike],
     start_speeds: npt.ArrayLike,
     targets: npt.ArrayLike,
     tolerance: float,
     max_strikes: int = FORCE_LOOP_STRIKES,
 ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
-    """The robot's force loop on N targets at once: ``strike(speeds)`` strikes every target at
-    its face speed (N,) m/s with the pulse held fixed and returns the peak forces (N,) N. The
-    first strike at ``start_speeds``; then secant steps on each target's own strikes (the first
-    step scaling the speed by target / force, each within a factor 1.5, in [0.05, 2] m/s) until
-    the force is within ``tolerance`` of the target, at most ``max_strikes`` strikes. A target
-    that is done is struck on with the others but no longer counts, so N targets struck together
-    give what each struck alone gives. Returns, per target, the index of the strike nearest the
-    target (the episode's strike), the strikes it spent, and the speed of each strike
-    (max_strikes, N)."""
-    speed = np.array(start_speeds, dtype=np.float64)
-    target = np.asarray(targets, dtype=np.float64)
-    n = len(target)
-    chosen = np.zeros(n, dtype=np.int64)
-    best = np.full(n, np.inf)
-    active = np.ones(n, dtype=np.bool_)
-    strikes = np.zeros(n, dtype=np.int64)
-    speeds = np.full((max_strikes, n), np.nan)
-    last_v, last_f = np.full(n, np.nan), np.full(n, np.nan)
-    for k in range(max_strikes):
-        speeds[k] = speed
-        f = np.asarray(strike(speed), dtype=np.float64)
-        hit = f > 0.0
-        err = np.where(hit, np.abs(f / target - 1.0), np.inf)
-        better = active & (err < best)
-        chosen = np.where(better, k, chosen)
-        best = np.where(better, err, best)
-        strikes += active
-        active &= ~(err <= tolerance)
-        if not active.any() or k == max_strikes - 1:
-            break
-        safe = np.where(hit, f, 1.0)
-        df = f - last_f
-        secant = np.isfinite(last_v) & hit & (np.abs(np.nan_to_num(df)) > 1e-9 * target)
-        step = np.where(
-            secant,
-            speed + (target - f) * (speed - last_v) / np.where(secant, df, 1.0),
-            np.where(hit, speed * target / safe, speed * 1.25),
-        )
-        step = np.clip(np.clip(step, speed / 1.5, speed * 1.5), 0.05, 2.0)
-        last_v = np.where(hit, speed, last_v)
-        last_f = np.where(hit, f, last_f)
-        speed = np.where(active, step, speed)
-    return chosen, strikes, speeds
+    """The robot's force loop on N targets at once (the Rust loop of
+    :class:`hammer_gym._core.ForceLoop`, the rule ``hammer tune``'s draws use with their own
+    constants): ``strike(speeds)`` strikes every target at its face speed (N,) m/s with the pulse
+    held fixed and returns the peak forces (N,) N. The first strike at ``start_speeds``; then
+    secant steps on each target's own strikes (the first step scaling the speed by target /
+    force, each within a factor 1.5, in [0.05, 2] m/s; a miss 25 % faster) until the force is
+    within ``tolerance`` of the target, at most ``max_strikes`` strikes. A target that is done is
+    struck on with the others but no longer counts, so N targets struck together give what each
+    struck alone gives. Returns, per target, the index of the strike nearest the target (the
+    episode's strike), the strikes it spent, and the speed of each strike (max_strikes, N)."""
+    speeds = np.asarray(start_speeds, dtype=np.float64)
+    loop = ForceLoop(
+        speeds.tolist(), np.asarray(targets, dtype=np.float64).tolist(), tolerance, max_strikes
+    )
+    while not loop.done:
+        forces = np.asarray(strike(np.asarray(loop.speeds(), dtype=np.float64)), dtype=np.float64)
+        loop.observe(forces.tolist())
+    return (
+        np.asarray(loop.chosen(), dtype=np.int64),
+        np.asarray(loop.strikes(), dtype=np.int64),
+        np.asarray(loop.tried(), dtype=np.float64).reshape(max_strikes, len(speeds)),
+    )
 
 
 class FR3HammerPulseAdaptEnv(SceneRender, BandPenalty, gym.Env[ObsType, ActType]):
