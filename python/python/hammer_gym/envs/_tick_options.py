@@ -9,23 +9,12 @@ from typing import Any
 
 import numpy as np
 
-from hammer_gym._core import TickEnvCore
+# The keyword arguments only the tick environments take (besides the shared ones): the one list,
+# the cores' (python/src/options.rs).
+from hammer_gym._core import TICK_KEYS, TickEnvCore
 from hammer_gym.envs._options import SHARED_KEYS, check_unknown, task_options
 
 __all__ = ["CLOSED_LOOP_DEFAULTS", "TICK_KEYS", "base_force", "closed_loop_options", "tick_options"]
-
-# The keyword arguments only this environment takes (besides the shared ones).
-TICK_KEYS = (
-    "window_before_s",
-    "max_after_s",
-    "settle_ticks",
-    "tau7_max_Nm",
-    "action_joints",
-    "post_tau_max_Nm",
-    "peak_window",
-    "reward_joint_weights",
-    "target_band",
-)
 
 
 def tick_options(**kwargs: Any) -> tuple[dict[str, Any], bool]:
