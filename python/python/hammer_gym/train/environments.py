@@ -13,19 +13,11 @@ from hammer_gym.train.evaluation import evaluate, evaluate_pulse
 
 
 def env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
+    """The keyword arguments of ``args.env``'s environment from the flags ``args`` and the
+    settings ``d``."""
     config_dir = None if args.config_dir is None else os.fspath(args.config_dir)
     if args.env == "closedloop":
-        closed: dict[str, Any] = {
-            "preset": d["preset"],
-            "experiment": args.experiment,
-            "target_weight": d["target_weight"],
-            "target_band": args.band,
-            "randomize": args.randomize,
-            "config_dir": config_dir,
-        }
-        if args.target_force is not None:
-            closed["target_force_N"] = args.target_force
-        return closed
+        return _held_options(args, d, config_dir, target_band=args.band)
     if args.env == "tick":
         return {
             "preset": d["preset"],
@@ -44,13 +36,27 @@ def env_options(args: argparse.Namespace, d: dict[str, Any]) -> dict[str, Any]:
             "config_dir": config_dir,
             "center": None if args.center is None else center(args.center),
         }
+    return _held_options(
+        args,
+        d,
+        config_dir,
+        constraint=args.constraint,
+        band=args.band,
+        speed_action=args.speed_action,
+    )
+
+
+def _held_options(
+    args: argparse.Namespace, d: dict[str, Any], config_dir: str | None, **own: Any
+) -> dict[str, Any]:
+    """The keyword arguments of an environment holding the base preset's force (``pulse``,
+    ``closedloop``): the preset, setting and force weight, the env's ``own``, the randomization
+    and configs, and ``--target-force`` if given (else the env resolves the preset's own)."""
     options: dict[str, Any] = {
         "preset": d["preset"],
         "experiment": args.experiment,
         "target_weight": d["target_weight"],
-        "constraint": args.constraint,
-        "band": args.band,
-        "speed_action": args.speed_action,
+        **own,
         "randomize": args.randomize,
         "config_dir": config_dir,
     }
