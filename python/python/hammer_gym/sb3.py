@@ -96,7 +96,7 @@ class HammerVecEnv(_RustBatch):
     """
 
     def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        options, privileged = tick_options(**kwargs)
+        options, privileged = tick_options(**self._env_kwargs(kwargs))
         self._core = TickVecCore(int(num_envs), options, "same_step")
         self.render_mode = None
         low, high = observation_bounds(privileged, post_joint_count(self._core.action_joints))
@@ -111,6 +111,11 @@ class HammerVecEnv(_RustBatch):
             (self.num_envs, self._action_dim), dtype=np.float32
         )
         self._started = False
+
+    @staticmethod
+    def _env_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        """The keyword arguments of one sub-environment (the closed loop's over its defaults)."""
+        return kwargs
 
     def reset(self) -> npt.NDArray[np.float32]:
         if any(self._options):
@@ -207,8 +212,9 @@ class ClosedLoopVecEnv(HammerVecEnv):
     :data:`hammer_gym.envs.closed_loop_v0.CLOSED_LOOP_DEFAULTS` (the target B's own force
     unless given)."""
 
-    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
-        super().__init__(num_envs, **closed_loop_options(kwargs))
+    @staticmethod
+    def _env_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        return closed_loop_options(kwargs)
 
 
 class PulseHeldVecEnv(_RustBatch):

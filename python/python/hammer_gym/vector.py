@@ -73,7 +73,7 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
                 f"render_mode: expected None (render a single FR3Hammer-v0), found {render_mode!r}"
             )
         self._autoreset = _mode(autoreset_mode)
-        options, privileged = tick_options(**kwargs)
+        options, privileged = tick_options(**self._env_kwargs(kwargs))
         self._core = TickVecCore(
             int(num_envs),
             options,
@@ -91,6 +91,11 @@ class FR3HammerVectorEnv(VectorEnv[Any, Any, Any]):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._target_key = f"reward_{self._core.target_kind}"
         self._seeded = False
+
+    @staticmethod
+    def _env_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        """The keyword arguments of one sub-environment (the closed loop's over its defaults)."""
+        return kwargs
 
     def reset(
         self,
@@ -155,11 +160,6 @@ class FR3HammerClosedLoopVectorEnv(FR3HammerVectorEnv):
     arguments over :data:`hammer_gym.envs.closed_loop_v0.CLOSED_LOOP_DEFAULTS`, the target B's
     own force unless given (:func:`hammer_gym.envs.closed_loop_v0.closed_loop_options`)."""
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        render_mode: str | None = None,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(num_envs, autoreset_mode, render_mode, **closed_loop_options(kwargs))
+    @staticmethod
+    def _env_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+        return closed_loop_options(kwargs)
