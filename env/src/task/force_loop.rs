@@ -122,7 +122,8 @@ impl ForceLoop {
         let k = self.strikes;
         self.strikes += 1;
         let speed = self.speed;
-        if !(figure > 0.0) {
+        let hit = figure > 0.0; // false for NaN
+        if !hit {
             self.speed = match self.params.miss {
                 Miss::Scale(factor) => self.bounded(speed * factor, speed),
                 Miss::HalveBack => match self.last {
