@@ -45,7 +45,7 @@ def free_loopback_address() -> str:
 
 
 class Server:
-    """A `hammer serve` subprocess on its own loopback address."""
+    """A `hammer serve` subprocess on 127.0.0.1:1337."""
 
     def __init__(self, *extra: str) -> None:
         if not HAMMER.exists():
