@@ -27,8 +27,8 @@ import pickle
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from hammer_gym._core import DrawsCore, TuneObjective
 from hammer_gym._api import tune as _tune
+from hammer_gym._core import DrawsCore, TuneObjective
 from hammer_gym._types import TuneReport
 
 # A task: (problem, tag, points) -> objectives; the tag is a draw's index (or None).
