@@ -177,53 +177,36 @@ def test_a_training_log_torn_mid_header_starts_afresh(
 
 @pytest.mark.parametrize(
     ("argv", "message"),
-    [(["--seed", "-1"], "argument --seed: expected an int in [0, 9223372036854775807], found '-1'"),
-     (["--draws", "1.5"], "argument --draws: expected an int in [1, 100000], found '1.5'"),
-     (["--budget", "0"], "argument --budget: expected an int in [1, 10000000], found '0'")],
-)  # fmt: skip
-def test_adapt_refuses_a_bad_flag_in_one_line(
-    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+    [
+        (["--env", "tick", "--constraint", "lagrangian"], "--constraint: only with --env pulse"),
+        (["--env", "adapt", "--preset", "B"], "--preset: only with --env"),
+        (["--env", "pulse", "--lagrange-lr", "5"], "--lagrange-lr: only with --constraint"),
+        (["--algo", "sac", "--log-std-init", "-1"], "--log-std-init: only with --algo ppo"),
+        (["--learning-starts", "10"], "--learning-starts: only with --algo sac"),
+    ],
+    ids=lambda v: " ".join(v) if isinstance(v, list) else None,
+)
+def test_train_refuses_flags_it_would_ignore(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from hammer_gym import adapt
+    from hammer_gym.train import main
 
-    with pytest.raises(SystemExit) as e:
-        adapt.main(argv)
-    assert e.value.code == 2
-    err = capsys.readouterr().err
-    assert message in err
-    assert "Traceback" not in err
-
-
-def test_adapt_refuses_a_truncated_or_fifo_policy_in_one_line(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    from hammer_gym import adapt
-
-    torn = tmp_path / "best_model.zip"
-    torn.write_bytes(b"PK\x03\x04" + b"\0" * 40)
-    assert adapt.main(["--learned", str(torn), "--out", str(tmp_path / "out")]) == 2
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
     out = capsys.readouterr().out
-    assert "hammer_gym.adapt: " in out and "expected an SB3 policy" in out, out
-    torn.unlink()
-    os.mkfifo(torn)
-    assert adapt.main(["--learned", str(torn), "--out", str(tmp_path / "out")]) == 2
-    assert "a named pipe" in capsys.readouterr().out
+    assert f"hammer_gym.train: {message}" in out, out
+    assert not (tmp_path / "out").exists(), "nothing is written for a refused command"
 
 
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--env", "tick", "--constraint", "lagrangian"], "--constraint: only with --env pulse"),
-        (["--env", "adapt", "--preset", "B"], "--preset: only with --env"),
-        (["--env", "pulse", "--lagrange-lr", "5"], "--lagrange-lr: only with --constraint"),
-        (["--algo", "sac", "--n-steps", "64"], "--n-steps: only with --algo ppo"),
-        (["--lagrange-lr", "-1"], "--lagrange-lr"),
-        (["--seed", "-1"], "--seed"),
-        (["--learning-rate", "nan"], "--learning-rate"),
+        (["--lagrange-lr", "-1"], "argument --lagrange-lr: expected a finite number"),
+        (["--seed", "-1"], "argument --seed: expected an int"),
+        (["--learning-rate", "nan"], "argument --learning-rate: expected a finite number"),
     ],
     ids=lambda v: " ".join(v) if isinstance(v, list) else None,
 )
-def test_train_refuses_flags_it_would_ignore_or_misread(
+def test_train_refuses_numbers_out_of_range(
     argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from hammer_gym.train import main

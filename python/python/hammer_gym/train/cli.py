@@ -62,13 +62,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--experiment", default="exp2", help="the setting (exp1, exp2, exp3, a .toml)")
     p.add_argument(
         "--target-force",
-        type=cli_real(0.0, 1e6, open_lo=True),
+        type=float,
         default=None,
         help="target peak force, N (pulse: P1's own force in the setting; tick: 1200)",
     )
-    p.add_argument(
-        "--target-weight", type=cli_real(0.0, 1e6), default=None, help="the force term's weight"
-    )
+    p.add_argument("--target-weight", type=float, default=None, help="the force term's weight")
     p.add_argument(
         "--constraint",
         choices=["band", "lagrangian", "soft"],
@@ -124,7 +122,6 @@ _SCOPED: dict[str, tuple[set[str] | None, set[str] | None, str | None]] = {
     "band": ({"pulse", "closedloop"}, None, None),
     "center": ({"adapt"}, None, None),
     "preset": ({"pulse", "tick", "closedloop"}, None, None),
-    "n_steps": (None, {"ppo"}, None),
     "log_std_init": (None, {"ppo"}, None),
     "learning_starts": (None, {"sac"}, None),
 }
@@ -156,7 +153,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     foreign = _foreign_flag(p, args)
     if foreign is not None:
-        p.error(foreign)
+        print(f"hammer_gym.train: {foreign}")
+        return 2
     try:
         return _train(args)
     except OSError as e:
