@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import re
 import sys
+import sysconfig
 from importlib import metadata
 from pathlib import Path
 
@@ -50,9 +51,12 @@ def test_the_installed_set_is_the_lock() -> None:
     lock = _stamped_lock()
     if lock is None:
         pytest.skip(f"{sys.prefix} was not built by scripts/test.sh from a lock")
+    # The venv's own site-packages, not every sys.path entry: Ray, once imported, puts its
+    # vendored thirdparty_files (psutil, colorama) on sys.path, which no lock installs.
+    site = sorted({sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]})
     installed = {
         _norm(d.metadata["Name"]): d.version
-        for d in metadata.distributions()
+        for d in metadata.distributions(path=site)
         if d.metadata["Name"] is not None
     }
     installed.pop("hammer-gym", None)
