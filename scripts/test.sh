@@ -69,4 +69,6 @@ echo "== hammer serve: unmodified pylibfranka 0.21.3 and franky-control 2.0.0 (.
 # built in place above, on PYTHONPATH as for .venv-gym12.
 locked_env franka .venv-franka
 cargo build --release --quiet --bin hammer
-.venv-franka/bin/python -m pytest -q -p no:cacheprovider python/tests_franka python/tests/test_locks.py
+.venv-franka/bin/python -m pytest -q -p no:cacheprovider python/tests/test_locks.py
+# (a run of its own: python/tests_franka has a conftest of its own, as python/tests does)
+.venv-franka/bin/python -m pytest -q -p no:cacheprovider python/tests_franka
